@@ -1,0 +1,81 @@
+// Device buffers: move-only RAII owners with typed upload and download.
+#pragma once
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace semsuper::engine {
+
+class Context;
+
+/// A device-local storage buffer. Where device-local memory is host visible (lavapipe, UMA,
+/// resizable BAR) it is mapped and copied directly; elsewhere transfers go through a staging
+/// buffer. Usable as storage, uniform, transfer source and destination.
+class Buffer {
+ public:
+  Buffer() = default;
+  Buffer(Context& context, VkDeviceSize size_bytes);
+  ~Buffer();
+  Buffer(Buffer&& other) noexcept;
+  Buffer& operator=(Buffer&& other) noexcept;
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+
+  VkBuffer handle() const { return buffer_; }
+  VkDeviceSize size_bytes() const { return size_; }
+  bool valid() const { return buffer_ != VK_NULL_HANDLE; }
+
+  void upload_bytes(std::span<const std::byte> data, VkDeviceSize offset = 0);
+  void download_bytes(std::span<std::byte> data, VkDeviceSize offset = 0) const;
+
+ private:
+  void release() noexcept;
+  Context* context_ = nullptr;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkDeviceSize size_ = 0;
+  void* mapped_ = nullptr;  // non-null when the memory is host visible and coherent
+};
+
+/// A Buffer holding `count` elements of trivially copyable T.
+template <class T>
+class TypedBuffer {
+  static_assert(std::is_trivially_copyable_v<T>);
+
+ public:
+  TypedBuffer() = default;
+  TypedBuffer(Context& context, std::size_t count)
+      : buffer_(context, static_cast<VkDeviceSize>(count * sizeof(T))), count_(count) {}
+  TypedBuffer(Context& context, std::span<const T> data) : TypedBuffer(context, data.size()) {
+    upload(data);
+  }
+
+  std::size_t count() const { return count_; }
+  const Buffer& buffer() const { return buffer_; }
+  Buffer& buffer() { return buffer_; }
+
+  void upload(std::span<const T> data, std::size_t first = 0) {
+    if (first + data.size() > count_)
+      throw std::out_of_range("TypedBuffer::upload: " + std::to_string(data.size()) +
+                              " elements at " + std::to_string(first) + " exceed " +
+                              std::to_string(count_));
+    buffer_.upload_bytes(std::as_bytes(data), first * sizeof(T));
+  }
+  std::vector<T> download() const {
+    std::vector<T> out(count_);
+    buffer_.download_bytes(std::as_writable_bytes(std::span<T>(out)));
+    return out;
+  }
+
+ private:
+  Buffer buffer_;
+  std::size_t count_ = 0;
+};
+
+}  // namespace semsuper::engine

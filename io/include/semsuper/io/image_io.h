@@ -1,0 +1,40 @@
+// Image files through OpenImageIO: PNG (8/16-bit), EXR (float), TIFF, JPEG, ...
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <string_view>
+#include <vector>
+
+namespace semsuper::io {
+
+/// A row-major image with interleaved channels, as floats. Integer files are read normalised
+/// to [0, 1] (8-bit 255 -> 1.0); float files are read as stored.
+struct ImageF {
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  std::uint32_t channels = 0;
+  std::vector<float> pixels;  ///< width * height * channels
+
+  float& at(std::uint32_t x, std::uint32_t y, std::uint32_t c = 0) {
+    return pixels[(std::size_t{y} * width + x) * channels + c];
+  }
+  float at(std::uint32_t x, std::uint32_t y, std::uint32_t c = 0) const {
+    return pixels[(std::size_t{y} * width + x) * channels + c];
+  }
+};
+
+/// Storage type of a written file. `automatic`: float for .exr/.pfm/.hdr/.tif(f), 8-bit otherwise.
+enum class PixelType { automatic, u8, u16, f32 };
+
+/// Writes `image`; integer types clamp to [0, 1] and scale. Atomic: the file appears complete or
+/// not at all. Throws IoError naming the file and the reason.
+void write_image(const std::filesystem::path& file, const ImageF& image,
+                 PixelType type = PixelType::automatic);
+
+/// Reads any format OpenImageIO knows. Throws IoError naming the file and the reason.
+ImageF read_image(const std::filesystem::path& file);
+
+/// Writes text atomically (temporary file in the same folder, then rename).
+void write_text_file(const std::filesystem::path& file, std::string_view text);
+
+}  // namespace semsuper::io

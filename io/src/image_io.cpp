@@ -1,0 +1,134 @@
+#include "semsuper/io/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <string>
+
+#include "semsuper/io/error.h"
+
+namespace semsuper::io {
+
+namespace {
+
+std::string lower_extension(const std::filesystem::path& file) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+// A sibling name that keeps the extension (OpenImageIO picks the format from it).
+std::filesystem::path temporary_name(const std::filesystem::path& file) {
+  auto tmp = file;
+  tmp.replace_filename("." + file.stem().string() + ".partial" + file.extension().string());
+  return tmp;
+}
+
+void commit(const std::filesystem::path& tmp, const std::filesystem::path& file) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(file, "cannot rename the finished temporary file into place");
+  }
+}
+
+template <class T>
+std::vector<T> quantise(const std::vector<float>& pixels, float scale) {
+  std::vector<T> out(pixels.size());
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    const float v = std::isfinite(pixels[i]) ? std::clamp(pixels[i], 0.0f, 1.0f) : 0.0f;
+    out[i] = static_cast<T>(std::lround(v * scale));
+  }
+  return out;
+}
+
+}  // namespace
+
+void write_image(const std::filesystem::path& file, const ImageF& image, PixelType type) {
+  if (image.width == 0 || image.height == 0 || image.channels == 0 ||
+      image.pixels.size() != std::size_t{image.width} * image.height * image.channels)
+    throw IoError(file, "image to write is empty or its pixel count does not match its size");
+  const std::string ext = lower_extension(file);
+  if (type == PixelType::automatic)
+    type = (ext == ".exr" || ext == ".pfm" || ext == ".hdr" || ext == ".tif" || ext == ".tiff")
+               ? PixelType::f32
+               : PixelType::u8;
+  if (!file.parent_path().empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(file.parent_path(), ec);
+  }
+  const auto tmp = temporary_name(file);
+  auto out = OIIO::ImageOutput::create(tmp.string());
+  if (!out) throw IoError(file, "no image writer for '" + ext + "' (" + OIIO::geterror() + ")");
+
+  const OIIO::TypeDesc td = type == PixelType::u8    ? OIIO::TypeDesc::UINT8
+                            : type == PixelType::u16 ? OIIO::TypeDesc::UINT16
+                                                     : OIIO::TypeDesc::FLOAT;
+  OIIO::ImageSpec spec(static_cast<int>(image.width), static_cast<int>(image.height),
+                       static_cast<int>(image.channels), td);
+  if (!out->open(tmp.string(), spec))
+    throw IoError(file, "cannot open for writing: " + out->geterror());
+  bool ok = false;
+  if (type == PixelType::u8) {
+    const auto q = quantise<std::uint8_t>(image.pixels, 255.0f);
+    ok = out->write_image(OIIO::TypeDesc::UINT8, q.data());
+  } else if (type == PixelType::u16) {
+    const auto q = quantise<std::uint16_t>(image.pixels, 65535.0f);
+    ok = out->write_image(OIIO::TypeDesc::UINT16, q.data());
+  } else {
+    ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
+  }
+  const std::string error = ok ? std::string() : out->geterror();
+  ok = out->close() && ok;
+  if (!ok) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw IoError(file, "write failed: " + error);
+  }
+  commit(tmp, file);
+}
+
+ImageF read_image(const std::filesystem::path& file) {
+  if (!std::filesystem::exists(file)) throw IoError(file, "no such file");
+  auto in = OIIO::ImageInput::open(file.string());
+  if (!in) throw IoError(file, "not a readable image (" + OIIO::geterror() + ")");
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+    throw IoError(file, "image has no pixels");
+  ImageF image;
+  image.width = static_cast<std::uint32_t>(spec.width);
+  image.height = static_cast<std::uint32_t>(spec.height);
+  image.channels = static_cast<std::uint32_t>(spec.nchannels);
+  image.pixels.resize(std::size_t{image.width} * image.height * image.channels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
+    throw IoError(file, "cannot decode: " + in->geterror());
+  in->close();
+  return image;
+}
+
+void write_text_file(const std::filesystem::path& file, std::string_view text) {
+  if (!file.parent_path().empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(file.parent_path(), ec);
+  }
+  const auto tmp = temporary_name(file);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(file, "cannot open for writing");
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw IoError(file, "write failed (disk full?)");
+    }
+  }
+  commit(tmp, file);
+}
+
+}  // namespace semsuper::io

@@ -1,0 +1,58 @@
+// Push-constant blocks shared by the GLSL kernels and their C++ wrappers: one definition, read by
+// both compilers, so the two sides cannot drift. Rules that keep the std430 (GLSL) and C++ layouts
+// identical: only 4-byte scalars (float, int, uint) and vec4 / ivec4 / uvec4 members; every vec4
+// member is marked SS_VEC_ALIGN (alignas(16) in C++); structs are padded to 16 bytes. Each C++
+// wrapper static_asserts the size (Vulkan guarantees 128 bytes of push constants).
+#ifndef SEMSUPER_KERNEL_PARAMS_H
+#define SEMSUPER_KERNEL_PARAMS_H
+
+#ifdef __cplusplus
+#include <cstdint>
+#include <glm/vec4.hpp>
+namespace semsuper::gpu {
+using uint = std::uint32_t;
+using vec4 = glm::vec4;
+#define SS_VEC_ALIGN alignas(16)
+#else
+#define SS_VEC_ALIGN
+#endif
+
+// Pinhole intrinsics and image size shared by the per-pixel kernels.
+// intrinsics = (fx, fy, cx, cy) in pixels; pixel (u, v) has its centre at (u, v).
+struct CameraParams {
+  SS_VEC_ALIGN vec4 intrinsics;
+  uint width;
+  uint height;
+  uint pad0;
+  uint pad1;
+};
+
+// depth_to_points: depth (metres, row-major) -> camera-frame points, w = 1 valid / 0 invalid.
+struct DepthToPointsParams {
+  CameraParams camera;
+  float min_depth_m;  // depths outside [min, max], non-finite or <= 0 are invalid
+  float max_depth_m;
+  uint pad0;
+  uint pad1;
+};
+
+// estimate_normals: points -> unit normals facing the camera, w = 1 valid / 0 invalid.
+struct EstimateNormalsParams {
+  uint width;
+  uint height;
+  uint pad0;
+  uint pad1;
+};
+
+// partial_sums: `row_count` rows of `width` floats -> one row of sums per workgroup.
+struct PartialSumsParams {
+  uint row_count;
+  uint rows_per_invocation;
+  uint pad0;
+  uint pad1;
+};
+
+#ifdef __cplusplus
+}  // namespace semsuper::gpu
+#endif
+#endif

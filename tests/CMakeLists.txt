@@ -1,0 +1,38 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+# Kernel tests write their pipeline cache here, not into $HOME.
+set(SEMSUPER_TEST_ENV "SEMSUPER_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache")
+
+# CPU tests: references, shader table, io. Need no Vulkan device.
+add_executable(semsuper_unit_tests
+  unit/main.cpp
+  unit/test_shader_table.cpp
+  unit/test_references.cpp
+  unit/test_io.cpp)
+target_include_directories(semsuper_unit_tests PRIVATE support)
+target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io
+                      Catch2::Catch2 semsuper_warnings)
+catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
+
+# Kernel tests on the Vulkan device (lavapipe in CI) with validation layers; skipped (77) without
+# a device unless CI=true.
+add_executable(semsuper_gpu_tests
+  support/gpu_test_main.cpp
+  gpu/test_engine.cpp
+  gpu/test_preprocess_kernels.cpp
+  gpu/test_partial_sums.cpp)
+target_include_directories(semsuper_gpu_tests PRIVATE support)
+target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::shaders
+                      Catch2::Catch2 semsuper_warnings)
+catch_discover_tests(semsuper_gpu_tests TEST_PREFIX "gpu: "
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${SEMSUPER_TEST_ENV}")
+
+# Command-line and build-system tests (bash scripts; each says what it checks).
+set(SCRIPT_ENV "SEMSUPER=$<TARGET_FILE:semsuper>" "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+    "BINARY_DIR=${CMAKE_BINARY_DIR}" "${SEMSUPER_TEST_ENV}")
+foreach(script cli_no_device cli_info cli_demo build_broken_shader install_consumer)
+  add_test(NAME "cli: ${script}" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/${script}.sh")
+  set_tests_properties("cli: ${script}" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
+endforeach()
+set_tests_properties("cli: install_consumer" "cli: build_broken_shader" PROPERTIES TIMEOUT 600)

@@ -1,0 +1,134 @@
+// depth_to_points and estimate_normals against their CPU references.
+#include <catch2/catch.hpp>
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+#include "gpu_test_support.h"
+#include "semsuper/engine/buffer.h"
+#include "semsuper/engine/image.h"
+#include "semsuper/engine/recorder.h"
+#include "semsuper/tracker/preprocess.h"
+#include "test_data.h"
+
+using namespace semsuper;
+
+namespace {
+struct Gpu {
+  std::vector<glm::vec4> points, normals;
+};
+
+Gpu run_gpu(const tracker::CameraIntrinsics& cam, const std::vector<float>& depth,
+            const tracker::DepthRange& range) {
+  auto& ctx = test::gpu();
+  const tracker::DepthToPointsKernel to_points(ctx);
+  const tracker::EstimateNormalsKernel to_normals(ctx);
+  engine::TypedBuffer<float> d(ctx, std::span<const float>(depth));
+  engine::Image points(ctx, cam.width, cam.height, engine::ImageFormat::rgba32f);
+  engine::Image normals(ctx, cam.width, cam.height, engine::ImageFormat::rgba32f);
+  engine::Recorder rec(ctx);
+  rec.begin();
+  to_points.record(rec, cam, range, d.buffer(), points);
+  to_normals.record(rec, points, normals);
+  rec.submit_and_wait();
+  return {points.download<glm::vec4>(), normals.download<glm::vec4>()};
+}
+
+// Largest |a - b| over entries valid in both; counts entries whose validity differs.
+struct Comparison {
+  float max_abs = 0.0f;
+  std::size_t validity_mismatches = 0;
+  std::size_t valid = 0;
+};
+Comparison compare(const std::vector<glm::vec4>& a, const std::vector<glm::vec4>& b,
+                   bool relative) {
+  Comparison c;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if ((a[i].w > 0.5f) != (b[i].w > 0.5f)) {
+      ++c.validity_mismatches;
+      continue;
+    }
+    if (!(a[i].w > 0.5f)) {
+      if (a[i] != glm::vec4(0) || b[i] != glm::vec4(0)) ++c.validity_mismatches;
+      continue;
+    }
+    ++c.valid;
+    float d = glm::length(glm::vec3(a[i]) - glm::vec3(b[i]));
+    if (relative) d /= std::max(1e-6f, glm::length(glm::vec3(b[i])));
+    c.max_abs = std::max(c.max_abs, d);
+  }
+  return c;
+}
+}  // namespace
+
+TEST_CASE("depth_to_points matches its CPU reference, including invalid depths", "[kernel]") {
+  tracker::DepthRange range;
+  range.min_depth_m = 0.01f;
+  range.max_depth_m = 1.0f;
+  for (auto [w, h] : {std::pair{1u, 1u}, {13u, 1u}, {1u, 13u}, {13u, 13u}, {641u, 479u}}) {
+    CAPTURE(w, h);
+    const auto cam = test::test_camera(w, h);
+    const auto depth = test::random_depth_with_invalid(std::size_t{w} * h, w * 31 + h);
+    const auto gpu = run_gpu(cam, depth, range);
+    const auto ref = tracker::depth_to_points_reference(cam, depth, range);
+    const auto c = compare(gpu.points, ref, true);
+    CHECK(c.validity_mismatches == 0);
+    CHECK(c.max_abs <= 1e-6f);
+    if (w * h > 100) CHECK(c.valid > w * h / 2);  // the test data is mostly valid
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("estimate_normals matches its CPU reference on smooth surfaces with holes", "[kernel]") {
+  const tracker::DepthRange range;
+  for (auto [w, h] : {std::pair{1u, 1u}, {3u, 3u}, {13u, 13u}, {641u, 479u}}) {
+    CAPTURE(w, h);
+    const auto cam = test::test_camera(w, h);
+    const auto depth = test::smooth_depth(w, h, w + 1000 * h);
+    const auto gpu = run_gpu(cam, depth, range);
+    const auto ref_points = tracker::depth_to_points_reference(cam, depth, range);
+    const auto ref = tracker::estimate_normals_reference(ref_points, w, h);
+    const auto c = compare(gpu.normals, ref, false);
+    CHECK(c.validity_mismatches == 0);
+    CHECK(c.max_abs <= 1e-4f);
+    if (w >= 13) CHECK(c.valid > (w - 2) * (h - 2) / 2);
+    for (std::size_t i = 0; i < gpu.normals.size(); ++i)
+      if (gpu.normals[i].w > 0.5f) {
+        REQUIRE(std::abs(glm::length(glm::vec3(gpu.normals[i])) - 1.0f) < 1e-5f);
+        REQUIRE(glm::dot(glm::vec3(gpu.normals[i]), glm::vec3(gpu.points[i])) <= 0.0f);
+      }
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("estimate_normals on random (rough) depth still agrees with the reference", "[kernel]") {
+  tracker::DepthRange range;
+  range.min_depth_m = 0.01f;
+  range.max_depth_m = 1.0f;
+  const auto cam = test::test_camera(641, 479);
+  auto depth = test::random_depth_with_invalid(641 * 479, 99);
+  const auto gpu = run_gpu(cam, depth, range);
+  const auto ref = tracker::estimate_normals_reference(
+      tracker::depth_to_points_reference(cam, depth, range), 641, 479);
+  const auto c = compare(gpu.normals, ref, false);
+  // Rough surfaces make near-cancelling sums: allow a handful of sign/validity flips in float.
+  CHECK(c.validity_mismatches <= 2);
+  CHECK(c.valid > 1000);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("preprocessing rejects mismatched inputs with a clear error", "[kernel]") {
+  auto& ctx = test::gpu();
+  const tracker::DepthToPointsKernel to_points(ctx);
+  const auto cam = test::test_camera(16, 8);
+  engine::TypedBuffer<float> small(ctx, 10);
+  engine::Image points(ctx, 16, 8, engine::ImageFormat::rgba32f);
+  engine::Recorder rec(ctx);
+  rec.begin();
+  CHECK_THROWS_AS(to_points.record(rec, cam, {}, small.buffer(), points), std::invalid_argument);
+  auto bad = cam;
+  bad.fx = 0;
+  engine::TypedBuffer<float> ok(ctx, 16 * 8);
+  CHECK_THROWS_WITH(to_points.record(rec, bad, {}, ok.buffer(), points), Catch::Contains("focal"));
+  rec.submit_and_wait();
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}

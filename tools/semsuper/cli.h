@@ -1,0 +1,63 @@
+// Minimal command-line parsing for the semsuper subcommands: --name VALUE, --name=VALUE, flags,
+// positionals, generated --help text. Unknown options are errors.
+#pragma once
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace semsuper::cli {
+
+/// Wrong use of the command line: printed with a hint to --help, exit code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Exit codes shared by every subcommand.
+enum ExitCode : int { kOk = 0, kFailure = 1, kUsage = 2, kNoDevice = 3 };
+
+struct Option {
+  std::string name;        ///< without the leading dashes
+  std::string value_name;  ///< empty for a flag
+  std::string help;
+  std::string default_value;  ///< shown in --help; empty: none
+};
+
+struct CommandSpec {
+  std::string name;
+  std::string summary;
+  std::string usage;        ///< e.g. "semsuper demo [options]"
+  std::string description;  ///< longer text for --help
+  std::vector<Option> options;
+  std::size_t max_positionals = 0;
+};
+
+class Args {
+ public:
+  /// Parses argv after the subcommand. --help is always accepted.
+  Args(const CommandSpec& spec, const std::vector<std::string>& argv);
+
+  bool help() const { return help_; }
+  bool flag(const std::string& name) const;
+  std::optional<std::string> get(const std::string& name) const;
+  std::string get_or(const std::string& name, const std::string& fallback) const;
+  /// Typed access: throws UsageError naming the option when the value does not parse.
+  double get_double(const std::string& name, double fallback) const;
+  long long get_int(const std::string& name, long long fallback) const;
+  const std::vector<std::string>& positionals() const { return positionals_; }
+
+ private:
+  const CommandSpec& spec_;
+  std::map<std::string, std::string> values_;
+  std::vector<std::string> positionals_;
+  bool help_ = false;
+};
+
+std::string help_text(const CommandSpec& spec);
+
+/// Options every GPU command takes.
+std::vector<Option> device_options();
+
+}  // namespace semsuper::cli

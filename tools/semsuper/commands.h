@@ -1,0 +1,27 @@
+// The semsuper subcommands. Each returns a cli::ExitCode.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "cli.h"
+
+namespace semsuper::tools {
+
+struct Command {
+  cli::CommandSpec spec;
+  int (*run)(const cli::Args& args);
+};
+
+Command info_command();
+Command demo_command();
+
+}  // namespace semsuper::tools
+
+namespace semsuper::engine {
+struct ContextOptions;
+}
+
+namespace semsuper::tools {
+/// Context options from --device / --validation.
+engine::ContextOptions context_options(const cli::Args& args);
+}  // namespace semsuper::tools

@@ -1,0 +1,69 @@
+// semsuper: command-line entry point. Every failure ends in one line on stderr and a non-zero
+// exit code: 1 failure, 2 wrong usage, 3 no usable Vulkan device.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "semsuper/engine/error.h"
+#include "semsuper/io/error.h"
+
+namespace {
+
+using semsuper::tools::Command;
+
+std::vector<Command> commands() {
+  return {semsuper::tools::info_command(), semsuper::tools::demo_command()};
+}
+
+void print_overview(std::ostream& out) {
+  out << "semsuper " SEMSUPER_VERSION
+         " - Semantic-SuPer tracking of deforming surgical scenes on Vulkan compute\n\n"
+         "usage: semsuper <command> [options]      semsuper <command> --help\n\ncommands:\n";
+  for (const auto& c : commands()) {
+    out << "  " << c.spec.name << std::string(10 - c.spec.name.size(), ' ') << c.spec.summary
+        << "\n";
+  }
+  out << "\nenvironment: SEMSUPER_DEVICE (device), SEMSUPER_VALIDATION=1, SEMSUPER_CACHE_DIR "
+         "(pipeline cache), SEMSUPER_SYNC_DISPATCH=1 (debug: wait after each dispatch)\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace cli = semsuper::cli;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    print_overview(std::cout);
+    return args.empty() ? cli::kUsage : cli::kOk;
+  }
+  if (args[0] == "--version") {
+    std::cout << "semsuper " SEMSUPER_VERSION "\n";
+    return cli::kOk;
+  }
+  for (const auto& command : commands()) {
+    if (command.spec.name != args[0]) continue;
+    try {
+      const cli::Args parsed(command.spec, {args.begin() + 1, args.end()});
+      if (parsed.help()) {
+        std::cout << cli::help_text(command.spec);
+        return cli::kOk;
+      }
+      return command.run(parsed);
+    } catch (const cli::UsageError& e) {
+      std::cerr << "semsuper " << args[0] << ": " << e.what() << " (see semsuper " << args[0]
+                << " --help)\n";
+      return cli::kUsage;
+    } catch (const semsuper::engine::NoDeviceError& e) {
+      std::cerr << "semsuper: " << e.what() << "\n";
+      return cli::kNoDevice;
+    } catch (const std::exception& e) {
+      std::cerr << "semsuper " << args[0] << ": error: " << e.what() << "\n";
+      return cli::kFailure;
+    }
+  }
+  std::cerr << "semsuper: unknown command '" << args[0] << "' (see semsuper --help)\n";
+  return cli::kUsage;
+}

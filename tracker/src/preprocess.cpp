@@ -1,0 +1,81 @@
+#include <semsuper/kernel_params.h>
+
+#include <stdexcept>
+
+#include "semsuper/shaders/kernel_id.h"
+#include "semsuper/tracker/preprocess.h"
+
+namespace semsuper::tracker {
+
+namespace {
+using engine::BindingKind;
+using shaders::KernelId;
+
+engine::KernelDesc desc_2d(KernelId id, std::vector<BindingKind> bindings, std::uint32_t push) {
+  const auto& k = shaders::embedded_kernel(id);
+  // 16x16 tiles: 256 invocations per group, the streaming size LAVAPIPE.md recommends.
+  return {std::string(k.name), k.spirv, std::move(bindings), push, {16, 16, 1}, {}};
+}
+
+gpu::CameraParams camera_params(const CameraIntrinsics& c) {
+  gpu::CameraParams p{};
+  p.intrinsics = {c.fx, c.fy, c.cx, c.cy};
+  p.width = c.width;
+  p.height = c.height;
+  return p;
+}
+
+void require(const std::string& problem, const char* what) {
+  if (!problem.empty()) throw std::invalid_argument(std::string(what) + ": " + problem);
+}
+}  // namespace
+
+static_assert(sizeof(gpu::DepthToPointsParams) <= 128);
+static_assert(sizeof(gpu::DepthToPointsParams) == 48);
+static_assert(sizeof(gpu::EstimateNormalsParams) == 16);
+
+DepthToPointsKernel::DepthToPointsKernel(engine::Context& context)
+    : kernel_(context, desc_2d(KernelId::depth_to_points,
+                               {BindingKind::storage_buffer, BindingKind::storage_image},
+                               sizeof(gpu::DepthToPointsParams))) {}
+
+void DepthToPointsKernel::record(engine::Recorder& recorder, const CameraIntrinsics& camera,
+                                 const DepthRange& range, const engine::Buffer& depth_m,
+                                 const engine::Image& points) const {
+  require(camera.validate(), "depth_to_points");
+  require(range.validate(), "depth_to_points");
+  const std::size_t pixels = std::size_t{camera.width} * camera.height;
+  if (depth_m.size_bytes() < pixels * sizeof(float) || points.width() != camera.width ||
+      points.height() != camera.height || points.format() != engine::ImageFormat::rgba32f)
+    throw std::invalid_argument("depth_to_points: buffers do not match the camera's " +
+                                std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                                " image");
+  gpu::DepthToPointsParams p{};
+  p.camera = camera_params(camera);
+  p.min_depth_m = range.min_depth_m;
+  p.max_depth_m = range.max_depth_m;
+  recorder.dispatch(kernel_, {depth_m, points}, p, {camera.width, camera.height, 1});
+  recorder.barrier();
+}
+
+EstimateNormalsKernel::EstimateNormalsKernel(engine::Context& context)
+    : kernel_(context, desc_2d(KernelId::estimate_normals,
+                               {BindingKind::storage_image, BindingKind::storage_image},
+                               sizeof(gpu::EstimateNormalsParams))) {}
+
+void EstimateNormalsKernel::record(engine::Recorder& recorder, const engine::Image& points,
+                                   const engine::Image& normals) const {
+  if (points.width() != normals.width() || points.height() != normals.height() ||
+      points.format() != engine::ImageFormat::rgba32f ||
+      normals.format() != engine::ImageFormat::rgba32f)
+    throw std::invalid_argument(
+        "estimate_normals: points and normals must be rgba32f images of "
+        "the same size");
+  gpu::EstimateNormalsParams p{};
+  p.width = points.width();
+  p.height = points.height();
+  recorder.dispatch(kernel_, {points, normals}, p, {p.width, p.height, 1});
+  recorder.barrier();
+}
+
+}  // namespace semsuper::tracker

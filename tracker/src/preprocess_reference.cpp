@@ -1,0 +1,57 @@
+// CPU references of the preprocessing kernels: written for reading, not speed.
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+#include <array>
+
+#include "semsuper/tracker/preprocess.h"
+
+namespace semsuper::tracker {
+
+std::vector<glm::vec4> depth_to_points_reference(const CameraIntrinsics& camera,
+                                                 std::span<const float> depth_m,
+                                                 const DepthRange& range) {
+  std::vector<glm::vec4> points(std::size_t{camera.width} * camera.height, glm::vec4(0.0f));
+  for (std::uint32_t v = 0; v < camera.height; ++v)
+    for (std::uint32_t u = 0; u < camera.width; ++u) {
+      const std::size_t i = std::size_t{v} * camera.width + u;
+      const float z = depth_m[i];
+      if (!(z > 0.0f && z >= range.min_depth_m && z <= range.max_depth_m)) continue;
+      points[i] = glm::vec4((static_cast<float>(u) - camera.cx) * z / camera.fx,
+                            (static_cast<float>(v) - camera.cy) * z / camera.fy, z, 1.0f);
+    }
+  return points;
+}
+
+std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> points,
+                                                  std::uint32_t width, std::uint32_t height) {
+  // Counter-clockwise ring of the 8 neighbours, the same order as the shader.
+  static constexpr std::array<std::array<int, 2>, 8> ring = {
+      {{1, 0}, {1, -1}, {0, -1}, {-1, -1}, {-1, 0}, {-1, 1}, {0, 1}, {1, 1}}};
+  std::vector<glm::vec4> normals(points.size(), glm::vec4(0.0f));
+  for (std::uint32_t v = 1; v + 1 < height; ++v)
+    for (std::uint32_t u = 1; u + 1 < width; ++u) {
+      const std::size_t i = std::size_t{v} * width + u;
+      const glm::vec4 c = points[i];
+      if (!(c.w > 0.5f)) continue;
+      std::array<glm::vec3, 8> d;
+      bool all_valid = true;
+      for (std::size_t k = 0; k < 8; ++k) {
+        const glm::vec4 q =
+            points[std::size_t(int(v) + ring[k][1]) * width + std::size_t(int(u) + ring[k][0])];
+        all_valid = all_valid && q.w > 0.5f;
+        d[k] = glm::vec3(q) - glm::vec3(c);
+      }
+      if (!all_valid) continue;
+      glm::vec3 sum(0.0f);
+      for (std::size_t k = 0; k < 8; ++k) sum += glm::cross(d[k], d[(k + 1) % 8]);
+      const float len = glm::length(sum);
+      if (!(len > 1e-20f)) continue;
+      glm::vec3 n = sum / len;
+      if (glm::dot(n, glm::vec3(c)) > 0.0f) n = -n;
+      normals[i] = glm::vec4(n, 1.0f);
+    }
+  return normals;
+}
+
+}  // namespace semsuper::tracker
