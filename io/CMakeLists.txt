@@ -1,7 +1,14 @@
 # io: files (images, later datasets, .npy, camera files, tracks, PLY/CSV/JSON). Never touches engine/.
 add_library(semsuper_io STATIC
   src/image_io.cpp
-  src/json_writer.cpp)
+  src/json_writer.cpp
+  src/json.cpp
+  src/npy.cpp
+  src/pickle.cpp
+  src/camera_file.cpp
+  src/tracks.cpp
+  src/dataset.cpp
+  src/ply.cpp)
 add_library(semsuper::io ALIAS semsuper_io)
 set_target_properties(semsuper_io PROPERTIES EXPORT_NAME io)
 target_include_directories(semsuper_io PUBLIC

@@ -1,0 +1,99 @@
+// Datasets: the native layout and the Python-SuPer layout, read frame by frame.
+//
+// Native layout (see README "Dataset layout"):
+//   camera.json | camera.yaml   intrinsics, size, depth units (read_camera_file)
+//   classes.json                class table (optional: default background / tissue / tool)
+//   rgb/<id>.png|jpg            colour, 8 or 16 bit
+//   depth/<id>.exr|tif|tiff     float metres   | depth/<id>.png 16-bit x depth_scale_m | .npy
+//   semantics/<id>.png          labels (value = class id)  | .npy probabilities C x H x W or
+//                               H x W x C | .exr with C channels
+//   mask/<id>.png               optional, non-zero = exclude (tool, invalid)
+//   right/<id>.png              optional right stereo image
+//   tracks.json | tracks.csv    optional ground-truth tracks
+// Python-SuPer layout: rgb/<id:06d>-left.png, depth/<id:06d>.npy (Monodepth2 disparity),
+// seg/<model>/<id:06d>-left.npy|png, seg/tissue/<id:06d>-left.png, gt tracks *.npy.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "semsuper/io/camera_file.h"
+#include "semsuper/io/image_io.h"
+
+namespace semsuper::io {
+
+enum class DatasetLayout { native, python_super };
+
+struct DatasetOptions {
+  /// "auto" (by content), "native" or "python-super".
+  std::string layout = "auto";
+  /// Camera file overriding the dataset's; or an intrinsics preset (python-super default:
+  /// super-v2).
+  std::filesystem::path camera_file;
+  std::string intrinsics_preset;
+  /// Python-SuPer: folder under seg/ to read (empty: the only one besides "tissue").
+  std::string seg_model;
+  /// Python-SuPer depth: depth = unit_m / (1/max + (1/min - 1/max) disp), Monodepth2's mapping.
+  double monodepth_min_depth = 0.1;
+  double monodepth_max_depth = 80.0;
+  double monodepth_unit_m = 0.05;  ///< the trials' stereo baseline unit 0.1 ~ 5 mm
+};
+
+/// One frame, all modalities at the camera's size. Depth 0 = missing.
+struct Frame {
+  std::int64_t id = 0;
+  std::size_t index = 0;
+  ImageF rgb;                  ///< 3 channels, linear 0-1
+  std::vector<float> depth_m;  ///< width * height
+  std::uint32_t class_count = 0;
+  std::vector<float> probabilities;  ///< class_count planes of width * height (C x H x W)
+  std::vector<std::uint8_t> labels;  ///< argmax of probabilities, width * height
+  std::vector<std::uint8_t> mask;    ///< 1 = excluded; empty when the dataset has no masks
+  std::optional<ImageF> right;       ///< right stereo image
+};
+
+class Dataset {
+ public:
+  /// Opens a dataset folder; checks the layout, camera and frame list. Throws IoError.
+  static Dataset open(const std::filesystem::path& root, const DatasetOptions& options = {});
+
+  DatasetLayout layout() const { return layout_; }
+  const std::filesystem::path& root() const { return root_; }
+  const CameraInfo& camera() const { return camera_; }
+  const ClassTable& classes() const { return classes_; }
+  std::size_t frame_count() const { return frames_.size(); }
+  std::int64_t frame_id(std::size_t index) const { return frames_.at(index).id; }
+  bool has_depth() const { return has_depth_; }
+  bool has_right_images() const { return has_right_; }
+  /// Ground-truth tracks file, if the dataset has one.
+  const std::optional<std::filesystem::path>& tracks_file() const { return tracks_file_; }
+
+  /// Loads and validates frame `index`. Throws IoError naming the file and what is wrong.
+  Frame load(std::size_t index) const;
+
+ private:
+  struct FrameFiles {
+    std::int64_t id = 0;
+    std::filesystem::path rgb, depth, semantics, mask, right;
+  };
+  DatasetLayout layout_ = DatasetLayout::native;
+  std::filesystem::path root_;
+  DatasetOptions options_;
+  CameraInfo camera_;
+  ClassTable classes_;
+  std::vector<FrameFiles> frames_;
+  bool has_depth_ = false, has_right_ = false;
+  std::optional<std::filesystem::path> tracks_file_;
+};
+
+/// Default native class table: background, tissue, tool.
+ClassTable default_classes();
+
+/// Per-pixel probabilities from scores: kept when every pixel's scores are in [0, 1] and sum to
+/// 1 (within 1e-3), soft-maxed once otherwise. `scores`: C planes of n pixels.
+std::vector<float> to_probabilities(std::vector<float> scores, std::uint32_t classes,
+                                    std::size_t n);
+
+}  // namespace semsuper::io

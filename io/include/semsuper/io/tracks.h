@@ -1,0 +1,60 @@
+// 2-D point tracks: ground truth and predictions, in the native format and the published forms.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace semsuper::io {
+
+struct TrackPoint {
+  float x = 0, y = 0;  ///< pixels
+  bool visible = false;
+  bool has_xyz = false;
+  std::array<float, 3> xyz = {0, 0, 0};  ///< camera frame, metres (synthetic ground truth)
+};
+
+/// Tracks of `point_count` points over labelled frames. Entries absent from a file are invisible.
+struct Tracks {
+  std::vector<std::int64_t> frame_ids;  ///< ascending
+  std::size_t point_count = 0;
+  std::vector<TrackPoint> entries;  ///< frame-major: entries[f * point_count + p]
+  /// Optional, per point: distance (pixels) to the nearest ground-truth semantic boundary at the
+  /// first frame where the point is visible.
+  std::vector<float> boundary_distance_px;
+
+  TrackPoint& at(std::size_t frame_index, std::size_t point) {
+    return entries[frame_index * point_count + point];
+  }
+  const TrackPoint& at(std::size_t frame_index, std::size_t point) const {
+    return entries[frame_index * point_count + point];
+  }
+  /// Index of `frame_id` in frame_ids, or -1.
+  std::int64_t frame_index(std::int64_t frame_id) const;
+};
+
+struct TrackReadOptions {
+  /// Key of a pickled-dict .npy ({'gt': {...}, 'super': {...}}).
+  std::string key = "gt";
+  /// For plain (F, P, 2) arrays: an .npy of F frame ids. Empty: ids 0..F-1.
+  std::filesystem::path frame_ids_file;
+};
+
+/// Reads any supported form, chosen by content:
+///  * native JSON ({"format": "semsuper-tracks", ...}) or CSV (frame,point,x,y,visible[,X,Y,Z]);
+///  * .npy holding a pickled dict {key: {'000010': (P,3) [x, y, visible]}, ...};
+///  * .npy float (F, P, 2) array, (0, 0) = invisible, with frame ids from options;
+///  * VIA annotation JSON (SuPer's labels): point regions per image, frame id from the file name.
+/// Throws IoError naming the file and the reason.
+Tracks read_tracks(const std::filesystem::path& file, const TrackReadOptions& options = {});
+
+void write_tracks_json(const std::filesystem::path& file, const Tracks& tracks);
+void write_tracks_csv(const std::filesystem::path& file, const Tracks& tracks);
+/// By extension: .json or .csv.
+void write_tracks(const std::filesystem::path& file, const Tracks& tracks);
+
+/// The keys of a pickled-dict track file (e.g. "gt", "super"), for listing choices.
+std::vector<std::string> track_file_keys(const std::filesystem::path& file);
+
+}  // namespace semsuper::io

@@ -1,0 +1,362 @@
+#include "semsuper/io/dataset.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <map>
+
+#include "semsuper/io/error.h"
+#include "semsuper/io/npy.h"
+
+namespace semsuper::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+// Files in `dir` whose stem is digits + `suffix` ("000010-left"), keyed by frame id.
+std::map<std::int64_t, fs::path> numbered_files(const fs::path& dir, const std::string& suffix,
+                                                const std::vector<std::string>& extensions) {
+  std::map<std::int64_t, fs::path> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return out;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (!e.is_regular_file()) continue;
+    const std::string ext = lower(e.path().extension().string());
+    if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end()) continue;
+    std::string stem = e.path().stem().string();
+    if (stem.size() <= suffix.size() ||
+        stem.compare(stem.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    stem = stem.substr(0, stem.size() - suffix.size());
+    if (stem.empty() || stem.size() > 15 ||
+        !std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); }))
+      continue;
+    const std::int64_t id = std::stoll(stem);
+    if (out.count(id))
+      throw IoError(e.path(), "frame " + std::to_string(id) + " also exists as " +
+                                  out[id].filename().string());
+    out[id] = e.path();
+  }
+  return out;
+}
+
+const std::vector<std::string> kImageExt = {".png", ".jpg", ".jpeg"};
+
+void check_size(const ImageF& img, const CameraInfo& cam, const fs::path& file) {
+  if (img.width != cam.width || img.height != cam.height)
+    throw IoError(file, "is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
+                            ", the camera is " + std::to_string(cam.width) + "x" +
+                            std::to_string(cam.height));
+}
+
+ImageF read_rgb(const fs::path& file, const CameraInfo& cam) {
+  ImageF img = read_image(file);
+  check_size(img, cam, file);
+  if (img.channels == 3) return img;
+  if (img.channels == 4 || img.channels == 1) {  // drop alpha / expand grey
+    ImageF out{img.width, img.height, 3, {}};
+    out.pixels.reserve(std::size_t{img.width} * img.height * 3);
+    for (std::size_t i = 0; i < std::size_t{img.width} * img.height; ++i)
+      for (int c = 0; c < 3; ++c)
+        out.pixels.push_back(img.pixels[i * img.channels + (img.channels == 1 ? 0 : c)]);
+    return out;
+  }
+  throw IoError(file, "has " + std::to_string(img.channels) + " channels, expected an RGB image");
+}
+
+void check_depth(const std::vector<float>& d, const fs::path& file) {
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (!std::isfinite(d[i]) || d[i] < 0)
+      throw IoError(file, "pixel " + std::to_string(i) + " has depth " + std::to_string(d[i]) +
+                              " (depth must be finite and >= 0; use 0 for missing)");
+}
+
+}  // namespace
+
+ClassTable default_classes() {
+  return {{{0, "background", {0, 0, 0}, ClassRole::background},
+           {1, "tissue", {220, 120, 110}, ClassRole::tissue},
+           {2, "tool", {90, 90, 220}, ClassRole::tool}}};
+}
+
+std::vector<float> to_probabilities(std::vector<float> s, std::uint32_t C, std::size_t n) {
+  bool probabilities = true;
+  for (std::size_t i = 0; i < n && probabilities; ++i) {
+    double sum = 0;
+    for (std::uint32_t c = 0; c < C; ++c) {
+      const float v = s[c * n + i];
+      if (!(v >= 0.0f && v <= 1.0f)) probabilities = false;
+      sum += v;
+    }
+    if (std::abs(sum - 1.0) > 1e-3) probabilities = false;
+  }
+  if (probabilities) return s;
+  for (std::size_t i = 0; i < n; ++i) {
+    float m = -INFINITY;
+    for (std::uint32_t c = 0; c < C; ++c) m = std::max(m, s[c * n + i]);
+    double sum = 0;
+    for (std::uint32_t c = 0; c < C; ++c) sum += std::exp(static_cast<double>(s[c * n + i] - m));
+    for (std::uint32_t c = 0; c < C; ++c)
+      s[c * n + i] = static_cast<float>(std::exp(static_cast<double>(s[c * n + i] - m)) / sum);
+  }
+  return s;
+}
+
+Dataset Dataset::open(const fs::path& root, const DatasetOptions& options) {
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) throw IoError(root, "is not a dataset folder");
+  Dataset d;
+  d.root_ = root;
+  d.options_ = options;
+
+  const bool looks_python = !numbered_files(root / "rgb", "-left", kImageExt).empty();
+  if (options.layout == "native")
+    d.layout_ = DatasetLayout::native;
+  else if (options.layout == "python-super")
+    d.layout_ = DatasetLayout::python_super;
+  else if (options.layout == "auto")
+    d.layout_ = looks_python ? DatasetLayout::python_super : DatasetLayout::native;
+  else
+    throw IoError(root, "unknown layout '" + options.layout + "' (auto, native, python-super)");
+
+  // Camera: explicit file, then preset, then the dataset's own file.
+  if (!options.camera_file.empty()) {
+    d.camera_ = read_camera_file(options.camera_file);
+  } else if (!options.intrinsics_preset.empty()) {
+    try {
+      d.camera_ = camera_preset(options.intrinsics_preset);
+    } catch (const std::invalid_argument& e) {
+      throw IoError(root, e.what());
+    }
+  } else {
+    fs::path cam;
+    for (const char* name : {"camera.json", "camera.yaml", "camera.yml"})
+      if (fs::exists(root / name)) cam = root / name;
+    if (!cam.empty())
+      d.camera_ = read_camera_file(cam);
+    else if (d.layout_ == DatasetLayout::python_super)
+      d.camera_ = camera_preset("super-v2");
+    else
+      throw IoError(root, "has no camera.json or camera.yaml (see README: dataset layout)");
+  }
+
+  if (fs::exists(root / "classes.json"))
+    d.classes_ = read_class_table(root / "classes.json");
+  else
+    d.classes_ =
+        d.layout_ == DatasetLayout::python_super ? python_super_classes() : default_classes();
+
+  std::map<std::int64_t, fs::path> rgb, depth, sem, mask, right;
+  if (d.layout_ == DatasetLayout::native) {
+    rgb = numbered_files(root / "rgb", "", kImageExt);
+    depth = numbered_files(root / "depth", "", {".exr", ".tif", ".tiff", ".png", ".npy"});
+    sem = numbered_files(root / "semantics", "", {".png", ".npy", ".exr"});
+    mask = numbered_files(root / "mask", "", {".png"});
+    right = numbered_files(root / "right", "", kImageExt);
+    for (const char* t : {"tracks.json", "tracks.csv"})
+      if (fs::exists(root / t)) d.tracks_file_ = root / t;
+  } else {
+    rgb = numbered_files(root / "rgb", "-left", kImageExt);
+    right = numbered_files(root / "rgb", "-right", kImageExt);
+    depth = numbered_files(root / "depth", "", {".npy"});
+    std::string model = options.seg_model;
+    if (model.empty() && fs::is_directory(root / "seg", ec)) {
+      std::vector<std::string> models;
+      for (const auto& e : fs::directory_iterator(root / "seg", ec))
+        if (e.is_directory() && e.path().filename() != "tissue")
+          models.push_back(e.path().filename().string());
+      std::sort(models.begin(), models.end());
+      if (models.size() > 1) {
+        std::string list;
+        for (const auto& m : models) list += (list.empty() ? "" : ", ") + m;
+        throw IoError(root / "seg", "holds several segmentation models (" + list +
+                                        "): choose one with --seg-model");
+      }
+      if (models.size() == 1) model = models[0];
+    }
+    if (!model.empty()) {
+      if (!fs::is_directory(root / "seg" / model, ec))
+        throw IoError(root / "seg" / model, "no such segmentation folder");
+      sem = numbered_files(root / "seg" / model, "-left", {".npy", ".png"});
+    }
+    mask = numbered_files(root / "seg" / "tissue", "-left", {".png"});
+    for (const auto& e : fs::directory_iterator(root, ec))
+      if (e.is_regular_file() && lower(e.path().extension().string()) == ".npy")
+        d.tracks_file_ = e.path();
+  }
+  if (rgb.empty()) throw IoError(root / "rgb", "holds no frames (expected rgb/<frame>.png)");
+  d.has_depth_ = !depth.empty();
+  d.has_right_ = !right.empty();
+
+  // Every frame needs every modality the dataset has: a gap is a missing frame.
+  auto require = [&](const std::map<std::int64_t, fs::path>& m, const char* what, std::int64_t id,
+                     const fs::path& rgb_file) {
+    if (!m.empty() && !m.count(id))
+      throw IoError(rgb_file, std::string("has no matching ") + what + " file for frame " +
+                                  std::to_string(id));
+  };
+  for (const auto& [id, file] : rgb) {
+    FrameFiles f;
+    f.id = id;
+    f.rgb = file;
+    require(depth, "depth", id, file);
+    require(sem, "semantics", id, file);
+    require(mask, "mask", id, file);
+    require(right, "right image", id, file);
+    if (depth.count(id)) f.depth = depth[id];
+    if (sem.count(id)) f.semantics = sem[id];
+    if (mask.count(id)) f.mask = mask[id];
+    if (right.count(id)) f.right = right[id];
+    d.frames_.push_back(f);
+  }
+  for (const auto* m : {&depth, &sem})
+    for (const auto& [id, file] : *m)
+      if (!rgb.count(id))
+        throw IoError(file, "has no matching rgb image for frame " + std::to_string(id));
+  return d;
+}
+
+Frame Dataset::load(std::size_t index) const {
+  const FrameFiles& files = frames_.at(index);
+  const CameraInfo& cam = camera_;
+  const std::size_t n = std::size_t{cam.width} * cam.height;
+  Frame f;
+  f.id = files.id;
+  f.index = index;
+  f.rgb = read_rgb(files.rgb, cam);
+  if (!files.right.empty()) f.right = read_rgb(files.right, cam);
+
+  // Depth to metres.
+  if (!files.depth.empty()) {
+    const std::string ext = lower(files.depth.extension().string());
+    if (ext == ".npy") {
+      const NdArray a = read_npy(files.depth);
+      std::vector<std::size_t> want = {cam.height, cam.width};
+      auto shape = a.shape;
+      while (shape.size() > 2 && shape.front() == 1) shape.erase(shape.begin());  // (1, H, W)
+      if (shape != want)
+        throw IoError(files.depth, "depth array is " + a.shape_string() + ", expected (" +
+                                       std::to_string(cam.height) + ", " +
+                                       std::to_string(cam.width) + ")");
+      f.depth_m = a.to_floats();
+      if (layout_ == DatasetLayout::python_super) {
+        // Monodepth2: sigmoid disparity in [0, 1] -> depth in baseline units -> metres.
+        const double lo = 1.0 / options_.monodepth_max_depth,
+                     hi = 1.0 / options_.monodepth_min_depth;
+        for (auto& v : f.depth_m) {
+          if (!std::isfinite(v) || v < 0 || v > 1)
+            throw IoError(files.depth,
+                          "disparity " + std::to_string(v) +
+                              " is outside [0, 1] (expected Monodepth2's sigmoid output)");
+          v = static_cast<float>(options_.monodepth_unit_m / (lo + (hi - lo) * v));
+        }
+      }
+    } else {
+      const ImageF img = read_image(files.depth);
+      check_size(img, cam, files.depth);
+      if (img.channels != 1)
+        throw IoError(files.depth,
+                      "depth image has " + std::to_string(img.channels) + " channels, expected 1");
+      f.depth_m = img.pixels;
+      if (ext == ".png") {  // integer units: read_image normalised 16-bit to [0, 1]
+        for (auto& v : f.depth_m)
+          v = static_cast<float>(std::round(v * 65535.0f) * cam.depth_scale_m);
+      }
+    }
+    check_depth(f.depth_m, files.depth);
+  }
+
+  // Semantics to per-class probabilities (C x H x W) and labels.
+  const auto C = static_cast<std::uint32_t>(classes_.size());
+  if (!files.semantics.empty()) {
+    const std::string ext = lower(files.semantics.extension().string());
+    std::vector<float> planes;
+    std::uint32_t channels = 0;
+    if (ext == ".png") {
+      const ImageF img = read_image(files.semantics);
+      check_size(img, cam, files.semantics);
+      if (img.channels != 1)
+        throw IoError(files.semantics, "label image has " + std::to_string(img.channels) +
+                                           " channels, expected 1 (class ids)");
+      // 8-bit labels are read as v/255, 16-bit as v/65535: try both scales for an integer.
+      planes.assign(std::size_t{C} * n, 0.0f);
+      channels = C;
+      for (std::size_t i = 0; i < n; ++i) {
+        const float v = img.pixels[i];
+        float id = std::round(v * 255.0f);
+        if (std::abs(v * 255.0f - id) > 1e-3f) id = std::round(v * 65535.0f);
+        if (id >= static_cast<float>(C))
+          throw IoError(files.semantics, "pixel " + std::to_string(i) + " has class id " +
+                                             std::to_string(static_cast<int>(id)) +
+                                             ", the class table has " + std::to_string(C) +
+                                             " classes");
+        planes[static_cast<std::size_t>(id) * n + i] = 1.0f;
+      }
+    } else if (ext == ".npy") {
+      const NdArray a = read_npy(files.semantics);
+      if (a.shape.size() == 3 && a.shape[1] == cam.height &&
+          a.shape[2] == cam.width) {  // C x H x W
+        channels = static_cast<std::uint32_t>(a.shape[0]);
+        planes = a.to_floats();
+      } else if (a.shape.size() == 3 && a.shape[0] == cam.height &&
+                 a.shape[1] == cam.width) {  // H x W x C
+        channels = static_cast<std::uint32_t>(a.shape[2]);
+        const auto v = a.to_floats();
+        planes.resize(v.size());
+        for (std::size_t i = 0; i < n; ++i)
+          for (std::uint32_t c = 0; c < channels; ++c) planes[c * n + i] = v[i * channels + c];
+      } else if (a.shape.size() == 4 && a.shape[0] == 1 && a.shape[2] == cam.height &&
+                 a.shape[3] == cam.width) {
+        channels = static_cast<std::uint32_t>(a.shape[1]);  // 1 x C x H x W (network output)
+        planes = a.to_floats();
+      } else {
+        throw IoError(files.semantics,
+                      "score array is " + a.shape_string() + ", expected (C, " +
+                          std::to_string(cam.height) + ", " + std::to_string(cam.width) + ") or (" +
+                          std::to_string(cam.height) + ", " + std::to_string(cam.width) + ", C)");
+      }
+    } else {  // multi-channel EXR
+      const ImageF img = read_image(files.semantics);
+      check_size(img, cam, files.semantics);
+      channels = img.channels;
+      planes.resize(std::size_t{channels} * n);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::uint32_t c = 0; c < channels; ++c)
+          planes[c * n + i] = img.pixels[i * channels + c];
+    }
+    if (channels != C)
+      throw IoError(files.semantics, "has " + std::to_string(channels) +
+                                         " classes, the class table has " + std::to_string(C));
+    for (std::size_t i = 0; i < planes.size(); ++i)
+      if (!std::isfinite(planes[i])) throw IoError(files.semantics, "holds a non-finite score");
+    f.class_count = C;
+    f.probabilities = to_probabilities(std::move(planes), C, n);
+    f.labels.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint32_t best = 0;
+      for (std::uint32_t c = 1; c < C; ++c)
+        if (f.probabilities[c * n + i] > f.probabilities[best * n + i]) best = c;
+      f.labels[i] = static_cast<std::uint8_t>(best);
+    }
+  }
+
+  if (!files.mask.empty()) {
+    const ImageF img = read_image(files.mask);
+    check_size(img, cam, files.mask);
+    f.mask.resize(n);
+    for (std::size_t i = 0; i < n; ++i) f.mask[i] = img.pixels[i * img.channels] > 0.0f ? 1 : 0;
+    // Python-SuPer's seg/tissue masks mark tissue (non-zero); invert to "excluded".
+    if (layout_ == DatasetLayout::python_super)
+      for (auto& m : f.mask) m = m ? 0 : 1;
+  }
+  return f;
+}
+
+}  // namespace semsuper::io
