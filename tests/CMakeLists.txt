@@ -12,10 +12,12 @@ add_executable(semsuper_unit_tests
   unit/test_io.cpp
   unit/test_npy_pickle.cpp
   unit/test_tracks_camera_ply.cpp
-  unit/test_dataset.cpp)
+  unit/test_dataset.cpp
+  unit/test_parser_mutations.cpp
+  unit/test_synth.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
 target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io
+target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::synth
                       Catch2::Catch2 semsuper_warnings)
 catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
 

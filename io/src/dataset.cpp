@@ -160,7 +160,7 @@ Dataset Dataset::open(const fs::path& root, const DatasetOptions& options) {
     sem = numbered_files(root / "semantics", "", {".png", ".npy", ".exr"});
     mask = numbered_files(root / "mask", "", {".png"});
     right = numbered_files(root / "right", "", kImageExt);
-    for (const char* t : {"tracks.json", "tracks.csv"})
+    for (const char* t : {"tracks.csv", "tracks.json"})  // JSON wins when both exist
       if (fs::exists(root / t)) d.tracks_file_ = root / t;
   } else {
     rgb = numbered_files(root / "rgb", "-left", kImageExt);

@@ -368,7 +368,7 @@ class Unpickler {
   }
   void memo_put(std::size_t index) {
     const auto& v = top();
-    if (index > 10'000'000) fail("malformed pickle (memo index)");
+    if (index > b_.size()) fail("malformed pickle (memo index beyond the pickle's size)");
     if (memo_.size() <= index) memo_.resize(index + 1);
     memo_[index] = v;
   }

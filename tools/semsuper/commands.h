@@ -14,6 +14,7 @@ struct Command {
 
 Command info_command();
 Command demo_command();
+Command synth_command();
 
 }  // namespace semsuper::tools
 

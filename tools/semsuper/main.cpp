@@ -15,7 +15,8 @@ namespace {
 using semsuper::tools::Command;
 
 std::vector<Command> commands() {
-  return {semsuper::tools::info_command(), semsuper::tools::demo_command()};
+  return {semsuper::tools::info_command(), semsuper::tools::demo_command(),
+          semsuper::tools::synth_command()};
 }
 
 void print_overview(std::ostream& out) {

@@ -1,0 +1,91 @@
+// Synthetic deforming surgical-like scenes with exact ground truth (`semsuper synth`).
+//
+// The scene: a table (background), a lower tissue sheet ("beef") pushed up and down from below,
+// a thinner upper tissue band ("chicken") lying across it, and a grasper (tool) that grasps the
+// upper band and tugs it. Rendered by its own CPU rasteriser, independent of the tracker's
+// shaders. Ground truth: clean depth and labels per frame, and tracks of surface points (2-D,
+// visibility, 3-D) with each point's distance to the nearest semantic boundary.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "semsuper/io/camera_file.h"
+#include "semsuper/io/image_io.h"
+#include "semsuper/io/tracks.h"
+
+namespace semsuper::synth {
+
+/// Class ids of the synthetic scenes.
+enum SceneClass : std::uint8_t { kBackground = 0, kUpperTissue = 1, kLowerTissue = 2, kTool = 3 };
+io::ClassTable scene_classes();
+
+struct SegmentationNoise {
+  bool enabled = false;
+  float boundary_jitter_px = 3.0f;  ///< amplitude of the smooth boundary displacement
+  int blobs_per_frame = 6;          ///< small misclassified blobs inside regions
+  float blob_radius_px = 6.0f;      ///< at 640x480; scaled with the image width
+  float flicker = 0.5f;             ///< 0: noise fixed over time, 1: new every frame
+};
+
+struct SynthParams {
+  std::string preset = "tiny";
+  std::uint32_t width = 160, height = 120, frames = 20;
+  std::uint32_t seed = 1;
+  float push_amplitude_m = 0.004f;  ///< lower sheet pushed towards the camera, peak
+  float tug_amplitude_m = 0.004f;   ///< grasper's pull on the upper band, peak
+  float period_frames = 20.0f;      ///< one push / tug cycle
+  bool camera_motion = false;       ///< slow camera drift (a few mm, a degree)
+  float depth_noise_m = 0.0003f;    ///< std of depth noise at 10 cm, grows with depth squared
+  float hole_fraction = 0.01f;      ///< missing depth (specular highlights)
+  bool flying_pixels = true;        ///< mixed depths at depth edges
+  SegmentationNoise segmentation;
+  std::uint32_t track_count = 60;
+
+  /// Empty when valid, else what is wrong.
+  std::string validate() const;
+};
+
+/// Presets: "tiny" (160x120, 20 frames), "lab" (640x480, 150 frames), "large-deformation"
+/// (640x480, 100 frames, faster and larger push and tug). `noisy` switches on segmentation noise.
+SynthParams preset(const std::string& name, bool noisy_segmentation = false);
+std::vector<std::string> preset_names();
+
+/// One generated frame, in memory.
+struct SynthFrame {
+  io::ImageF rgb;                            ///< shaded, 3 channels
+  std::vector<float> depth_m;                ///< noisy, 0 = missing
+  std::vector<float> clean_depth_m;          ///< exact (background included)
+  std::vector<std::uint8_t> labels;          ///< ground-truth classes
+  std::vector<float> probabilities;          ///< 4 planes of width*height (C x H x W)
+  std::vector<io::TrackPoint> track_points;  ///< ground truth of this frame, one per track
+};
+
+class SceneGenerator {
+ public:
+  explicit SceneGenerator(const SynthParams& params);
+  const SynthParams& params() const { return params_; }
+  io::CameraInfo camera() const;
+  SynthFrame render(std::uint32_t frame) const;
+  /// Ground-truth tracks for frames 0..frames-1 (every frame is labelled); renders every frame.
+  io::Tracks tracks() const;
+  /// Per-track distance (pixels) to the nearest ground-truth boundary in frame 0.
+  const std::vector<float>& boundary_distances_px() const;
+
+  struct Impl;
+
+ private:
+  SynthParams params_;
+  std::shared_ptr<const Impl> impl_;
+};
+
+/// Writes a native dataset (camera.json, classes.json, rgb/, depth/, semantics/ as per-class
+/// probabilities in EXR, ground_truth/{depth,labels}/, tracks.json, synth.json) into `out`.
+/// `progress(done, total)` is called after each frame.
+void write_dataset(const SynthParams& params, const std::filesystem::path& out,
+                   const std::function<void(std::uint32_t, std::uint32_t)>& progress = {});
+
+}  // namespace semsuper::synth
