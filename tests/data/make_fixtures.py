@@ -102,7 +102,7 @@ def main(out):
         tissue = np.full((h, w), 255, dtype=np.uint8)
         tissue[: h // 4, :] = 0
         png(os.path.join(root, "seg", "tissue", f"{i:06d}-left.png"), tissue)
-    np.save(os.path.join(root, "gt_tracks.npy"), {"gt": {k: v // 5 for k, v in gt.items()}}, allow_pickle=True)
+    np.save(os.path.join(root, "gt_tracks.npy"), {"gt": {k: v // np.array([5, 5, 1]) for k, v in gt.items()}}, allow_pickle=True)
 
 
 if __name__ == "__main__":

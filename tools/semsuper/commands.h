@@ -15,6 +15,8 @@ struct Command {
 Command info_command();
 Command demo_command();
 Command synth_command();
+Command check_command();
+Command convert_tracks_command();
 
 }  // namespace semsuper::tools
 

@@ -16,7 +16,8 @@ using semsuper::tools::Command;
 
 std::vector<Command> commands() {
   return {semsuper::tools::info_command(), semsuper::tools::demo_command(),
-          semsuper::tools::synth_command()};
+          semsuper::tools::synth_command(), semsuper::tools::check_command(),
+          semsuper::tools::convert_tracks_command()};
 }
 
 void print_overview(std::ostream& out) {
@@ -24,7 +25,7 @@ void print_overview(std::ostream& out) {
          " - Semantic-SuPer tracking of deforming surgical scenes on Vulkan compute\n\n"
          "usage: semsuper <command> [options]      semsuper <command> --help\n\ncommands:\n";
   for (const auto& c : commands()) {
-    out << "  " << c.spec.name << std::string(10 - c.spec.name.size(), ' ') << c.spec.summary
+    out << "  " << c.spec.name << std::string(16 - c.spec.name.size(), ' ') << c.spec.summary
         << "\n";
   }
   out << "\nenvironment: SEMSUPER_DEVICE (device), SEMSUPER_VALIDATION=1, SEMSUPER_CACHE_DIR "

@@ -1,0 +1,124 @@
+// semsuper check: open a dataset and read every frame, reporting what is there (or the first
+// problem, naming the file). semsuper convert-tracks: any readable track form -> native JSON/CSV.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "commands.h"
+#include "progress.h"
+#include "semsuper/io/dataset.h"
+#include "semsuper/io/tracks.h"
+
+namespace semsuper::tools {
+
+std::vector<cli::Option> dataset_options() {
+  return {{"layout", "auto|native|python-super", "dataset layout", "auto"},
+          {"camera", "FILE", "camera file (JSON/YAML) overriding the dataset's", ""},
+          {"intrinsics", "PRESET", "intrinsics preset instead of a camera file (super-v2)", ""},
+          {"seg-model", "NAME", "Python-SuPer: folder under seg/ to read", "the only one"}};
+}
+
+io::DatasetOptions dataset_options_from(const cli::Args& args) {
+  io::DatasetOptions o;
+  o.layout = args.get_or("layout", "auto");
+  if (const auto c = args.get("camera")) o.camera_file = *c;
+  o.intrinsics_preset = args.get_or("intrinsics", "");
+  o.seg_model = args.get_or("seg-model", "");
+  return o;
+}
+
+namespace {
+
+int run_check(const cli::Args& args) {
+  if (args.positionals().size() != 1) throw cli::UsageError("expected one dataset folder");
+  const auto d = io::Dataset::open(args.positionals()[0], dataset_options_from(args));
+  const auto& c = d.camera();
+  std::printf("dataset      %s (%s layout)\n", d.root().c_str(),
+              d.layout() == io::DatasetLayout::native ? "native" : "Python-SuPer");
+  std::printf("camera       %ux%u, fx %.3f fy %.3f cx %.3f cy %.3f\n", c.width, c.height, c.fx,
+              c.fy, c.cx, c.cy);
+  std::printf("frames       %zu (ids %lld..%lld)\n", d.frame_count(),
+              static_cast<long long>(d.frame_id(0)),
+              static_cast<long long>(d.frame_id(d.frame_count() - 1)));
+  std::printf("classes     ");
+  for (const auto& k : d.classes().classes)
+    std::printf(" %u:%s(%s)", k.id, k.name.c_str(), io::role_name(k.role));
+  std::printf("\n");
+  const std::size_t limit =
+      static_cast<std::size_t>(args.get_int("frames", static_cast<long long>(d.frame_count())));
+  Progress progress("check", static_cast<std::uint32_t>(std::min(limit, d.frame_count())));
+  float zmin = std::numeric_limits<float>::infinity(), zmax = 0;
+  std::size_t missing = 0, pixels = 0;
+  bool semantics = false, masks = false;
+  for (std::size_t i = 0; i < std::min(limit, d.frame_count()); ++i) {
+    const auto f = d.load(i);
+    for (float z : f.depth_m) {
+      ++pixels;
+      if (z <= 0) {
+        ++missing;
+        continue;
+      }
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+    }
+    semantics = semantics || f.class_count > 0;
+    masks = masks || !f.mask.empty();
+    progress.update(static_cast<std::uint32_t>(i + 1));
+  }
+  if (d.has_depth())
+    std::printf("depth        %.4f..%.4f m, %.1f%% missing\n", zmin, zmax,
+                pixels ? 100.0 * static_cast<double>(missing) / static_cast<double>(pixels) : 0.0);
+  else
+    std::printf("depth        none (stereo depth is not implemented yet)\n");
+  std::printf("semantics    %s\nmasks        %s\nright images %s\n", semantics ? "yes" : "none",
+              masks ? "yes" : "none", d.has_right_images() ? "yes" : "none");
+  if (d.tracks_file()) {
+    const auto t = io::read_tracks(*d.tracks_file());
+    std::size_t vis = 0;
+    for (const auto& e : t.entries) vis += e.visible;
+    std::printf("tracks       %s: %zu points over %zu labelled frames, %zu visible entries\n",
+                d.tracks_file()->c_str(), t.point_count, t.frame_ids.size(), vis);
+  }
+  std::printf("ok\n");
+  return cli::kOk;
+}
+
+int run_convert_tracks(const cli::Args& args) {
+  if (args.positionals().size() != 2) throw cli::UsageError("expected IN and OUT");
+  io::TrackReadOptions o;
+  o.key = args.get_or("key", "gt");
+  if (const auto f = args.get("frame-ids")) o.frame_ids_file = *f;
+  const auto t = io::read_tracks(args.positionals()[0], o);
+  io::write_tracks(args.positionals()[1], t);
+  std::printf("%zu points x %zu frames -> %s\n", t.point_count, t.frame_ids.size(),
+              args.positionals()[1].c_str());
+  return cli::kOk;
+}
+
+}  // namespace
+
+Command check_command() {
+  auto options = dataset_options();
+  options.push_back({"frames", "N", "read only the first N frames", "all"});
+  return {{"check", "open a dataset, read every frame and report what it holds",
+           "semsuper check DATA [options]",
+           "Reads the camera, class table, every frame's modalities and the tracks, as tracking "
+           "would. The first problem is one line naming the file and what is wrong (exit 1).",
+           options, 1},
+          run_check};
+}
+
+Command convert_tracks_command() {
+  return {
+      {"convert-tracks",
+       "convert tracks between formats (native JSON/CSV, pickled .npy, (F,P,2) .npy, VIA)",
+       "semsuper convert-tracks IN OUT.json|OUT.csv [--key gt] [--frame-ids FILE.npy]",
+       "Reads any supported track form and writes the native JSON or CSV (by OUT's extension).",
+       {{"key", "KEY", "pickled-dict .npy: which entry ('gt', or another tracker's results)", "gt"},
+        {"frame-ids", "FILE", "(F,P,2) .npy: the frame ids of its F rows", "0..F-1"}},
+       2},
+      run_convert_tracks};
+}
+
+}  // namespace semsuper::tools
