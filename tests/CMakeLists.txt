@@ -27,9 +27,10 @@ add_executable(semsuper_gpu_tests
   support/gpu_test_main.cpp
   gpu/test_engine.cpp
   gpu/test_preprocess_kernels.cpp
-  gpu/test_partial_sums.cpp)
+  gpu/test_partial_sums.cpp
+  gpu/test_surfel_kernels.cpp)
 target_include_directories(semsuper_gpu_tests PRIVATE support)
-target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::shaders
+target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::synth semsuper::shaders
                       Catch2::Catch2 semsuper_warnings)
 catch_discover_tests(semsuper_gpu_tests TEST_PREFIX "gpu: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${SEMSUPER_TEST_ENV}")

@@ -4,7 +4,11 @@ add_library(semsuper_tracker STATIC
   src/camera.cpp
   src/preprocess.cpp
   src/preprocess_reference.cpp
-  src/reduction.cpp)
+  src/reduction.cpp
+  src/params.cpp
+  src/ed_graph.cpp
+  src/surfel_kernels.cpp
+  src/surfel_kernels_reference.cpp)
 add_library(semsuper::tracker ALIAS semsuper_tracker)
 set_target_properties(semsuper_tracker PROPERTIES EXPORT_NAME tracker)
 target_include_directories(semsuper_tracker PUBLIC

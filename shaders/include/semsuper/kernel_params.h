@@ -52,6 +52,64 @@ struct PartialSumsParams {
   uint pad1;
 };
 
+// frame_attributes: validity (border band, exclusion mask), surfel radius and confidence.
+struct FrameAttributesParams {
+  uint width;
+  uint height;
+  uint border_px;
+  float focal_px;  // (fx + fy) / 2, for the radius
+};
+
+// A rigid transform as a unit quaternion (x, y, z, w) and a translation (xyz).
+struct RigidParams {
+  SS_VEC_ALIGN vec4 q;
+  SS_VEC_ALIGN vec4 t;
+};
+
+// icp_terms: warp sampled surfels, associate them projectively, write residual + Jacobian rows.
+struct IcpParams {
+  CameraParams camera;
+  RigidParams global;
+  uint surfel_count;
+  uint stride;       // surfel s = row * stride
+  uint row_count;
+  uint pad0;
+  float max_distance_m;
+  float min_normal_cos;
+  float sqrt_weight;  // sqrt(icp weight)
+  float pad1;
+};
+
+// warp_surfels: commit the deformation to all surfels (positions and normals in place).
+struct WarpParams {
+  RigidParams global;
+  uint surfel_count;
+  uint pad0;
+  uint pad1;
+  uint pad2;
+};
+
+// fusion_index_map: pass 0 = nearest depth per pixel, pass 1 = lowest index at that depth.
+struct IndexMapParams {
+  CameraParams camera;
+  uint surfel_count;
+  uint pass_index;
+  uint pad0;
+  uint pad1;
+};
+
+// fusion_merge: merge measurements into the surfels that project to their pixel.
+struct MergeParams {
+  uint width;
+  uint height;
+  uint frame;
+  uint pad0;
+  float merge_distance_m;
+  float merge_normal_cos;
+  float confidence_cap;
+  float pad1;
+};
+
 #ifdef __cplusplus
 }  // namespace semsuper::gpu
 #endif

@@ -1,0 +1,58 @@
+// Every tracker parameter, with units in the names and the defaults used by `semsuper track`.
+#pragma once
+#include <cstdint>
+#include <string>
+
+namespace semsuper::tracker {
+
+/// The solver's parameters and energy weights (REFERENCE.md sections 4-5). The Gauss-Newton /
+/// LM formulation needs its own weights (the paper's lambda_m = 10, lambda_s = 1, lambda_r = 10
+/// are for its SGD): these were tuned on the synthetic presets.
+struct SolverParams {
+  std::uint32_t max_iterations = 10;       ///< LM iterations per frame (SuPer: 10)
+  double initial_damping = 1e-3;           ///< Marquardt mu, relative to diag(J^T J)
+  double damping_factor = 7.5;             ///< mu *= factor on reject, /= factor on accept (SuPer)
+  double min_relative_decrease = 1e-4;     ///< stop when the cost falls by less than this
+  std::uint32_t min_correspondences = 50;  ///< fewer: the frame is reported, the model kept
+  std::uint32_t max_correspondences = 30000;  ///< ICP rows per iteration (surfels are strided)
+  double icp_weight = 1.0;
+  double arap_weight = 10.0;               ///< as-rigid-as-possible between graph neighbours
+  double face_weight = 1.0;                ///< (A - A0) / sqrt(A0) per graph triangle
+  double rot_weight = 1.0;                 ///< (1 - q.q) per node
+  double icp_max_distance_m = 0.01;        ///< reject correspondences farther than this
+  double icp_max_normal_angle_rad = 0.7854;  ///< reject when the normals differ by more (45 deg)
+  enum class Optimiser { lm, adam } optimiser = Optimiser::lm;
+  double adam_learning_rate = 2e-4;        ///< adam mode (the paper used SGD on autograd)
+};
+
+struct FusionParams {
+  double merge_distance_m = 0.003;         ///< SurfelWarp: 3 mm
+  double merge_normal_angle_rad = 0.6435;  ///< cos 0.8 (SurfelWarp)
+  double confidence_cap = 2400.0;          ///< SurfelWarp
+  double stable_confidence = 10.0;         ///< surfels at or above never expire
+  std::uint32_t unseen_frames_before_delete = 30;
+  std::uint32_t max_surfels = 2'000'000;
+  double node_reach_factor = 3.0;          ///< no node within factor x node radius: not added
+};
+
+struct GraphParams {
+  double target_edge_length_m = 0.005;     ///< paper: about 5 mm; 0 = use fixed_step_px
+  std::uint32_t fixed_step_px = 0;         ///< grid step in pixels when non-zero
+  double max_edge_stretch = 2.5;           ///< no edge when the 3-D length exceeds this x the median
+};
+
+struct TrackerParams {
+  float min_depth_m = 0.01f;
+  float max_depth_m = 1.0f;
+  std::uint32_t border_px = 4;             ///< image border band treated as invalid
+  bool exclude_tool = true;                ///< pixels of tool-role classes are not tissue
+  SolverParams solver;
+  FusionParams fusion;
+  GraphParams graph;
+  bool fuse = true;
+
+  /// Empty when valid, else one line naming the parameter.
+  std::string validate() const;
+};
+
+}  // namespace semsuper::tracker

@@ -1,0 +1,178 @@
+#include "semsuper/tracker/ed_graph.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace semsuper::tracker {
+
+double EdGraph::mean_edge_length() const {
+  if (edges.empty()) return 0.0;
+  double sum = 0;
+  for (const auto& e : edges) sum += glm::length(positions[e[0]] - positions[e[1]]);
+  return sum / static_cast<double>(edges.size());
+}
+
+namespace {
+
+EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std::uint32_t h, std::uint32_t step,
+                        double max_stretch) {
+  EdGraph g;
+  g.step_px = step;
+  const std::uint32_t gw = (w + step - 1) / step, gh = (h + step - 1) / step;
+  std::vector<std::int64_t> node_at(std::size_t{gw} * gh, -1);
+  // A node per grid cell centre, at the nearest valid pixel within half a step.
+  const int half = static_cast<int>(step / 2);
+  for (std::uint32_t gy = 0; gy < gh; ++gy)
+    for (std::uint32_t gx = 0; gx < gw; ++gx) {
+      const int cx = static_cast<int>(std::min(w - 1, gx * step + step / 2));
+      const int cy = static_cast<int>(std::min(h - 1, gy * step + step / 2));
+      int best = -1, best_d = std::numeric_limits<int>::max();
+      for (int dy = -half; dy <= half; ++dy)
+        for (int dx = -half; dx <= half; ++dx) {
+          const int x = cx + dx, y = cy + dy;
+          if (x < 0 || y < 0 || x >= static_cast<int>(w) || y >= static_cast<int>(h)) continue;
+          const auto i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+          if (points[i].w > 0.5f && dx * dx + dy * dy < best_d) {
+            best_d = dx * dx + dy * dy;
+            best = static_cast<int>(i);
+          }
+        }
+      if (best < 0) continue;
+      node_at[std::size_t{gy} * gw + gx] = static_cast<std::int64_t>(g.positions.size());
+      g.positions.push_back(glm::vec3(points[static_cast<std::size_t>(best)]));
+    }
+  // 8-neighbour edges (each once: right, down, both diagonals), cut across depth jumps.
+  std::vector<std::array<std::uint32_t, 2>> candidates;
+  auto node = [&](std::uint32_t gx, std::uint32_t gy) -> std::int64_t {
+    return gx < gw && gy < gh ? node_at[std::size_t{gy} * gw + gx] : -1;
+  };
+  for (std::uint32_t gy = 0; gy < gh; ++gy)
+    for (std::uint32_t gx = 0; gx < gw; ++gx) {
+      const auto a = node(gx, gy);
+      if (a < 0) continue;
+      const std::int64_t nb[4] = {node(gx + 1, gy), node(gx, gy + 1), node(gx + 1, gy + 1),
+                                  gx > 0 ? node(gx - 1, gy + 1) : -1};
+      for (auto b : nb)
+        if (b >= 0) candidates.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
+    }
+  std::vector<float> lengths;
+  for (const auto& e : candidates) lengths.push_back(glm::length(g.positions[e[0]] - g.positions[e[1]]));
+  std::vector<float> sorted = lengths;
+  std::sort(sorted.begin(), sorted.end());
+  const float median = sorted.empty() ? 0.0f : sorted[sorted.size() / 2];
+  const float limit = static_cast<float>(max_stretch) * median;
+  auto connected = [&](std::uint32_t a, std::uint32_t b) {
+    return glm::length(g.positions[a] - g.positions[b]) <= limit;
+  };
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    if (lengths[i] <= limit) g.edges.push_back(candidates[i]);
+  // Two triangles per grid cell whose three vertices are nodes joined by edges.
+  for (std::uint32_t gy = 0; gy + 1 < gh; ++gy)
+    for (std::uint32_t gx = 0; gx + 1 < gw; ++gx) {
+      const auto a = node(gx, gy), b = node(gx + 1, gy), c = node(gx, gy + 1), d = node(gx + 1, gy + 1);
+      auto add = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+        if (i < 0 || j < 0 || k < 0) return;
+        const auto ui = static_cast<std::uint32_t>(i), uj = static_cast<std::uint32_t>(j), uk = static_cast<std::uint32_t>(k);
+        if (!connected(ui, uj) || !connected(ui, uk) || !connected(uj, uk)) return;
+        g.triangles.push_back({ui, uj, uk});
+        g.triangle_area.push_back(0.5f * glm::length(glm::cross(g.positions[uj] - g.positions[ui], g.positions[uk] - g.positions[ui])));
+      };
+      add(a, b, d);
+      add(a, d, c);
+    }
+  // Node radius: mean length of its edges (isolated nodes: the median edge length).
+  std::vector<double> sum(g.size(), 0.0);
+  std::vector<int> count(g.size(), 0);
+  for (const auto& e : g.edges) {
+    const double l = glm::length(g.positions[e[0]] - g.positions[e[1]]);
+    for (auto v : e) {
+      sum[v] += l;
+      ++count[v];
+    }
+  }
+  g.radius.resize(g.size());
+  for (std::size_t i = 0; i < g.size(); ++i)
+    g.radius[i] = count[i] ? static_cast<float>(sum[i] / count[i]) : std::max(median, 1e-4f);
+  return g;
+}
+
+}  // namespace
+
+EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, std::uint32_t height,
+                       const GraphParams& params) {
+  if (params.fixed_step_px > 0) return build_with_step(points, width, height, params.fixed_step_px, params.max_edge_stretch);
+  EdGraph best;
+  double best_error = std::numeric_limits<double>::infinity();
+  for (std::uint32_t step = 4; step <= 96; step += (step < 16 ? 1 : 2)) {
+    EdGraph g = build_with_step(points, width, height, step, params.max_edge_stretch);
+    if (g.edges.empty()) continue;
+    const double error = std::abs(g.mean_edge_length() - params.target_edge_length_m);
+    if (error < best_error) {
+      best_error = error;
+      best = std::move(g);
+    }
+  }
+  if (best.positions.empty()) best = build_with_step(points, width, height, 8, params.max_edge_stretch);
+  return best;
+}
+
+NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor) : graph_(graph), reach_factor_(reach_factor) {
+  float max_radius = 1e-4f;
+  for (float r : graph.radius) max_radius = std::max(max_radius, r);
+  cell_ = static_cast<float>(reach_factor) * max_radius;
+  if (graph.positions.empty()) return;
+  glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+  for (const auto& p : graph.positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  origin_ = lo;
+  for (int a = 0; a < 3; ++a) dims_[a] = std::max(1, static_cast<int>((hi[a] - lo[a]) / cell_) + 1);
+  cells_.resize(static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2]);
+  for (std::uint32_t i = 0; i < graph.positions.size(); ++i) {
+    const glm::vec3 c = (graph.positions[i] - origin_) / cell_;
+    const int x = std::clamp(static_cast<int>(c.x), 0, dims_[0] - 1), y = std::clamp(static_cast<int>(c.y), 0, dims_[1] - 1),
+              z = std::clamp(static_cast<int>(c.z), 0, dims_[2] - 1);
+    cells_[(static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x].push_back(i);
+  }
+}
+
+Skinning NodeIndex::skin(const glm::vec3& p) const {
+  Skinning s;
+  if (graph_.positions.empty()) return s;
+  // The 4 nearest nodes among the 27 cells around p (cell size = the largest reach).
+  std::array<std::pair<float, std::uint32_t>, 4> best;
+  best.fill({std::numeric_limits<float>::infinity(), 0});
+  const glm::vec3 c = (p - origin_) / cell_;
+  const int cx = static_cast<int>(std::floor(c.x)), cy = static_cast<int>(std::floor(c.y)), cz = static_cast<int>(std::floor(c.z));
+  for (int z = cz - 1; z <= cz + 1; ++z)
+    for (int y = cy - 1; y <= cy + 1; ++y)
+      for (int x = cx - 1; x <= cx + 1; ++x) {
+        if (x < 0 || y < 0 || z < 0 || x >= dims_[0] || y >= dims_[1] || z >= dims_[2]) continue;
+        for (auto j : cells_[(static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x]) {
+          const float d = glm::length(p - graph_.positions[j]);
+          if (d > static_cast<float>(reach_factor_) * graph_.radius[j]) continue;
+          // Insert keeping ascending (distance, index): deterministic under ties.
+          std::pair<float, std::uint32_t> cand{d, j};
+          for (auto& b : best)
+            if (cand < b) std::swap(cand, b);
+        }
+      }
+  if (!std::isfinite(best[0].first)) return s;
+  double total = 0;
+  for (int k = 0; k < 4; ++k) {
+    const bool found = std::isfinite(best[k].first);
+    s.nodes[k] = found ? best[k].second : best[0].second;
+    const double w = found ? std::exp(-best[k].first / graph_.radius[best[k].second]) : 0.0;
+    s.weights[k] = static_cast<float>(w);
+    total += w;
+  }
+  for (auto& w : s.weights) w = static_cast<float>(w / total);
+  s.valid = true;
+  return s;
+}
+
+}  // namespace semsuper::tracker

@@ -1,0 +1,29 @@
+#include "semsuper/tracker/params.h"
+
+#include <cmath>
+
+namespace semsuper::tracker {
+
+std::string TrackerParams::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  if (!(min_depth_m >= 0 && max_depth_m > min_depth_m)) return "depth range: need 0 <= min_depth_m < max_depth_m";
+  if (solver.max_iterations < 1 || solver.max_iterations > 1000) return "solver.max_iterations must be in 1..1000";
+  if (!positive(solver.damping_factor) || solver.damping_factor <= 1) return "solver.damping_factor must be > 1";
+  if (!positive(solver.initial_damping)) return "solver.initial_damping must be positive";
+  if (solver.max_correspondences < 100) return "solver.max_correspondences must be at least 100";
+  for (double w : {solver.icp_weight, solver.arap_weight, solver.face_weight, solver.rot_weight})
+    if (!(std::isfinite(w) && w >= 0)) return "solver weights must be finite and >= 0";
+  if (!positive(solver.icp_max_distance_m)) return "solver.icp_max_distance_m must be positive";
+  if (!(solver.icp_max_normal_angle_rad > 0 && solver.icp_max_normal_angle_rad <= 3.1416))
+    return "solver.icp_max_normal_angle_rad must be in (0, pi]";
+  if (!positive(fusion.merge_distance_m)) return "fusion.merge_distance_m must be positive";
+  if (!(fusion.merge_normal_angle_rad > 0 && fusion.merge_normal_angle_rad <= 3.1416))
+    return "fusion.merge_normal_angle_rad must be in (0, pi]";
+  if (!positive(fusion.confidence_cap)) return "fusion.confidence_cap must be positive";
+  if (fusion.max_surfels < 1000) return "fusion.max_surfels must be at least 1000";
+  if (!(graph.target_edge_length_m > 0 || graph.fixed_step_px > 0))
+    return "graph: set target_edge_length_m > 0 or fixed_step_px > 0";
+  return {};
+}
+
+}  // namespace semsuper::tracker
