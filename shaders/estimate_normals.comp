@@ -1,7 +1,8 @@
 #version 460
 // Point map -> normal map, as in the paper (sec. III-B): the normalised sum of the cross products
 // of consecutive vectors to the 8 neighbours, oriented towards the camera. Invalid where the
-// centre or any neighbour is invalid, at the image border, or where the sum vanishes.
+// centre or any neighbour is invalid, at the image border, or where the sum vanishes; with
+// max_depth_jump_m > 0 also where a neighbour's depth differs by more (depth edges, flying pixels).
 // CPU reference: tracker/src/preprocess_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
@@ -28,7 +29,7 @@ void main() {
     bool all_valid = true;
     for (int k = 0; k < 8; ++k) {
       const vec4 q = imageLoad(points, pix + ring[k]);
-      all_valid = all_valid && q.w > 0.5;
+      all_valid = all_valid && q.w > 0.5 && (p.max_depth_jump_m <= 0.0 || abs(q.z - c.z) <= p.max_depth_jump_m);
       d[k] = q.xyz - c.xyz;
     }
     if (all_valid) {

@@ -8,7 +8,9 @@ add_library(semsuper_tracker STATIC
   src/params.cpp
   src/ed_graph.cpp
   src/surfel_kernels.cpp
-  src/surfel_kernels_reference.cpp)
+  src/surfel_kernels_reference.cpp
+  src/solver.cpp
+  src/tracker.cpp)
 add_library(semsuper::tracker ALIAS semsuper_tracker)
 set_target_properties(semsuper_tracker PROPERTIES EXPORT_NAME tracker)
 target_include_directories(semsuper_tracker PUBLIC

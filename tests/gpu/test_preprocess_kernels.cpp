@@ -18,7 +18,7 @@ struct Gpu {
 };
 
 Gpu run_gpu(const tracker::CameraIntrinsics& cam, const std::vector<float>& depth,
-            const tracker::DepthRange& range) {
+            const tracker::DepthRange& range, float max_jump = 0.0f) {
   auto& ctx = test::gpu();
   const tracker::DepthToPointsKernel to_points(ctx);
   const tracker::EstimateNormalsKernel to_normals(ctx);
@@ -28,7 +28,7 @@ Gpu run_gpu(const tracker::CameraIntrinsics& cam, const std::vector<float>& dept
   engine::Recorder rec(ctx);
   rec.begin();
   to_points.record(rec, cam, range, d.buffer(), points);
-  to_normals.record(rec, points, normals);
+  to_normals.record(rec, points, normals, max_jump);
   rec.submit_and_wait();
   return {points.download<glm::vec4>(), normals.download<glm::vec4>()};
 }
@@ -113,6 +113,26 @@ TEST_CASE("estimate_normals on random (rough) depth still agrees with the refere
   // Rough surfaces make near-cancelling sums: allow a handful of sign/validity flips in float.
   CHECK(c.validity_mismatches <= 2);
   CHECK(c.valid > 1000);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("estimate_normals with a depth-jump limit invalidates edges, as the reference does",
+          "[kernel]") {
+  const tracker::DepthRange range{0.01f, 1.0f};
+  const auto cam = test::test_camera(641, 479);
+  auto depth = test::smooth_depth(641, 479, 7);
+  for (std::uint32_t v = 0; v < 479; ++v)  // a 2 cm step: a depth edge
+    for (std::uint32_t u = 300; u < 641; ++u) depth[std::size_t{v} * 641 + u] += 0.02f;
+  const auto gpu = run_gpu(cam, depth, range, 0.003f);
+  const auto ref = tracker::estimate_normals_reference(
+      tracker::depth_to_points_reference(cam, depth, range), 641, 479, 0.003f);
+  const auto c = compare(gpu.normals, ref, false);
+  CHECK(c.validity_mismatches == 0);
+  CHECK(c.max_abs <= 1e-4f);
+  for (std::uint32_t v = 1; v + 1 < 479; v += 37) {  // no normal on either side of the edge
+    CHECK(ref[std::size_t{v} * 641 + 299].w == 0.0f);
+    CHECK(ref[std::size_t{v} * 641 + 300].w == 0.0f);
+  }
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 

@@ -39,13 +39,19 @@ Scene make_scene(std::uint32_t width, std::uint32_t seed) {
   const synth::SceneGenerator gen(params);
   const auto ci = gen.camera();
   Scene s;
-  s.cam = {static_cast<float>(ci.fx), static_cast<float>(ci.fy), static_cast<float>(ci.cx), static_cast<float>(ci.cy), ci.width, ci.height};
+  s.cam = {static_cast<float>(ci.fx),
+           static_cast<float>(ci.fy),
+           static_cast<float>(ci.cx),
+           static_cast<float>(ci.cy),
+           ci.width,
+           ci.height};
   auto prep = [&](const synth::SynthFrame& f) {
     auto p = depth_to_points_reference(s.cam, f.depth_m, {0.01f, 1.0f});
     auto n = estimate_normals_reference(p, s.cam.width, s.cam.height);
     std::vector<std::uint32_t> ex(f.labels.size());
     for (std::size_t i = 0; i < ex.size(); ++i) ex[i] = f.labels[i] == synth::kTool;
-    return std::tuple{frame_attributes_reference(p, n, ex, s.cam.width, s.cam.height, 2, s.cam.fx), ex};
+    return std::tuple{frame_attributes_reference(p, n, ex, s.cam.width, s.cam.height, 2, s.cam.fx),
+                      ex};
   };
   const auto f0 = gen.render(0);
   const auto [a0, ex0] = prep(f0);
@@ -57,16 +63,19 @@ Scene make_scene(std::uint32_t width, std::uint32_t seed) {
     if (!sk.valid) continue;
     s.surfels.positions.push_back(glm::vec4(glm::vec3(a0.points[i]), a0.attributes[i].x));
     s.surfels.normals.push_back(glm::vec4(glm::vec3(a0.normals[i]), a0.attributes[i].y));
-    s.surfels.colours.push_back(glm::vec4(f0.rgb.pixels[3 * i], f0.rgb.pixels[3 * i + 1], f0.rgb.pixels[3 * i + 2], 0.0f));
+    s.surfels.colours.push_back(
+        glm::vec4(f0.rgb.pixels[3 * i], f0.rgb.pixels[3 * i + 1], f0.rgb.pixels[3 * i + 2], 0.0f));
     s.surfels.node_ids.push_back(glm::uvec4(sk.nodes[0], sk.nodes[1], sk.nodes[2], sk.nodes[3]));
-    s.surfels.weights.push_back(glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
+    s.surfels.weights.push_back(
+        glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
   }
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   for (std::size_t j = 0; j < graph.size(); ++j) {
     GpuNode n;
     n.g = glm::vec4(graph.positions[j], 0.0f);
-    n.q = glm::vec4(0.03f * u(rng), 0.03f * u(rng), 0.03f * u(rng), 1.0f + 0.05f * u(rng));  // not unit
+    n.q = glm::vec4(0.03f * u(rng), 0.03f * u(rng), 0.03f * u(rng),
+                    1.0f + 0.05f * u(rng));  // not unit
     n.b = glm::vec4(0.001f * u(rng), 0.001f * u(rng), 0.001f * u(rng), 0.0f);
     s.nodes.push_back(n);
   }
@@ -77,7 +86,8 @@ Scene make_scene(std::uint32_t width, std::uint32_t seed) {
   s.attributes = a5.attributes;
   s.excluded = ex5;
   for (std::size_t i = 0; i < f5.labels.size(); ++i)
-    s.colours.push_back(glm::vec4(f5.rgb.pixels[3 * i], f5.rgb.pixels[3 * i + 1], f5.rgb.pixels[3 * i + 2], 1.0f));
+    s.colours.push_back(
+        glm::vec4(f5.rgb.pixels[3 * i], f5.rgb.pixels[3 * i + 1], f5.rgb.pixels[3 * i + 2], 1.0f));
   return s;
 }
 
@@ -86,12 +96,16 @@ struct Device {
   engine::TypedBuffer<glm::uvec4> node_ids;
   engine::TypedBuffer<GpuNode> nodes;
   Device(engine::Context& c, const Scene& s)
-      : positions(c, std::span<const glm::vec4>(s.surfels.positions)), normals(c, std::span<const glm::vec4>(s.surfels.normals)),
-        colours(c, std::span<const glm::vec4>(s.surfels.colours)), weights(c, std::span<const glm::vec4>(s.surfels.weights)),
-        node_ids(c, std::span<const glm::uvec4>(s.surfels.node_ids)), nodes(c, std::span<const GpuNode>(s.nodes)) {}
+      : positions(c, std::span<const glm::vec4>(s.surfels.positions)),
+        normals(c, std::span<const glm::vec4>(s.surfels.normals)),
+        colours(c, std::span<const glm::vec4>(s.surfels.colours)),
+        weights(c, std::span<const glm::vec4>(s.surfels.weights)),
+        node_ids(c, std::span<const glm::uvec4>(s.surfels.node_ids)),
+        nodes(c, std::span<const GpuNode>(s.nodes)) {}
 };
 
-engine::Image image_of(engine::Context& c, const CameraIntrinsics& cam, const std::vector<glm::vec4>& texels) {
+engine::Image image_of(engine::Context& c, const CameraIntrinsics& cam,
+                       const std::vector<glm::vec4>& texels) {
   engine::Image img(c, cam.width, cam.height, engine::ImageFormat::rgba32f);
   img.upload<glm::vec4>(texels);
   return img;
@@ -104,7 +118,8 @@ float max_diff(const std::vector<glm::vec4>& a, const std::vector<glm::vec4>& b)
   return m;
 }
 
-const Rigid kGlobal{glm::vec4(0.01f, -0.02f, 0.005f, 0.9995f), glm::vec3(0.0005f, -0.001f, 0.0008f)};
+const Rigid kGlobal{glm::vec4(0.01f, -0.02f, 0.005f, 0.9995f),
+                    glm::vec3(0.0005f, -0.001f, 0.0008f)};
 
 }  // namespace
 
@@ -122,7 +137,8 @@ TEST_CASE("frame_attributes matches its reference", "[kernel][tracker]") {
     const auto p = depth_to_points_reference(cam, f.depth_m, {0.01f, 1.0f});
     const auto n = estimate_normals_reference(p, w, h);
     std::vector<std::uint32_t> ex(p.size());
-    for (std::size_t i = 0; i < ex.size(); ++i) ex[i] = (i * 7919) % 13 == 0 || f.labels[i] == synth::kTool;
+    for (std::size_t i = 0; i < ex.size(); ++i)
+      ex[i] = (i * 7919) % 13 == 0 || f.labels[i] == synth::kTool;
     const auto ref = frame_attributes_reference(p, n, ex, w, h, 3, cam.fx);
     auto pi = image_of(ctx, cam, p), ni = image_of(ctx, cam, n);
     engine::Image ai(ctx, w, h, engine::ImageFormat::rgba32f);
@@ -149,15 +165,19 @@ TEST_CASE("icp_terms matches its reference: rows, cost and count", "[kernel][tra
   const IcpSettings st{0.01f, 0.7f, 1.3f};
   for (std::uint32_t stride : {1u, 7u}) {
     CAPTURE(stride);
-    const auto rows_n = IcpTermsKernel::row_count(static_cast<std::uint32_t>(s.surfels.size()), stride);
-    engine::TypedBuffer<float> rows(ctx, std::size_t{rows_n} * kIcpRowFloats), partials(ctx, 2 * k.group_count(rows_n));
+    const auto rows_n =
+        IcpTermsKernel::row_count(static_cast<std::uint32_t>(s.surfels.size()), stride);
+    engine::TypedBuffer<float> rows(ctx, std::size_t{rows_n} * kIcpRowFloats),
+        partials(ctx, 2 * k.group_count(rows_n));
     engine::Recorder rec(ctx);
     rec.begin();
-    k.record(rec, s.cam, kGlobal, static_cast<std::uint32_t>(s.surfels.size()), stride, st, d.positions.buffer(), d.normals.buffer(),
-             d.node_ids.buffer(), d.weights.buffer(), d.nodes.buffer(), pi, ni, rows.buffer(), partials.buffer());
+    k.record(rec, s.cam, kGlobal, static_cast<std::uint32_t>(s.surfels.size()), stride, st,
+             d.positions.buffer(), d.normals.buffer(), d.node_ids.buffer(), d.weights.buffer(),
+             d.nodes.buffer(), pi, ni, rows.buffer(), partials.buffer());
     rec.submit_and_wait();
     const auto gpu_rows = rows.download();
-    const auto ref = icp_terms_reference(s.cam, kGlobal, s.nodes, s.surfels, s.points, s.normals, stride, st);
+    const auto ref =
+        icp_terms_reference(s.cam, kGlobal, s.nodes, s.surfels, s.points, s.normals, stride, st);
     std::size_t valid_mismatch = 0, valid = 0;
     float worst = 0;
     for (std::uint32_t r = 0; r < rows_n; ++r) {
@@ -169,7 +189,8 @@ TEST_CASE("icp_terms matches its reference: rows, cost and count", "[kernel][tra
       }
       if (a[1] == 0.0f) continue;
       ++valid;
-      for (int k4 = 4; k4 < 8; ++k4) REQUIRE(std::bit_cast<std::uint32_t>(a[k4]) == std::bit_cast<std::uint32_t>(b[k4]));
+      for (int k4 = 4; k4 < 8; ++k4)
+        REQUIRE(std::bit_cast<std::uint32_t>(a[k4]) == std::bit_cast<std::uint32_t>(b[k4]));
       for (std::uint32_t c = 0; c < kIcpRowFloats; ++c)
         if (c < 4 || c >= 8) worst = std::max(worst, std::abs(a[c] - b[c]));
     }
@@ -195,8 +216,8 @@ TEST_CASE("warp_surfels matches its reference", "[kernel][tracker]") {
   const WarpSurfelsKernel k(ctx);
   engine::Recorder rec(ctx);
   rec.begin();
-  k.record(rec, kGlobal, static_cast<std::uint32_t>(s.surfels.size()), d.positions.buffer(), d.normals.buffer(), d.node_ids.buffer(),
-           d.weights.buffer(), d.nodes.buffer());
+  k.record(rec, kGlobal, static_cast<std::uint32_t>(s.surfels.size()), d.positions.buffer(),
+           d.normals.buffer(), d.node_ids.buffer(), d.weights.buffer(), d.nodes.buffer());
   rec.submit_and_wait();
   warp_surfels_reference(kGlobal, s.nodes, s.surfels);
   CHECK(max_diff(d.positions.download(), s.surfels.positions) < 2e-6f);
@@ -219,22 +240,27 @@ TEST_CASE("fusion_index_map is exact; fusion_merge matches its reference", "[ker
   }
   Device d(ctx, s);
   const std::size_t pixels = std::size_t{s.cam.width} * s.cam.height;
-  engine::TypedBuffer<std::uint32_t> depth_map(ctx, pixels), index_map(ctx, pixels), flags(ctx, pixels);
+  engine::TypedBuffer<std::uint32_t> depth_map(ctx, pixels), index_map(ctx, pixels),
+      flags(ctx, pixels);
   engine::TypedBuffer<glm::vec4> colours(ctx, std::span<const glm::vec4>(s.colours));
-  auto pi = image_of(ctx, s.cam, s.points), ni = image_of(ctx, s.cam, s.normals), ai = image_of(ctx, s.cam, s.attributes);
+  auto pi = image_of(ctx, s.cam, s.points), ni = image_of(ctx, s.cam, s.normals),
+       ai = image_of(ctx, s.cam, s.attributes);
   const FusionIndexMapKernel im(ctx);
   const FusionMergeKernel merge(ctx);
   const MergeSettings st{0.003f, 0.8f, 50.0f};
   engine::Recorder rec(ctx);
   rec.begin();
-  im.record(rec, s.cam, static_cast<std::uint32_t>(s.surfels.size()), d.positions.buffer(), depth_map.buffer(), index_map.buffer());
-  merge.record(rec, s.cam.width, s.cam.height, 5, st, pi, ni, ai, colours.buffer(), index_map.buffer(), d.positions.buffer(),
-               d.normals.buffer(), d.colours.buffer(), flags.buffer());
+  im.record(rec, s.cam, static_cast<std::uint32_t>(s.surfels.size()), d.positions.buffer(),
+            depth_map.buffer(), index_map.buffer());
+  merge.record(rec, s.cam.width, s.cam.height, 5, st, pi, ni, ai, colours.buffer(),
+               index_map.buffer(), d.positions.buffer(), d.normals.buffer(), d.colours.buffer(),
+               flags.buffer());
   rec.submit_and_wait();
   const auto ref_index = fusion_index_map_reference(s.cam, s.surfels.positions);
   CHECK(index_map.download() == ref_index);
-  const auto ref_flags = fusion_merge_reference(s.cam.width, s.cam.height, 5, st, s.points, s.normals, s.attributes, s.colours,
-                                                ref_index, s.surfels);
+  const auto ref_flags =
+      fusion_merge_reference(s.cam.width, s.cam.height, 5, st, s.points, s.normals, s.attributes,
+                             s.colours, ref_index, s.surfels);
   const auto gpu_flags = flags.download();
   std::size_t merged = 0, candidates = 0, flag_mismatch = 0;
   for (std::size_t i = 0; i < pixels; ++i) {

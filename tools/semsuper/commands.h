@@ -17,6 +17,8 @@ Command demo_command();
 Command synth_command();
 Command check_command();
 Command convert_tracks_command();
+Command track_command();
+Command bench_command();
 
 }  // namespace semsuper::tools
 

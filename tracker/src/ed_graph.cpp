@@ -17,8 +17,8 @@ double EdGraph::mean_edge_length() const {
 
 namespace {
 
-EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std::uint32_t h, std::uint32_t step,
-                        double max_stretch) {
+EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std::uint32_t h,
+                        std::uint32_t step, double max_stretch) {
   EdGraph g;
   g.step_px = step;
   const std::uint32_t gw = (w + step - 1) / step, gh = (h + step - 1) / step;
@@ -56,10 +56,12 @@ EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std:
       const std::int64_t nb[4] = {node(gx + 1, gy), node(gx, gy + 1), node(gx + 1, gy + 1),
                                   gx > 0 ? node(gx - 1, gy + 1) : -1};
       for (auto b : nb)
-        if (b >= 0) candidates.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
+        if (b >= 0)
+          candidates.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)});
     }
   std::vector<float> lengths;
-  for (const auto& e : candidates) lengths.push_back(glm::length(g.positions[e[0]] - g.positions[e[1]]));
+  for (const auto& e : candidates)
+    lengths.push_back(glm::length(g.positions[e[0]] - g.positions[e[1]]));
   std::vector<float> sorted = lengths;
   std::sort(sorted.begin(), sorted.end());
   const float median = sorted.empty() ? 0.0f : sorted[sorted.size() / 2];
@@ -72,13 +74,17 @@ EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std:
   // Two triangles per grid cell whose three vertices are nodes joined by edges.
   for (std::uint32_t gy = 0; gy + 1 < gh; ++gy)
     for (std::uint32_t gx = 0; gx + 1 < gw; ++gx) {
-      const auto a = node(gx, gy), b = node(gx + 1, gy), c = node(gx, gy + 1), d = node(gx + 1, gy + 1);
+      const auto a = node(gx, gy), b = node(gx + 1, gy), c = node(gx, gy + 1),
+                 d = node(gx + 1, gy + 1);
       auto add = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
         if (i < 0 || j < 0 || k < 0) return;
-        const auto ui = static_cast<std::uint32_t>(i), uj = static_cast<std::uint32_t>(j), uk = static_cast<std::uint32_t>(k);
+        const auto ui = static_cast<std::uint32_t>(i), uj = static_cast<std::uint32_t>(j),
+                   uk = static_cast<std::uint32_t>(k);
         if (!connected(ui, uj) || !connected(ui, uk) || !connected(uj, uk)) return;
         g.triangles.push_back({ui, uj, uk});
-        g.triangle_area.push_back(0.5f * glm::length(glm::cross(g.positions[uj] - g.positions[ui], g.positions[uk] - g.positions[ui])));
+        g.triangle_area.push_back(0.5f *
+                                  glm::length(glm::cross(g.positions[uj] - g.positions[ui],
+                                                         g.positions[uk] - g.positions[ui])));
       };
       add(a, b, d);
       add(a, d, c);
@@ -103,7 +109,8 @@ EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std:
 
 EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, std::uint32_t height,
                        const GraphParams& params) {
-  if (params.fixed_step_px > 0) return build_with_step(points, width, height, params.fixed_step_px, params.max_edge_stretch);
+  if (params.fixed_step_px > 0)
+    return build_with_step(points, width, height, params.fixed_step_px, params.max_edge_stretch);
   EdGraph best;
   double best_error = std::numeric_limits<double>::infinity();
   for (std::uint32_t step = 4; step <= 96; step += (step < 16 ? 1 : 2)) {
@@ -115,11 +122,13 @@ EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, s
       best = std::move(g);
     }
   }
-  if (best.positions.empty()) best = build_with_step(points, width, height, 8, params.max_edge_stretch);
+  if (best.positions.empty())
+    best = build_with_step(points, width, height, 8, params.max_edge_stretch);
   return best;
 }
 
-NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor) : graph_(graph), reach_factor_(reach_factor) {
+NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor)
+    : graph_(graph), reach_factor_(reach_factor) {
   float max_radius = 1e-4f;
   for (float r : graph.radius) max_radius = std::max(max_radius, r);
   cell_ = static_cast<float>(reach_factor) * max_radius;
@@ -134,7 +143,8 @@ NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor) : graph_(graph),
   cells_.resize(static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2]);
   for (std::uint32_t i = 0; i < graph.positions.size(); ++i) {
     const glm::vec3 c = (graph.positions[i] - origin_) / cell_;
-    const int x = std::clamp(static_cast<int>(c.x), 0, dims_[0] - 1), y = std::clamp(static_cast<int>(c.y), 0, dims_[1] - 1),
+    const int x = std::clamp(static_cast<int>(c.x), 0, dims_[0] - 1),
+              y = std::clamp(static_cast<int>(c.y), 0, dims_[1] - 1),
               z = std::clamp(static_cast<int>(c.z), 0, dims_[2] - 1);
     cells_[(static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x].push_back(i);
   }
@@ -147,7 +157,8 @@ Skinning NodeIndex::skin(const glm::vec3& p) const {
   std::array<std::pair<float, std::uint32_t>, 4> best;
   best.fill({std::numeric_limits<float>::infinity(), 0});
   const glm::vec3 c = (p - origin_) / cell_;
-  const int cx = static_cast<int>(std::floor(c.x)), cy = static_cast<int>(std::floor(c.y)), cz = static_cast<int>(std::floor(c.z));
+  const int cx = static_cast<int>(std::floor(c.x)), cy = static_cast<int>(std::floor(c.y)),
+            cz = static_cast<int>(std::floor(c.z));
   for (int z = cz - 1; z <= cz + 1; ++z)
     for (int y = cy - 1; y <= cy + 1; ++y)
       for (int x = cx - 1; x <= cx + 1; ++x) {

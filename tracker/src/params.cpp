@@ -6,9 +6,12 @@ namespace semsuper::tracker {
 
 std::string TrackerParams::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  if (!(min_depth_m >= 0 && max_depth_m > min_depth_m)) return "depth range: need 0 <= min_depth_m < max_depth_m";
-  if (solver.max_iterations < 1 || solver.max_iterations > 1000) return "solver.max_iterations must be in 1..1000";
-  if (!positive(solver.damping_factor) || solver.damping_factor <= 1) return "solver.damping_factor must be > 1";
+  if (!(min_depth_m >= 0 && max_depth_m > min_depth_m))
+    return "depth range: need 0 <= min_depth_m < max_depth_m";
+  if (solver.max_iterations < 1 || solver.max_iterations > 1000)
+    return "solver.max_iterations must be in 1..1000";
+  if (!positive(solver.damping_factor) || solver.damping_factor <= 1)
+    return "solver.damping_factor must be > 1";
   if (!positive(solver.initial_damping)) return "solver.initial_damping must be positive";
   if (solver.max_correspondences < 100) return "solver.max_correspondences must be at least 100";
   for (double w : {solver.icp_weight, solver.arap_weight, solver.face_weight, solver.rot_weight})

@@ -64,7 +64,7 @@ EstimateNormalsKernel::EstimateNormalsKernel(engine::Context& context)
                                sizeof(gpu::EstimateNormalsParams))) {}
 
 void EstimateNormalsKernel::record(engine::Recorder& recorder, const engine::Image& points,
-                                   const engine::Image& normals) const {
+                                   const engine::Image& normals, float max_depth_jump_m) const {
   if (points.width() != normals.width() || points.height() != normals.height() ||
       points.format() != engine::ImageFormat::rgba32f ||
       normals.format() != engine::ImageFormat::rgba32f)
@@ -74,6 +74,7 @@ void EstimateNormalsKernel::record(engine::Recorder& recorder, const engine::Ima
   gpu::EstimateNormalsParams p{};
   p.width = points.width();
   p.height = points.height();
+  p.max_depth_jump_m = max_depth_jump_m;
   recorder.dispatch(kernel_, {points, normals}, p, {p.width, p.height, 1});
   recorder.barrier();
 }

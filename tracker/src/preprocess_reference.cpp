@@ -3,6 +3,7 @@
 #include <glm/vec3.hpp>
 
 #include <array>
+#include <cmath>
 
 #include "semsuper/tracker/preprocess.h"
 
@@ -24,7 +25,8 @@ std::vector<glm::vec4> depth_to_points_reference(const CameraIntrinsics& camera,
 }
 
 std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> points,
-                                                  std::uint32_t width, std::uint32_t height) {
+                                                  std::uint32_t width, std::uint32_t height,
+                                                  float max_depth_jump_m) {
   // Counter-clockwise ring of the 8 neighbours, the same order as the shader.
   static constexpr std::array<std::array<int, 2>, 8> ring = {
       {{1, 0}, {1, -1}, {0, -1}, {-1, -1}, {-1, 0}, {-1, 1}, {0, 1}, {1, 1}}};
@@ -39,7 +41,8 @@ std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> poi
       for (std::size_t k = 0; k < 8; ++k) {
         const glm::vec4 q =
             points[std::size_t(int(v) + ring[k][1]) * width + std::size_t(int(u) + ring[k][0])];
-        all_valid = all_valid && q.w > 0.5f;
+        all_valid = all_valid && q.w > 0.5f &&
+                    (max_depth_jump_m <= 0.0f || std::abs(q.z - c.z) <= max_depth_jump_m);
         d[k] = glm::vec3(q) - glm::vec3(c);
       }
       if (!all_valid) continue;

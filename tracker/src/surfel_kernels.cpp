@@ -15,10 +15,15 @@ using shaders::KernelId;
 constexpr BindingKind B = BindingKind::storage_buffer;
 constexpr BindingKind I = BindingKind::storage_image;
 
-engine::KernelDesc desc(KernelId id, std::vector<BindingKind> bindings, std::uint32_t push, bool two_d) {
+engine::KernelDesc desc(KernelId id, std::vector<BindingKind> bindings, std::uint32_t push,
+                        bool two_d) {
   const auto& k = shaders::embedded_kernel(id);
-  return {std::string(k.name), k.spirv, std::move(bindings), push,
-          two_d ? std::array<std::uint32_t, 3>{16, 16, 1} : std::array<std::uint32_t, 3>{256, 1, 1}, {}};
+  return {std::string(k.name),
+          k.spirv,
+          std::move(bindings),
+          push,
+          two_d ? std::array<std::uint32_t, 3>{16, 16, 1} : std::array<std::uint32_t, 3>{256, 1, 1},
+          {}};
 }
 
 gpu::CameraParams camera_params(const CameraIntrinsics& c) {
@@ -46,11 +51,13 @@ static_assert(sizeof(GpuNode) == 48);
 }  // namespace
 
 FrameAttributesKernel::FrameAttributesKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::frame_attributes, {I, I, B, I}, sizeof(gpu::FrameAttributesParams), true)) {}
+    : kernel_(context, desc(KernelId::frame_attributes, {I, I, B, I},
+                            sizeof(gpu::FrameAttributesParams), true)) {}
 
-void FrameAttributesKernel::record(engine::Recorder& rec, const engine::Image& points, const engine::Image& normals,
-                                   const engine::Buffer& excluded, const engine::Image& attributes,
-                                   std::uint32_t border_px, float focal_px) const {
+void FrameAttributesKernel::record(engine::Recorder& rec, const engine::Image& points,
+                                   const engine::Image& normals, const engine::Buffer& excluded,
+                                   const engine::Image& attributes, std::uint32_t border_px,
+                                   float focal_px) const {
   if (excluded.size_bytes() < std::size_t{points.width()} * points.height() * 4)
     throw std::invalid_argument("frame_attributes: exclusion mask smaller than the image");
   gpu::FrameAttributesParams p{points.width(), points.height(), border_px, focal_px};
@@ -59,19 +66,23 @@ void FrameAttributesKernel::record(engine::Recorder& rec, const engine::Image& p
 }
 
 IcpTermsKernel::IcpTermsKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::icp_terms, {B, B, B, B, B, I, I, B, B}, sizeof(gpu::IcpParams), false)) {}
+    : kernel_(context, desc(KernelId::icp_terms, {B, B, B, B, B, I, I, B, B},
+                            sizeof(gpu::IcpParams), false)) {}
 
-void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera, const Rigid& global,
-                            std::uint32_t surfel_count, std::uint32_t stride, const IcpSettings& s,
-                            const engine::Buffer& positions, const engine::Buffer& normals,
-                            const engine::Buffer& node_ids, const engine::Buffer& weights,
-                            const engine::Buffer& nodes, const engine::Image& observed_points,
+void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
+                            const Rigid& global, std::uint32_t surfel_count, std::uint32_t stride,
+                            const IcpSettings& s, const engine::Buffer& positions,
+                            const engine::Buffer& normals, const engine::Buffer& node_ids,
+                            const engine::Buffer& weights, const engine::Buffer& nodes,
+                            const engine::Image& observed_points,
                             const engine::Image& observed_normals, const engine::Buffer& rows,
                             const engine::Buffer& partials) const {
   if (stride == 0) throw std::invalid_argument("icp_terms: stride must be positive");
   const std::uint32_t n = row_count(surfel_count, stride);
-  if (rows.size_bytes() < std::size_t{n} * kIcpRowFloats * 4 || partials.size_bytes() < std::size_t{group_count(n)} * 2 * 4)
-    throw std::invalid_argument("icp_terms: row or partial buffers too small for " + std::to_string(n) + " rows");
+  if (rows.size_bytes() < std::size_t{n} * kIcpRowFloats * 4 ||
+      partials.size_bytes() < std::size_t{group_count(n)} * 2 * 4)
+    throw std::invalid_argument("icp_terms: row or partial buffers too small for " +
+                                std::to_string(n) + " rows");
   gpu::IcpParams p{};
   p.camera = camera_params(camera);
   p.global = rigid_params(global);
@@ -81,18 +92,21 @@ void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camer
   p.max_distance_m = s.max_distance_m;
   p.min_normal_cos = s.min_normal_cos;
   p.sqrt_weight = s.sqrt_weight;
-  rec.dispatch(kernel_, {positions, normals, node_ids, weights, nodes, observed_points, observed_normals, rows, partials},
+  rec.dispatch(kernel_,
+               {positions, normals, node_ids, weights, nodes, observed_points, observed_normals,
+                rows, partials},
                p, {group_count(n) * kLocalSize, 1, 1});
   rec.barrier();
 }
 
 WarpSurfelsKernel::WarpSurfelsKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::warp_surfels, {B, B, B, B, B}, sizeof(gpu::WarpParams), false)) {}
+    : kernel_(context,
+              desc(KernelId::warp_surfels, {B, B, B, B, B}, sizeof(gpu::WarpParams), false)) {}
 
-void WarpSurfelsKernel::record(engine::Recorder& rec, const Rigid& global, std::uint32_t surfel_count,
-                               const engine::Buffer& positions, const engine::Buffer& normals,
-                               const engine::Buffer& node_ids, const engine::Buffer& weights,
-                               const engine::Buffer& nodes) const {
+void WarpSurfelsKernel::record(engine::Recorder& rec, const Rigid& global,
+                               std::uint32_t surfel_count, const engine::Buffer& positions,
+                               const engine::Buffer& normals, const engine::Buffer& node_ids,
+                               const engine::Buffer& weights, const engine::Buffer& nodes) const {
   gpu::WarpParams p{};
   p.global = rigid_params(global);
   p.surfel_count = surfel_count;
@@ -101,10 +115,12 @@ void WarpSurfelsKernel::record(engine::Recorder& rec, const Rigid& global, std::
 }
 
 FusionIndexMapKernel::FusionIndexMapKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::fusion_index_map, {B, B, B}, sizeof(gpu::IndexMapParams), false)) {}
+    : kernel_(context,
+              desc(KernelId::fusion_index_map, {B, B, B}, sizeof(gpu::IndexMapParams), false)) {}
 
-void FusionIndexMapKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera, std::uint32_t surfel_count,
-                                  const engine::Buffer& positions, const engine::Buffer& depth_map,
+void FusionIndexMapKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
+                                  std::uint32_t surfel_count, const engine::Buffer& positions,
+                                  const engine::Buffer& depth_map,
                                   const engine::Buffer& index_map) const {
   rec.fill(depth_map, 0xffffffffu);
   rec.fill(index_map, 0xffffffffu);
@@ -120,13 +136,16 @@ void FusionIndexMapKernel::record(engine::Recorder& rec, const CameraIntrinsics&
 }
 
 FusionMergeKernel::FusionMergeKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::fusion_merge, {I, I, I, B, B, B, B, B, B}, sizeof(gpu::MergeParams), true)) {}
+    : kernel_(context, desc(KernelId::fusion_merge, {I, I, I, B, B, B, B, B, B},
+                            sizeof(gpu::MergeParams), true)) {}
 
-void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::uint32_t height, std::uint32_t frame,
-                               const MergeSettings& s, const engine::Image& points, const engine::Image& normals,
+void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::uint32_t height,
+                               std::uint32_t frame, const MergeSettings& s,
+                               const engine::Image& points, const engine::Image& normals,
                                const engine::Image& attributes, const engine::Buffer& colours,
                                const engine::Buffer& index_map, const engine::Buffer& positions,
-                               const engine::Buffer& surfel_normals, const engine::Buffer& surfel_colours,
+                               const engine::Buffer& surfel_normals,
+                               const engine::Buffer& surfel_colours,
                                const engine::Buffer& flags) const {
   gpu::MergeParams p{};
   p.width = width;
@@ -135,7 +154,9 @@ void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::
   p.merge_distance_m = s.merge_distance_m;
   p.merge_normal_cos = s.merge_normal_cos;
   p.confidence_cap = s.confidence_cap;
-  rec.dispatch(kernel_, {points, normals, attributes, colours, index_map, positions, surfel_normals, surfel_colours, flags},
+  rec.dispatch(kernel_,
+               {points, normals, attributes, colours, index_map, positions, surfel_normals,
+                surfel_colours, flags},
                p, {width, height, 1});
   rec.barrier();
 }

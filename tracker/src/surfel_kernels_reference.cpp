@@ -38,7 +38,8 @@ FrameAttributesReference frame_attributes_reference(std::span<const glm::vec4> p
                                                     std::span<const std::uint32_t> excluded,
                                                     std::uint32_t width, std::uint32_t height,
                                                     std::uint32_t border_px, float focal_px) {
-  FrameAttributesReference r{{points.begin(), points.end()}, {normals.begin(), normals.end()},
+  FrameAttributesReference r{{points.begin(), points.end()},
+                             {normals.begin(), normals.end()},
                              std::vector<glm::vec4>(points.size(), glm::vec4(0.0f))};
   const auto b = static_cast<std::int64_t>(border_px);
   for (std::uint32_t y = 0; y < height; ++y)
@@ -51,16 +52,21 @@ FrameAttributesReference frame_attributes_reference(std::span<const glm::vec4> p
         r.normals[i] = glm::vec4(0.0f);
         continue;
       }
-      r.attributes[i].x = points[i].z / (std::sqrt(2.0f) * focal_px * std::clamp(std::abs(normals[i].z), 0.26f, 1.0f));
-      const float xn = 2.0f * static_cast<float>(x) / static_cast<float>(std::max(width, 2u) - 1) - 1.0f;
-      const float yn = 2.0f * static_cast<float>(y) / static_cast<float>(std::max(height, 2u) - 1) - 1.0f;
+      r.attributes[i].x = points[i].z / (std::sqrt(2.0f) * focal_px *
+                                         std::clamp(std::abs(normals[i].z), 0.26f, 1.0f));
+      const float xn =
+          2.0f * static_cast<float>(x) / static_cast<float>(std::max(width, 2u) - 1) - 1.0f;
+      const float yn =
+          2.0f * static_cast<float>(y) / static_cast<float>(std::max(height, 2u) - 1) - 1.0f;
       r.attributes[i].y = std::exp(-(xn * xn + yn * yn) / (2.0f * 0.6f * 0.6f));
     }
   return r;
 }
 
 namespace {
-glm::vec4 lerp4(const glm::vec4& a, const glm::vec4& b, float t) { return a + (b - a) * t; }
+glm::vec4 lerp4(const glm::vec4& a, const glm::vec4& b, float t) {
+  return a + (b - a) * t;
+}
 }  // namespace
 
 IcpResult icp_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
@@ -75,20 +81,28 @@ IcpResult icp_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
   for (std::uint32_t row = 0; row < rows; ++row) {
     const std::uint32_t i = row * stride;
     glm::vec3 pw, nw, y;
-    warp_surfel(global, nodes, surfels.positions[i], surfels.normals[i], surfels.node_ids[i], surfels.weights[i], pw, nw, &y);
+    warp_surfel(global, nodes, surfels.positions[i], surfels.normals[i], surfels.node_ids[i],
+                surfels.weights[i], pw, nw, &y);
     if (!(pw.z > 1e-4f)) continue;
     const glm::vec2 uv(cam.fx * pw.x / pw.z + cam.cx, cam.fy * pw.y / pw.z + cam.cy);
     const int x0 = static_cast<int>(std::floor(uv.x)), y0 = static_cast<int>(std::floor(uv.y));
-    if (x0 < 0 || y0 < 0 || x0 + 1 >= static_cast<int>(cam.width) || y0 + 1 >= static_cast<int>(cam.height)) continue;
+    if (x0 < 0 || y0 < 0 || x0 + 1 >= static_cast<int>(cam.width) ||
+        y0 + 1 >= static_cast<int>(cam.height))
+      continue;
     const glm::vec2 f = uv - glm::vec2(static_cast<float>(x0), static_cast<float>(y0));
     auto at = [&](std::span<const glm::vec4> img, int dx, int dy) {
       return img[static_cast<std::size_t>(y0 + dy) * cam.width + static_cast<std::size_t>(x0 + dx)];
     };
-    const glm::vec4 p00 = at(obs_points, 0, 0), p10 = at(obs_points, 1, 0), p01 = at(obs_points, 0, 1), p11 = at(obs_points, 1, 1);
-    const glm::vec4 n00 = at(obs_normals, 0, 0), n10 = at(obs_normals, 1, 0), n01 = at(obs_normals, 0, 1), n11 = at(obs_normals, 1, 1);
-    if (std::min({p00.w, p10.w, p01.w, p11.w}) <= 0.5f || std::min({n00.w, n10.w, n01.w, n11.w}) <= 0.5f) continue;
+    const glm::vec4 p00 = at(obs_points, 0, 0), p10 = at(obs_points, 1, 0),
+                    p01 = at(obs_points, 0, 1), p11 = at(obs_points, 1, 1);
+    const glm::vec4 n00 = at(obs_normals, 0, 0), n10 = at(obs_normals, 1, 0),
+                    n01 = at(obs_normals, 0, 1), n11 = at(obs_normals, 1, 1);
+    if (std::min({p00.w, p10.w, p01.w, p11.w}) <= 0.5f ||
+        std::min({n00.w, n10.w, n01.w, n11.w}) <= 0.5f)
+      continue;
     const glm::vec3 po(lerp4(lerp4(p00, p10, f.x), lerp4(p01, p11, f.x), f.y));
-    const glm::vec3 no = glm::normalize(glm::vec3(lerp4(lerp4(n00, n10, f.x), lerp4(n01, n11, f.x), f.y)));
+    const glm::vec3 no =
+        glm::normalize(glm::vec3(lerp4(lerp4(n00, n10, f.x), lerp4(n01, n11, f.x), f.y)));
     if (glm::length(pw - po) > s.max_distance_m || glm::dot(nw, no) < s.min_normal_cos) continue;
     float* r = &out.rows[std::size_t{row} * kIcpRowFloats];
     const float res = s.sqrt_weight * glm::dot(no, pw - po);
@@ -122,7 +136,8 @@ void warp_surfels_reference(const Rigid& global, std::span<const GpuNode> nodes,
   }
 }
 
-std::vector<std::uint32_t> fusion_index_map_reference(const CameraIntrinsics& cam, std::span<const glm::vec4> positions) {
+std::vector<std::uint32_t> fusion_index_map_reference(const CameraIntrinsics& cam,
+                                                      std::span<const glm::vec4> positions) {
   const std::size_t n = std::size_t{cam.width} * cam.height;
   std::vector<float> depth(n, INFINITY);
   std::vector<std::uint32_t> index(n, kNoSurfel);
@@ -130,8 +145,10 @@ std::vector<std::uint32_t> fusion_index_map_reference(const CameraIntrinsics& ca
     const glm::vec3 x(positions[s]);
     if (x.z <= 1e-4f) continue;
     // round() of the shader rounds half away from zero, like std::round.
-    const long u = std::lround(cam.fx * x.x / x.z + cam.cx), v = std::lround(cam.fy * x.y / x.z + cam.cy);
-    if (u < 0 || v < 0 || u >= static_cast<long>(cam.width) || v >= static_cast<long>(cam.height)) continue;
+    const long u = std::lround(cam.fx * x.x / x.z + cam.cx),
+               v = std::lround(cam.fy * x.y / x.z + cam.cy);
+    if (u < 0 || v < 0 || u >= static_cast<long>(cam.width) || v >= static_cast<long>(cam.height))
+      continue;
     const std::size_t i = static_cast<std::size_t>(v) * cam.width + static_cast<std::size_t>(u);
     if (x.z < depth[i] || (x.z == depth[i] && s < index[i])) {
       depth[i] = x.z;
@@ -141,12 +158,11 @@ std::vector<std::uint32_t> fusion_index_map_reference(const CameraIntrinsics& ca
   return index;
 }
 
-std::vector<std::uint32_t> fusion_merge_reference(std::uint32_t width, std::uint32_t height, std::uint32_t frame,
-                                                  const MergeSettings& st, std::span<const glm::vec4> points,
-                                                  std::span<const glm::vec4> normals,
-                                                  std::span<const glm::vec4> attributes,
-                                                  std::span<const glm::vec4> colours,
-                                                  std::span<const std::uint32_t> index_map, SurfelArrays& sf) {
+std::vector<std::uint32_t> fusion_merge_reference(
+    std::uint32_t width, std::uint32_t height, std::uint32_t frame, const MergeSettings& st,
+    std::span<const glm::vec4> points, std::span<const glm::vec4> normals,
+    std::span<const glm::vec4> attributes, std::span<const glm::vec4> colours,
+    std::span<const std::uint32_t> index_map, SurfelArrays& sf) {
   std::vector<std::uint32_t> flags(std::size_t{width} * height, kInvalidPixel);
   for (std::uint32_t y = 0; y < height; ++y)
     for (std::uint32_t x = 0; x < width; ++x) {
@@ -159,9 +175,13 @@ std::vector<std::uint32_t> fusion_merge_reference(std::uint32_t width, std::uint
         if (glm::length(glm::vec3(pos) - glm::vec3(points[i])) <= st.merge_distance_m &&
             glm::dot(glm::vec3(nrm), n_new) >= st.merge_normal_cos) {
           const float c = nrm.w, c_new = attributes[i].y, total = c + c_new;
-          sf.positions[s] = glm::vec4((c * glm::vec3(pos) + c_new * glm::vec3(points[i])) / total, (c * pos.w + c_new * attributes[i].x) / total);
-          sf.normals[s] = glm::vec4(glm::normalize(c * glm::vec3(nrm) + c_new * n_new), std::min(total, st.confidence_cap));
-          sf.colours[s] = glm::vec4((c * glm::vec3(sf.colours[s]) + c_new * glm::vec3(colours[i])) / total, static_cast<float>(frame));
+          sf.positions[s] = glm::vec4((c * glm::vec3(pos) + c_new * glm::vec3(points[i])) / total,
+                                      (c * pos.w + c_new * attributes[i].x) / total);
+          sf.normals[s] = glm::vec4(glm::normalize(c * glm::vec3(nrm) + c_new * n_new),
+                                    std::min(total, st.confidence_cap));
+          sf.colours[s] =
+              glm::vec4((c * glm::vec3(sf.colours[s]) + c_new * glm::vec3(colours[i])) / total,
+                        static_cast<float>(frame));
           flags[i] = kMerged;
           continue;
         }
@@ -169,8 +189,10 @@ std::vector<std::uint32_t> fusion_merge_reference(std::uint32_t width, std::uint
       bool empty = true;
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const auto qx = static_cast<std::uint32_t>(std::clamp(static_cast<int>(x) + dx, 0, static_cast<int>(width) - 1));
-          const auto qy = static_cast<std::uint32_t>(std::clamp(static_cast<int>(y) + dy, 0, static_cast<int>(height) - 1));
+          const auto qx = static_cast<std::uint32_t>(
+              std::clamp(static_cast<int>(x) + dx, 0, static_cast<int>(width) - 1));
+          const auto qy = static_cast<std::uint32_t>(
+              std::clamp(static_cast<int>(y) + dy, 0, static_cast<int>(height) - 1));
           empty = empty && index_map[std::size_t{qy} * width + qx] == kNoSurfel;
         }
       flags[i] = empty ? kNewCandidate : kNeither;

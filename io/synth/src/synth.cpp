@@ -53,8 +53,8 @@ SynthParams preset(const std::string& name, bool noisy) {
     p.width = 160;
     p.height = 120;
     p.frames = 20;
-    p.push_amplitude_m = 0.004f;
-    p.tug_amplitude_m = 0.005f;
+    p.push_amplitude_m = 0.008f;
+    p.tug_amplitude_m = 0.012f;
     p.period_frames = 20;
   } else if (name == "lab") {
     p.width = 640;
@@ -168,8 +168,11 @@ struct SceneGenerator::Impl {
   }
 
   static float lower_rest_z(vec2 xy) {
-    float z =
-        0.12f + 0.003f * std::cos(xy.x / 0.02f) * std::cos(xy.y / 0.025f) + 0.04f * xy.y * 0.1f;
+    // Gentle folds plus centimetre-scale relief: real tissue is not flat, and without relief
+    // in-plane motion is unobservable from depth alone.
+    float z = 0.12f + 0.003f * std::cos(xy.x / 0.02f) * std::cos(xy.y / 0.025f) + 0.004f * xy.y;
+    z += 0.0012f * std::sin(xy.x / 0.0045f + 1.3f) * std::cos(xy.y / 0.0055f) +
+         0.0007f * std::sin((xy.x + 0.6f * xy.y) / 0.0028f);
     // The sheet's left edge slopes down to the table.
     return z + (kTableZ - 0.002f - z) * smoothstep(-0.030f, kSheetLeft, xy.x);
   }
@@ -321,8 +324,11 @@ struct SceneGenerator::Impl {
     b.normal.assign(n, vec3(0, 0, -1));
     b.position.assign(n, vec3(0));
     const float step = std::max(0.0005f, 0.12f / fx * 3.0f);  // about 3 pixels per cell
-    raster_grid(b, vec2(-0.3f, -0.3f), vec2(0.3f, 0.3f), 0.02f, kBackground,
-                [&](vec2 xy) { return to_camera(vec3(xy.x, xy.y, kTableZ), m); });
+    raster_grid(b, vec2(-0.12f, -0.12f), vec2(0.12f, 0.12f), 0.002f, kBackground, [&](vec2 xy) {
+      // A draped cloth on the table: folds of a few millimetres.
+      const float z = kTableZ + 0.002f * std::sin(xy.x / 0.006f) * std::cos(xy.y / 0.009f);
+      return to_camera(vec3(xy.x, xy.y, z), m);
+    });
     raster_grid(b, vec2(kSheetLeft - 0.004f, -0.06f), vec2(0.09f, 0.06f), step, kLowerTissue,
                 [&](vec2 uv) { return to_camera(lower(uv, m), m); });
     raster_grid(b, vec2(-kBandHalfLength, -kBandHalfWidth), vec2(kBandHalfLength, kBandHalfWidth),

@@ -40,7 +40,7 @@ struct DepthToPointsParams {
 struct EstimateNormalsParams {
   uint width;
   uint height;
-  uint pad0;
+  float max_depth_jump_m;  // > 0: invalid where a neighbour's depth differs by more (edges)
   uint pad1;
 };
 
@@ -71,7 +71,7 @@ struct IcpParams {
   CameraParams camera;
   RigidParams global;
   uint surfel_count;
-  uint stride;       // surfel s = row * stride
+  uint stride;  // surfel s = row * stride
   uint row_count;
   uint pad0;
   float max_distance_m;

@@ -14,12 +14,12 @@
 namespace semsuper::tracker {
 
 struct EdGraph {
-  std::vector<glm::vec3> positions;            ///< g_j, camera frame of the current frame, m
-  std::vector<float> radius;                   ///< r_j: mean length of the node's edges, m
+  std::vector<glm::vec3> positions;  ///< g_j, camera frame of the current frame, m
+  std::vector<float> radius;         ///< r_j: mean length of the node's edges, m
   std::vector<std::array<std::uint32_t, 2>> edges;
   std::vector<std::array<std::uint32_t, 3>> triangles;
-  std::vector<float> triangle_area;            ///< A_ijk at initialisation, m^2
-  std::uint32_t step_px = 0;                   ///< grid step the graph was built with
+  std::vector<float> triangle_area;  ///< A_ijk at initialisation, m^2
+  std::uint32_t step_px = 0;         ///< grid step the graph was built with
 
   std::size_t size() const { return positions.size(); }
   double mean_edge_length() const;

@@ -16,13 +16,13 @@ struct SolverParams {
   std::uint32_t min_correspondences = 50;  ///< fewer: the frame is reported, the model kept
   std::uint32_t max_correspondences = 30000;  ///< ICP rows per iteration (surfels are strided)
   double icp_weight = 1.0;
-  double arap_weight = 10.0;               ///< as-rigid-as-possible between graph neighbours
-  double face_weight = 1.0;                ///< (A - A0) / sqrt(A0) per graph triangle
-  double rot_weight = 1.0;                 ///< (1 - q.q) per node
-  double icp_max_distance_m = 0.01;        ///< reject correspondences farther than this
+  double arap_weight = 10.0;                 ///< as-rigid-as-possible between graph neighbours
+  double face_weight = 1.0;                  ///< (A - A0) / sqrt(A0) per graph triangle
+  double rot_weight = 1.0;                   ///< (1 - q.q) per node
+  double icp_max_distance_m = 0.0025;        ///< reject correspondences farther than this
   double icp_max_normal_angle_rad = 0.7854;  ///< reject when the normals differ by more (45 deg)
   enum class Optimiser { lm, adam } optimiser = Optimiser::lm;
-  double adam_learning_rate = 2e-4;        ///< adam mode (the paper used SGD on autograd)
+  double adam_learning_rate = 2e-4;  ///< adam mode (the paper used SGD on autograd)
 };
 
 struct FusionParams {
@@ -32,20 +32,21 @@ struct FusionParams {
   double stable_confidence = 10.0;         ///< surfels at or above never expire
   std::uint32_t unseen_frames_before_delete = 30;
   std::uint32_t max_surfels = 2'000'000;
-  double node_reach_factor = 3.0;          ///< no node within factor x node radius: not added
+  double node_reach_factor = 3.0;  ///< no node within factor x node radius: not added
 };
 
 struct GraphParams {
-  double target_edge_length_m = 0.005;     ///< paper: about 5 mm; 0 = use fixed_step_px
-  std::uint32_t fixed_step_px = 0;         ///< grid step in pixels when non-zero
-  double max_edge_stretch = 2.5;           ///< no edge when the 3-D length exceeds this x the median
+  double target_edge_length_m = 0.005;  ///< paper: about 5 mm; 0 = use fixed_step_px
+  std::uint32_t fixed_step_px = 0;      ///< grid step in pixels when non-zero
+  double max_edge_stretch = 2.5;        ///< no edge when the 3-D length exceeds this x the median
 };
 
 struct TrackerParams {
   float min_depth_m = 0.01f;
   float max_depth_m = 1.0f;
-  std::uint32_t border_px = 4;             ///< image border band treated as invalid
-  bool exclude_tool = true;                ///< pixels of tool-role classes are not tissue
+  std::uint32_t border_px = 4;      ///< image border band treated as invalid
+  float max_depth_jump_m = 0.003f;  ///< no normal across depth edges (flying pixels)
+  bool exclude_tool = true;         ///< pixels of tool-role classes are not tissue
   SolverParams solver;
   FusionParams fusion;
   GraphParams graph;

@@ -24,8 +24,10 @@ std::vector<glm::vec4> depth_to_points_reference(const CameraIntrinsics& camera,
 /// CPU reference of estimate_normals.comp: for a valid pixel whose 8 neighbours are all valid,
 /// n = normalise(sum_k d_k x d_{k+1}) over the neighbour vectors d_k in counter-clockwise order,
 /// flipped to face the camera (n . p <= 0). Else (0, 0, 0, 0); the one-pixel border is invalid.
+/// With max_depth_jump_m > 0 a pixel is also invalid where a neighbour's z differs by more.
 std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> points,
-                                                  std::uint32_t width, std::uint32_t height);
+                                                  std::uint32_t width, std::uint32_t height,
+                                                  float max_depth_jump_m = 0.0f);
 
 /// depth_to_points.comp: depth buffer (float, metres) -> rgba32f point image.
 class DepthToPointsKernel {
@@ -43,8 +45,8 @@ class DepthToPointsKernel {
 class EstimateNormalsKernel {
  public:
   explicit EstimateNormalsKernel(engine::Context& context);
-  void record(engine::Recorder& recorder, const engine::Image& points,
-              const engine::Image& normals) const;
+  void record(engine::Recorder& recorder, const engine::Image& points, const engine::Image& normals,
+              float max_depth_jump_m = 0.0f) const;
 
  private:
   engine::Kernel kernel_;

@@ -24,9 +24,9 @@ namespace semsuper::tracker {
 
 /// An ED node as the kernels read it (matches EdNode in shaders/include/warp.glsl).
 struct GpuNode {
-  glm::vec4 g{0.0f};              ///< rest position xyz
+  glm::vec4 g{0.0f};                    ///< rest position xyz
   glm::vec4 q{0.0f, 0.0f, 0.0f, 1.0f};  ///< rotation (x, y, z, w)
-  glm::vec4 b{0.0f};              ///< translation xyz
+  glm::vec4 b{0.0f};                    ///< translation xyz
 };
 
 /// A rigid transform: unit quaternion (x, y, z, w) and translation.
@@ -101,7 +101,9 @@ class IcpTermsKernel {
  public:
   static constexpr std::uint32_t kLocalSize = 256;
   explicit IcpTermsKernel(engine::Context& context);
-  std::uint32_t group_count(std::uint32_t rows) const { return (rows + kLocalSize - 1) / kLocalSize; }
+  std::uint32_t group_count(std::uint32_t rows) const {
+    return (rows + kLocalSize - 1) / kLocalSize;
+  }
   /// rows: >= row_count * kIcpRowFloats floats; partials: >= 2 * group_count floats.
   void record(engine::Recorder& rec, const CameraIntrinsics& camera, const Rigid& global,
               std::uint32_t surfel_count, std::uint32_t stride, const IcpSettings& settings,
@@ -120,7 +122,8 @@ class IcpTermsKernel {
 
 // --- warp_surfels -----------------------------------------------------------------------------
 
-void warp_surfels_reference(const Rigid& global, std::span<const GpuNode> nodes, SurfelArrays& surfels);
+void warp_surfels_reference(const Rigid& global, std::span<const GpuNode> nodes,
+                            SurfelArrays& surfels);
 
 class WarpSurfelsKernel {
  public:
@@ -163,14 +166,11 @@ struct MergeSettings {
 enum MergeFlag : std::uint32_t { kInvalidPixel = 0, kMerged = 1, kNewCandidate = 2, kNeither = 3 };
 
 /// Updates `surfels` in place; returns the per-pixel flags.
-std::vector<std::uint32_t> fusion_merge_reference(std::uint32_t width, std::uint32_t height,
-                                                  std::uint32_t frame, const MergeSettings& settings,
-                                                  std::span<const glm::vec4> points,
-                                                  std::span<const glm::vec4> normals,
-                                                  std::span<const glm::vec4> attributes,
-                                                  std::span<const glm::vec4> colours,
-                                                  std::span<const std::uint32_t> index_map,
-                                                  SurfelArrays& surfels);
+std::vector<std::uint32_t> fusion_merge_reference(
+    std::uint32_t width, std::uint32_t height, std::uint32_t frame, const MergeSettings& settings,
+    std::span<const glm::vec4> points, std::span<const glm::vec4> normals,
+    std::span<const glm::vec4> attributes, std::span<const glm::vec4> colours,
+    std::span<const std::uint32_t> index_map, SurfelArrays& surfels);
 
 class FusionMergeKernel {
  public:

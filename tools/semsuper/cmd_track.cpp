@@ -1,0 +1,163 @@
+// semsuper track: track a dataset; semsuper bench: time a synthetic preset.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.h"
+#include "progress.h"
+#include "semsuper/io/image_io.h"
+#include "semsuper/io/json_writer.h"
+#include "semsuper/io/ply.h"
+#include "tracking.h"
+
+namespace semsuper::tools {
+
+std::vector<cli::Option> dataset_options();
+io::DatasetOptions dataset_options_from(const cli::Args& args);
+
+namespace {
+
+io::PointCloud to_cloud(const tracker::SurfelArrays& s) {
+  io::PointCloud c;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    c.positions.push_back({s.positions[i].x, s.positions[i].y, s.positions[i].z});
+    c.normals.push_back({s.normals[i].x, s.normals[i].y, s.normals[i].z});
+    auto u8 = [](float v) {
+      return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+    };
+    c.colors.push_back({u8(s.colours[i].r), u8(s.colours[i].g), u8(s.colours[i].b)});
+    c.radius.push_back(s.positions[i].w);
+    c.confidence.push_back(s.normals[i].w);
+  }
+  return c;
+}
+
+void print_run(const TrackingRun& run) {
+  std::size_t tracked = 0, failed = 0;
+  for (const auto& f : run.frames) {
+    tracked += f.status == tracker::FrameStatus::tracked;
+    failed +=
+        f.status != tracker::FrameStatus::tracked && f.status != tracker::FrameStatus::initialised;
+  }
+  std::printf("  frames               %zu tracked, %zu reported (see summary.json)\n", tracked,
+              failed);
+  std::printf("  surfels / nodes      %zu / %zu\n", run.frames.back().surfels,
+              run.frames.back().nodes);
+  std::printf("  time per frame       %.1f ms (median wall clock)\n", run.median_frame_ms);
+  if (run.predicted)
+    std::printf(
+        "  reprojection error   %.2f (%.2f) px over %zu visible points; no-motion baseline %.2f "
+        "(%.2f) px\n",
+        run.error.mean, run.error.stddev, run.error.count, run.no_motion_error.mean,
+        run.no_motion_error.stddev);
+}
+
+int run_track(const cli::Args& args) {
+  if (args.positionals().size() != 1) throw cli::UsageError("expected one dataset folder");
+  const auto out = args.get("out");
+  if (!out) throw cli::UsageError("--out DIR is required");
+  const auto params = tracker_params_from(args);
+  const auto dataset = io::Dataset::open(args.positionals()[0], dataset_options_from(args));
+  if (!dataset.has_depth())
+    throw std::runtime_error(dataset.root().string() +
+                             ": has no depth maps (stereo depth is not implemented yet)");
+  engine::Context context(context_options(args));
+  const auto source = dataset_source(dataset);
+  std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n",
+              dataset.root().c_str(), source.count, source.camera.width, source.camera.height,
+              args.get_or("method", "super").c_str(), context.info().name.c_str());
+  Progress progress("track", static_cast<std::uint32_t>(source.count));
+  const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
+    progress.update(static_cast<std::uint32_t>(d));
+  });
+  const std::filesystem::path dir = *out;
+  if (run.predicted) io::write_tracks_json(dir / "tracks.json", *run.predicted);
+  io::write_ply(dir / "surfels.ply", to_cloud(run.final_surfels));
+  write_run_summary(dir / "summary.json", run, args.get_or("method", "super"), context);
+  print_run(run);
+  std::printf("  outputs              %s/{tracks.json,surfels.ply,summary.json}\n", dir.c_str());
+  return cli::kOk;
+}
+
+int run_bench(const cli::Args& args) {
+  const auto params = tracker_params_from(args);
+  const std::string preset = args.get_or("preset", "lab");
+  const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 30));
+  const auto width = static_cast<std::uint32_t>(args.get_int("width", 0));
+  const auto height = static_cast<std::uint32_t>(args.get_int("height", 0));
+  engine::Context context(context_options(args));
+  FrameSource source;
+  try {
+    source = synth_source(preset, args.get_or("segmentation", "clean") == "noisy", frames, width,
+                          height);
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(e.what());
+  }
+  std::printf("semsuper bench: preset %s, %zu frames, %ux%u on %s\n", preset.c_str(), source.count,
+              source.camera.width, source.camera.height, context.info().name.c_str());
+  Progress progress("bench", static_cast<std::uint32_t>(source.count));
+  const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
+    progress.update(static_cast<std::uint32_t>(d));
+  });
+  const std::string out = args.get_or("out", "bench.json");
+  write_run_summary(out, run, args.get_or("method", "super"), context);
+  print_run(run);
+  double iterations = 0;
+  for (std::size_t i = 1; i < run.frames.size(); ++i) iterations += run.frames[i].lm_iterations;
+  iterations /= static_cast<double>(std::max<std::size_t>(1, run.frames.size() - 1));
+  const auto gpu = [&](const char* k) {
+    return run.median_gpu_ms.count(k) ? run.median_gpu_ms.at(k) : 0.0;
+  };
+  std::printf(
+      "bench: %.1f ms/frame (median), %.1f LM iterations/frame, GPU per frame: preprocess %.1f ms, "
+      "icp_terms %.1f ms, "
+      "warp %.1f ms, fusion %.1f ms; %zu surfels -> %s\n",
+      run.median_frame_ms, iterations, gpu("preprocess"), gpu("icp_terms"), gpu("warp_surfels"),
+      gpu("fusion"), run.frames.back().surfels, out.c_str());
+  return cli::kOk;
+}
+
+}  // namespace
+
+Command track_command() {
+  auto options = dataset_options();
+  options.insert(options.begin(), {"out", "DIR", "output folder", ""});
+  for (auto& o : tracker_options()) options.push_back(o);
+  for (auto& o : cli::device_options()) options.push_back(o);
+  return {{"track", "track a dataset (native or Python-SuPer layout)",
+           "semsuper track DATA --out DIR [options]",
+           "Tracks every frame and writes tracks.json (the dataset's ground-truth points, bound at "
+           "their first "
+           "visible frame to the nearest surfel, projected in every labelled frame), surfels.ply "
+           "(the final "
+           "model) and summary.json (per-frame status, LM iterations, cost before/after, "
+           "correspondences, "
+           "surfel and node counts, per-stage wall and GPU times, and the reprojection error when "
+           "the dataset "
+           "has ground truth). A frame that cannot be tracked is reported and tracking goes on.",
+           options, 1},
+          run_track};
+}
+
+Command bench_command() {
+  std::vector<cli::Option> options = {
+      {"preset", "NAME", "synthetic preset: tiny, lab, large-deformation", "lab"},
+      {"frames", "N", "frames to track", "30"},
+      {"width", "W", "render width (scales the surfel count)", "from the preset"},
+      {"height", "H", "render height", "from the preset"},
+      {"segmentation", "clean|noisy", "segmentation of the synthetic frames", "clean"},
+      {"out", "FILE", "JSON report", "bench.json"}};
+  for (auto& o : tracker_options()) options.push_back(o);
+  for (auto& o : cli::device_options()) options.push_back(o);
+  return {{"bench", "time the tracker on a synthetic preset (per-stage GPU and wall times as JSON)",
+           "semsuper bench [--preset lab] [--frames N] [options]",
+           "Renders the preset in memory, tracks it and writes medians over frames of every "
+           "stage's wall-clock "
+           "and GPU-timestamp time, dispatch and surfel counts, and the accuracy against the "
+           "ground truth.",
+           options, 0},
+          run_bench};
+}
+
+}  // namespace semsuper::tools

@@ -1,0 +1,319 @@
+#include "tracking.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "cli.h"
+#include "semsuper/io/json_writer.h"
+#include "semsuper/synth/synth.h"
+
+namespace semsuper::tools {
+
+namespace {
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+}  // namespace
+
+FrameSource dataset_source(const io::Dataset& d) {
+  FrameSource s;
+  s.camera = d.camera();
+  s.classes = d.classes();
+  s.count = d.frame_count();
+  s.load = [&d](std::size_t i) { return d.load(i); };
+  s.frame_id = [&d](std::size_t i) { return d.frame_id(i); };
+  if (d.tracks_file()) s.ground_truth = io::read_tracks(*d.tracks_file());
+  return s;
+}
+
+FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t frames,
+                         std::uint32_t width, std::uint32_t height) {
+  auto p = synth::preset(preset, noisy);
+  if (frames) p.frames = frames;
+  if (width) p.width = width;
+  if (height) p.height = height;
+  const auto gen = std::make_shared<synth::SceneGenerator>(p);
+  FrameSource s;
+  s.camera = gen->camera();
+  s.classes = synth::scene_classes();
+  s.count = p.frames;
+  s.frame_id = [](std::size_t i) { return static_cast<std::int64_t>(i); };
+  // The ground truth of a frame arrives with its rendering: run_tracking copies it in.
+  s.synth_tracks = std::make_shared<std::vector<std::vector<io::TrackPoint>>>(p.frames);
+  s.load = [gen, tracks = s.synth_tracks](std::size_t i) {
+    const auto f = gen->render(static_cast<std::uint32_t>(i));
+    (*tracks)[i] = f.track_points;
+    io::Frame out;
+    out.id = static_cast<std::int64_t>(i);
+    out.index = i;
+    out.rgb = f.rgb;
+    out.depth_m = f.depth_m;
+    out.class_count = 4;
+    out.probabilities = f.probabilities;
+    const std::size_t n = f.labels.size();
+    out.labels.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      std::uint8_t best = 0;
+      for (std::uint8_t c = 1; c < 4; ++c)
+        if (f.probabilities[c * n + k] > f.probabilities[best * n + k]) best = c;
+      out.labels[k] = best;
+    }
+    return out;
+  };
+  io::Tracks gt;
+  gt.point_count = gen->boundary_distances_px().size();
+  gt.boundary_distance_px = gen->boundary_distances_px();
+  for (std::uint32_t k = 0; k < p.frames; ++k) gt.frame_ids.push_back(k);
+  gt.entries.assign(gt.frame_ids.size() * gt.point_count, io::TrackPoint{});
+  s.ground_truth = gt;
+  return s;
+}
+
+ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred) {
+  std::vector<double> errors;
+  for (std::size_t p = 0; p < gt.point_count; ++p) {
+    bool bound = false;
+    for (std::size_t f = 0; f < gt.frame_ids.size(); ++f) {
+      const auto& g = gt.at(f, p);
+      if (!g.visible) continue;
+      if (!bound) {  // the binding frame itself is not scored
+        bound = true;
+        continue;
+      }
+      const auto pf = pred.frame_index(gt.frame_ids[f]);
+      if (pf < 0 || p >= pred.point_count) continue;
+      const auto& q = pred.at(static_cast<std::size_t>(pf), p);
+      errors.push_back(std::hypot(static_cast<double>(q.x - g.x), static_cast<double>(q.y - g.y)));
+    }
+  }
+  ErrorStats s;
+  s.count = errors.size();
+  if (errors.empty()) return s;
+  s.mean = std::accumulate(errors.begin(), errors.end(), 0.0) / static_cast<double>(errors.size());
+  double var = 0;
+  for (double e : errors) var += (e - s.mean) * (e - s.mean);
+  s.stddev = std::sqrt(var / static_cast<double>(errors.size()));
+  return s;
+}
+
+TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
+                         const tracker::TrackerParams& params,
+                         const std::function<void(std::size_t, std::size_t)>& progress) {
+  const auto& c = src.camera;
+  const tracker::CameraIntrinsics cam{static_cast<float>(c.fx),
+                                      static_cast<float>(c.fy),
+                                      static_cast<float>(c.cx),
+                                      static_cast<float>(c.cy),
+                                      c.width,
+                                      c.height};
+  tracker::Tracker tr(context, cam, params);
+  TrackingRun run;
+  std::optional<io::Tracks> gt = src.ground_truth;
+  io::Tracks pred, still;
+  std::vector<std::int64_t> bound;
+  std::vector<glm::vec2> first_seen, offset;
+  if (gt) {
+    offset.assign(gt->point_count, glm::vec2(0));
+    pred.point_count = still.point_count = gt->point_count;
+    bound.assign(gt->point_count, -1);
+    first_seen.assign(gt->point_count, glm::vec2(0));
+  }
+  std::vector<bool> tool(src.classes.size(), false);
+  for (std::size_t k = 0; k < src.classes.size(); ++k)
+    tool[k] = src.classes.classes[k].role == io::ClassRole::tool;
+
+  for (std::size_t i = 0; i < src.count; ++i) {
+    const io::Frame f = src.load(i);
+    if (gt && src.synth_tracks) {  // synthetic ground truth arrives with its frame
+      const auto& t = (*src.synth_tracks)[i];
+      for (std::size_t p = 0; p < gt->point_count; ++p) gt->at(i, p) = t[p];
+    }
+    std::vector<std::uint8_t> excluded;
+    if (params.exclude_tool && (!f.labels.empty() || !f.mask.empty())) {
+      excluded.assign(f.depth_m.size(), 0);
+      for (std::size_t k = 0; k < excluded.size(); ++k)
+        excluded[k] = (!f.mask.empty() && f.mask[k]) || (!f.labels.empty() && tool[f.labels[k]]);
+    }
+    std::vector<float> depth = f.depth_m;
+    if (depth.empty()) depth.assign(std::size_t{c.width} * c.height, 0.0f);
+    run.frames.push_back(tr.track({depth, f.rgb.pixels, excluded}));
+
+    if (gt) {
+      const std::int64_t id = src.frame_id(i);
+      const auto gf = gt->frame_index(id);
+      if (gf >= 0) {
+        // Bind tracks first visible in this frame, then predict every bound one.
+        std::vector<glm::vec2> px;
+        std::vector<std::size_t> which;
+        for (std::size_t p = 0; p < gt->point_count; ++p) {
+          const auto& g = gt->at(static_cast<std::size_t>(gf), p);
+          if (bound[p] < 0 && g.visible && first_seen[p] == glm::vec2(0))
+            first_seen[p] = glm::vec2(g.x, g.y);
+          if (bound[p] < 0 && g.visible) {
+            px.emplace_back(g.x, g.y);
+            which.push_back(p);
+          }
+        }
+        if (!px.empty()) {
+          const auto ids = tr.bind(px, 0.01f);
+          // A track is the bound surfel's projection plus the sub-pixel offset it had when bound:
+          // surfels sit on pixel centres, ground-truth points do not.
+          const auto at_bind = tr.project(ids);
+          for (std::size_t k = 0; k < ids.size(); ++k) {
+            bound[which[k]] = ids[k];
+            if (at_bind[k]) offset[which[k]] = px[k] - *at_bind[k];
+          }
+        }
+        const auto now = tr.project(bound);
+        pred.frame_ids.push_back(id);
+        still.frame_ids.push_back(id);
+        for (std::size_t p = 0; p < gt->point_count; ++p) {
+          io::TrackPoint e, s;
+          if (now[p]) {
+            e.x = now[p]->x + offset[p].x;
+            e.y = now[p]->y + offset[p].y;
+            e.visible = true;
+          } else if (bound[p] >= 0 && pred.frame_ids.size() > 1) {  // surfel deleted: keep the last
+            e = pred.at(pred.frame_ids.size() - 2, p);
+            e.visible = false;
+          } else {  // never bound: stays where the ground truth first saw it (scored like that)
+            e.x = first_seen[p].x;
+            e.y = first_seen[p].y;
+            e.visible = false;
+          }
+          s.x = first_seen[p].x;
+          s.y = first_seen[p].y;
+          s.visible = first_seen[p] != glm::vec2(0);
+          pred.entries.push_back(e);
+          still.entries.push_back(s);
+        }
+      }
+    }
+    if (progress) progress(i + 1, src.count);
+  }
+  run.final_surfels = tr.snapshot();
+  if (gt) {
+    run.error = reprojection_error(*gt, pred);
+    run.no_motion_error = reprojection_error(*gt, still);
+    run.predicted = pred;
+  }
+  std::map<std::string, std::vector<double>> wall, gpu;
+  std::vector<double> total;
+  for (std::size_t i = 1; i < run.frames.size();
+       ++i) {  // frame 0 initialises: not a tracking frame
+    for (const auto& [k, v] : run.frames[i].wall_ms) wall[k].push_back(v);
+    for (const auto& [k, v] : run.frames[i].gpu_ms) gpu[k].push_back(v);
+    total.push_back(run.frames[i].wall_ms.at("total"));
+  }
+  for (auto& [k, v] : wall) run.median_wall_ms[k] = median(v);
+  for (auto& [k, v] : gpu) run.median_gpu_ms[k] = median(v);
+  run.median_frame_ms = median(total);
+  return run;
+}
+
+void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
+                       const std::string& method, const engine::Context& context) {
+  io::JsonWriter j;
+  j.begin_object();
+  j.key("method").value(method);
+  j.key("device").value(context.info().name);
+  j.key("frames").value(static_cast<std::uint64_t>(run.frames.size()));
+  j.key("median_frame_ms").value(run.median_frame_ms);
+  j.key("median_wall_ms").begin_object();
+  for (const auto& [k, v] : run.median_wall_ms) j.key(k).value(v);
+  j.end_object();
+  j.key("median_gpu_ms").begin_object();
+  for (const auto& [k, v] : run.median_gpu_ms) j.key(k).value(v);
+  j.end_object();
+  if (run.predicted) {
+    j.key("reprojection_error_px").begin_object();
+    j.key("mean")
+        .value(run.error.mean)
+        .key("std")
+        .value(run.error.stddev)
+        .key("count")
+        .value(static_cast<std::uint64_t>(run.error.count));
+    j.end_object();
+    j.key("no_motion_error_px").begin_object();
+    j.key("mean").value(run.no_motion_error.mean).key("std").value(run.no_motion_error.stddev);
+    j.end_object();
+  }
+  j.key("per_frame").begin_array();
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    const auto& f = run.frames[i];
+    j.begin_object();
+    j.key("frame")
+        .value(static_cast<std::uint64_t>(i))
+        .key("status")
+        .value(tracker::status_name(f.status));
+    j.key("lm_iterations")
+        .value(f.lm_iterations)
+        .key("cost_before")
+        .value(f.cost_before)
+        .key("cost_after")
+        .value(f.cost_after);
+    j.key("correspondences")
+        .value(f.correspondences)
+        .key("surfels")
+        .value(static_cast<std::uint64_t>(f.surfels));
+    j.key("nodes")
+        .value(static_cast<std::uint64_t>(f.nodes))
+        .key("added")
+        .value(static_cast<std::uint64_t>(f.surfels_added));
+    j.key("deleted")
+        .value(static_cast<std::uint64_t>(f.surfels_deleted))
+        .key("merged")
+        .value(static_cast<std::uint64_t>(f.surfels_merged));
+    j.key("dispatches").value(f.dispatches);
+    j.key("wall_ms").begin_object();
+    for (const auto& [k, v] : f.wall_ms) j.key(k).value(v);
+    j.end_object().key("gpu_ms").begin_object();
+    for (const auto& [k, v] : f.gpu_ms) j.key(k).value(v);
+    j.end_object();
+    j.end_object();
+  }
+  j.end_array();
+  j.end_object();
+  io::write_text_file(file, j.str() + "\n");
+}
+
+std::vector<cli::Option> tracker_options() {
+  return {
+      {"method", "NAME", "super (more methods with the semantic terms)", "super"},
+      {"iterations", "N", "LM iterations per frame", "10"},
+      {"max-correspondences", "N", "ICP rows per iteration (surfels are strided)", "30000"},
+      {"arap", "W", "ARAP weight", "10"},
+      {"face", "W", "face-area weight", "1"},
+      {"rot", "W", "quaternion-normalisation weight", "1"},
+      {"edge-mm", "MM", "target mean ED edge length", "5"},
+      {"optimiser", "lm|adam", "solver: Levenberg-Marquardt or Adam on the same gradients", "lm"},
+      {"no-fusion", "", "do not fuse frames into the model", ""}};
+}
+
+tracker::TrackerParams tracker_params_from(const cli::Args& args) {
+  tracker::TrackerParams p;
+  const std::string method = args.get_or("method", "super");
+  if (method != "super")
+    throw cli::UsageError("--method " + method + ": only 'super' exists so far");
+  p.solver.max_iterations =
+      static_cast<std::uint32_t>(args.get_int("iterations", p.solver.max_iterations));
+  p.solver.max_correspondences =
+      static_cast<std::uint32_t>(args.get_int("max-correspondences", p.solver.max_correspondences));
+  p.solver.arap_weight = args.get_double("arap", p.solver.arap_weight);
+  p.solver.face_weight = args.get_double("face", p.solver.face_weight);
+  p.solver.rot_weight = args.get_double("rot", p.solver.rot_weight);
+  p.graph.target_edge_length_m = args.get_double("edge-mm", 5.0) / 1000.0;
+  const std::string opt = args.get_or("optimiser", "lm");
+  if (opt == "adam")
+    p.solver.optimiser = tracker::SolverParams::Optimiser::adam;
+  else if (opt != "lm")
+    throw cli::UsageError("--optimiser must be lm or adam");
+  p.fuse = !args.flag("no-fusion");
+  if (const auto problem = p.validate(); !problem.empty()) throw cli::UsageError(problem);
+  return p;
+}
+
+}  // namespace semsuper::tools

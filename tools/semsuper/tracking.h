@@ -1,0 +1,70 @@
+// Shared by `semsuper track`, `bench` and `demo`: run the tracker over a frame source, bind
+// ground-truth tracks, predict them, score them, and summarise timings.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "semsuper/engine/context.h"
+#include "semsuper/io/camera_file.h"
+#include "semsuper/io/dataset.h"
+#include "semsuper/io/tracks.h"
+#include "semsuper/tracker/params.h"
+#include "semsuper/tracker/tracker.h"
+
+namespace semsuper::tools {
+
+struct FrameSource {
+  io::CameraInfo camera;
+  io::ClassTable classes;
+  std::size_t count = 0;
+  std::function<io::Frame(std::size_t)> load;
+  std::function<std::int64_t(std::size_t)> frame_id;
+  std::optional<io::Tracks> ground_truth;
+  /// Synthetic sources: per-frame ground truth, filled as frames are rendered.
+  std::shared_ptr<std::vector<std::vector<io::TrackPoint>>> synth_tracks;
+};
+
+FrameSource dataset_source(const io::Dataset& dataset);
+/// A synthetic preset rendered in memory (no files).
+FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t frames,
+                         std::uint32_t width = 0, std::uint32_t height = 0);
+
+/// Reprojection error over visible ground-truth entries (REFERENCE.md section 6).
+struct ErrorStats {
+  double mean = 0, stddev = 0;
+  std::size_t count = 0;
+};
+
+struct TrackingRun {
+  std::vector<tracker::FrameResult> frames;
+  std::optional<io::Tracks> predicted;  ///< on the ground truth's labelled frames
+  ErrorStats error, no_motion_error;
+  std::map<std::string, double> median_wall_ms, median_gpu_ms;
+  double median_frame_ms = 0;
+  tracker::SurfelArrays final_surfels;
+};
+
+/// Runs the tracker over `source`; `progress(done, total)` after every frame.
+TrackingRun run_tracking(engine::Context& context, const FrameSource& source,
+                         const tracker::TrackerParams& params,
+                         const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+/// Mean (std) of |pred - gt| over entries visible in gt, after each track's binding frame.
+ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred);
+
+/// Writes summary.json of a run.
+void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
+                       const std::string& method, const engine::Context& context);
+
+/// Options every tracking command takes (method and main parameters).
+std::vector<cli::Option> tracker_options();
+tracker::TrackerParams tracker_params_from(const cli::Args& args);
+
+}  // namespace semsuper::tools

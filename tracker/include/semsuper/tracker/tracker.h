@@ -1,0 +1,78 @@
+// The per-frame tracker (REFERENCE.md section 1): preprocess, (frame 0) initialise surfels and
+// the ED graph, (later frames) estimate the deformation by LM on the ICP and graph terms,
+// commit it, fuse the frame. Surfels and nodes live on the device between frames.
+#pragma once
+#include <glm/vec2.hpp>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "semsuper/engine/context.h"
+#include "semsuper/tracker/camera.h"
+#include "semsuper/tracker/ed_graph.h"
+#include "semsuper/tracker/params.h"
+#include "semsuper/tracker/surfel_kernels.h"
+
+namespace semsuper::tracker {
+
+/// One frame's input, at the camera's size.
+struct FrameData {
+  std::span<const float> depth_m;          ///< width * height, 0 = missing
+  std::span<const float> rgb;              ///< width * height * 3, linear 0-1
+  std::span<const std::uint8_t> excluded;  ///< optional: 1 = not tissue (tool class, mask)
+};
+
+enum class FrameStatus {
+  initialised,
+  tracked,
+  too_few_correspondences,
+  non_finite,
+  no_valid_pixels
+};
+const char* status_name(FrameStatus s);
+
+struct FrameResult {
+  FrameStatus status = FrameStatus::tracked;
+  std::uint32_t lm_iterations = 0;
+  double cost_before = 0, cost_after = 0;
+  std::uint32_t correspondences = 0;
+  std::size_t surfels = 0, nodes = 0;
+  std::size_t surfels_added = 0, surfels_deleted = 0, surfels_merged = 0;
+  std::map<std::string, double> wall_ms;  ///< host wall clock per stage
+  std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
+  std::uint32_t dispatches = 0;
+};
+
+class Tracker {
+ public:
+  Tracker(engine::Context& context, const CameraIntrinsics& camera, const TrackerParams& params);
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  FrameResult track(const FrameData& frame);
+
+  /// Surfels as they are now (downloaded).
+  SurfelArrays snapshot() const;
+  const EdGraph& graph() const;
+  std::size_t frame_count() const;
+
+  /// Binds pixels of the last frame to the nearest surfel in 3-D (via the frame's depth at the
+  /// pixel; or, without depth there, the surfel projecting nearest within 8 px). Returns stable
+  /// surfel ids, or -1 where nothing is in reach.
+  std::vector<std::int64_t> bind(std::span<const glm::vec2> pixels, float max_distance_m) const;
+  /// Current pixel positions of bound surfels; nullopt where the surfel was deleted.
+  std::vector<std::optional<glm::vec2>> project(std::span<const std::int64_t> ids) const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace semsuper::tracker

@@ -1,0 +1,257 @@
+#include "semsuper/tracker/solver.h"
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "semsuper/tracker/quaternion.h"
+
+namespace semsuper::tracker {
+
+namespace {
+using dvec3 = glm::dvec3;
+using dvec4 = glm::dvec4;
+
+dvec4 q_of(const DeformationParams& p, std::size_t block) {
+  const double* v = &p.x[block * kBlock];
+  return {v[0], v[1], v[2], v[3]};
+}
+dvec3 t_of(const DeformationParams& p, std::size_t block) {
+  const double* v = &p.x[block * kBlock + 4];
+  return {v[0], v[1], v[2]};
+}
+
+// Visits every regulariser residual: f(r, blocks, jacobian segments of 7 per block).
+template <class F>
+void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const SolverParams& w,
+                          F&& f) {
+  const double s_arap = std::sqrt(w.arap_weight), s_face = std::sqrt(w.face_weight),
+               s_rot = std::sqrt(w.rot_weight);
+  double jac[3 * kBlock];
+  if (s_arap > 0)
+    for (const auto& e : g.edges)
+      for (int dir = 0; dir < 2; ++dir) {
+        const std::uint32_t j = dir ? e[1] : e[0], k = dir ? e[0] : e[1];
+        const dvec3 gj(g.positions[j]), gk(g.positions[k]);
+        const dvec4 qj = q_of(p, 1 + j);
+        const dvec3 d = gk - gj;
+        const dvec3 r = rotate(qj, d) + gj + t_of(p, 1 + j) - (gk + t_of(p, 1 + k));
+        dvec3 J[4];
+        rotate_jacobian(qj, d, J);
+        const std::uint32_t blocks[2] = {1 + j, 1 + k};
+        for (int c = 0; c < 3; ++c) {
+          std::fill(jac, jac + 2 * kBlock, 0.0);
+          for (int a = 0; a < 4; ++a) jac[a] = s_arap * J[a][c];
+          jac[4 + c] = s_arap;
+          jac[kBlock + 4 + c] = -s_arap;
+          f(s_arap * r[c], std::span<const std::uint32_t>(blocks, 2),
+            std::span<const double>(jac, 2 * kBlock));
+        }
+      }
+  if (s_face > 0)
+    for (std::size_t t = 0; t < g.triangles.size(); ++t) {
+      const auto& tri = g.triangles[t];
+      const dvec3 xi = dvec3(g.positions[tri[0]]) + t_of(p, 1 + tri[0]);
+      const dvec3 xj = dvec3(g.positions[tri[1]]) + t_of(p, 1 + tri[1]);
+      const dvec3 xk = dvec3(g.positions[tri[2]]) + t_of(p, 1 + tri[2]);
+      const dvec3 ej = xj - xi, ek = xk - xi, c = glm::cross(ej, ek);
+      const double len = glm::length(c);
+      const double a0 = std::max(1e-12, static_cast<double>(g.triangle_area[t]));
+      const double scale = s_face / std::sqrt(a0);
+      if (len < 1e-15) continue;
+      const dvec3 ch = c / len;
+      const dvec3 dj = 0.5 * glm::cross(ek, ch), dk = 0.5 * glm::cross(ch, ej), di = -(dj + dk);
+      std::fill(jac, jac + 3 * kBlock, 0.0);
+      for (int m = 0; m < 3; ++m) {
+        jac[4 + m] = scale * di[m];
+        jac[kBlock + 4 + m] = scale * dj[m];
+        jac[2 * kBlock + 4 + m] = scale * dk[m];
+      }
+      const std::uint32_t blocks[3] = {1 + tri[0], 1 + tri[1], 1 + tri[2]};
+      f(scale * (0.5 * len - a0), std::span<const std::uint32_t>(blocks, 3),
+        std::span<const double>(jac, 3 * kBlock));
+    }
+  if (s_rot > 0)
+    for (std::size_t b = 0; b < p.x.size() / kBlock; ++b) {  // the global quaternion too
+      const dvec4 q = q_of(p, b);
+      std::fill(jac, jac + kBlock, 0.0);
+      for (int a = 0; a < 4; ++a) jac[a] = -2.0 * s_rot * q[a];
+      const std::uint32_t blocks[1] = {static_cast<std::uint32_t>(b)};
+      f(s_rot * (1.0 - glm::dot(q, q)), std::span<const std::uint32_t>(blocks, 1),
+        std::span<const double>(jac, kBlock));
+    }
+}
+}  // namespace
+
+DeformationParams DeformationParams::identity(std::size_t nodes) {
+  DeformationParams p;
+  p.x.assign((nodes + 1) * kBlock, 0.0);
+  for (std::size_t b = 0; b <= nodes; ++b) p.x[b * kBlock + 3] = 1.0;
+  return p;
+}
+
+Rigid DeformationParams::global() const {
+  Rigid r;
+  r.q = glm::vec4(static_cast<float>(x[0]), static_cast<float>(x[1]), static_cast<float>(x[2]),
+                  static_cast<float>(x[3]));
+  r.t = glm::vec3(static_cast<float>(x[4]), static_cast<float>(x[5]), static_cast<float>(x[6]));
+  return r;
+}
+
+std::vector<GpuNode> DeformationParams::gpu_nodes(const EdGraph& graph) const {
+  std::vector<GpuNode> out(graph.size());
+  for (std::size_t j = 0; j < graph.size(); ++j) {
+    const double* v = &x[(j + 1) * kBlock];
+    out[j].g = glm::vec4(graph.positions[j], 0.0f);
+    out[j].q = glm::vec4(static_cast<float>(v[0]), static_cast<float>(v[1]),
+                         static_cast<float>(v[2]), static_cast<float>(v[3]));
+    out[j].b = glm::vec4(static_cast<float>(v[4]), static_cast<float>(v[5]),
+                         static_cast<float>(v[6]), 0.0f);
+  }
+  return out;
+}
+
+bool DeformationParams::finite() const {
+  return std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); });
+}
+
+NormalEquations::NormalEquations(std::size_t blocks) : blocks_(blocks), g_(blocks * kBlock, 0.0) {
+  index_.reserve(blocks * 32);
+}
+
+void NormalEquations::clear() {
+  index_.clear();
+  data_.clear();
+  keys_.clear();
+  std::fill(g_.begin(), g_.end(), 0.0);
+}
+
+double* NormalEquations::block(std::uint32_t a, std::uint32_t b) {
+  const std::uint64_t key = (static_cast<std::uint64_t>(a) << 32) | b;
+  auto [it, inserted] = index_.try_emplace(key, keys_.size());
+  if (inserted) {
+    keys_.emplace_back(a, b);
+    data_.resize(data_.size() + kBlock * kBlock, 0.0);
+  }
+  return &data_[it->second * kBlock * kBlock];
+}
+
+void NormalEquations::add_residual(double r, std::span<const std::uint32_t> blocks,
+                                   std::span<const double> jac) {
+  // Merge repeated blocks (a surfel skinned to fewer than 4 distinct nodes), then sort so that
+  // every stored pair has a <= b.
+  std::uint32_t ids[5];
+  double seg[5][kBlock];
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    std::size_t k = 0;
+    while (k < n && ids[k] != blocks[i]) ++k;
+    if (k == n) {
+      ids[n] = blocks[i];
+      std::fill(seg[n], seg[n] + kBlock, 0.0);
+      ++n;
+    }
+    for (int c = 0; c < kBlock; ++c) seg[k][c] += jac[i * kBlock + c];
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < kBlock; ++c) g_[ids[i] * kBlock + c] += seg[i][c] * r;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < n; ++k) {
+      if (ids[i] > ids[k]) continue;
+      double* B = block(ids[i], ids[k]);
+      for (int a = 0; a < kBlock; ++a) {
+        const double ja = seg[i][a];
+        if (ja == 0.0) continue;
+        for (int b = 0; b < kBlock; ++b) B[a * kBlock + b] += ja * seg[k][b];
+      }
+    }
+}
+
+void NormalEquations::add_icp_rows(std::span<const float> rows, std::uint32_t row_count) {
+  double jac[5 * kBlock];
+  std::uint32_t blocks[5];
+  for (std::uint32_t row = 0; row < row_count; ++row) {
+    const float* r = &rows[std::size_t{row} * kIcpRowFloats];
+    if (r[1] == 0.0f) continue;
+    blocks[0] = 0;
+    for (int c = 0; c < 7; ++c) jac[c] = r[8 + c];
+    for (int k = 0; k < 4; ++k) {
+      blocks[1 + k] = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
+      for (int c = 0; c < 7; ++c) jac[(1 + k) * kBlock + c] = r[16 + 8 * k + c];
+    }
+    add_residual(r[0], blocks, jac);
+  }
+}
+
+double NormalEquations::add_regularisers(const EdGraph& graph, const DeformationParams& params,
+                                         const SolverParams& w) {
+  double cost = 0;
+  for_each_regulariser(graph, params, w,
+                       [&](double r, std::span<const std::uint32_t> b, std::span<const double> j) {
+                         cost += r * r;
+                         add_residual(r, b, j);
+                       });
+  return cost;
+}
+
+double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
+                        const SolverParams& w) {
+  double cost = 0;
+  for_each_regulariser(graph, params, w, [&](double r, auto, auto) { cost += r * r; });
+  return cost;
+}
+
+bool NormalEquations::solve(double mu, std::vector<double>& delta) const {
+  const auto n = static_cast<Eigen::Index>(blocks_ * kBlock);
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(data_.size() + static_cast<std::size_t>(n));
+  std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
+  for (std::size_t k = 0; k < keys_.size(); ++k) {
+    const auto [a, b] = keys_[k];
+    const double* B = &data_[k * kBlock * kBlock];
+    for (int r = 0; r < kBlock; ++r)
+      for (int c = 0; c < kBlock; ++c) {
+        const auto row = static_cast<Eigen::Index>(a * kBlock + r),
+                   col = static_cast<Eigen::Index>(b * kBlock + c);
+        if (row > col) continue;  // upper triangle only
+        if (row == col)
+          diag[static_cast<std::size_t>(row)] += B[r * kBlock + c];
+        else
+          triplets.emplace_back(row, col, B[r * kBlock + c]);
+      }
+  }
+  // Marquardt damping, with a floor so parameters no term sees stay put.
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double d = diag[static_cast<std::size_t>(i)];
+    triplets.emplace_back(i, i, d + mu * std::max(d, 1e-6) + 1e-12);
+  }
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::VectorXd rhs(n);
+  for (Eigen::Index i = 0; i < n; ++i) rhs[i] = -g_[static_cast<std::size_t>(i)];
+  // Conjugate gradients with a Jacobi preconditioner: the graph couples each node with a few
+  // dozen others and the global block with all, so a direct factorisation fills in badly.
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Upper,
+                           Eigen::DiagonalPreconditioner<double>>
+      cg;
+  cg.setTolerance(1e-5);  // LM needs a descent step, not an exact one
+  cg.setMaxIterations(200);
+  cg.compute(A);
+  if (cg.info() != Eigen::Success) return false;
+  const Eigen::VectorXd x = cg.solve(rhs);
+  if (std::getenv("SEMSUPER_DEBUG_SOLVER"))
+    std::fprintf(stderr, "solve: n %ld, blocks %zu, nnz %ld, cg iterations %ld, error %.3g\n",
+                 static_cast<long>(n), keys_.size(), static_cast<long>(A.nonZeros()),
+                 static_cast<long>(cg.iterations()), cg.error());
+  if (!x.allFinite()) return false;
+  delta.assign(x.data(), x.data() + n);
+  return true;
+}
+
+}  // namespace semsuper::tracker

@@ -1,0 +1,530 @@
+#include "semsuper/tracker/tracker.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+#include "semsuper/engine/buffer.h"
+#include "semsuper/engine/image.h"
+#include "semsuper/engine/recorder.h"
+#include "semsuper/tracker/preprocess.h"
+#include "semsuper/tracker/quaternion.h"
+#include "semsuper/tracker/solver.h"
+
+namespace semsuper::tracker {
+
+const char* status_name(FrameStatus s) {
+  switch (s) {
+    case FrameStatus::initialised:
+      return "initialised";
+    case FrameStatus::tracked:
+      return "tracked";
+    case FrameStatus::too_few_correspondences:
+      return "too_few_correspondences";
+    case FrameStatus::non_finite:
+      return "non_finite";
+    case FrameStatus::no_valid_pixels:
+      return "no_valid_pixels";
+  }
+  return "?";
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+template <class T>
+void ensure(engine::Context& c, engine::TypedBuffer<T>& b, std::size_t count) {
+  if (b.count() < count)
+    b = engine::TypedBuffer<T>(c, std::max<std::size_t>(count, b.count() * 3 / 2));
+}
+}  // namespace
+
+struct Tracker::Impl {
+  engine::Context& ctx;
+  CameraIntrinsics cam;
+  TrackerParams params;
+  std::size_t pixels;
+  // Kernels, created once.
+  DepthToPointsKernel to_points;
+  EstimateNormalsKernel to_normals;
+  FrameAttributesKernel attributes_kernel;
+  IcpTermsKernel icp;
+  WarpSurfelsKernel warp;
+  FusionIndexMapKernel index_map_kernel;
+  FusionMergeKernel merge;
+  engine::Recorder rec;
+  // Frame buffers.
+  engine::TypedBuffer<float> depth;
+  engine::TypedBuffer<glm::vec4> colours;
+  engine::TypedBuffer<std::uint32_t> excluded, depth_map, index_map, flags;
+  engine::Image points, normals, attrs;
+  // Model on the device.
+  std::size_t surfel_count = 0;
+  engine::TypedBuffer<glm::vec4> s_pos, s_nrm, s_col, s_w;
+  engine::TypedBuffer<glm::uvec4> s_ids;
+  engine::TypedBuffer<GpuNode> nodes;
+  engine::TypedBuffer<float> rows, partials;
+  std::vector<std::int64_t> surfel_id;  // stable id per surfel index
+  std::int64_t next_id = 0;
+  EdGraph graph;
+  std::size_t frame = 0;
+  // Last frame's observations (host) for binding.
+  std::vector<glm::vec4> last_points;
+
+  Impl(engine::Context& c, const CameraIntrinsics& k, const TrackerParams& p)
+      : ctx(c),
+        cam(k),
+        params(p),
+        pixels(std::size_t{k.width} * k.height),
+        to_points(c),
+        to_normals(c),
+        attributes_kernel(c),
+        icp(c),
+        warp(c),
+        index_map_kernel(c),
+        merge(c),
+        rec(c),
+        depth(c, pixels),
+        colours(c, pixels),
+        excluded(c, pixels),
+        depth_map(c, pixels),
+        index_map(c, pixels),
+        flags(c, pixels),
+        points(c, k.width, k.height, engine::ImageFormat::rgba32f),
+        normals(c, k.width, k.height, engine::ImageFormat::rgba32f),
+        attrs(c, k.width, k.height, engine::ImageFormat::rgba32f) {}
+
+  void collect_gpu(FrameResult& r, const char* prefix = nullptr) {
+    for (const auto& st : rec.stage_times())
+      r.gpu_ms[prefix ? std::string(prefix) : st.name] += st.gpu_ms;
+    r.dispatches += rec.dispatch_count();
+  }
+
+  void upload_model(const SurfelArrays& s) {
+    surfel_count = s.size();
+    ensure(ctx, s_pos, surfel_count);
+    ensure(ctx, s_nrm, surfel_count);
+    ensure(ctx, s_col, surfel_count);
+    ensure(ctx, s_w, surfel_count);
+    ensure(ctx, s_ids, surfel_count);
+    s_pos.upload(s.positions);
+    s_nrm.upload(s.normals);
+    s_col.upload(s.colours);
+    s_w.upload(s.weights);
+    s_ids.upload(s.node_ids);
+  }
+
+  SurfelArrays download_model() const {
+    SurfelArrays s;
+    auto take = [&](const auto& b, auto& v) {
+      auto all = b.download();
+      all.resize(surfel_count);
+      v = std::move(all);
+    };
+    take(s_pos, s.positions);
+    take(s_nrm, s.normals);
+    take(s_col, s.colours);
+    take(s_w, s.weights);
+    take(s_ids, s.node_ids);
+    return s;
+  }
+
+  std::uint32_t stride() const {
+    return static_cast<std::uint32_t>(
+        std::max<std::size_t>(1, (surfel_count + params.solver.max_correspondences - 1) /
+                                     params.solver.max_correspondences));
+  }
+
+  // One GPU evaluation of the ICP term at `x`: rows for the linearisation, cost, count.
+  struct Evaluation {
+    double icp_cost = 0, reg_cost = 0;
+    std::uint32_t count = 0;
+    std::vector<float> rows;
+    std::uint32_t row_count = 0;
+    double total() const { return icp_cost + reg_cost; }
+  };
+  Evaluation evaluate(const DeformationParams& x, FrameResult& result) {
+    Evaluation e;
+    const auto gpu_nodes = x.gpu_nodes(graph);
+    nodes.upload(gpu_nodes);
+    const std::uint32_t st = stride();
+    e.row_count = IcpTermsKernel::row_count(static_cast<std::uint32_t>(surfel_count), st);
+    ensure(ctx, rows, std::size_t{e.row_count} * kIcpRowFloats);
+    ensure(ctx, partials, std::size_t{icp.group_count(e.row_count)} * 2);
+    IcpSettings s;
+    s.max_distance_m = static_cast<float>(params.solver.icp_max_distance_m);
+    s.min_normal_cos = static_cast<float>(std::cos(params.solver.icp_max_normal_angle_rad));
+    s.sqrt_weight = static_cast<float>(std::sqrt(params.solver.icp_weight));
+    rec.begin();
+    rec.begin_stage("icp_terms");
+    icp.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), st, s,
+               s_pos.buffer(), s_nrm.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(), points,
+               normals, rows.buffer(), partials.buffer());
+    rec.end_stage();
+    rec.submit_and_wait();
+    collect_gpu(result);
+    const auto t0 = Clock::now();
+    auto part = partials.download();
+    for (std::size_t g = 0; g < icp.group_count(e.row_count); ++g) {  // in double, in index order
+      e.icp_cost += part[2 * g];
+      e.count += static_cast<std::uint32_t>(part[2 * g + 1]);
+    }
+    e.rows = rows.download();
+    e.reg_cost = regulariser_cost(graph, x, params.solver);
+    result.wall_ms["readback"] += ms_since(t0);
+    return e;
+  }
+
+  void initialise(const std::vector<glm::vec4>& pts, const std::vector<glm::vec4>& nrm,
+                  const std::vector<glm::vec4>& att, std::span<const float> rgb) {
+    graph = build_ed_graph(pts, cam.width, cam.height, params.graph);
+    NodeIndex index(graph, params.fusion.node_reach_factor);
+    SurfelArrays s;
+    for (std::size_t i = 0; i < pixels; ++i) {
+      if (pts[i].w < 0.5f) continue;
+      const auto sk = index.skin(glm::vec3(pts[i]));
+      if (!sk.valid) continue;
+      s.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
+      s.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
+      s.colours.push_back(glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], 0.0f));
+      s.node_ids.push_back(glm::uvec4(sk.nodes[0], sk.nodes[1], sk.nodes[2], sk.nodes[3]));
+      s.weights.push_back(glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
+      surfel_id.push_back(next_id++);
+    }
+    nodes = engine::TypedBuffer<GpuNode>(ctx, std::max<std::size_t>(1, graph.size()));
+    upload_model(s);
+  }
+
+  // Levenberg-Marquardt over the 7 (n + 1) parameters; the model is untouched on failure.
+  bool solve(FrameResult& r, DeformationParams& x) {
+    const auto& sp = params.solver;
+    x = DeformationParams::identity(graph.size());
+    Evaluation cur = evaluate(x, r);
+    r.cost_before = cur.total();
+    r.correspondences = cur.count;
+    if (cur.count < sp.min_correspondences) {
+      r.status = FrameStatus::too_few_correspondences;
+      r.cost_after = r.cost_before;
+      return false;
+    }
+    NormalEquations ne(graph.size() + 1);
+    double mu = sp.initial_damping;
+    std::vector<double> delta;
+    Adam adam(x.x.size());
+    for (std::uint32_t it = 0; it < sp.max_iterations; ++it) {
+      const auto t0 = Clock::now();
+      ne.clear();
+      ne.add_icp_rows(cur.rows, cur.row_count);
+      ne.add_regularisers(graph, x, sp);
+      r.wall_ms["normal_equations"] += ms_since(t0);
+      ++r.lm_iterations;
+      if (sp.optimiser == SolverParams::Optimiser::adam) {
+        DeformationParams trial = x;
+        adam.step(trial.x, ne.gradient(), sp.adam_learning_rate);
+        Evaluation next = evaluate(trial, r);
+        if (!trial.finite() || !std::isfinite(next.total())) break;
+        x = trial;
+        cur = std::move(next);
+        continue;
+      }
+      bool accepted = false;
+      while (!accepted && mu < 1e10) {
+        const auto t1 = Clock::now();
+        const bool ok = ne.solve(mu, delta);
+        r.wall_ms["solve"] += ms_since(t1);
+        if (!ok) {
+          mu *= sp.damping_factor;
+          continue;
+        }
+        DeformationParams trial = x;
+        for (std::size_t i = 0; i < delta.size(); ++i) trial.x[i] += delta[i];
+        if (!trial.finite()) {
+          mu *= sp.damping_factor;
+          continue;
+        }
+        Evaluation next = evaluate(trial, r);
+        if (std::isfinite(next.total()) && next.total() < cur.total() &&
+            next.count >= sp.min_correspondences) {
+          const double decrease = (cur.total() - next.total()) / std::max(cur.total(), 1e-30);
+          x = trial;
+          cur = std::move(next);
+          mu = std::max(mu / sp.damping_factor, 1e-9);
+          accepted = true;
+          if (decrease < sp.min_relative_decrease) it = sp.max_iterations;  // converged
+        } else {
+          mu *= sp.damping_factor;
+        }
+      }
+      if (!accepted) break;  // no step decreases the cost: converged (or stuck)
+    }
+    r.cost_after = cur.total();
+    r.correspondences = cur.count;
+    if (std::getenv("SEMSUPER_DEBUG_SOLVER")) {
+      double bmax = 0;
+      for (std::size_t j = 1; j <= graph.size(); ++j)
+        bmax = std::max(bmax,
+                        std::hypot(x.x[j * kBlock + 4], x.x[j * kBlock + 5], x.x[j * kBlock + 6]));
+      std::fprintf(stderr,
+                   "frame %zu: icp %.4g reg %.4g count %u, T_g q (%.2g %.2g %.2g %.6f) t (%.3g "
+                   "%.3g %.3g), max |b| %.3g\n",
+                   frame, cur.icp_cost, cur.reg_cost, cur.count, x.x[0], x.x[1], x.x[2], x.x[3],
+                   x.x[4], x.x[5], x.x[6], bmax);
+    }
+    if (!x.finite()) {
+      r.status = FrameStatus::non_finite;
+      return false;
+    }
+    return true;
+  }
+
+  struct Adam {
+    std::vector<double> m, v;
+    int t = 0;
+    explicit Adam(std::size_t n) : m(n, 0.0), v(n, 0.0) {}
+    void step(std::vector<double>& x, const std::vector<double>& g, double lr) {
+      ++t;
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        const double gi = 2.0 * g[i];  // d/dx of sum r^2 = 2 J^T r
+        m[i] = 0.9 * m[i] + 0.1 * gi;
+        v[i] = 0.999 * v[i] + 0.001 * gi * gi;
+        const double mh = m[i] / (1 - std::pow(0.9, t)), vh = v[i] / (1 - std::pow(0.999, t));
+        x[i] -= lr * mh / (std::sqrt(vh) + 1e-12);
+      }
+    }
+  };
+
+  void commit(const DeformationParams& x, FrameResult& r) {
+    nodes.upload(x.gpu_nodes(graph));
+    rec.begin();
+    rec.begin_stage("warp_surfels");
+    warp.record(rec, x.global(), static_cast<std::uint32_t>(surfel_count), s_pos.buffer(),
+                s_nrm.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer());
+    rec.end_stage();
+    rec.submit_and_wait();
+    collect_gpu(r);
+    // Nodes move to T_g (g_j + b_j); their rotations start from identity next frame.
+    const Rigid g = x.global();
+    for (std::size_t j = 0; j < graph.size(); ++j) {
+      const double* v = &x.x[(j + 1) * kBlock];
+      const glm::vec3 moved =
+          graph.positions[j] +
+          glm::vec3(static_cast<float>(v[4]), static_cast<float>(v[5]), static_cast<float>(v[6]));
+      graph.positions[j] = rotate(g.q, moved) + g.t;
+    }
+  }
+
+  void fuse(std::span<const float> rgb, FrameResult& r) {
+    const auto& fp = params.fusion;
+    rec.begin();
+    rec.begin_stage("fusion");
+    index_map_kernel.record(rec, cam, static_cast<std::uint32_t>(surfel_count), s_pos.buffer(),
+                            depth_map.buffer(), index_map.buffer());
+    MergeSettings ms;
+    ms.merge_distance_m = static_cast<float>(fp.merge_distance_m);
+    ms.merge_normal_cos = static_cast<float>(std::cos(fp.merge_normal_angle_rad));
+    ms.confidence_cap = static_cast<float>(fp.confidence_cap);
+    merge.record(rec, cam.width, cam.height, static_cast<std::uint32_t>(frame), ms, points, normals,
+                 attrs, colours.buffer(), index_map.buffer(), s_pos.buffer(), s_nrm.buffer(),
+                 s_col.buffer(), flags.buffer());
+    rec.end_stage();
+    rec.submit_and_wait();
+    collect_gpu(r);
+
+    // Device marked; the host deletes stale surfels, appends new ones in pixel order (so runs
+    // are deterministic) and compacts. See the closing note of issue 4 for the cost.
+    const auto t0 = Clock::now();
+    const auto f = flags.download();
+    SurfelArrays s = download_model();
+    SurfelArrays kept;
+    std::vector<std::int64_t> kept_ids;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const bool stale =
+          static_cast<double>(frame) - s.colours[i].w > fp.unseen_frames_before_delete;
+      if (stale && s.normals[i].w < fp.stable_confidence) {
+        ++r.surfels_deleted;
+        continue;
+      }
+      kept.positions.push_back(s.positions[i]);
+      kept.normals.push_back(s.normals[i]);
+      kept.colours.push_back(s.colours[i]);
+      kept.node_ids.push_back(s.node_ids[i]);
+      kept.weights.push_back(s.weights[i]);
+      kept_ids.push_back(surfel_id[i]);
+    }
+    const auto pts = points.download<glm::vec4>();
+    const auto nrm = normals.download<glm::vec4>();
+    const auto att = attrs.download<glm::vec4>();
+    NodeIndex index(graph, fp.node_reach_factor);
+    for (std::size_t i = 0; i < pixels; ++i) {
+      if (f[i] == kMerged) ++r.surfels_merged;
+      if (f[i] != kNewCandidate || kept.size() >= fp.max_surfels) continue;
+      const auto sk = index.skin(glm::vec3(pts[i]));
+      if (!sk.valid) continue;  // no ED node within reach: not added (REFERENCE section 2)
+      kept.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
+      kept.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
+      kept.colours.push_back(
+          glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], static_cast<float>(frame)));
+      kept.node_ids.push_back(glm::uvec4(sk.nodes[0], sk.nodes[1], sk.nodes[2], sk.nodes[3]));
+      kept.weights.push_back(glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
+      kept_ids.push_back(next_id++);
+      ++r.surfels_added;
+    }
+    surfel_id = std::move(kept_ids);
+    upload_model(kept);
+    r.wall_ms["fusion_host"] += ms_since(t0);
+  }
+};
+
+Tracker::Tracker(engine::Context& context, const CameraIntrinsics& camera,
+                 const TrackerParams& params) {
+  if (const auto p = camera.validate(); !p.empty()) throw std::invalid_argument("camera: " + p);
+  if (const auto p = params.validate(); !p.empty())
+    throw std::invalid_argument("tracker parameters: " + p);
+  impl_ = std::make_unique<Impl>(context, camera, params);
+}
+
+Tracker::~Tracker() = default;
+
+const EdGraph& Tracker::graph() const {
+  return impl_->graph;
+}
+std::size_t Tracker::frame_count() const {
+  return impl_->frame;
+}
+SurfelArrays Tracker::snapshot() const {
+  return impl_->download_model();
+}
+
+FrameResult Tracker::track(const FrameData& in) {
+  Impl& m = *impl_;
+  FrameResult r;
+  const auto t_total = Clock::now();
+  if (in.depth_m.size() != m.pixels || in.rgb.size() != 3 * m.pixels ||
+      (!in.excluded.empty() && in.excluded.size() != m.pixels))
+    throw std::invalid_argument("Tracker::track: frame size does not match the camera");
+  auto t0 = Clock::now();
+  m.depth.upload(in.depth_m);
+  std::vector<glm::vec4> rgba(m.pixels);
+  std::vector<std::uint32_t> ex(m.pixels, 0);
+  for (std::size_t i = 0; i < m.pixels; ++i) {
+    rgba[i] = glm::vec4(in.rgb[3 * i], in.rgb[3 * i + 1], in.rgb[3 * i + 2], 1.0f);
+    if (!in.excluded.empty()) ex[i] = in.excluded[i];
+  }
+  m.colours.upload(rgba);
+  m.excluded.upload(ex);
+  r.wall_ms["upload"] = ms_since(t0);
+
+  t0 = Clock::now();
+  const DepthRange range{m.params.min_depth_m, m.params.max_depth_m};
+  m.rec.begin();
+  m.rec.begin_stage("preprocess");
+  m.to_points.record(m.rec, m.cam, range, m.depth.buffer(), m.points);
+  m.to_normals.record(m.rec, m.points, m.normals, m.params.max_depth_jump_m);
+  m.attributes_kernel.record(m.rec, m.points, m.normals, m.excluded.buffer(), m.attrs,
+                             m.params.border_px, 0.5f * (m.cam.fx + m.cam.fy));
+  m.rec.end_stage();
+  m.rec.submit_and_wait();
+  m.collect_gpu(r);
+  m.last_points = m.points.download<glm::vec4>();
+  r.wall_ms["preprocess"] = ms_since(t0);
+  const bool any_valid = std::any_of(m.last_points.begin(), m.last_points.end(),
+                                     [](const glm::vec4& p) { return p.w > 0.5f; });
+
+  if (m.frame == 0 || m.surfel_count == 0) {
+    if (!any_valid) {
+      r.status = FrameStatus::no_valid_pixels;
+    } else {
+      m.initialise(m.last_points, m.normals.download<glm::vec4>(), m.attrs.download<glm::vec4>(),
+                   in.rgb);
+      r.status = FrameStatus::initialised;
+    }
+  } else if (!any_valid) {
+    r.status = FrameStatus::no_valid_pixels;
+  } else {
+    t0 = Clock::now();
+    DeformationParams x;
+    const bool ok = m.solve(r, x);
+    r.wall_ms["solver_total"] = ms_since(t0);
+    if (ok) {
+      r.status = FrameStatus::tracked;
+      t0 = Clock::now();
+      m.commit(x, r);
+      r.wall_ms["commit"] = ms_since(t0);
+      if (m.params.fuse) {
+        t0 = Clock::now();
+        m.fuse(in.rgb, r);
+        r.wall_ms["fusion"] = ms_since(t0);
+      }
+    }
+  }
+  ++m.frame;
+  r.surfels = m.surfel_count;
+  r.nodes = m.graph.size();
+  r.wall_ms["total"] = ms_since(t_total);
+  return r;
+}
+
+std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
+                                        float max_distance_m) const {
+  const Impl& m = *impl_;
+  const SurfelArrays s = m.download_model();
+  std::vector<std::int64_t> ids;
+  for (const auto& px : pixels) {
+    const long u = std::lround(px.x), v = std::lround(px.y);
+    std::int64_t best = -1;
+    if (u >= 0 && v >= 0 && u < static_cast<long>(m.cam.width) &&
+        v < static_cast<long>(m.cam.height)) {
+      const glm::vec4 p =
+          m.last_points[static_cast<std::size_t>(v) * m.cam.width + static_cast<std::size_t>(u)];
+      float best_d = std::numeric_limits<float>::infinity();
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        float d;
+        if (p.w > 0.5f) {
+          d = glm::length(glm::vec3(s.positions[i]) - glm::vec3(p));
+          if (d > max_distance_m) continue;
+        } else {  // no depth at the pixel (a hole): the surfel projecting nearest, within 8 px
+          const glm::vec3 q(s.positions[i]);
+          if (q.z <= 0) continue;
+          d = glm::length(
+              glm::vec2(m.cam.fx * q.x / q.z + m.cam.cx, m.cam.fy * q.y / q.z + m.cam.cy) - px);
+          if (d > 8.0f) continue;
+        }
+        if (d < best_d) {
+          best_d = d;
+          best = m.surfel_id[i];
+        }
+      }
+    }
+    ids.push_back(best);
+  }
+  return ids;
+}
+
+std::vector<std::optional<glm::vec2>> Tracker::project(std::span<const std::int64_t> ids) const {
+  const Impl& m = *impl_;
+  const auto pos = m.s_pos.download();
+  std::vector<std::optional<glm::vec2>> out;
+  for (auto id : ids) {
+    const auto it =
+        std::lower_bound(m.surfel_id.begin(), m.surfel_id.end(), id);  // ids stay sorted
+    if (id < 0 || it == m.surfel_id.end() || *it != id) {
+      out.emplace_back(std::nullopt);
+      continue;
+    }
+    const glm::vec3 q(pos[static_cast<std::size_t>(it - m.surfel_id.begin())]);
+    out.emplace_back(glm::vec2(m.cam.fx * q.x / q.z + m.cam.cx, m.cam.fy * q.y / q.z + m.cam.cy));
+  }
+  return out;
+}
+
+}  // namespace semsuper::tracker
