@@ -1,0 +1,122 @@
+// The SuPer tracker end to end on the synthetic `tiny` scene: it does not drift on a static
+// scene, follows a deforming one better than standing still, is deterministic, and reports a
+// frame without depth and goes on.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <optional>
+
+#include "gpu_test_support.h"
+#include "semsuper/synth/synth.h"
+#include "semsuper/tracker/tracker.h"
+
+using namespace semsuper;
+
+namespace {
+
+struct Outcome {
+  double error = 0, no_motion = 0;  // mean px over visible ground truth after frame 0
+  std::vector<tracker::FrameResult> frames;
+  std::vector<float> predictions;  // x, y per point per frame (for determinism)
+};
+
+// Tracks `params` frames; ground-truth points are bound at frame 0 (all are visible there) and
+// predicted as the bound surfel's projection plus the binding offset.
+Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_frame = std::nullopt) {
+  auto& ctx = test::gpu();
+  const synth::SceneGenerator gen(sp);
+  const auto ci = gen.camera();
+  const tracker::CameraIntrinsics cam{static_cast<float>(ci.fx),
+                                      static_cast<float>(ci.fy),
+                                      static_cast<float>(ci.cx),
+                                      static_cast<float>(ci.cy),
+                                      ci.width,
+                                      ci.height};
+  tracker::Tracker tr(ctx, cam, tracker::TrackerParams{});
+  Outcome out;
+  std::vector<std::int64_t> ids;
+  std::vector<glm::vec2> offset, first;
+  double err_sum = 0, still_sum = 0;
+  std::size_t n = 0;
+  for (std::uint32_t k = 0; k < sp.frames; ++k) {
+    auto f = gen.render(k);
+    if (blank_frame && *blank_frame == k) std::fill(f.depth_m.begin(), f.depth_m.end(), 0.0f);
+    std::vector<std::uint8_t> excluded(f.labels.size());
+    for (std::size_t i = 0; i < excluded.size(); ++i) excluded[i] = f.labels[i] == synth::kTool;
+    out.frames.push_back(tr.track({f.depth_m, f.rgb.pixels, excluded}));
+    if (k == 0) {
+      for (const auto& t : f.track_points) first.emplace_back(t.x, t.y);
+      ids = tr.bind(first, 0.01f);
+      const auto at = tr.project(ids);
+      for (std::size_t p = 0; p < ids.size(); ++p)
+        offset.push_back(at[p] ? first[p] - *at[p] : glm::vec2(0));
+      continue;
+    }
+    const auto now = tr.project(ids);
+    for (std::size_t p = 0; p < ids.size(); ++p) {
+      const glm::vec2 pred = now[p] ? *now[p] + offset[p] : first[p];
+      out.predictions.insert(out.predictions.end(), {pred.x, pred.y});
+      const auto& g = f.track_points[p];
+      if (!g.visible) continue;
+      err_sum += std::hypot(double(pred.x - g.x), double(pred.y - g.y));
+      still_sum += std::hypot(double(first[p].x - g.x), double(first[p].y - g.y));
+      ++n;
+    }
+  }
+  out.error = err_sum / static_cast<double>(n);
+  out.no_motion = still_sum / static_cast<double>(n);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("tracker: no drift on a static scene", "[tracker][e2e]") {
+  auto p = synth::preset("tiny");
+  p.frames = 6;
+  p.push_amplitude_m = p.tug_amplitude_m = 0;
+  p.depth_noise_m = 0;
+  const auto o = run(p);
+  for (std::size_t k = 1; k < o.frames.size(); ++k)
+    CHECK(o.frames[k].status == tracker::FrameStatus::tracked);
+  CHECK(o.no_motion == 0.0);
+  CHECK(o.error < 0.05);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: follows the tissue pushed from below better than standing still",
+          "[tracker][e2e]") {
+  auto p = synth::preset("tiny");
+  p.frames = 12;
+  p.tug_amplitude_m = 0;  // the grasper's tangential tug is the hard case: see the README
+  p.depth_noise_m = 0;
+  const auto o = run(p);
+  CAPTURE(o.error, o.no_motion);
+  CHECK(o.no_motion > 0.15);
+  CHECK(o.error < 0.85 * o.no_motion);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: two runs on the same input give identical tracks", "[tracker][e2e]") {
+  auto p = synth::preset("tiny");
+  p.frames = 5;
+  const auto a = run(p), b = run(p);
+  CHECK(a.predictions == b.predictions);
+  REQUIRE(a.frames.size() == b.frames.size());
+  for (std::size_t k = 0; k < a.frames.size(); ++k) {
+    CHECK(a.frames[k].surfels == b.frames[k].surfels);
+    CHECK(a.frames[k].cost_after == b.frames[k].cost_after);
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: a frame without depth is reported and tracking goes on", "[tracker][e2e]") {
+  auto p = synth::preset("tiny");
+  p.frames = 6;
+  const auto o = run(p, 3u);
+  CHECK(o.frames[0].status == tracker::FrameStatus::initialised);
+  CHECK(o.frames[3].status == tracker::FrameStatus::no_valid_pixels);
+  CHECK(o.frames[3].surfels == o.frames[2].surfels);  // the model is kept as it was
+  CHECK(o.frames[4].status == tracker::FrameStatus::tracked);
+  CHECK(o.frames[5].status == tracker::FrameStatus::tracked);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
