@@ -9,6 +9,7 @@
 // [8..11] dr/dq_g, [12..14] dr/dt_g, [15] unused, then per node k: [16+8k .. 19+8k] dr/dq_k,
 // [20+8k .. 22+8k] dr/db_k, [23+8k] unused. CPU reference: tracker/src/icp_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "common.glsl"
 #include "semsuper/kernel_params.h"
 #include "warp.glsl"
@@ -49,7 +50,7 @@ void main() {
       const uvec4 ids = node_ids[s];
       const vec4 w = weights[s];
       vec3 y = vec3(0.0), ny = vec3(0.0);
-      for (int k = 0; k < 4; ++k) {
+      [[unroll]] for (int k = 0; k < 4; ++k) {
         const EdNode nd = nodes[ids[k]];
         y += w[k] * (quat_rotate(nd.q, x - nd.g.xyz) + nd.g.xyz + nd.b.xyz);
         ny += w[k] * quat_rotate(nd.q, nrm);
@@ -77,17 +78,17 @@ void main() {
               for (int k = 0; k < 4; ++k) rows[base + 4 + k] = uintBitsToFloat(ids[k]);
               vec3 J[4];
               quat_rotate_jacobian(p.global.q, y, J);
-              for (int c = 0; c < 4; ++c) rows[base + 8 + c] = p.sqrt_weight * dot(no, J[c]);
-              for (int c = 0; c < 3; ++c) rows[base + 12 + c] = p.sqrt_weight * no[c];
+              [[unroll]] for (int c = 0; c < 4; ++c) rows[base + 8 + c] = p.sqrt_weight * dot(no, J[c]);
+              [[unroll]] for (int c = 0; c < 3; ++c) rows[base + 12 + c] = p.sqrt_weight * no[c];
               // d r / d y = n_o^T R_g: rotate n_o by the inverse global rotation.
               const vec4 qi = vec4(-p.global.q.xyz, p.global.q.w);
               const vec3 m = quat_rotate(qi, no);
-              for (int k = 0; k < 4; ++k) {
+              [[unroll]] for (int k = 0; k < 4; ++k) {
                 const EdNode nd = nodes[ids[k]];
                 quat_rotate_jacobian(nd.q, x - nd.g.xyz, J);
                 const uint o = base + 16 + 8 * uint(k);
-                for (int c = 0; c < 4; ++c) rows[o + c] = p.sqrt_weight * w[k] * dot(m, J[c]);
-                for (int c = 0; c < 3; ++c) rows[o + 4 + c] = p.sqrt_weight * w[k] * m[c];
+                [[unroll]] for (int c = 0; c < 4; ++c) rows[o + c] = p.sqrt_weight * w[k] * dot(m, J[c]);
+                [[unroll]] for (int c = 0; c < 3; ++c) rows[o + 4 + c] = p.sqrt_weight * w[k] * m[c];
               }
               acc[0] = r * r;
               acc[1] = 1.0;

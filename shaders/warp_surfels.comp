@@ -2,6 +2,7 @@
 // Commit of the estimated deformation (paper eqs. 1-2) to every surfel: positions and normals
 // are warped in place. CPU reference: tracker/src/warp_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "common.glsl"
 #include "semsuper/kernel_params.h"
 #include "warp.glsl"
@@ -24,7 +25,7 @@ void main() {
   const uvec4 ids = node_ids[s];
   const vec4 w = weights[s];
   vec3 y = vec3(0.0), ny = vec3(0.0);
-  for (int k = 0; k < 4; ++k) {
+  [[unroll]] for (int k = 0; k < 4; ++k) {
     const EdNode nd = nodes[ids[k]];
     y += w[k] * (quat_rotate(nd.q, pos.xyz - nd.g.xyz) + nd.g.xyz + nd.b.xyz);
     ny += w[k] * quat_rotate(nd.q, nrm.xyz);

@@ -4,6 +4,8 @@
 #ifndef SEMSUPER_WARP_GLSL
 #define SEMSUPER_WARP_GLSL
 
+#extension GL_EXT_control_flow_attributes : require
+
 struct EdNode {
   vec4 g;  // rest position (xyz)
   vec4 q;  // rotation
@@ -11,7 +13,7 @@ struct EdNode {
 };
 
 vec3 quat_rotate(vec4 q, vec3 x) {
-  const vec4 u = q / length(q);
+  const vec4 u = q * inversesqrt(dot(q, q));
   const vec3 t = cross(u.xyz, x);
   return x + 2.0 * u.w * t + 2.0 * cross(u.xyz, t);
 }
@@ -23,15 +25,15 @@ void quat_rotate_jacobian(vec4 q, vec3 x, out vec3 J[4]) {
   const vec3 v = u.xyz;
   const float vx = dot(v, x);
   vec3 du[4];
-  for (int i = 0; i < 3; ++i) {
+  [[unroll]] for (int i = 0; i < 3; ++i) {
     vec3 e = vec3(0.0);
     e[i] = 1.0;
     du[i] = -2.0 * u.w * cross(x, e) + 2.0 * (v * x[i] + vx * e - 2.0 * x * v[i]);
   }
   du[3] = 2.0 * cross(v, x);
-  for (int j = 0; j < 4; ++j) {
+  [[unroll]] for (int j = 0; j < 4; ++j) {
     vec3 col = vec3(0.0);
-    for (int i = 0; i < 4; ++i) col += du[i] * ((i == j ? 1.0 : 0.0) - u[i] * u[j]) / n;
+    [[unroll]] for (int i = 0; i < 4; ++i) col += du[i] * ((i == j ? 1.0 : 0.0) - u[i] * u[j]) / n;
     J[j] = col;
   }
 }
