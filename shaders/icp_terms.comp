@@ -25,6 +25,7 @@ layout(set = 0, binding = 5, rgba32f) uniform readonly image2D observed_points;
 layout(set = 0, binding = 6, rgba32f) uniform readonly image2D observed_normals;
 layout(set = 0, binding = 7, std430) writeonly buffer Rows { float rows[]; };
 layout(set = 0, binding = 8, std430) writeonly buffer Partials { float partials[]; };
+layout(set = 0, binding = 9, std430) readonly buffer Affine { EdAffine affine[]; };
 
 layout(push_constant) uniform Push { IcpParams p; };
 
@@ -51,9 +52,9 @@ void main() {
       const vec4 w = weights[s];
       vec3 y = vec3(0.0), ny = vec3(0.0);
       [[unroll]] for (int k = 0; k < 4; ++k) {
-        const EdNode nd = nodes[ids[k]];
-        y += w[k] * (quat_rotate(nd.q, x - nd.g.xyz) + nd.g.xyz + nd.b.xyz);
-        ny += w[k] * quat_rotate(nd.q, nrm);
+        const EdAffine a = affine[ids[k]];
+        y += w[k] * affine_point(a, x);
+        ny += w[k] * affine_direction(a, nrm);
       }
       const vec3 pw = quat_rotate(p.global.q, y) + p.global.t.xyz;
       const vec3 nw = normalize(quat_rotate(p.global.q, ny));

@@ -13,7 +13,7 @@ layout(set = 0, binding = 0, std430) buffer Positions { vec4 positions[]; };  //
 layout(set = 0, binding = 1, std430) buffer Normals { vec4 normals[]; };      // xyz, confidence
 layout(set = 0, binding = 2, std430) readonly buffer NodeIds { uvec4 node_ids[]; };
 layout(set = 0, binding = 3, std430) readonly buffer Weights { vec4 weights[]; };
-layout(set = 0, binding = 4, std430) readonly buffer Nodes { EdNode nodes[]; };
+layout(set = 0, binding = 4, std430) readonly buffer Affine { EdAffine affine[]; };
 
 layout(push_constant) uniform Push { WarpParams p; };
 
@@ -26,9 +26,9 @@ void main() {
   const vec4 w = weights[s];
   vec3 y = vec3(0.0), ny = vec3(0.0);
   [[unroll]] for (int k = 0; k < 4; ++k) {
-    const EdNode nd = nodes[ids[k]];
-    y += w[k] * (quat_rotate(nd.q, pos.xyz - nd.g.xyz) + nd.g.xyz + nd.b.xyz);
-    ny += w[k] * quat_rotate(nd.q, nrm.xyz);
+    const EdAffine a = affine[ids[k]];
+    y += w[k] * affine_point(a, pos.xyz);
+    ny += w[k] * affine_direction(a, nrm.xyz);
   }
   positions[s] = vec4(quat_rotate(p.global.q, y) + p.global.t.xyz, pos.w);
   normals[s] = vec4(normalize(quat_rotate(p.global.q, ny)), nrm.w);

@@ -12,6 +12,21 @@ struct EdNode {
   vec4 b;  // translation (xyz)
 };
 
+// A node's motion as the rows of [R | g + b - R g] (host-computed from q / |q|, b and g), so
+// that R (x - g) + g + b is three dot products.
+struct EdAffine {
+  vec4 r0;
+  vec4 r1;
+  vec4 r2;
+};
+
+vec3 affine_point(EdAffine a, vec3 x) {
+  const vec4 h = vec4(x, 1.0);
+  return vec3(dot(a.r0, h), dot(a.r1, h), dot(a.r2, h));
+}
+
+vec3 affine_direction(EdAffine a, vec3 n) { return vec3(dot(a.r0.xyz, n), dot(a.r1.xyz, n), dot(a.r2.xyz, n)); }
+
 vec3 quat_rotate(vec4 q, vec3 x) {
   const vec4 u = q * inversesqrt(dot(q, q));
   const vec3 t = cross(u.xyz, x);

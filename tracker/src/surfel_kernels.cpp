@@ -48,6 +48,7 @@ static_assert(sizeof(gpu::IndexMapParams) == 48);
 static_assert(sizeof(gpu::MergeParams) == 32);
 static_assert(sizeof(gpu::FrameAttributesParams) == 16);
 static_assert(sizeof(GpuNode) == 48);
+static_assert(sizeof(GpuNodeAffine) == 48);
 }  // namespace
 
 FrameAttributesKernel::FrameAttributesKernel(engine::Context& context)
@@ -66,7 +67,7 @@ void FrameAttributesKernel::record(engine::Recorder& rec, const engine::Image& p
 }
 
 IcpTermsKernel::IcpTermsKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::icp_terms, {B, B, B, B, B, I, I, B, B},
+    : kernel_(context, desc(KernelId::icp_terms, {B, B, B, B, B, I, I, B, B, B},
                             sizeof(gpu::IcpParams), false)) {}
 
 void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
@@ -74,7 +75,7 @@ void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camer
                             const IcpSettings& s, const engine::Buffer& positions,
                             const engine::Buffer& normals, const engine::Buffer& node_ids,
                             const engine::Buffer& weights, const engine::Buffer& nodes,
-                            const engine::Image& observed_points,
+                            const engine::Buffer& affines, const engine::Image& observed_points,
                             const engine::Image& observed_normals, const engine::Buffer& rows,
                             const engine::Buffer& partials) const {
   if (stride == 0) throw std::invalid_argument("icp_terms: stride must be positive");
@@ -94,7 +95,7 @@ void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camer
   p.sqrt_weight = s.sqrt_weight;
   rec.dispatch(kernel_,
                {positions, normals, node_ids, weights, nodes, observed_points, observed_normals,
-                rows, partials},
+                rows, partials, affines},
                p, {group_count(n) * kLocalSize, 1, 1});
   rec.barrier();
 }
@@ -106,11 +107,11 @@ WarpSurfelsKernel::WarpSurfelsKernel(engine::Context& context)
 void WarpSurfelsKernel::record(engine::Recorder& rec, const Rigid& global,
                                std::uint32_t surfel_count, const engine::Buffer& positions,
                                const engine::Buffer& normals, const engine::Buffer& node_ids,
-                               const engine::Buffer& weights, const engine::Buffer& nodes) const {
+                               const engine::Buffer& weights, const engine::Buffer& affines) const {
   gpu::WarpParams p{};
   p.global = rigid_params(global);
   p.surfel_count = surfel_count;
-  rec.dispatch(kernel_, {positions, normals, node_ids, weights, nodes}, p, {surfel_count, 1, 1});
+  rec.dispatch(kernel_, {positions, normals, node_ids, weights, affines}, p, {surfel_count, 1, 1});
   rec.barrier();
 }
 

@@ -18,15 +18,42 @@ void SurfelArrays::resize(std::size_t n) {
   weights.resize(n);
 }
 
+GpuNodeAffine node_affine(const GpuNode& node) {
+  // R from q / |q| in double, rounded once: the kernels and the references use the same rows.
+  const glm::dvec4 q(node.q);
+  const glm::dvec3 g(node.g), b(node.b);
+  glm::dvec3 col[3];
+  for (int c = 0; c < 3; ++c) {
+    glm::dvec3 e(0.0);
+    e[c] = 1.0;
+    col[c] = rotate(q, e);
+  }
+  const glm::dvec3 t = g + b - (col[0] * g.x + col[1] * g.y + col[2] * g.z);
+  GpuNodeAffine a;
+  for (int r = 0; r < 3; ++r)
+    a.rows[r] = glm::vec4(static_cast<float>(col[0][r]), static_cast<float>(col[1][r]),
+                          static_cast<float>(col[2][r]), static_cast<float>(t[r]));
+  return a;
+}
+
+std::vector<GpuNodeAffine> node_affines(std::span<const GpuNode> nodes) {
+  std::vector<GpuNodeAffine> out;
+  out.reserve(nodes.size());
+  for (const auto& n : nodes) out.push_back(node_affine(n));
+  return out;
+}
+
 void warp_surfel(const Rigid& global, std::span<const GpuNode> nodes, const glm::vec4& position,
                  const glm::vec4& normal, const glm::uvec4& ids, const glm::vec4& w,
                  glm::vec3& out_position, glm::vec3& out_normal, glm::vec3* pre_global) {
   const glm::vec3 x(position), n(normal);
   glm::vec3 y(0.0f), ny(0.0f);
   for (int k = 0; k < 4; ++k) {
-    const GpuNode& nd = nodes[ids[k]];
-    y += w[k] * (rotate(nd.q, x - glm::vec3(nd.g)) + glm::vec3(nd.g) + glm::vec3(nd.b));
-    ny += w[k] * rotate(nd.q, n);
+    const GpuNodeAffine a = node_affine(nodes[ids[k]]);
+    const glm::vec4 h(x, 1.0f);
+    y += w[k] * glm::vec3(glm::dot(a.rows[0], h), glm::dot(a.rows[1], h), glm::dot(a.rows[2], h));
+    ny += w[k] * glm::vec3(glm::dot(glm::vec3(a.rows[0]), n), glm::dot(glm::vec3(a.rows[1]), n),
+                           glm::dot(glm::vec3(a.rows[2]), n));
   }
   out_position = rotate(global.q, y) + global.t;
   out_normal = glm::normalize(rotate(global.q, ny));

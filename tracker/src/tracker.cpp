@@ -73,6 +73,7 @@ struct Tracker::Impl {
   engine::TypedBuffer<glm::vec4> s_pos, s_nrm, s_col, s_w;
   engine::TypedBuffer<glm::uvec4> s_ids;
   engine::TypedBuffer<GpuNode> nodes;
+  engine::TypedBuffer<GpuNodeAffine> affines;
   engine::TypedBuffer<float> rows, partials;
   std::vector<std::int64_t> surfel_id;  // stable id per surfel index
   std::int64_t next_id = 0;
@@ -157,6 +158,7 @@ struct Tracker::Impl {
     Evaluation e;
     const auto gpu_nodes = x.gpu_nodes(graph);
     nodes.upload(gpu_nodes);
+    affines.upload(node_affines(gpu_nodes));
     const std::uint32_t st = stride();
     e.row_count = IcpTermsKernel::row_count(static_cast<std::uint32_t>(surfel_count), st);
     ensure(ctx, rows, std::size_t{e.row_count} * kIcpRowFloats);
@@ -168,8 +170,8 @@ struct Tracker::Impl {
     rec.begin();
     rec.begin_stage("icp_terms");
     icp.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), st, s,
-               s_pos.buffer(), s_nrm.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(), points,
-               normals, rows.buffer(), partials.buffer());
+               s_pos.buffer(), s_nrm.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(),
+               affines.buffer(), points, normals, rows.buffer(), partials.buffer());
     rec.end_stage();
     rec.submit_and_wait();
     collect_gpu(result);
@@ -202,6 +204,7 @@ struct Tracker::Impl {
       surfel_id.push_back(next_id++);
     }
     nodes = engine::TypedBuffer<GpuNode>(ctx, std::max<std::size_t>(1, graph.size()));
+    affines = engine::TypedBuffer<GpuNodeAffine>(ctx, std::max<std::size_t>(1, graph.size()));
     upload_model(s);
   }
 
@@ -304,11 +307,11 @@ struct Tracker::Impl {
   };
 
   void commit(const DeformationParams& x, FrameResult& r) {
-    nodes.upload(x.gpu_nodes(graph));
+    affines.upload(node_affines(x.gpu_nodes(graph)));
     rec.begin();
     rec.begin_stage("warp_surfels");
     warp.record(rec, x.global(), static_cast<std::uint32_t>(surfel_count), s_pos.buffer(),
-                s_nrm.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer());
+                s_nrm.buffer(), s_ids.buffer(), s_w.buffer(), affines.buffer());
     rec.end_stage();
     rec.submit_and_wait();
     collect_gpu(r);

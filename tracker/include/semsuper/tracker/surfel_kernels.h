@@ -29,6 +29,14 @@ struct GpuNode {
   glm::vec4 b{0.0f};                    ///< translation xyz
 };
 
+/// A node's motion as the rows of [R | g + b - R g], R the rotation of q / |q| (matches EdAffine
+/// in warp.glsl). The kernels warp with these; the Jacobians use GpuNode's q and g.
+struct GpuNodeAffine {
+  glm::vec4 rows[3];
+};
+GpuNodeAffine node_affine(const GpuNode& node);
+std::vector<GpuNodeAffine> node_affines(std::span<const GpuNode> nodes);
+
 /// A rigid transform: unit quaternion (x, y, z, w) and translation.
 struct Rigid {
   glm::vec4 q{0.0f, 0.0f, 0.0f, 1.0f};
@@ -109,9 +117,9 @@ class IcpTermsKernel {
               std::uint32_t surfel_count, std::uint32_t stride, const IcpSettings& settings,
               const engine::Buffer& positions, const engine::Buffer& normals,
               const engine::Buffer& node_ids, const engine::Buffer& weights,
-              const engine::Buffer& nodes, const engine::Image& observed_points,
-              const engine::Image& observed_normals, const engine::Buffer& rows,
-              const engine::Buffer& partials) const;
+              const engine::Buffer& nodes, const engine::Buffer& affines,
+              const engine::Image& observed_points, const engine::Image& observed_normals,
+              const engine::Buffer& rows, const engine::Buffer& partials) const;
   static std::uint32_t row_count(std::uint32_t surfel_count, std::uint32_t stride) {
     return (surfel_count + stride - 1) / stride;
   }
@@ -131,7 +139,7 @@ class WarpSurfelsKernel {
   void record(engine::Recorder& rec, const Rigid& global, std::uint32_t surfel_count,
               const engine::Buffer& positions, const engine::Buffer& normals,
               const engine::Buffer& node_ids, const engine::Buffer& weights,
-              const engine::Buffer& nodes) const;
+              const engine::Buffer& affines) const;
 
  private:
   engine::Kernel kernel_;
