@@ -139,7 +139,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     }
     std::vector<float> depth = f.depth_m;
     if (depth.empty()) depth.assign(std::size_t{c.width} * c.height, 0.0f);
-    run.frames.push_back(tr.track({depth, f.rgb.pixels, excluded}));
+    run.frames.push_back(tr.track({depth, f.rgb.pixels, excluded, f.labels}));
 
     if (gt) {
       const std::int64_t id = src.frame_id(i);
@@ -282,7 +282,8 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
 
 std::vector<cli::Option> tracker_options() {
   return {
-      {"method", "NAME", "super (more methods with the semantic terms)", "super"},
+      {"method", "NAME",
+       "super (SuPer: ICP + graph terms) or nosoftlabel (+ hard semantic skinning)", "super"},
       {"iterations", "N", "LM iterations per frame", "10"},
       {"max-correspondences", "N", "ICP rows per iteration (surfels are strided)", "30000"},
       {"arap", "W", "ARAP weight", "10"},
@@ -296,8 +297,11 @@ std::vector<cli::Option> tracker_options() {
 tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   tracker::TrackerParams p;
   const std::string method = args.get_or("method", "super");
-  if (method != "super")
-    throw cli::UsageError("--method " + method + ": only 'super' exists so far");
+  if (method == "nosoftlabel")
+    p.graph.semantic_graph = true;
+  else if (method != "super")
+    throw cli::UsageError("--method " + method +
+                          ": known methods are super and nosoftlabel (semantic-super: not yet)");
   p.solver.max_iterations =
       static_cast<std::uint32_t>(args.get_int("iterations", p.solver.max_iterations));
   p.solver.max_correspondences =

@@ -18,7 +18,8 @@ double EdGraph::mean_edge_length() const {
 namespace {
 
 EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std::uint32_t h,
-                        std::uint32_t step, double max_stretch) {
+                        std::uint32_t step, double max_stretch,
+                        std::span<const std::uint8_t> labels) {
   EdGraph g;
   g.step_px = step;
   const std::uint32_t gw = (w + step - 1) / step, gh = (h + step - 1) / step;
@@ -43,6 +44,7 @@ EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std:
       if (best < 0) continue;
       node_at[std::size_t{gy} * gw + gx] = static_cast<std::int64_t>(g.positions.size());
       g.positions.push_back(glm::vec3(points[static_cast<std::size_t>(best)]));
+      if (!labels.empty()) g.labels.push_back(labels[static_cast<std::size_t>(best)]);
     }
   // 8-neighbour edges (each once: right, down, both diagonals), cut across depth jumps.
   std::vector<std::array<std::uint32_t, 2>> candidates;
@@ -66,11 +68,15 @@ EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std:
   std::sort(sorted.begin(), sorted.end());
   const float median = sorted.empty() ? 0.0f : sorted[sorted.size() / 2];
   const float limit = static_cast<float>(max_stretch) * median;
+  auto same_class = [&](std::uint32_t a, std::uint32_t b) {
+    return g.labels.empty() || g.labels[a] == g.labels[b];
+  };
   auto connected = [&](std::uint32_t a, std::uint32_t b) {
-    return glm::length(g.positions[a] - g.positions[b]) <= limit;
+    return glm::length(g.positions[a] - g.positions[b]) <= limit && same_class(a, b);
   };
   for (std::size_t i = 0; i < candidates.size(); ++i)
-    if (lengths[i] <= limit) g.edges.push_back(candidates[i]);
+    if (lengths[i] <= limit && same_class(candidates[i][0], candidates[i][1]))
+      g.edges.push_back(candidates[i]);
   // Two triangles per grid cell whose three vertices are nodes joined by edges.
   for (std::uint32_t gy = 0; gy + 1 < gh; ++gy)
     for (std::uint32_t gx = 0; gx + 1 < gw; ++gx) {
@@ -108,13 +114,15 @@ EdGraph build_with_step(std::span<const glm::vec4> points, std::uint32_t w, std:
 }  // namespace
 
 EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, std::uint32_t height,
-                       const GraphParams& params) {
+                       const GraphParams& params, std::span<const std::uint8_t> pixel_labels) {
+  const auto labels = params.semantic_graph ? pixel_labels : std::span<const std::uint8_t>{};
   if (params.fixed_step_px > 0)
-    return build_with_step(points, width, height, params.fixed_step_px, params.max_edge_stretch);
+    return build_with_step(points, width, height, params.fixed_step_px, params.max_edge_stretch,
+                           labels);
   EdGraph best;
   double best_error = std::numeric_limits<double>::infinity();
   for (std::uint32_t step = 4; step <= 96; step += (step < 16 ? 1 : 2)) {
-    EdGraph g = build_with_step(points, width, height, step, params.max_edge_stretch);
+    EdGraph g = build_with_step(points, width, height, step, params.max_edge_stretch, labels);
     if (g.edges.empty()) continue;
     const double error = std::abs(g.mean_edge_length() - params.target_edge_length_m);
     if (error < best_error) {
@@ -123,7 +131,7 @@ EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, s
     }
   }
   if (best.positions.empty())
-    best = build_with_step(points, width, height, 8, params.max_edge_stretch);
+    best = build_with_step(points, width, height, 8, params.max_edge_stretch, labels);
   return best;
 }
 
@@ -150,7 +158,8 @@ NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor)
   }
 }
 
-Skinning NodeIndex::skin(const glm::vec3& p) const {
+Skinning NodeIndex::skin(const glm::vec3& p, int label) const {
+  const bool by_class = label >= 0 && !graph_.labels.empty();
   Skinning s;
   if (graph_.positions.empty()) return s;
   // The 4 nearest nodes among the 27 cells around p (cell size = the largest reach).
@@ -166,6 +175,7 @@ Skinning NodeIndex::skin(const glm::vec3& p) const {
         for (auto j : cells_[(static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x]) {
           const float d = glm::length(p - graph_.positions[j]);
           if (d > static_cast<float>(reach_factor_) * graph_.radius[j]) continue;
+          if (by_class && graph_.labels[j] != label) continue;
           // Insert keeping ascending (distance, index): deterministic under ties.
           std::pair<float, std::uint32_t> cand{d, j};
           for (auto& b : best)

@@ -187,14 +187,19 @@ struct Tracker::Impl {
     return e;
   }
 
+  int label_at(std::span<const std::uint8_t> labels, std::size_t i) const {
+    return params.graph.semantic_graph && !labels.empty() ? labels[i] : -1;
+  }
+
   void initialise(const std::vector<glm::vec4>& pts, const std::vector<glm::vec4>& nrm,
-                  const std::vector<glm::vec4>& att, std::span<const float> rgb) {
-    graph = build_ed_graph(pts, cam.width, cam.height, params.graph);
+                  const std::vector<glm::vec4>& att, std::span<const float> rgb,
+                  std::span<const std::uint8_t> labels) {
+    graph = build_ed_graph(pts, cam.width, cam.height, params.graph, labels);
     NodeIndex index(graph, params.fusion.node_reach_factor);
     SurfelArrays s;
     for (std::size_t i = 0; i < pixels; ++i) {
       if (pts[i].w < 0.5f) continue;
-      const auto sk = index.skin(glm::vec3(pts[i]));
+      const auto sk = index.skin(glm::vec3(pts[i]), label_at(labels, i));
       if (!sk.valid) continue;
       s.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
       s.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
@@ -326,7 +331,7 @@ struct Tracker::Impl {
     }
   }
 
-  void fuse(std::span<const float> rgb, FrameResult& r) {
+  void fuse(std::span<const float> rgb, std::span<const std::uint8_t> labels, FrameResult& r) {
     const auto& fp = params.fusion;
     rec.begin();
     rec.begin_stage("fusion");
@@ -371,7 +376,7 @@ struct Tracker::Impl {
     for (std::size_t i = 0; i < pixels; ++i) {
       if (f[i] == kMerged) ++r.surfels_merged;
       if (f[i] != kNewCandidate || kept.size() >= fp.max_surfels) continue;
-      const auto sk = index.skin(glm::vec3(pts[i]));
+      const auto sk = index.skin(glm::vec3(pts[i]), label_at(labels, i));
       if (!sk.valid) continue;  // no ED node within reach: not added (REFERENCE section 2)
       kept.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
       kept.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
@@ -413,7 +418,8 @@ FrameResult Tracker::track(const FrameData& in) {
   FrameResult r;
   const auto t_total = Clock::now();
   if (in.depth_m.size() != m.pixels || in.rgb.size() != 3 * m.pixels ||
-      (!in.excluded.empty() && in.excluded.size() != m.pixels))
+      (!in.excluded.empty() && in.excluded.size() != m.pixels) ||
+      (!in.labels.empty() && in.labels.size() != m.pixels))
     throw std::invalid_argument("Tracker::track: frame size does not match the camera");
   auto t0 = Clock::now();
   m.depth.upload(in.depth_m);
@@ -448,7 +454,7 @@ FrameResult Tracker::track(const FrameData& in) {
       r.status = FrameStatus::no_valid_pixels;
     } else {
       m.initialise(m.last_points, m.normals.download<glm::vec4>(), m.attrs.download<glm::vec4>(),
-                   in.rgb);
+                   in.rgb, in.labels);
       r.status = FrameStatus::initialised;
     }
   } else if (!any_valid) {
@@ -465,7 +471,7 @@ FrameResult Tracker::track(const FrameData& in) {
       r.wall_ms["commit"] = ms_since(t0);
       if (m.params.fuse) {
         t0 = Clock::now();
-        m.fuse(in.rgb, r);
+        m.fuse(in.rgb, in.labels, r);
         r.wall_ms["fusion"] = ms_since(t0);
       }
     }

@@ -19,6 +19,7 @@ struct EdGraph {
   std::vector<std::array<std::uint32_t, 2>> edges;
   std::vector<std::array<std::uint32_t, 3>> triangles;
   std::vector<float> triangle_area;  ///< A_ijk at initialisation, m^2
+  std::vector<std::uint8_t> labels;  ///< class per node (semantic graphs), else empty
   std::uint32_t step_px = 0;         ///< grid step the graph was built with
 
   std::size_t size() const { return positions.size(); }
@@ -27,8 +28,10 @@ struct EdGraph {
 
 /// Builds the graph on a point map (width x height, w = 1 valid). With a target edge length the
 /// grid step is searched (4..96 px) so the mean edge length is closest to it.
+/// With `labels` (per pixel) and params.semantic_graph, nodes carry their pixel's class and only
+/// nodes of one class are joined.
 EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, std::uint32_t height,
-                       const GraphParams& params);
+                       const GraphParams& params, std::span<const std::uint8_t> labels = {});
 
 /// k = 4 nearest nodes of a point with weights exp(-d / r_j) normalised to 1. Nodes beyond
 /// `reach_factor` x their radius do not count; `valid` is false when no node is in reach.
@@ -42,7 +45,8 @@ struct Skinning {
 class NodeIndex {
  public:
   NodeIndex(const EdGraph& graph, double reach_factor);
-  Skinning skin(const glm::vec3& p) const;
+  /// With label >= 0 on a semantic graph, only nodes of that class count.
+  Skinning skin(const glm::vec3& p, int label = -1) const;
 
  private:
   const EdGraph& graph_;

@@ -39,6 +39,10 @@ struct GraphParams {
   double target_edge_length_m = 0.005;  ///< paper: about 5 mm; 0 = use fixed_step_px
   std::uint32_t fixed_step_px = 0;      ///< grid step in pixels when non-zero
   double max_edge_stretch = 2.5;        ///< no edge when the 3-D length exceeds this x the median
+  /// Hard semantic skinning (the paper's NoSoftLabel variant): nodes take the class of their
+  /// pixel, surfels skin only to nodes of their own class, and edges join only nodes of one
+  /// class. Needs per-pixel labels in the frames.
+  bool semantic_graph = false;
 };
 
 struct TrackerParams {

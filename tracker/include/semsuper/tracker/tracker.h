@@ -25,6 +25,7 @@ struct FrameData {
   std::span<const float> depth_m;          ///< width * height, 0 = missing
   std::span<const float> rgb;              ///< width * height * 3, linear 0-1
   std::span<const std::uint8_t> excluded;  ///< optional: 1 = not tissue (tool class, mask)
+  std::span<const std::uint8_t> labels;    ///< optional: class per pixel (semantic graph)
 };
 
 enum class FrameStatus {
