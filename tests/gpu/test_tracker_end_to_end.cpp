@@ -22,7 +22,8 @@ struct Outcome {
 
 // Tracks `params` frames; ground-truth points are bound at frame 0 (all are visible there) and
 // predicted as the bound surfel's projection plus the binding offset.
-Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_frame = std::nullopt) {
+Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_frame = std::nullopt,
+            const tracker::TrackerParams& params = {}) {
   auto& ctx = test::gpu();
   const synth::SceneGenerator gen(sp);
   const auto ci = gen.camera();
@@ -32,7 +33,7 @@ Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_fra
                                       static_cast<float>(ci.cy),
                                       ci.width,
                                       ci.height};
-  tracker::Tracker tr(ctx, cam, tracker::TrackerParams{});
+  tracker::Tracker tr(ctx, cam, params);
   Outcome out;
   std::vector<std::int64_t> ids;
   std::vector<glm::vec2> offset, first;
@@ -43,7 +44,7 @@ Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_fra
     if (blank_frame && *blank_frame == k) std::fill(f.depth_m.begin(), f.depth_m.end(), 0.0f);
     std::vector<std::uint8_t> excluded(f.labels.size());
     for (std::size_t i = 0; i < excluded.size(); ++i) excluded[i] = f.labels[i] == synth::kTool;
-    out.frames.push_back(tr.track({f.depth_m, f.rgb.pixels, excluded}));
+    out.frames.push_back(tr.track({f.depth_m, f.rgb.pixels, excluded, f.labels}));
     if (k == 0) {
       for (const auto& t : f.track_points) first.emplace_back(t.x, t.y);
       ids = tr.bind(first, 0.01f);
@@ -118,5 +119,22 @@ TEST_CASE("tracker: a frame without depth is reported and tracking goes on", "[t
   CHECK(o.frames[3].surfels == o.frames[2].surfels);  // the model is kept as it was
   CHECK(o.frames[4].status == tracker::FrameStatus::tracked);
   CHECK(o.frames[5].status == tracker::FrameStatus::tracked);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: hard semantic skinning follows the tugged layer far better than SuPer",
+          "[tracker][e2e]") {
+  // The upper band slides over the lower sheet. One ED graph over both couples them, so SuPer
+  // cannot beat standing still by much; a class-aware graph (NoSoftLabel) decouples them.
+  auto p = synth::preset("tiny");
+  p.frames = 12;
+  const auto super = run(p);
+  tracker::TrackerParams semantic;
+  semantic.graph.semantic_graph = true;
+  const auto nsl = run(p, std::nullopt, semantic);
+  CAPTURE(super.error, nsl.error, nsl.no_motion);
+  CHECK(nsl.no_motion > 1.0);
+  CHECK(nsl.error < 0.75 * nsl.no_motion);
+  CHECK(nsl.error < 0.8 * super.error);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
