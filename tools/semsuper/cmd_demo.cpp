@@ -13,13 +13,18 @@
 #include <random>
 
 #include "commands.h"
+#include "progress.h"
 #include "semsuper/engine/buffer.h"
 #include "semsuper/engine/context.h"
 #include "semsuper/engine/image.h"
 #include "semsuper/engine/recorder.h"
+#include "semsuper/io/dataset.h"
 #include "semsuper/io/image_io.h"
 #include "semsuper/io/json_writer.h"
+#include "semsuper/io/ply.h"
+#include "semsuper/synth/synth.h"
 #include "semsuper/tracker/preprocess.h"
+#include "tracking.h"
 
 namespace semsuper::tools {
 
@@ -104,9 +109,8 @@ int run_demo(const cli::Args& args) {
   auto t0 = Clock::now();
   engine::Context context(context_options(args));  // first: no device is one line, nothing else
   const double context_ms = ms_since(t0);
-  std::printf("semsuper demo: preprocessing a generated %ux%u depth frame on the GPU\n", cam.width,
-              cam.height);
-  std::printf("(the tracking demo replaces this once the tracker lands: see README)\n");
+  std::printf("semsuper demo, part 1: preprocessing a generated %ux%u depth frame on the GPU\n",
+              cam.width, cam.height);
   const auto depth = make_depth(cam, static_cast<std::uint32_t>(args.get_int("seed", 1)));
   t0 = Clock::now();
   const tracker::DepthToPointsKernel to_points(context);
@@ -220,27 +224,89 @@ int run_demo(const cli::Args& args) {
       "  outputs              %s/{depth,points,normals}.exr, {depth,normals}.png, "
       "summary.json\n",
       out.string().c_str());
-  std::printf("  total                %.0f ms\n", ms_since(t_total));
-  return agree ? cli::kOk : cli::kFailure;
+  if (!agree) return cli::kFailure;
+
+  // Part 2: a synthetic deforming scene written as a dataset, tracked end to end.
+  const std::string preset = args.get_or("preset", "tiny");
+  synth::SynthParams sp;
+  try {
+    sp = synth::preset(preset, true);
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(e.what());
+  }
+  std::printf(
+      "\nsemsuper demo, part 2: synthetic '%s' scene (%ux%u, %u frames, noisy segmentation) -> "
+      "%s\n",
+      preset.c_str(), sp.width, sp.height, sp.frames, (out / "data").c_str());
+  std::filesystem::remove_all(out / "data");
+  Progress synth_progress("synth", sp.frames);
+  synth::write_dataset(sp, out / "data",
+                       [&](std::uint32_t d, std::uint32_t) { synth_progress.update(d); });
+  const auto dataset = io::Dataset::open(out / "data");
+  const auto source = dataset_source(dataset);
+  std::printf("%-12s %-24s %-24s %s\n", "method", "reprojection error px", "no-motion baseline px",
+              "ms/frame");
+  for (const std::string method : {"super", "nosoftlabel"}) {
+    tracker::TrackerParams tp;
+    tp.graph.semantic_graph = method == "nosoftlabel";
+    Progress progress("track " + method, static_cast<std::uint32_t>(source.count));
+    const auto run = run_tracking(context, source, tp, [&](std::size_t d, std::size_t) {
+      progress.update(static_cast<std::uint32_t>(d));
+    });
+    const auto dir = out / ("track-" + method);
+    io::write_tracks_json(dir / "tracks.json", *run.predicted);
+    write_run_summary(dir / "summary.json", run, method, context);
+    io::PointCloud cloud;
+    for (std::size_t i = 0; i < run.final_surfels.size(); ++i) {
+      const auto& q = run.final_surfels.positions[i];
+      const auto& nn = run.final_surfels.normals[i];
+      const auto& c = run.final_surfels.colours[i];
+      cloud.positions.push_back({q.x, q.y, q.z});
+      cloud.normals.push_back({nn.x, nn.y, nn.z});
+      auto u8 = [](float v) {
+        return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+      };
+      cloud.colors.push_back({u8(c.r), u8(c.g), u8(c.b)});
+      cloud.radius.push_back(q.w);
+      cloud.confidence.push_back(nn.w);
+    }
+    io::write_ply(dir / "surfels.ply", cloud);
+    std::printf("%-12s %6.2f (%.2f)            %6.2f (%.2f)            %.0f\n", method.c_str(),
+                run.error.mean, run.error.stddev, run.no_motion_error.mean,
+                run.no_motion_error.stddev, run.median_frame_ms);
+  }
+  std::printf(
+      "  outputs              %s/data (dataset), "
+      "%s/track-{super,nosoftlabel}/{tracks.json,summary.json,surfels.ply}\n",
+      out.string().c_str(), out.string().c_str());
+  std::printf("  total                %.1f s\n", ms_since(t_total) / 1000.0);
+  return cli::kOk;
 }
 
 }  // namespace
 
 Command demo_command() {
   auto options = cli::device_options();
-  options.insert(options.begin(), {{"out", "DIR", "output folder", "semsuper-demo"},
-                                   {"width", "W", "frame width in pixels", "640"},
-                                   {"height", "H", "frame height in pixels", "480"},
-                                   {"seed", "N", "random seed of the generated frame", "1"}});
-  cli::CommandSpec spec{"demo",
-                        "run the end-to-end demo (for now: GPU preprocessing of a generated frame)",
-                        "semsuper demo [--out DIR] [options]",
-                        "Generates a tissue-like depth frame (holes, noise, a tool-shaped gap), "
-                        "computes points and normals on the GPU, checks them against the CPU "
-                        "references and writes depth/points/normals as EXR and PNG plus "
-                        "summary.json. Exits 1 if GPU and CPU disagree.",
-                        options,
-                        0};
+  options.insert(
+      options.begin(),
+      {{"out", "DIR", "output folder", "semsuper-demo"},
+       {"width", "W", "frame width in pixels", "640"},
+       {"height", "H", "frame height in pixels", "480"},
+       {"seed", "N", "random seed of the generated frame", "1"},
+       {"preset", "NAME", "synthetic scene to track: tiny, lab, large-deformation", "tiny"}});
+  cli::CommandSpec spec{
+      "demo",
+      "run the end-to-end demo: GPU preprocessing check, then a synthetic scene tracked",
+      "semsuper demo [--out DIR] [options]",
+      "Part 1 generates a tissue-like depth frame (holes, noise, a tool-shaped gap), "
+      "computes points and normals on the GPU, checks them against the CPU "
+      "references and writes depth/points/normals as EXR and PNG plus "
+      "summary.json (exit 1 if GPU and CPU disagree). Part 2 writes a synthetic "
+      "deforming scene as a dataset (DIR/data), tracks it with SuPer and with "
+      "hard semantic skinning (nosoftlabel), and prints the reprojection error "
+      "of each next to a no-motion baseline (DIR/track-*/).",
+      options,
+      0};
   return {spec, run_demo};
 }
 
