@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "kernel_setup.h"
 #include "semsuper/shaders/kernel_id.h"
 #include "semsuper/tracker/preprocess.h"
 
@@ -12,18 +13,10 @@ using engine::BindingKind;
 using shaders::KernelId;
 
 engine::KernelDesc desc_2d(KernelId id, std::vector<BindingKind> bindings, std::uint32_t push) {
-  const auto& k = shaders::embedded_kernel(id);
-  // 16x16 tiles: 256 invocations per group, the streaming size LAVAPIPE.md recommends.
-  return {std::string(k.name), k.spirv, std::move(bindings), push, {16, 16, 1}, {}};
+  return detail::kernel_desc(id, std::move(bindings), push, true);
 }
 
-gpu::CameraParams camera_params(const CameraIntrinsics& c) {
-  gpu::CameraParams p{};
-  p.intrinsics = {c.fx, c.fy, c.cx, c.cy};
-  p.width = c.width;
-  p.height = c.height;
-  return p;
-}
+using detail::camera_params;
 
 void require(const std::string& problem, const char* what) {
   if (!problem.empty()) throw std::invalid_argument(std::string(what) + ": " + problem);

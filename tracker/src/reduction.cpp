@@ -1,5 +1,7 @@
 #include "semsuper/tracker/reduction.h"
 
+#include "kernel_setup.h"
+
 #include <semsuper/kernel_params.h>
 
 #include <stdexcept>
@@ -34,13 +36,12 @@ std::vector<double> partial_sums_reference(std::span<const float> rows, std::uin
 
 namespace {
 engine::KernelDesc partial_sums_desc(std::uint32_t width) {
-  const auto& k = shaders::embedded_kernel(shaders::KernelId::partial_sums);
-  return {std::string(k.name),
-          k.spirv,
-          {engine::BindingKind::storage_buffer, engine::BindingKind::storage_buffer},
-          sizeof(gpu::PartialSumsParams),
-          {PartialSumsKernel::kLocalSize, 1, 1},
-          {width}};
+  auto d = detail::kernel_desc(
+      shaders::KernelId::partial_sums,
+      {engine::BindingKind::storage_buffer, engine::BindingKind::storage_buffer},
+      sizeof(gpu::PartialSumsParams), false, {width});
+  d.local_size = {PartialSumsKernel::kLocalSize, 1, 1};
+  return d;
 }
 }  // namespace
 

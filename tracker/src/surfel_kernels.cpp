@@ -1,5 +1,7 @@
 #include "semsuper/tracker/surfel_kernels.h"
 
+#include "kernel_setup.h"
+
 #include <semsuper/kernel_params.h>
 
 #include <stdexcept>
@@ -17,22 +19,10 @@ constexpr BindingKind I = BindingKind::storage_image;
 
 engine::KernelDesc desc(KernelId id, std::vector<BindingKind> bindings, std::uint32_t push,
                         bool two_d) {
-  const auto& k = shaders::embedded_kernel(id);
-  return {std::string(k.name),
-          k.spirv,
-          std::move(bindings),
-          push,
-          two_d ? std::array<std::uint32_t, 3>{16, 16, 1} : std::array<std::uint32_t, 3>{256, 1, 1},
-          {}};
+  return detail::kernel_desc(id, std::move(bindings), push, two_d);
 }
 
-gpu::CameraParams camera_params(const CameraIntrinsics& c) {
-  gpu::CameraParams p{};
-  p.intrinsics = {c.fx, c.fy, c.cx, c.cy};
-  p.width = c.width;
-  p.height = c.height;
-  return p;
-}
+using detail::camera_params;
 
 gpu::RigidParams rigid_params(const Rigid& r) {
   gpu::RigidParams p{};
