@@ -105,7 +105,7 @@ TEST_CASE("the recorder enforces the kernel contract", "[engine]") {
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
-TEST_CASE("named stages get GPU timestamps; many dispatches go in one submit", "[engine]") {
+TEST_CASE("named stages get GPU timestamps, and many dispatches go in one submit", "[engine]") {
   auto& ctx = test::gpu();
   if (!ctx.info().limits.timestamps) SUCCEED("device has no timestamps");
   tracker::PartialSumsKernel sums(ctx, 4);
@@ -175,7 +175,7 @@ TEST_CASE("the pipeline cache is written to and read from the cache folder", "[e
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("device selection by name and index; unknown names are a clear error", "[engine]") {
+TEST_CASE("device selection by name and index, and unknown names are a clear error", "[engine]") {
   auto& ctx = test::gpu();
   engine::ContextOptions by_index;
   by_index.device = std::to_string(ctx.info().index);

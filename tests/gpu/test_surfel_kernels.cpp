@@ -228,7 +228,7 @@ TEST_CASE("warp_surfels matches its reference", "[kernel][tracker]") {
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
-TEST_CASE("fusion_index_map is exact; fusion_merge matches its reference", "[kernel][tracker]") {
+TEST_CASE("fusion_index_map is exact and fusion_merge matches its reference", "[kernel][tracker]") {
   auto& ctx = test::gpu();
   Scene s = make_scene(160, 5);
   warp_surfels_reference(kGlobal, s.nodes, s.surfels);

@@ -72,7 +72,7 @@ TEST_CASE("npy: write_npy round-trips through read_npy", "[io][npy]") {
   fs::remove_all(dir);
 }
 
-TEST_CASE("pickle: the dict of arrays np.save writes is read; foreign classes are refused",
+TEST_CASE("pickle: the dict of arrays np.save writes is read, and foreign classes are refused",
           "[io][pickle]") {
   const auto root = io::read_npy_pickle(kData / "tracks/gt_dict.npy");
   REQUIRE(root->kind == io::PyValue::Kind::dict);

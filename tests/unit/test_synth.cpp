@@ -128,7 +128,8 @@ TEST_CASE("synth: deterministic for a seed, different across seeds", "[synth]") 
   CHECK(c.render(5).depth_m != fa.depth_m);
 }
 
-TEST_CASE("synth: the scene deforms; the clean variant's labels are the ground truth", "[synth]") {
+TEST_CASE("synth: the scene deforms and the clean variant follows the ground-truth labels",
+          "[synth]") {
   const auto p = synth::preset("tiny");
   const synth::SceneGenerator g(p);
   const auto t = g.tracks();

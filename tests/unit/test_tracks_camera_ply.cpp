@@ -97,7 +97,7 @@ TEST_CASE("tracks: round trip through native JSON and CSV, with 3-D and boundary
   fs::remove_all(dir);
 }
 
-TEST_CASE("camera files: JSON and YAML; bad ones name the key", "[io][camera]") {
+TEST_CASE("camera files: JSON and YAML, and bad ones name the key", "[io][camera]") {
   const auto dir = temp_dir("camera");
   {
     std::ofstream(dir / "c.yaml")

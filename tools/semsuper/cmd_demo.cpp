@@ -181,7 +181,7 @@ int run_demo(const cli::Args& args) {
   j.key("command").value("demo");
   j.key("what").value(
       "generated depth frame -> GPU points and normals, checked against CPU "
-      "references (tracking demo: not yet implemented)");
+      "references (part 1 of the demo; the tracking results are in track-*/summary.json)");
   j.key("device").value(context.info().name);
   j.key("width").value(cam.width).key("height").value(cam.height);
   j.key("valid_points").value(static_cast<std::int64_t>(valid_points));

@@ -99,6 +99,32 @@ ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred) {
   return s;
 }
 
+std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
+                                                 std::vector<std::size_t>* counts) {
+  std::vector<double> sum(gt.frame_ids.size(), 0.0);
+  std::vector<std::size_t> n(gt.frame_ids.size(), 0);
+  for (std::size_t p = 0; p < gt.point_count; ++p) {
+    bool bound = false;
+    for (std::size_t f = 0; f < gt.frame_ids.size(); ++f) {
+      const auto& g = gt.at(f, p);
+      if (!g.visible) continue;
+      if (!bound) {
+        bound = true;
+        continue;
+      }
+      const auto pf = pred.frame_index(gt.frame_ids[f]);
+      if (pf < 0 || p >= pred.point_count) continue;
+      const auto& q = pred.at(static_cast<std::size_t>(pf), p);
+      sum[f] += std::hypot(static_cast<double>(q.x - g.x), static_cast<double>(q.y - g.y));
+      ++n[f];
+    }
+  }
+  for (std::size_t f = 0; f < sum.size(); ++f)
+    sum[f] = n[f] ? sum[f] / static_cast<double>(n[f]) : 0.0;
+  if (counts) *counts = n;
+  return sum;
+}
+
 TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress) {
@@ -198,6 +224,11 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   if (gt) {
     run.error = reprojection_error(*gt, pred);
     run.no_motion_error = reprojection_error(*gt, still);
+    std::vector<std::size_t> counts;
+    const auto t = per_frame_reprojection_error(*gt, pred, &counts);
+    const auto s = per_frame_reprojection_error(*gt, still);
+    for (std::size_t f = 0; f < t.size(); ++f)
+      if (counts[f]) run.per_frame_error.push_back({gt->frame_ids[f], t[f], s[f], counts[f]});
     run.predicted = pred;
   }
   std::map<std::string, std::vector<double>> wall, gpu;
@@ -240,6 +271,16 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
     j.key("no_motion_error_px").begin_object();
     j.key("mean").value(run.no_motion_error.mean).key("std").value(run.no_motion_error.stddev);
     j.end_object();
+    j.key("per_frame_error_px").begin_array();
+    for (const auto& e : run.per_frame_error) {
+      j.begin_object().key("frame").value(e.frame).key("tracker").value(e.tracker);
+      j.key("no_motion")
+          .value(e.no_motion)
+          .key("points")
+          .value(static_cast<std::uint64_t>(e.count))
+          .end_object();
+    }
+    j.end_array();
   }
   j.key("per_frame").begin_array();
   for (std::size_t i = 0; i < run.frames.size(); ++i) {

@@ -46,6 +46,13 @@ struct TrackingRun {
   std::vector<tracker::FrameResult> frames;
   std::optional<io::Tracks> predicted;  ///< on the ground truth's labelled frames
   ErrorStats error, no_motion_error;
+  /// Mean error per labelled frame (frame id, tracker, no motion), like the paper's Fig. 5.
+  struct FrameError {
+    std::int64_t frame = 0;
+    double tracker = 0, no_motion = 0;
+    std::size_t count = 0;
+  };
+  std::vector<FrameError> per_frame_error;
   std::map<std::string, double> median_wall_ms, median_gpu_ms;
   double median_frame_ms = 0;
   tracker::SurfelArrays final_surfels;
@@ -58,6 +65,9 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& source,
 
 /// Mean (std) of |pred - gt| over entries visible in gt, after each track's binding frame.
 ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred);
+/// The same, per labelled frame of `gt`: mean over the entries scored in that frame.
+std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
+                                                 std::vector<std::size_t>* counts = nullptr);
 
 /// Writes summary.json of a run.
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
