@@ -256,21 +256,7 @@ int run_demo(const cli::Args& args) {
     const auto dir = out / ("track-" + method);
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     write_run_summary(dir / "summary.json", run, method, context);
-    io::PointCloud cloud;
-    for (std::size_t i = 0; i < run.final_surfels.size(); ++i) {
-      const auto& q = run.final_surfels.positions[i];
-      const auto& nn = run.final_surfels.normals[i];
-      const auto& c = run.final_surfels.colours[i];
-      cloud.positions.push_back({q.x, q.y, q.z});
-      cloud.normals.push_back({nn.x, nn.y, nn.z});
-      auto u8 = [](float v) {
-        return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
-      };
-      cloud.colors.push_back({u8(c.r), u8(c.g), u8(c.b)});
-      cloud.radius.push_back(q.w);
-      cloud.confidence.push_back(nn.w);
-    }
-    io::write_ply(dir / "surfels.ply", cloud);
+    io::write_ply(dir / "surfels.ply", to_cloud(run.final_surfels));
     std::printf("%-12s %6.2f (%.2f)            %6.2f (%.2f)            %.0f\n", method.c_str(),
                 run.error.mean, run.error.stddev, run.no_motion_error.mean,
                 run.no_motion_error.stddev, run.median_frame_ms);

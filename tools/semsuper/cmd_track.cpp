@@ -18,21 +18,6 @@ io::DatasetOptions dataset_options_from(const cli::Args& args);
 
 namespace {
 
-io::PointCloud to_cloud(const tracker::SurfelArrays& s) {
-  io::PointCloud c;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    c.positions.push_back({s.positions[i].x, s.positions[i].y, s.positions[i].z});
-    c.normals.push_back({s.normals[i].x, s.normals[i].y, s.normals[i].z});
-    auto u8 = [](float v) {
-      return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
-    };
-    c.colors.push_back({u8(s.colours[i].r), u8(s.colours[i].g), u8(s.colours[i].b)});
-    c.radius.push_back(s.positions[i].w);
-    c.confidence.push_back(s.normals[i].w);
-  }
-  return c;
-}
-
 void print_run(const TrackingRun& run) {
   std::size_t tracked = 0, failed = 0;
   for (const auto& f : run.frames) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 
 #include "cli.h"
@@ -70,6 +71,21 @@ FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t fr
   gt.entries.assign(gt.frame_ids.size() * gt.point_count, io::TrackPoint{});
   s.ground_truth = gt;
   return s;
+}
+
+io::PointCloud to_cloud(const tracker::SurfelArrays& s) {
+  io::PointCloud c;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    c.positions.push_back({s.positions[i].x, s.positions[i].y, s.positions[i].z});
+    c.normals.push_back({s.normals[i].x, s.normals[i].y, s.normals[i].z});
+    auto u8 = [](float v) {
+      return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+    };
+    c.colors.push_back({u8(s.colours[i].r), u8(s.colours[i].g), u8(s.colours[i].b)});
+    c.radius.push_back(s.positions[i].w);
+    c.confidence.push_back(s.normals[i].w);
+  }
+  return c;
 }
 
 ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred) {

@@ -14,6 +14,7 @@
 #include "semsuper/engine/context.h"
 #include "semsuper/io/camera_file.h"
 #include "semsuper/io/dataset.h"
+#include "semsuper/io/ply.h"
 #include "semsuper/io/tracks.h"
 #include "semsuper/tracker/params.h"
 #include "semsuper/tracker/tracker.h"
@@ -68,6 +69,9 @@ ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred);
 /// The same, per labelled frame of `gt`: mean over the entries scored in that frame.
 std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
                                                  std::vector<std::size_t>* counts = nullptr);
+
+/// The surfels as a PLY point cloud (position, normal, colour, radius, confidence).
+io::PointCloud to_cloud(const tracker::SurfelArrays& surfels);
 
 /// Writes summary.json of a run.
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
