@@ -3,6 +3,9 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include <cmath>
+#include <random>
+
 #include "gpu_test_support.h"
 #include "semsuper/engine/buffer.h"
 #include "semsuper/engine/image.h"
@@ -133,6 +136,54 @@ TEST_CASE("estimate_normals with a depth-jump limit invalidates edges, as the re
     CHECK(ref[std::size_t{v} * 641 + 299].w == 0.0f);
     CHECK(ref[std::size_t{v} * 641 + 300].w == 0.0f);
   }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("bilateral_depth matches its reference, keeps holes and edges", "[kernel]") {
+  auto& ctx = test::gpu();
+  const tracker::BilateralDepthKernel kernel(ctx);
+  for (auto [w, h] : {std::pair{1u, 1u}, {13u, 13u}, {641u, 479u}}) {
+    CAPTURE(w, h);
+    auto depth = test::smooth_depth(w, h, w * 7 + h);
+    std::mt19937 rng(w);
+    std::normal_distribution<float> noise(0.0f, 0.0005f);
+    for (auto& z : depth)
+      if (z > 0) z += noise(rng);
+    for (std::size_t i = 0; i < depth.size(); i += 11)
+      depth[i] = std::nanf("");  // non-finite holes
+    const tracker::BilateralSettings s{2, 1.5f, 0.0015f};
+    engine::TypedBuffer<float> in(ctx, std::span<const float>(depth)), out(ctx, depth.size());
+    engine::Recorder rec(ctx);
+    rec.begin();
+    kernel.record(rec, w, h, s, in.buffer(), out.buffer());
+    rec.submit_and_wait();
+    const auto gpu = out.download();
+    const auto ref = tracker::bilateral_depth_reference(depth, w, h, s);
+    float worst = 0;
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      REQUIRE((gpu[i] == 0.0f) == (ref[i] == 0.0f));
+      worst = std::max(worst, std::abs(gpu[i] - ref[i]));
+    }
+    CHECK(worst < 1e-6f);
+    if (w > 100) {  // smoothing lowers the noise of a smooth surface
+      double raw = 0, filtered = 0;
+      const auto clean = test::smooth_depth(w, h, w * 7 + h);
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < ref.size(); ++i)
+        if (ref[i] > 0 && clean[i] > 0 && std::isfinite(depth[i])) {
+          raw += std::abs(depth[i] - clean[i]);
+          filtered += std::abs(ref[i] - clean[i]);
+          ++n;
+        }
+      CHECK(filtered < 0.6 * raw);
+    }
+  }
+  // A 2 cm step survives (range weight), so points do not bleed across edges.
+  std::vector<float> step(64 * 8);
+  for (std::size_t i = 0; i < step.size(); ++i) step[i] = (i % 64) < 32 ? 0.10f : 0.12f;
+  const auto r = tracker::bilateral_depth_reference(step, 64, 8, {2, 1.5f, 0.0015f});
+  CHECK(r[3 * 64 + 31] == Approx(0.10f).margin(1e-6));
+  CHECK(r[3 * 64 + 32] == Approx(0.12f).margin(1e-6));
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 

@@ -51,6 +51,32 @@ void DepthToPointsKernel::record(engine::Recorder& recorder, const CameraIntrins
   recorder.barrier();
 }
 
+static_assert(sizeof(gpu::BilateralParams) == 32);
+
+BilateralDepthKernel::BilateralDepthKernel(engine::Context& context)
+    : kernel_(context, desc_2d(KernelId::bilateral_depth,
+                               {BindingKind::storage_buffer, BindingKind::storage_buffer},
+                               sizeof(gpu::BilateralParams))) {}
+
+void BilateralDepthKernel::record(engine::Recorder& recorder, std::uint32_t width,
+                                  std::uint32_t height, const BilateralSettings& s,
+                                  const engine::Buffer& depth_m,
+                                  const engine::Buffer& filtered_m) const {
+  const std::size_t bytes = std::size_t{width} * height * sizeof(float);
+  if (depth_m.size_bytes() < bytes || filtered_m.size_bytes() < bytes)
+    throw std::invalid_argument("bilateral_depth: buffers smaller than the image");
+  if (s.radius_px < 0 || s.radius_px > 8 || !(s.sigma_space_px > 0) || !(s.sigma_range_m > 0))
+    throw std::invalid_argument("bilateral_depth: radius must be 0..8 and the sigmas positive");
+  gpu::BilateralParams p{};
+  p.width = width;
+  p.height = height;
+  p.radius_px = s.radius_px;
+  p.inv_two_sigma_space_sq = 1.0f / (2.0f * s.sigma_space_px * s.sigma_space_px);
+  p.inv_two_sigma_range_sq = 1.0f / (2.0f * s.sigma_range_m * s.sigma_range_m);
+  recorder.dispatch(kernel_, {depth_m, filtered_m}, p, {width, height, 1});
+  recorder.barrier();
+}
+
 EstimateNormalsKernel::EstimateNormalsKernel(engine::Context& context)
     : kernel_(context, desc_2d(KernelId::estimate_normals,
                                {BindingKind::storage_image, BindingKind::storage_image},

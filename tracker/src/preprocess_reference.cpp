@@ -24,6 +24,33 @@ std::vector<glm::vec4> depth_to_points_reference(const CameraIntrinsics& camera,
   return points;
 }
 
+std::vector<float> bilateral_depth_reference(std::span<const float> depth, std::uint32_t w,
+                                             std::uint32_t h, const BilateralSettings& s) {
+  auto valid = [](float z) { return z > 0.0f && z < 1e30f; };
+  const float is = 1.0f / (2.0f * s.sigma_space_px * s.sigma_space_px);
+  const float ir = 1.0f / (2.0f * s.sigma_range_m * s.sigma_range_m);
+  std::vector<float> out(depth.size(), 0.0f);
+  for (int y = 0; y < static_cast<int>(h); ++y)
+    for (int x = 0; x < static_cast<int>(w); ++x) {
+      const float z0 = depth[static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)];
+      if (!valid(z0)) continue;
+      float sum = 0.0f, weight = 0.0f;
+      for (int dy = -s.radius_px; dy <= s.radius_px; ++dy)
+        for (int dx = -s.radius_px; dx <= s.radius_px; ++dx) {
+          const int qx = x + dx, qy = y + dy;
+          if (qx < 0 || qy < 0 || qx >= static_cast<int>(w) || qy >= static_cast<int>(h)) continue;
+          const float z = depth[static_cast<std::size_t>(qy) * w + static_cast<std::size_t>(qx)];
+          if (!valid(z)) continue;
+          const float wt =
+              std::exp(-static_cast<float>(dx * dx + dy * dy) * is - (z - z0) * (z - z0) * ir);
+          sum += wt * z;
+          weight += wt;
+        }
+      out[static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)] = sum / weight;
+    }
+  return out;
+}
+
 std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> points,
                                                   std::uint32_t width, std::uint32_t height,
                                                   float max_depth_jump_m) {

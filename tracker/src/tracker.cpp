@@ -55,6 +55,7 @@ struct Tracker::Impl {
   TrackerParams params;
   std::size_t pixels;
   // Kernels, created once.
+  BilateralDepthKernel bilateral;
   DepthToPointsKernel to_points;
   EstimateNormalsKernel to_normals;
   FrameAttributesKernel attributes_kernel;
@@ -64,7 +65,7 @@ struct Tracker::Impl {
   FusionMergeKernel merge;
   engine::Recorder rec;
   // Frame buffers.
-  engine::TypedBuffer<float> depth;
+  engine::TypedBuffer<float> depth, filtered_depth;
   engine::TypedBuffer<glm::vec4> colours;
   engine::TypedBuffer<std::uint32_t> excluded, depth_map, index_map, flags;
   engine::Image points, normals, attrs;
@@ -87,6 +88,7 @@ struct Tracker::Impl {
         cam(k),
         params(p),
         pixels(std::size_t{k.width} * k.height),
+        bilateral(c),
         to_points(c),
         to_normals(c),
         attributes_kernel(c),
@@ -96,6 +98,7 @@ struct Tracker::Impl {
         merge(c),
         rec(c),
         depth(c, pixels),
+        filtered_depth(c, pixels),
         colours(c, pixels),
         excluded(c, pixels),
         depth_map(c, pixels),
@@ -437,7 +440,15 @@ FrameResult Tracker::track(const FrameData& in) {
   const DepthRange range{m.params.min_depth_m, m.params.max_depth_m};
   m.rec.begin();
   m.rec.begin_stage("preprocess");
-  m.to_points.record(m.rec, m.cam, range, m.depth.buffer(), m.points);
+  const engine::Buffer* depth = &m.depth.buffer();
+  if (m.params.bilateral_radius_px > 0) {
+    m.bilateral.record(m.rec, m.cam.width, m.cam.height,
+                       {m.params.bilateral_radius_px, m.params.bilateral_sigma_space_px,
+                        m.params.bilateral_sigma_range_m},
+                       m.depth.buffer(), m.filtered_depth.buffer());
+    depth = &m.filtered_depth.buffer();
+  }
+  m.to_points.record(m.rec, m.cam, range, *depth, m.points);
   m.to_normals.record(m.rec, m.points, m.normals, m.params.max_depth_jump_m);
   m.attributes_kernel.record(m.rec, m.points, m.normals, m.excluded.buffer(), m.attrs,
                              m.params.border_px, 0.5f * (m.cam.fx + m.cam.fy));

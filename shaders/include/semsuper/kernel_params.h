@@ -36,6 +36,18 @@ struct DepthToPointsParams {
   uint pad1;
 };
 
+// bilateral_depth: edge-preserving smoothing of a depth map (metres, 0 = missing).
+struct BilateralParams {
+  uint width;
+  uint height;
+  int radius_px;
+  float inv_two_sigma_space_sq;  // 1 / (2 sigma_s^2), sigma_s in pixels
+  float inv_two_sigma_range_sq;  // 1 / (2 sigma_r^2), sigma_r in metres
+  uint pad0;
+  uint pad1;
+  uint pad2;
+};
+
 // estimate_normals: points -> unit normals facing the camera, w = 1 valid / 0 invalid.
 struct EstimateNormalsParams {
   uint width;

@@ -29,6 +29,31 @@ std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> poi
                                                   std::uint32_t width, std::uint32_t height,
                                                   float max_depth_jump_m = 0.0f);
 
+/// Bilateral smoothing parameters (0 radius: off).
+struct BilateralSettings {
+  int radius_px = 2;
+  float sigma_space_px = 1.5f;
+  float sigma_range_m = 0.0015f;
+};
+
+/// CPU reference of bilateral_depth.comp: each valid pixel becomes the weighted mean of the valid
+/// pixels within the radius, weights exp(-d^2 / 2 s^2) exp(-(z - z0)^2 / 2 r^2); missing depth
+/// (<= 0 or non-finite) is 0 in the output.
+std::vector<float> bilateral_depth_reference(std::span<const float> depth_m, std::uint32_t width,
+                                             std::uint32_t height, const BilateralSettings& s);
+
+/// bilateral_depth.comp: depth buffer -> filtered depth buffer.
+class BilateralDepthKernel {
+ public:
+  explicit BilateralDepthKernel(engine::Context& context);
+  void record(engine::Recorder& recorder, std::uint32_t width, std::uint32_t height,
+              const BilateralSettings& settings, const engine::Buffer& depth_m,
+              const engine::Buffer& filtered_m) const;
+
+ private:
+  engine::Kernel kernel_;
+};
+
 /// depth_to_points.comp: depth buffer (float, metres) -> rgba32f point image.
 class DepthToPointsKernel {
  public:
