@@ -157,11 +157,13 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   io::Tracks pred, still;
   std::vector<std::int64_t> bound;
   std::vector<glm::vec2> first_seen, offset;
+  std::vector<bool> seen;  // the ground truth has shown the point at least once
   if (gt) {
     offset.assign(gt->point_count, glm::vec2(0));
     pred.point_count = still.point_count = gt->point_count;
     bound.assign(gt->point_count, -1);
     first_seen.assign(gt->point_count, glm::vec2(0));
+    seen.assign(gt->point_count, false);
   }
   std::vector<bool> tool(src.classes.size(), false);
   for (std::size_t k = 0; k < src.classes.size(); ++k)
@@ -192,8 +194,10 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
         std::vector<std::size_t> which;
         for (std::size_t p = 0; p < gt->point_count; ++p) {
           const auto& g = gt->at(static_cast<std::size_t>(gf), p);
-          if (bound[p] < 0 && g.visible && first_seen[p] == glm::vec2(0))
+          if (g.visible && !seen[p]) {
+            seen[p] = true;
             first_seen[p] = glm::vec2(g.x, g.y);
+          }
           if (bound[p] < 0 && g.visible) {
             px.emplace_back(g.x, g.y);
             which.push_back(p);
@@ -228,7 +232,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
           }
           s.x = first_seen[p].x;
           s.y = first_seen[p].y;
-          s.visible = first_seen[p] != glm::vec2(0);
+          s.visible = seen[p];
           pred.entries.push_back(e);
           still.entries.push_back(s);
         }
