@@ -108,9 +108,8 @@ struct Tracker::Impl {
         normals(c, k.width, k.height, engine::ImageFormat::rgba32f),
         attrs(c, k.width, k.height, engine::ImageFormat::rgba32f) {}
 
-  void collect_gpu(FrameResult& r, const char* prefix = nullptr) {
-    for (const auto& st : rec.stage_times())
-      r.gpu_ms[prefix ? std::string(prefix) : st.name] += st.gpu_ms;
+  void collect_gpu(FrameResult& r) {
+    for (const auto& st : rec.stage_times()) r.gpu_ms[st.name] += st.gpu_ms;
     r.dispatches += rec.dispatch_count();
   }
 
