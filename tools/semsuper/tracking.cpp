@@ -352,6 +352,8 @@ std::vector<cli::Option> tracker_options() {
       {"rot", "W", "quaternion-normalisation weight", "1"},
       {"edge-mm", "MM", "target mean ED edge length", "5"},
       {"optimiser", "lm|adam", "solver: Levenberg-Marquardt or Adam on the same gradients", "lm"},
+      {"bilateral-px", "R", "bilateral depth smoothing radius before normals (0: off; 2 = 5x5)",
+       "0"},
       {"no-fusion", "", "do not fuse frames into the model", ""}};
 }
 
@@ -377,6 +379,9 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   else if (opt != "lm")
     throw cli::UsageError("--optimiser must be lm or adam");
   p.fuse = !args.flag("no-fusion");
+  p.bilateral_radius_px = static_cast<int>(args.get_int("bilateral-px", 0));
+  if (p.bilateral_radius_px < 0 || p.bilateral_radius_px > 8)
+    throw cli::UsageError("--bilateral-px must be in 0..8");
   if (const auto problem = p.validate(); !problem.empty()) throw cli::UsageError(problem);
   return p;
 }

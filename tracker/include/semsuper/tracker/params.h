@@ -50,8 +50,11 @@ struct TrackerParams {
   float max_depth_m = 1.0f;
   std::uint32_t border_px = 4;      ///< image border band treated as invalid
   float max_depth_jump_m = 0.003f;  ///< no normal across depth edges (flying pixels)
-  /// Bilateral depth smoothing before points and normals (radius 0: off).
-  int bilateral_radius_px = 2;
+                                    /// Bilateral depth smoothing before points and normals (radius
+                                    /// 0: off). Off by default: on the
+  /// synthetic presets it helps short and large-motion sequences and hurts the long lab one
+  /// (README "Accuracy").
+  int bilateral_radius_px = 0;
   float bilateral_sigma_space_px = 1.5f;
   float bilateral_sigma_range_m = 0.0015f;
   bool exclude_tool = true;  ///< pixels of tool-role classes are not tissue
