@@ -80,8 +80,6 @@ struct Tracker::Impl {
   std::int64_t next_id = 0;
   EdGraph graph;
   std::size_t frame = 0;
-  // Last frame's observations (host) for binding.
-  std::vector<glm::vec4> last_points;
 
   Impl(engine::Context& c, const CameraIntrinsics& k, const TrackerParams& p)
       : ctx(c),
@@ -454,17 +452,20 @@ FrameResult Tracker::track(const FrameData& in) {
   m.rec.end_stage();
   m.rec.submit_and_wait();
   m.collect_gpu(r);
-  m.last_points = m.points.download<glm::vec4>();
   r.wall_ms["preprocess"] = ms_since(t0);
-  const bool any_valid = std::any_of(m.last_points.begin(), m.last_points.end(),
-                                     [](const glm::vec4& p) { return p.w > 0.5f; });
+  // Any pixel with depth in range that is not excluded (checked on the host input, so the point
+  // map is only downloaded when it is needed: initialisation, fusion, binding).
+  bool any_valid = false;
+  for (std::size_t i = 0; i < m.pixels && !any_valid; ++i)
+    any_valid = in.depth_m[i] >= range.min_depth_m && in.depth_m[i] <= range.max_depth_m &&
+                in.depth_m[i] > 0.0f && ex[i] == 0;
 
   if (m.frame == 0 || m.surfel_count == 0) {
     if (!any_valid) {
       r.status = FrameStatus::no_valid_pixels;
     } else {
-      m.initialise(m.last_points, m.normals.download<glm::vec4>(), m.attrs.download<glm::vec4>(),
-                   in.rgb, in.labels);
+      m.initialise(m.points.download<glm::vec4>(), m.normals.download<glm::vec4>(),
+                   m.attrs.download<glm::vec4>(), in.rgb, in.labels);
       r.status = FrameStatus::initialised;
     }
   } else if (!any_valid) {
@@ -497,6 +498,7 @@ std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
                                         float max_distance_m) const {
   const Impl& m = *impl_;
   const SurfelArrays s = m.download_model();
+  const auto last_points = m.points.download<glm::vec4>();  // still the last frame's
   std::vector<std::int64_t> ids;
   for (const auto& px : pixels) {
     const long u = std::lround(px.x), v = std::lround(px.y);
@@ -504,7 +506,7 @@ std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
     if (u >= 0 && v >= 0 && u < static_cast<long>(m.cam.width) &&
         v < static_cast<long>(m.cam.height)) {
       const glm::vec4 p =
-          m.last_points[static_cast<std::size_t>(v) * m.cam.width + static_cast<std::size_t>(u)];
+          last_points[static_cast<std::size_t>(v) * m.cam.width + static_cast<std::size_t>(u)];
       float best_d = std::numeric_limits<float>::infinity();
       for (std::size_t i = 0; i < s.size(); ++i) {
         float d;
