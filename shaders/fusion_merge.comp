@@ -1,7 +1,8 @@
 #version 460
 // Fusion of a frame into the surfels it sees (REFERENCE.md section 2): where a valid pixel's
 // surfel (index map) is within merge_distance and its normal within the angle, the measurement
-// is averaged in by confidence (position, normal renormalised, radius, colour), confidence
+// is averaged in by confidence (position, normal renormalised, radius, colour, semantic scores
+// renormalised to sum 1), confidence
 // accumulates up to the cap and the surfel is marked seen. Each surfel projects to one pixel,
 // so no two invocations write the same surfel. flags: 0 invalid pixel, 1 merged, 2 new surfel
 // candidate (no surfel in the 3x3 neighbourhood), 3 neither. CPU reference:
@@ -21,6 +22,8 @@ layout(set = 0, binding = 5, std430) buffer Positions { vec4 surfel_positions[];
 layout(set = 0, binding = 6, std430) buffer Normals { vec4 surfel_normals[]; };  // xyz, confidence
 layout(set = 0, binding = 7, std430) buffer SurfelColours { vec4 surfel_colours[]; };  // rgb, last seen
 layout(set = 0, binding = 8, std430) writeonly buffer Flags { uint flags[]; };
+layout(set = 0, binding = 9, std430) readonly buffer FrameScores { vec4 frame_scores[]; };  // per pixel
+layout(set = 0, binding = 10, std430) buffer SurfelScores { vec4 surfel_scores[]; };
 
 layout(push_constant) uniform Push { MergeParams p; };
 
@@ -44,6 +47,14 @@ void main() {
       surfel_positions[s] = vec4((c * pos.xyz + c_new * point.xyz) / total, (c * pos.w + c_new * attr.x) / total);
       surfel_normals[s] = vec4(normalize(c * nrm.xyz + c_new * n_new), min(total, p.confidence_cap));
       surfel_colours[s] = vec4((c * surfel_colours[s].rgb + c_new * colours[i].rgb) / total, float(p.frame));
+      const uint G = p.class_groups;
+      vec4 fused[2] = vec4[2](vec4(0.0), vec4(0.0));
+      float sum = 0.0;
+      for (uint g = 0; g < G; ++g) {
+        fused[g] = (c * surfel_scores[s * G + g] + c_new * frame_scores[i * G + g]) / total;
+        sum += dot(fused[g], vec4(1.0));
+      }
+      for (uint g = 0; g < G; ++g) surfel_scores[s * G + g] = fused[g] / max(sum, 1e-20);
       flags[i] = 1u;
       return;
     }

@@ -1,18 +1,23 @@
 #version 460
 // Point-to-plane ICP terms (paper eq. 4) for a strided sample of surfels: warp (eqs. 1-2),
-// project, bilinearly sample the observed point and normal (all four corners valid), reject by
-// distance and normal angle, and write one row per sample: residual and its Jacobian with
-// respect to the global rigid transform and the surfel's 4 ED nodes. Cost and correspondence
-// count go to per-workgroup partials (reduce.glsl).
+// project, bilinearly sample the observed point, normal and semantic scores (all four corners
+// valid), reject by distance and normal angle, weight by the semantic agreement rho, and write
+// one row per sample: residual and its Jacobian with respect to the global rigid transform and
+// the surfel's 4 ED nodes. Cost and correspondence count go to per-workgroup partials.
+//
+// rho (semantic_mode): 0 -> 1 (SuPer); 1 -> exp(-jsd_scale JSD(s_i || s_o)) (Semantic-SuPer);
+// 2 -> 1 when argmax s_i == argmax s_o, else the pair is rejected (NoSoftLabel).
 //
 // Row layout (48 floats): [0] r, [1] valid, [2..3] unused, [4..7] node ids (uint bits),
 // [8..11] dr/dq_g, [12..14] dr/dt_g, [15] unused, then per node k: [16+8k .. 19+8k] dr/dq_k,
-// [20+8k .. 22+8k] dr/db_k, [23+8k] unused. CPU reference: tracker/src/icp_reference.cpp.
+// [20+8k .. 22+8k] dr/db_k, [23+8k] unused. CPU reference: icp_terms_reference in
+// tracker/src/surfel_kernels_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "common.glsl"
 #include "semsuper/kernel_params.h"
 #include "warp.glsl"
+#include "semantics.glsl"
 
 SS_LOCAL_SIZE_1D
 
@@ -26,14 +31,35 @@ layout(set = 0, binding = 6, rgba32f) uniform readonly image2D observed_normals;
 layout(set = 0, binding = 7, std430) writeonly buffer Rows { float rows[]; };
 layout(set = 0, binding = 8, std430) writeonly buffer Partials { float partials[]; };
 layout(set = 0, binding = 9, std430) readonly buffer Affine { EdAffine affine[]; };
+layout(set = 0, binding = 10, std430) readonly buffer SurfelScores { vec4 surfel_scores[]; };
+layout(set = 0, binding = 11, std430) readonly buffer FrameScores { vec4 frame_scores[]; };
 
 layout(push_constant) uniform Push { IcpParams p; };
 
 #define REDUCE_WIDTH 2
 #define REDUCE_OUTPUT partials
 #include "reduce.glsl"
+#include "jacobian_rows.glsl"
 
-const uint ROW = 48;
+// rho of surfel s against the scores bilinearly sampled around pixel i0; < 0: rejected.
+float semantic_weight(uint s, ivec2 i0, vec2 f) {
+  if (p.semantic_mode == 0u) return 1.0;
+  const uint G = p.class_groups;
+  const uint W = p.camera.width;
+  const uint i00 = uint(i0.y) * W + uint(i0.x), i01 = i00 + W;
+  vec4 si[MAX_CLASS_GROUPS], so[MAX_CLASS_GROUPS];
+  for (uint g = 0; g < MAX_CLASS_GROUPS; ++g) {
+    si[g] = vec4(0.0);
+    so[g] = vec4(0.0);
+  }
+  for (uint g = 0; g < G; ++g) {
+    si[g] = surfel_scores[s * G + g];
+    so[g] = mix(mix(frame_scores[i00 * G + g], frame_scores[(i00 + 1) * G + g], f.x),
+                mix(frame_scores[i01 * G + g], frame_scores[(i01 + 1) * G + g], f.x), f.y);
+  }
+  if (p.semantic_mode == 2u) return argmax_class(si, G) == argmax_class(so, G) ? 1.0 : -1.0;
+  return exp(-p.jsd_scale * jsd(si, so, G));
+}
 
 void main() {
   const uint row = gl_GlobalInvocationID.x;
@@ -43,8 +69,7 @@ void main() {
   const uint s = row * p.stride;
   if (row < p.row_count) {
     const uint base = row * ROW;
-    for (uint k = 0; k < ROW; ++k) rows[base + k] = 0.0;
-    bool valid = false;
+    clear_row(base);
     if (s < p.surfel_count) {
       const vec3 x = positions[s].xyz;
       const vec3 nrm = normals[s].xyz;
@@ -72,27 +97,14 @@ void main() {
             const vec3 po = mix(mix(p00.xyz, p10.xyz, f.x), mix(p01.xyz, p11.xyz, f.x), f.y);
             const vec3 no = normalize(mix(mix(n00.xyz, n10.xyz, f.x), mix(n01.xyz, n11.xyz, f.x), f.y));
             if (length(pw - po) <= p.max_distance_m && dot(nw, no) >= p.min_normal_cos) {
-              valid = true;
-              const float r = p.sqrt_weight * dot(no, pw - po);
-              rows[base + 0] = r;
-              rows[base + 1] = 1.0;
-              for (int k = 0; k < 4; ++k) rows[base + 4 + k] = uintBitsToFloat(ids[k]);
-              vec3 J[4];
-              quat_rotate_jacobian(p.global.q, y, J);
-              [[unroll]] for (int c = 0; c < 4; ++c) rows[base + 8 + c] = p.sqrt_weight * dot(no, J[c]);
-              [[unroll]] for (int c = 0; c < 3; ++c) rows[base + 12 + c] = p.sqrt_weight * no[c];
-              // d r / d y = n_o^T R_g: rotate n_o by the inverse global rotation.
-              const vec4 qi = vec4(-p.global.q.xyz, p.global.q.w);
-              const vec3 m = quat_rotate(qi, no);
-              [[unroll]] for (int k = 0; k < 4; ++k) {
-                const EdNode nd = nodes[ids[k]];
-                quat_rotate_jacobian(nd.q, x - nd.g.xyz, J);
-                const uint o = base + 16 + 8 * uint(k);
-                [[unroll]] for (int c = 0; c < 4; ++c) rows[o + c] = p.sqrt_weight * w[k] * dot(m, J[c]);
-                [[unroll]] for (int c = 0; c < 3; ++c) rows[o + 4 + c] = p.sqrt_weight * w[k] * m[c];
+              const float rho = semantic_weight(s, i0, f);
+              if (rho >= 0.0) {
+                const float scale = p.sqrt_weight * sqrt(rho);
+                const float r = scale * dot(no, pw - po);
+                write_row(base, r, scale * no, p.global.q, x, y, ids, w);
+                acc[0] = r * r;
+                acc[1] = 1.0;
               }
-              acc[0] = r * r;
-              acc[1] = 1.0;
             }
           }
         }

@@ -9,6 +9,8 @@ add_library(semsuper_tracker STATIC
   src/ed_graph.cpp
   src/surfel_kernels.cpp
   src/surfel_kernels_reference.cpp
+  src/semantic_kernels.cpp
+  src/semantic_reference.cpp
   src/solver.cpp
   src/tracker.cpp)
 add_library(semsuper::tracker ALIAS semsuper_tracker)

@@ -21,6 +21,8 @@ VkFormat vk_format(ImageFormat format) {
       return VK_FORMAT_R32G32_SFLOAT;
     case ImageFormat::rgba32f:
       return VK_FORMAT_R32G32B32A32_SFLOAT;
+    case ImageFormat::rgba32ui:
+      return VK_FORMAT_R32G32B32A32_UINT;
     case ImageFormat::rgba8:
       return VK_FORMAT_R8G8B8A8_UNORM;
   }
@@ -37,6 +39,7 @@ std::size_t texel_bytes(ImageFormat format) {
     case ImageFormat::rg32f:
       return 8;
     case ImageFormat::rgba32f:
+    case ImageFormat::rgba32ui:
       return 16;
   }
   return 0;
@@ -54,6 +57,8 @@ const char* format_name(ImageFormat format) {
       return "rg32f";
     case ImageFormat::rgba32f:
       return "rgba32f";
+    case ImageFormat::rgba32ui:
+      return "rgba32ui";
     case ImageFormat::rgba8:
       return "rgba8";
   }

@@ -44,7 +44,8 @@ Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_fra
     if (blank_frame && *blank_frame == k) std::fill(f.depth_m.begin(), f.depth_m.end(), 0.0f);
     std::vector<std::uint8_t> excluded(f.labels.size());
     for (std::size_t i = 0; i < excluded.size(); ++i) excluded[i] = f.labels[i] == synth::kTool;
-    out.frames.push_back(tr.track({f.depth_m, f.rgb.pixels, excluded, f.labels}));
+    out.frames.push_back(
+        tr.track({f.depth_m, f.rgb.pixels, excluded, f.labels, f.probabilities, 4}));
     if (k == 0) {
       for (const auto& t : f.track_points) first.emplace_back(t.x, t.y);
       ids = tr.bind(first, 0.01f);

@@ -183,7 +183,11 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     }
     std::vector<float> depth = f.depth_m;
     if (depth.empty()) depth.assign(std::size_t{c.width} * c.height, 0.0f);
-    run.frames.push_back(tr.track({depth, f.rgb.pixels, excluded, f.labels}));
+    const std::size_t pixels = std::size_t{c.width} * c.height;
+    const auto classes = static_cast<std::uint32_t>(
+        !f.probabilities.empty() ? f.probabilities.size() / pixels : src.classes.size());
+    run.frames.push_back(
+        tr.track({depth, f.rgb.pixels, excluded, f.labels, f.probabilities, classes}));
 
     if (gt) {
       const std::int64_t id = src.frame_id(i);

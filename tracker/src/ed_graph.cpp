@@ -158,7 +158,8 @@ NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor)
   }
 }
 
-Skinning NodeIndex::skin(const glm::vec3& p, int label) const {
+Skinning NodeIndex::skin(const glm::vec3& p, int label,
+                         const std::function<float(std::uint32_t)>& affinity) const {
   const bool by_class = label >= 0 && !graph_.labels.empty();
   Skinning s;
   if (graph_.positions.empty()) return s;
@@ -187,10 +188,12 @@ Skinning NodeIndex::skin(const glm::vec3& p, int label) const {
   for (int k = 0; k < 4; ++k) {
     const bool found = std::isfinite(best[k].first);
     s.nodes[k] = found ? best[k].second : best[0].second;
-    const double w = found ? std::exp(-best[k].first / graph_.radius[best[k].second]) : 0.0;
+    double w = found ? std::exp(-best[k].first / graph_.radius[best[k].second]) : 0.0;
+    if (found && affinity) w *= affinity(best[k].second);
     s.weights[k] = static_cast<float>(w);
     total += w;
   }
+  if (!(total > 0)) return s;
   for (auto& w : s.weights) w = static_cast<float>(w / total);
   s.valid = true;
   return s;

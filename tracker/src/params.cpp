@@ -26,6 +26,13 @@ std::string TrackerParams::validate() const {
   if (fusion.max_surfels < 1000) return "fusion.max_surfels must be at least 1000";
   if (!(graph.target_edge_length_m > 0 || graph.fixed_step_px > 0))
     return "graph: set target_edge_length_m > 0 or fixed_step_px > 0";
+  if (!(std::isfinite(semantic.jsd_scale) && semantic.jsd_scale >= 0))
+    return "semantic.jsd_scale must be finite and >= 0";
+  if (!(std::isfinite(semantic.morph_weight) && semantic.morph_weight >= 0))
+    return "semantic.morph_weight must be finite and >= 0";
+  if (!(std::isfinite(semantic.morph_dead_zone_px2) && semantic.morph_dead_zone_px2 >= 0))
+    return "semantic.morph_dead_zone_px2 must be finite and >= 0";
+  if (semantic.max_morph_samples < 100) return "semantic.max_morph_samples must be at least 100";
   return {};
 }
 

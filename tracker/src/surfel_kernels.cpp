@@ -32,7 +32,7 @@ gpu::RigidParams rigid_params(const Rigid& r) {
 }
 
 static_assert(sizeof(gpu::IcpParams) <= 128);
-static_assert(sizeof(gpu::IcpParams) == 96);
+static_assert(sizeof(gpu::IcpParams) == 112);
 static_assert(sizeof(gpu::WarpParams) == 48);
 static_assert(sizeof(gpu::IndexMapParams) == 48);
 static_assert(sizeof(gpu::MergeParams) == 32);
@@ -57,7 +57,7 @@ void FrameAttributesKernel::record(engine::Recorder& rec, const engine::Image& p
 }
 
 IcpTermsKernel::IcpTermsKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::icp_terms, {B, B, B, B, B, I, I, B, B, B},
+    : kernel_(context, desc(KernelId::icp_terms, {B, B, B, B, B, I, I, B, B, B, B, B},
                             sizeof(gpu::IcpParams), false)) {}
 
 void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
@@ -67,7 +67,7 @@ void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camer
                             const engine::Buffer& weights, const engine::Buffer& nodes,
                             const engine::Buffer& affines, const engine::Image& observed_points,
                             const engine::Image& observed_normals, const engine::Buffer& rows,
-                            const engine::Buffer& partials) const {
+                            const engine::Buffer& partials, const ScoreBuffers& sem) const {
   if (stride == 0) throw std::invalid_argument("icp_terms: stride must be positive");
   const std::uint32_t n = row_count(surfel_count, stride);
   if (rows.size_bytes() < std::size_t{n} * kIcpRowFloats * 4 ||
@@ -83,9 +83,19 @@ void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camer
   p.max_distance_m = s.max_distance_m;
   p.min_normal_cos = s.min_normal_cos;
   p.sqrt_weight = s.sqrt_weight;
+  p.jsd_scale = s.jsd_scale;
+  p.semantic_mode = static_cast<std::uint32_t>(s.semantic);
+  p.class_groups = sem.class_groups;
+  if (s.semantic != SemanticIcp::none &&
+      (sem.class_groups == 0 || sem.class_groups > 2 || !sem.surfel_scores || !sem.frame_scores))
+    throw std::invalid_argument(
+        "icp_terms: semantic weighting needs 1 or 2 class groups of scores");
+  // Unused semantic bindings still need a buffer: the positions stand in (never read).
+  const engine::Buffer& ss = sem.surfel_scores ? *sem.surfel_scores : positions;
+  const engine::Buffer& fs = sem.frame_scores ? *sem.frame_scores : positions;
   rec.dispatch(kernel_,
                {positions, normals, node_ids, weights, nodes, observed_points, observed_normals,
-                rows, partials, affines},
+                rows, partials, affines, ss, fs},
                p, {group_count(n) * kLocalSize, 1, 1});
   rec.barrier();
 }
@@ -127,7 +137,7 @@ void FusionIndexMapKernel::record(engine::Recorder& rec, const CameraIntrinsics&
 }
 
 FusionMergeKernel::FusionMergeKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::fusion_merge, {I, I, I, B, B, B, B, B, B},
+    : kernel_(context, desc(KernelId::fusion_merge, {I, I, I, B, B, B, B, B, B, B, B},
                             sizeof(gpu::MergeParams), true)) {}
 
 void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::uint32_t height,
@@ -136,8 +146,8 @@ void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::
                                const engine::Image& attributes, const engine::Buffer& colours,
                                const engine::Buffer& index_map, const engine::Buffer& positions,
                                const engine::Buffer& surfel_normals,
-                               const engine::Buffer& surfel_colours,
-                               const engine::Buffer& flags) const {
+                               const engine::Buffer& surfel_colours, const engine::Buffer& flags,
+                               const ScoreBuffers& sem) const {
   gpu::MergeParams p{};
   p.width = width;
   p.height = height;
@@ -145,9 +155,14 @@ void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::
   p.merge_distance_m = s.merge_distance_m;
   p.merge_normal_cos = s.merge_normal_cos;
   p.confidence_cap = s.confidence_cap;
+  p.class_groups = sem.class_groups;
+  if (sem.class_groups > 2 || (sem.class_groups > 0 && (!sem.surfel_scores || !sem.frame_scores)))
+    throw std::invalid_argument("fusion_merge: scores need 1 or 2 class groups and both buffers");
+  const engine::Buffer& ss = sem.surfel_scores ? *sem.surfel_scores : colours;  // stand-ins,
+  const engine::Buffer& fs = sem.frame_scores ? *sem.frame_scores : colours;    // never read
   rec.dispatch(kernel_,
                {points, normals, attributes, colours, index_map, positions, surfel_normals,
-                surfel_colours, flags},
+                surfel_colours, flags, fs, ss},
                p, {width, height, 1});
   rec.barrier();
 }

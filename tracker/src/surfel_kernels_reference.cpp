@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <stdexcept>
 
 #include "semsuper/tracker/quaternion.h"
+#include "semsuper/tracker/semantics.h"
 #include "semsuper/tracker/surfel_kernels.h"
 
 namespace semsuper::tracker {
@@ -16,6 +18,7 @@ void SurfelArrays::resize(std::size_t n) {
   colours.resize(n);
   node_ids.resize(n);
   weights.resize(n);
+  scores.resize(n * class_groups);
 }
 
 GpuNodeAffine node_affine(const GpuNode& node) {
@@ -96,11 +99,35 @@ glm::vec4 lerp4(const glm::vec4& a, const glm::vec4& b, float t) {
 }
 }  // namespace
 
+void write_jacobian_row(float* r, float residual, const glm::vec3& a, const Rigid& global,
+                        std::span<const GpuNode> nodes, const glm::vec4& position,
+                        const glm::vec3& y, const glm::uvec4& ids, const glm::vec4& weights) {
+  r[0] = residual;
+  r[1] = 1.0f;
+  for (int k = 0; k < 4; ++k) r[4 + k] = std::bit_cast<float>(ids[k]);
+  glm::vec3 J[4];
+  rotate_jacobian(global.q, y, J);
+  for (int c = 0; c < 4; ++c) r[8 + c] = glm::dot(a, J[c]);
+  for (int c = 0; c < 3; ++c) r[12 + c] = a[c];
+  const glm::vec3 m = rotate(glm::vec4(-global.q.x, -global.q.y, -global.q.z, global.q.w), a);
+  for (int k = 0; k < 4; ++k) {
+    const GpuNode& nd = nodes[ids[k]];
+    rotate_jacobian(nd.q, glm::vec3(position) - glm::vec3(nd.g), J);
+    for (int c = 0; c < 4; ++c) r[16 + 8 * k + c] = weights[k] * glm::dot(m, J[c]);
+    for (int c = 0; c < 3; ++c) r[20 + 8 * k + c] = weights[k] * m[c];
+  }
+}
+
 IcpResult icp_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
                               std::span<const GpuNode> nodes, const SurfelArrays& surfels,
                               std::span<const glm::vec4> obs_points,
                               std::span<const glm::vec4> obs_normals, std::uint32_t stride,
-                              const IcpSettings& s) {
+                              const IcpSettings& s, std::span<const glm::vec4> obs_scores) {
+  const std::uint32_t G = surfels.class_groups;
+  if (s.semantic != SemanticIcp::none &&
+      (G == 0 || G > kMaxClassGroups || surfels.scores.size() != surfels.size() * G ||
+       obs_scores.size() != obs_points.size() * G))
+    throw std::invalid_argument("icp_terms_reference: semantic weighting needs scores");
   const auto count = static_cast<std::uint32_t>(surfels.size());
   const std::uint32_t rows = (count + stride - 1) / stride;
   IcpResult out;
@@ -131,23 +158,25 @@ IcpResult icp_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
     const glm::vec3 no =
         glm::normalize(glm::vec3(lerp4(lerp4(n00, n10, f.x), lerp4(n01, n11, f.x), f.y)));
     if (glm::length(pw - po) > s.max_distance_m || glm::dot(nw, no) < s.min_normal_cos) continue;
-    float* r = &out.rows[std::size_t{row} * kIcpRowFloats];
-    const float res = s.sqrt_weight * glm::dot(no, pw - po);
-    r[0] = res;
-    r[1] = 1.0f;
-    for (int k = 0; k < 4; ++k) r[4 + k] = std::bit_cast<float>(surfels.node_ids[i][k]);
-    glm::vec3 J[4];
-    rotate_jacobian(global.q, y, J);
-    for (int c = 0; c < 4; ++c) r[8 + c] = s.sqrt_weight * glm::dot(no, J[c]);
-    for (int c = 0; c < 3; ++c) r[12 + c] = s.sqrt_weight * no[c];
-    const glm::vec3 m = rotate(glm::vec4(-global.q.x, -global.q.y, -global.q.z, global.q.w), no);
-    for (int k = 0; k < 4; ++k) {
-      const GpuNode& nd = nodes[surfels.node_ids[i][k]];
-      rotate_jacobian(nd.q, glm::vec3(surfels.positions[i]) - glm::vec3(nd.g), J);
-      const float w = surfels.weights[i][k];
-      for (int c = 0; c < 4; ++c) r[16 + 8 * k + c] = s.sqrt_weight * w * glm::dot(m, J[c]);
-      for (int c = 0; c < 3; ++c) r[20 + 8 * k + c] = s.sqrt_weight * w * m[c];
+    float rho = 1.0f;
+    if (s.semantic != SemanticIcp::none) {
+      ClassScores si{}, so{};
+      const std::size_t i00 = static_cast<std::size_t>(y0) * cam.width + x0, i01 = i00 + cam.width;
+      for (std::uint32_t g = 0; g < G; ++g) {
+        si[g] = surfels.scores[std::size_t{i} * G + g];
+        so[g] = lerp4(lerp4(obs_scores[i00 * G + g], obs_scores[(i00 + 1) * G + g], f.x),
+                      lerp4(obs_scores[i01 * G + g], obs_scores[(i01 + 1) * G + g], f.x), f.y);
+      }
+      if (s.semantic == SemanticIcp::same_label) {
+        if (argmax_class(si, G) != argmax_class(so, G)) continue;
+      } else {
+        rho = std::exp(-s.jsd_scale * jsd(si, so, G));
+      }
     }
+    const float scale = s.sqrt_weight * std::sqrt(rho);
+    const float res = scale * glm::dot(no, pw - po);
+    write_jacobian_row(&out.rows[std::size_t{row} * kIcpRowFloats], res, scale * no, global, nodes,
+                       surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
     out.cost += static_cast<double>(res) * res;
     ++out.count;
   }
@@ -189,7 +218,11 @@ std::vector<std::uint32_t> fusion_merge_reference(
     std::uint32_t width, std::uint32_t height, std::uint32_t frame, const MergeSettings& st,
     std::span<const glm::vec4> points, std::span<const glm::vec4> normals,
     std::span<const glm::vec4> attributes, std::span<const glm::vec4> colours,
-    std::span<const std::uint32_t> index_map, SurfelArrays& sf) {
+    std::span<const std::uint32_t> index_map, SurfelArrays& sf,
+    std::span<const glm::vec4> frame_scores) {
+  const std::uint32_t G = sf.class_groups;
+  if (G > 0 && frame_scores.size() != points.size() * G)
+    throw std::invalid_argument("fusion_merge_reference: frame scores do not match the surfels'");
   std::vector<std::uint32_t> flags(std::size_t{width} * height, kInvalidPixel);
   for (std::uint32_t y = 0; y < height; ++y)
     for (std::uint32_t x = 0; x < width; ++x) {
@@ -209,6 +242,15 @@ std::vector<std::uint32_t> fusion_merge_reference(
           sf.colours[s] =
               glm::vec4((c * glm::vec3(sf.colours[s]) + c_new * glm::vec3(colours[i])) / total,
                         static_cast<float>(frame));
+          ClassScores fused{};
+          float sum = 0.0f;
+          for (std::uint32_t g = 0; g < G; ++g) {
+            fused[g] =
+                (c * sf.scores[std::size_t{s} * G + g] + c_new * frame_scores[i * G + g]) / total;
+            sum += fused[g].x + fused[g].y + fused[g].z + fused[g].w;
+          }
+          for (std::uint32_t g = 0; g < G; ++g)
+            sf.scores[std::size_t{s} * G + g] = fused[g] / std::max(sum, 1e-20f);
           flags[i] = kMerged;
           continue;
         }

@@ -16,6 +16,7 @@
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/preprocess.h"
 #include "semsuper/tracker/quaternion.h"
+#include "semsuper/tracker/semantics.h"
 #include "semsuper/tracker/solver.h"
 
 namespace semsuper::tracker {
@@ -63,12 +64,23 @@ struct Tracker::Impl {
   WarpSurfelsKernel warp;
   FusionIndexMapKernel index_map_kernel;
   FusionMergeKernel merge;
+  MorphTermsKernel morph;
+  std::unique_ptr<NearestBoundaryKernel> nearest;  // created with the first labelled frame
   engine::Recorder rec;
   // Frame buffers.
   engine::TypedBuffer<float> depth, filtered_depth;
   engine::TypedBuffer<glm::vec4> colours;
   engine::TypedBuffer<std::uint32_t> excluded, depth_map, index_map, flags;
   engine::Image points, normals, attrs;
+  // Semantics: fixed by the first frame that has them (class_count 0: none).
+  std::uint32_t class_count = 0, groups = 0;
+  bool frame_semantic = false;         // this frame has labels / probabilities
+  std::vector<glm::vec4> host_scores;  // this frame's scores, groups vec4s per pixel
+  std::vector<std::uint32_t> host_labels;
+  engine::TypedBuffer<glm::vec4> frame_scores;
+  engine::TypedBuffer<std::uint32_t> frame_labels;
+  engine::TypedBuffer<glm::vec4> s_scores;
+  engine::TypedBuffer<float> morph_rows, morph_partials;
   // Model on the device.
   std::size_t surfel_count = 0;
   engine::TypedBuffer<glm::vec4> s_pos, s_nrm, s_col, s_w;
@@ -94,6 +106,7 @@ struct Tracker::Impl {
         warp(c),
         index_map_kernel(c),
         merge(c),
+        morph(c),
         rec(c),
         depth(c, pixels),
         filtered_depth(c, pixels),
@@ -104,7 +117,89 @@ struct Tracker::Impl {
         flags(c, pixels),
         points(c, k.width, k.height, engine::ImageFormat::rgba32f),
         normals(c, k.width, k.height, engine::ImageFormat::rgba32f),
-        attrs(c, k.width, k.height, engine::ImageFormat::rgba32f) {}
+        attrs(c, k.width, k.height, engine::ImageFormat::rgba32f),
+        frame_scores(c, 1),
+        frame_labels(c, pixels),
+        s_scores(c, 1) {}
+
+  // Per-pixel scores and labels of a frame, interleaved for the kernels (groups vec4s per
+  // pixel); fixes the class count on the first frame with semantics.
+  void set_frame_semantics(const FrameData& in) {
+    frame_semantic = !in.labels.empty() || !in.probabilities.empty();
+    if (!frame_semantic) return;
+    if (in.class_count == 0 || in.class_count > kMaxClasses)
+      throw std::invalid_argument("Tracker::track: " + std::to_string(in.class_count) +
+                                  " classes; labelled frames need 1.." +
+                                  std::to_string(kMaxClasses));
+    if (!in.probabilities.empty() && in.probabilities.size() != pixels * in.class_count)
+      throw std::invalid_argument("Tracker::track: probabilities are not class_count planes");
+    if (class_count == 0) {
+      class_count = in.class_count;
+      groups = class_groups_for(class_count);
+      frame_scores = engine::TypedBuffer<glm::vec4>(ctx, pixels * groups);
+    } else if (in.class_count != class_count) {
+      throw std::invalid_argument("Tracker::track: frame has " + std::to_string(in.class_count) +
+                                  " classes, the model " + std::to_string(class_count));
+    }
+    host_scores.assign(pixels * groups, glm::vec4(0.0f));
+    host_labels.assign(pixels, 0);
+    for (std::size_t i = 0; i < pixels; ++i) {
+      ClassScores sc{};
+      if (!in.probabilities.empty()) {
+        for (std::uint32_t c = 0; c < class_count; ++c)
+          sc[c / 4][static_cast<int>(c % 4)] = in.probabilities[c * pixels + i];
+      } else {
+        const std::uint32_t l = in.labels[i];
+        if (l >= class_count)
+          throw std::invalid_argument("Tracker::track: label " + std::to_string(l) +
+                                      " >= class_count " + std::to_string(class_count));
+        sc[l / 4][static_cast<int>(l % 4)] = 1.0f;
+      }
+      for (std::uint32_t g = 0; g < groups; ++g) host_scores[i * groups + g] = sc[g];
+      host_labels[i] = in.labels.empty() ? argmax_class(sc, groups) : in.labels[i];
+    }
+    frame_scores.upload(host_scores);
+    frame_labels.upload(host_labels);
+  }
+
+  ClassScores pixel_scores(std::size_t i) const {
+    ClassScores sc{};
+    if (frame_semantic) {
+      for (std::uint32_t g = 0; g < groups; ++g) sc[g] = host_scores[i * groups + g];
+    } else {  // a frame without semantics: uniform over the model's classes
+      for (std::uint32_t c = 0; c < class_count; ++c)
+        sc[c / 4][static_cast<int>(c % 4)] = 1.0f / static_cast<float>(class_count);
+    }
+    return sc;
+  }
+
+  // Skinning of a new surfel at pixel i: class-restricted (hard) and / or JSD-weighted (soft).
+  Skinning skin_surfel(const NodeIndex& index, const glm::vec3& p, std::size_t i,
+                       std::span<const std::uint8_t> labels) const {
+    const int label = label_at(labels, i);
+    if (!params.semantic.soft_skinning || groups == 0 || graph.scores.empty())
+      return index.skin(p, label);
+    const ClassScores si = pixel_scores(i);
+    return index.skin(p, label, [&](std::uint32_t j) {
+      ClassScores sj{};
+      for (std::uint32_t g = 0; g < groups; ++g) sj[g] = graph.scores[j * groups + g];
+      return std::exp(-jsd(si, sj, groups));
+    });
+  }
+
+  void push_surfel_scores(SurfelArrays& s, std::size_t i) const {
+    if (groups == 0) return;
+    const ClassScores sc = pixel_scores(i);
+    for (std::uint32_t g = 0; g < groups; ++g) s.scores.push_back(sc[g]);
+  }
+
+  bool morph_active() const {
+    return params.semantic.morph_weight > 0 && frame_semantic && groups > 0;
+  }
+  bool icp_semantic_active() const {
+    return params.semantic.icp != SemanticParams::IcpWeighting::none && frame_semantic &&
+           groups > 0;
+  }
 
   void collect_gpu(FrameResult& r) {
     for (const auto& st : rec.stage_times()) r.gpu_ms[st.name] += st.gpu_ms;
@@ -123,6 +218,10 @@ struct Tracker::Impl {
     s_col.upload(s.colours);
     s_w.upload(s.weights);
     s_ids.upload(s.node_ids);
+    if (groups > 0) {
+      ensure(ctx, s_scores, surfel_count * groups);
+      s_scores.upload(s.scores);
+    }
   }
 
   SurfelArrays download_model() const {
@@ -137,22 +236,28 @@ struct Tracker::Impl {
     take(s_col, s.colours);
     take(s_w, s.weights);
     take(s_ids, s.node_ids);
+    s.class_groups = groups;
+    if (groups > 0) {
+      auto all = s_scores.download();
+      all.resize(surfel_count * groups);
+      s.scores = std::move(all);
+    }
     return s;
   }
 
-  std::uint32_t stride() const {
+  std::uint32_t stride_for(std::uint32_t max_samples) const {
     return static_cast<std::uint32_t>(
-        std::max<std::size_t>(1, (surfel_count + params.solver.max_correspondences - 1) /
-                                     params.solver.max_correspondences));
+        std::max<std::size_t>(1, (surfel_count + max_samples - 1) / max_samples));
   }
+  std::uint32_t stride() const { return stride_for(params.solver.max_correspondences); }
 
   // One GPU evaluation of the ICP term at `x`: rows for the linearisation, cost, count.
   struct Evaluation {
-    double icp_cost = 0, reg_cost = 0;
-    std::uint32_t count = 0;
-    std::vector<float> rows;
-    std::uint32_t row_count = 0;
-    double total() const { return icp_cost + reg_cost; }
+    double icp_cost = 0, morph_cost = 0, reg_cost = 0;
+    std::uint32_t count = 0, morph_count = 0;
+    std::vector<float> rows, morph_rows;
+    std::uint32_t row_count = 0, morph_row_count = 0;
+    double total() const { return icp_cost + morph_cost + reg_cost; }
   };
   Evaluation evaluate(const DeformationParams& x, FrameResult& result) {
     Evaluation e;
@@ -167,12 +272,39 @@ struct Tracker::Impl {
     s.max_distance_m = static_cast<float>(params.solver.icp_max_distance_m);
     s.min_normal_cos = static_cast<float>(std::cos(params.solver.icp_max_normal_angle_rad));
     s.sqrt_weight = static_cast<float>(std::sqrt(params.solver.icp_weight));
+    ScoreBuffers sem;
+    if (icp_semantic_active()) {
+      s.semantic = params.semantic.icp == SemanticParams::IcpWeighting::jsd
+                       ? SemanticIcp::jsd
+                       : SemanticIcp::same_label;
+      s.jsd_scale = static_cast<float>(params.semantic.jsd_scale);
+      sem = {groups, &s_scores.buffer(), &frame_scores.buffer()};
+    }
+    const bool with_morph = morph_active();
+    const std::uint32_t morph_stride = stride_for(params.semantic.max_morph_samples);
+    const std::uint32_t samples =
+        MorphTermsKernel::sample_count(static_cast<std::uint32_t>(surfel_count), morph_stride);
+    if (with_morph) {
+      ensure(ctx, morph_rows, std::size_t{2} * samples * kIcpRowFloats);
+      ensure(ctx, morph_partials, std::size_t{morph.group_count(samples)} * 2);
+    }
     rec.begin();
     rec.begin_stage("icp_terms");
     icp.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), st, s,
                s_pos.buffer(), s_nrm.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(),
-               affines.buffer(), points, normals, rows.buffer(), partials.buffer());
+               affines.buffer(), points, normals, rows.buffer(), partials.buffer(), sem);
     rec.end_stage();
+    if (with_morph) {
+      rec.begin_stage("morph_terms");
+      const MorphSettings ms{static_cast<float>(std::sqrt(params.semantic.morph_weight)),
+                             static_cast<float>(params.semantic.morph_dead_zone_px2)};
+      morph.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), morph_stride,
+                   groups, ms, s_pos.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(),
+                   affines.buffer(), s_scores.buffer(), frame_labels.buffer(), excluded.buffer(),
+                   nearest->result(0), nearest->result(groups > 1 ? 1 : 0), morph_rows.buffer(),
+                   morph_partials.buffer());
+      rec.end_stage();
+    }
     rec.submit_and_wait();
     collect_gpu(result);
     const auto t0 = Clock::now();
@@ -182,6 +314,15 @@ struct Tracker::Impl {
       e.count += static_cast<std::uint32_t>(part[2 * g + 1]);
     }
     e.rows = rows.download();
+    if (with_morph) {
+      const auto mp = morph_partials.download();
+      for (std::size_t g = 0; g < morph.group_count(samples); ++g) {
+        e.morph_cost += mp[2 * g];
+        e.morph_count += static_cast<std::uint32_t>(mp[2 * g + 1]);
+      }
+      e.morph_rows = morph_rows.download();
+      e.morph_row_count = 2 * samples;
+    }
     e.reg_cost = regulariser_cost(graph, x, params.solver);
     result.wall_ms["readback"] += ms_since(t0);
     return e;
@@ -195,12 +336,27 @@ struct Tracker::Impl {
                   const std::vector<glm::vec4>& att, std::span<const float> rgb,
                   std::span<const std::uint8_t> labels) {
     graph = build_ed_graph(pts, cam.width, cam.height, params.graph, labels);
+    if (groups > 0) {  // node scores: those of the node's pixel (nodes sit on pixels at frame 0)
+      graph.class_groups = groups;
+      graph.scores.clear();
+      for (const auto& g : graph.positions) {
+        const long u = std::clamp(std::lround(cam.fx * g.x / g.z + cam.cx), 0L,
+                                  static_cast<long>(cam.width) - 1);
+        const long v = std::clamp(std::lround(cam.fy * g.y / g.z + cam.cy), 0L,
+                                  static_cast<long>(cam.height) - 1);
+        const ClassScores sc =
+            pixel_scores(static_cast<std::size_t>(v) * cam.width + static_cast<std::size_t>(u));
+        for (std::uint32_t k = 0; k < groups; ++k) graph.scores.push_back(sc[k]);
+      }
+    }
     NodeIndex index(graph, params.fusion.node_reach_factor);
     SurfelArrays s;
+    s.class_groups = groups;
     for (std::size_t i = 0; i < pixels; ++i) {
       if (pts[i].w < 0.5f) continue;
-      const auto sk = index.skin(glm::vec3(pts[i]), label_at(labels, i));
+      const auto sk = skin_surfel(index, glm::vec3(pts[i]), i, labels);
       if (!sk.valid) continue;
+      push_surfel_scores(s, i);
       s.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
       s.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
       s.colours.push_back(glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], 0.0f));
@@ -233,6 +389,7 @@ struct Tracker::Impl {
       const auto t0 = Clock::now();
       ne.clear();
       ne.add_icp_rows(cur.rows, cur.row_count);
+      if (cur.morph_row_count > 0) ne.add_icp_rows(cur.morph_rows, cur.morph_row_count);
       ne.add_regularisers(graph, x, sp);
       r.wall_ms["normal_equations"] += ms_since(t0);
       ++r.lm_iterations;
@@ -277,16 +434,20 @@ struct Tracker::Impl {
     }
     r.cost_after = cur.total();
     r.correspondences = cur.count;
+    r.icp_cost = cur.icp_cost;
+    r.morph_cost = cur.morph_cost;
+    r.regulariser_cost = cur.reg_cost;
+    r.morph_residuals = cur.morph_count;
     if (std::getenv("SEMSUPER_DEBUG_SOLVER")) {
       double bmax = 0;
       for (std::size_t j = 1; j <= graph.size(); ++j)
         bmax = std::max(bmax,
                         std::hypot(x.x[j * kBlock + 4], x.x[j * kBlock + 5], x.x[j * kBlock + 6]));
       std::fprintf(stderr,
-                   "frame %zu: icp %.4g reg %.4g count %u, T_g q (%.2g %.2g %.2g %.6f) t (%.3g "
-                   "%.3g %.3g), max |b| %.3g\n",
-                   frame, cur.icp_cost, cur.reg_cost, cur.count, x.x[0], x.x[1], x.x[2], x.x[3],
-                   x.x[4], x.x[5], x.x[6], bmax);
+                   "frame %zu: icp %.4g morph %.4g (%u) reg %.4g count %u, T_g q (%.2g %.2g %.2g "
+                   "%.6f) t (%.3g %.3g %.3g), max |b| %.3g\n",
+                   frame, cur.icp_cost, cur.morph_cost, cur.morph_count, cur.reg_cost, cur.count,
+                   x.x[0], x.x[1], x.x[2], x.x[3], x.x[4], x.x[5], x.x[6], bmax);
     }
     if (!x.finite()) {
       r.status = FrameStatus::non_finite;
@@ -341,9 +502,12 @@ struct Tracker::Impl {
     ms.merge_distance_m = static_cast<float>(fp.merge_distance_m);
     ms.merge_normal_cos = static_cast<float>(std::cos(fp.merge_normal_angle_rad));
     ms.confidence_cap = static_cast<float>(fp.confidence_cap);
+    const ScoreBuffers sem = frame_semantic && groups > 0
+                                 ? ScoreBuffers{groups, &s_scores.buffer(), &frame_scores.buffer()}
+                                 : ScoreBuffers{};
     merge.record(rec, cam.width, cam.height, static_cast<std::uint32_t>(frame), ms, points, normals,
                  attrs, colours.buffer(), index_map.buffer(), s_pos.buffer(), s_nrm.buffer(),
-                 s_col.buffer(), flags.buffer());
+                 s_col.buffer(), flags.buffer(), sem);
     rec.end_stage();
     rec.submit_and_wait();
     collect_gpu(r);
@@ -354,6 +518,7 @@ struct Tracker::Impl {
     const auto f = flags.download();
     SurfelArrays s = download_model();
     SurfelArrays kept;
+    kept.class_groups = groups;
     std::vector<std::int64_t> kept_ids;
     for (std::size_t i = 0; i < s.size(); ++i) {
       const bool stale =
@@ -367,6 +532,7 @@ struct Tracker::Impl {
       kept.colours.push_back(s.colours[i]);
       kept.node_ids.push_back(s.node_ids[i]);
       kept.weights.push_back(s.weights[i]);
+      for (std::uint32_t g = 0; g < groups; ++g) kept.scores.push_back(s.scores[i * groups + g]);
       kept_ids.push_back(surfel_id[i]);
     }
     const auto pts = points.download<glm::vec4>();
@@ -376,8 +542,9 @@ struct Tracker::Impl {
     for (std::size_t i = 0; i < pixels; ++i) {
       if (f[i] == kMerged) ++r.surfels_merged;
       if (f[i] != kNewCandidate || kept.size() >= fp.max_surfels) continue;
-      const auto sk = index.skin(glm::vec3(pts[i]), label_at(labels, i));
+      const auto sk = skin_surfel(index, glm::vec3(pts[i]), i, labels);
       if (!sk.valid) continue;  // no ED node within reach: not added (REFERENCE section 2)
+      push_surfel_scores(kept, i);
       kept.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
       kept.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
       kept.colours.push_back(
@@ -431,6 +598,7 @@ FrameResult Tracker::track(const FrameData& in) {
   }
   m.colours.upload(rgba);
   m.excluded.upload(ex);
+  m.set_frame_semantics(in);
   r.wall_ms["upload"] = ms_since(t0);
 
   t0 = Clock::now();
@@ -450,6 +618,13 @@ FrameResult Tracker::track(const FrameData& in) {
   m.attributes_kernel.record(m.rec, m.points, m.normals, m.excluded.buffer(), m.attrs,
                              m.params.border_px, 0.5f * (m.cam.fx + m.cam.fy));
   m.rec.end_stage();
+  if (m.morph_active() && m.frame > 0) {  // once per frame: nearest boundary pixels per class
+    if (!m.nearest)
+      m.nearest = std::make_unique<NearestBoundaryKernel>(m.ctx, m.cam.width, m.cam.height);
+    m.rec.begin_stage("nearest_boundary");
+    m.nearest->record(m.rec, m.frame_labels.buffer(), m.class_count);
+    m.rec.end_stage();
+  }
   m.rec.submit_and_wait();
   m.collect_gpu(r);
   r.wall_ms["preprocess"] = ms_since(t0);

@@ -79,17 +79,55 @@ struct RigidParams {
 };
 
 // icp_terms: warp sampled surfels, associate them projectively, write residual + Jacobian rows.
+// semantic_mode: 0 = rho 1 (SuPer), 1 = rho = exp(-jsd_scale JSD(s_i || s_o)) (Semantic-SuPer),
+// 2 = only pairs whose labels (argmax) agree (NoSoftLabel).
 struct IcpParams {
   CameraParams camera;
   RigidParams global;
   uint surfel_count;
   uint stride;  // surfel s = row * stride
   uint row_count;
-  uint pad0;
+  uint class_groups;  // vec4s of class scores per surfel and per pixel (1 or 2)
   float max_distance_m;
   float min_normal_cos;
   float sqrt_weight;  // sqrt(icp weight)
-  float pad1;
+  float jsd_scale;    // kappa
+  uint semantic_mode;
+  uint pad0;
+  uint pad1;
+  uint pad2;
+};
+
+// morph_terms: 2-D residuals from a surfel's projection to the nearest boundary pixel of its
+// class, for surfels projecting outside their class region (paper eq. 6).
+struct MorphParams {
+  CameraParams camera;
+  RigidParams global;
+  uint surfel_count;
+  uint stride;
+  uint row_count;  // samples; 2 rows each
+  uint class_groups;
+  float sqrt_weight;    // sqrt(morph weight)
+  float dead_zone_px2;  // squared pixel distances below this give no residual
+  uint pad0;
+  uint pad1;
+};
+
+// class_boundaries: seeds for the jump flood. Pixel p of class c is a boundary pixel of c when a
+// 4-neighbour has another class. One image holds classes first_class .. first_class + 3.
+struct BoundaryParams {
+  uint width;
+  uint height;
+  uint first_class;
+  uint class_count;
+};
+
+// jump_flood: one pass with the given step over packed nearest-seed images (4 classes each).
+struct JumpFloodParams {
+  uint width;
+  uint height;
+  int step;
+  uint pad0;
 };
 
 // warp_surfels: commit the deformation to all surfels (positions and normals in place).
@@ -115,7 +153,7 @@ struct MergeParams {
   uint width;
   uint height;
   uint frame;
-  uint pad0;
+  uint class_groups;  // 0: no semantic scores
   float merge_distance_m;
   float merge_normal_cos;
   float confidence_cap;

@@ -14,7 +14,7 @@ namespace semsuper::engine {
 
 class Context;
 
-enum class ImageFormat { r32f, r32i, r32ui, rg32f, rgba32f, rgba8 };
+enum class ImageFormat { r32f, r32i, r32ui, rg32f, rgba32f, rgba32ui, rgba8 };
 
 VkFormat vk_format(ImageFormat format);
 std::size_t texel_bytes(ImageFormat format);

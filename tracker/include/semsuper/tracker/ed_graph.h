@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -20,7 +21,10 @@ struct EdGraph {
   std::vector<std::array<std::uint32_t, 3>> triangles;
   std::vector<float> triangle_area;  ///< A_ijk at initialisation, m^2
   std::vector<std::uint8_t> labels;  ///< class per node (semantic graphs), else empty
-  std::uint32_t step_px = 0;         ///< grid step the graph was built with
+  /// Semantic scores per node (class_groups vec4s each, from the node's pixel), else empty.
+  std::uint32_t class_groups = 0;
+  std::vector<glm::vec4> scores;
+  std::uint32_t step_px = 0;  ///< grid step the graph was built with
 
   std::size_t size() const { return positions.size(); }
   double mean_edge_length() const;
@@ -45,8 +49,11 @@ struct Skinning {
 class NodeIndex {
  public:
   NodeIndex(const EdGraph& graph, double reach_factor);
-  /// With label >= 0 on a semantic graph, only nodes of that class count.
-  Skinning skin(const glm::vec3& p, int label = -1) const;
+  /// With label >= 0 on a semantic graph, only nodes of that class count. With `affinity`,
+  /// the weights of the 4 nearest are multiplied by affinity(node) before normalising (soft
+  /// semantic skinning: exp(-JSD(surfel, node))).
+  Skinning skin(const glm::vec3& p, int label = -1,
+                const std::function<float(std::uint32_t)>& affinity = {}) const;
 
  private:
   const EdGraph& graph_;

@@ -45,6 +45,22 @@ struct GraphParams {
   bool semantic_graph = false;
 };
 
+/// The semantic terms of Semantic-SuPer (REFERENCE.md sections 2-4). All off: SuPer.
+struct SemanticParams {
+  /// ICP weighting by the semantic scores: none (rho = 1), jsd (rho = exp(-kappa JSD)),
+  /// same_label (pairs whose labels differ are rejected; NoSoftLabel).
+  enum class IcpWeighting { none, jsd, same_label } icp = IcpWeighting::none;
+  double jsd_scale = 1.0;  ///< kappa (Python-SuPer ships 0.1, which makes rho almost 1)
+  /// Soft semantic skinning: skinning weights times exp(-JSD(surfel, node)), renormalised.
+  bool soft_skinning = false;
+  /// Morphing loss weight (0: off). Residuals are pixel offsets converted to metres at the
+  /// surfel's depth, so 1 weighs a pixel like ICP weighs the same lateral distance.
+  double morph_weight = 0.0;
+  double morph_dead_zone_px2 = 0.0;         ///< Python-SuPer ignores offsets under 15 px^2
+  std::uint32_t max_morph_samples = 30000;  ///< surfels sampled (strided) per evaluation
+  bool any() const { return icp != IcpWeighting::none || soft_skinning || morph_weight > 0; }
+};
+
 struct TrackerParams {
   float min_depth_m = 0.01f;
   float max_depth_m = 1.0f;
@@ -61,6 +77,7 @@ struct TrackerParams {
   SolverParams solver;
   FusionParams fusion;
   GraphParams graph;
+  SemanticParams semantic;
   bool fuse = true;
 
   /// Empty when valid, else one line naming the parameter.

@@ -50,6 +50,10 @@ struct SurfelArrays {
   std::vector<glm::vec4> colours;    ///< rgb (linear 0-1), frame last seen
   std::vector<glm::uvec4> node_ids;  ///< 4 ED nodes
   std::vector<glm::vec4> weights;    ///< skinning weights, sum 1
+  /// Semantic scores: class_groups vec4s per surfel (classes 4g .. 4g + 3), summing to 1; empty
+  /// when the frames carry no semantics (class_groups 0).
+  std::uint32_t class_groups = 0;
+  std::vector<glm::vec4> scores;
   std::size_t size() const { return positions.size(); }
   void resize(std::size_t n);
 };
@@ -59,6 +63,13 @@ struct SurfelArrays {
 void warp_surfel(const Rigid& global, std::span<const GpuNode> nodes, const glm::vec4& position,
                  const glm::vec4& normal, const glm::uvec4& ids, const glm::vec4& weights,
                  glm::vec3& out_position, glm::vec3& out_normal, glm::vec3* pre_global = nullptr);
+
+/// One solver row (icp_terms' 48-float layout) for a residual whose derivative with respect to
+/// the warped point is `a`; y is the node blend before T_g (see warp_surfel). Shared by the
+/// ICP and morph references; mirrors shaders/include/jacobian_rows.glsl.
+void write_jacobian_row(float* row, float residual, const glm::vec3& a, const Rigid& global,
+                        std::span<const GpuNode> nodes, const glm::vec4& position,
+                        const glm::vec3& y, const glm::uvec4& ids, const glm::vec4& weights);
 
 // --- frame_attributes -------------------------------------------------------------------------
 
@@ -85,10 +96,19 @@ class FrameAttributesKernel {
 
 // --- icp_terms --------------------------------------------------------------------------------
 
+/// How the semantic scores weight an ICP pair (REFERENCE.md section 4).
+enum class SemanticIcp : std::uint32_t {
+  none = 0,        ///< rho = 1 (SuPer)
+  jsd = 1,         ///< rho = exp(-jsd_scale JSD(s_i || s_o)) (Semantic-SuPer)
+  same_label = 2,  ///< pairs whose labels differ are rejected (NoSoftLabel)
+};
+
 struct IcpSettings {
   float max_distance_m = 0.01f;
   float min_normal_cos = 0.7071f;
   float sqrt_weight = 1.0f;
+  SemanticIcp semantic = SemanticIcp::none;
+  float jsd_scale = 1.0f;  ///< kappa
 };
 
 /// Floats per ICP row and their layout (see shaders/icp_terms.comp).
@@ -103,7 +123,16 @@ IcpResult icp_terms_reference(const CameraIntrinsics& camera, const Rigid& globa
                               std::span<const GpuNode> nodes, const SurfelArrays& surfels,
                               std::span<const glm::vec4> observed_points,
                               std::span<const glm::vec4> observed_normals, std::uint32_t stride,
-                              const IcpSettings& settings);
+                              const IcpSettings& settings,
+                              std::span<const glm::vec4> observed_scores = {});
+
+/// Semantic scores on the device: class_groups vec4s per surfel and per pixel. Kernels that
+/// do not use them (SemanticIcp::none, class_groups 0) bind stand-ins and read nothing.
+struct ScoreBuffers {
+  std::uint32_t class_groups = 0;
+  const engine::Buffer* surfel_scores = nullptr;
+  const engine::Buffer* frame_scores = nullptr;
+};
 
 class IcpTermsKernel {
  public:
@@ -119,7 +148,8 @@ class IcpTermsKernel {
               const engine::Buffer& node_ids, const engine::Buffer& weights,
               const engine::Buffer& nodes, const engine::Buffer& affines,
               const engine::Image& observed_points, const engine::Image& observed_normals,
-              const engine::Buffer& rows, const engine::Buffer& partials) const;
+              const engine::Buffer& rows, const engine::Buffer& partials,
+              const ScoreBuffers& scores = {}) const;
   static std::uint32_t row_count(std::uint32_t surfel_count, std::uint32_t stride) {
     return (surfel_count + stride - 1) / stride;
   }
@@ -173,12 +203,14 @@ struct MergeSettings {
 
 enum MergeFlag : std::uint32_t { kInvalidPixel = 0, kMerged = 1, kNewCandidate = 2, kNeither = 3 };
 
-/// Updates `surfels` in place; returns the per-pixel flags.
+/// Updates `surfels` in place (scores too when surfels.class_groups > 0, from
+/// `frame_scores`: class_groups vec4s per pixel); returns the per-pixel flags.
 std::vector<std::uint32_t> fusion_merge_reference(
     std::uint32_t width, std::uint32_t height, std::uint32_t frame, const MergeSettings& settings,
     std::span<const glm::vec4> points, std::span<const glm::vec4> normals,
     std::span<const glm::vec4> attributes, std::span<const glm::vec4> colours,
-    std::span<const std::uint32_t> index_map, SurfelArrays& surfels);
+    std::span<const std::uint32_t> index_map, SurfelArrays& surfels,
+    std::span<const glm::vec4> frame_scores = {});
 
 class FusionMergeKernel {
  public:
@@ -188,7 +220,8 @@ class FusionMergeKernel {
               const engine::Image& normals, const engine::Image& attributes,
               const engine::Buffer& colours, const engine::Buffer& index_map,
               const engine::Buffer& positions, const engine::Buffer& surfel_normals,
-              const engine::Buffer& surfel_colours, const engine::Buffer& flags) const;
+              const engine::Buffer& surfel_colours, const engine::Buffer& flags,
+              const ScoreBuffers& scores = {}) const;
 
  private:
   engine::Kernel kernel_;

@@ -25,7 +25,11 @@ struct FrameData {
   std::span<const float> depth_m;          ///< width * height, 0 = missing
   std::span<const float> rgb;              ///< width * height * 3, linear 0-1
   std::span<const std::uint8_t> excluded;  ///< optional: 1 = not tissue (tool class, mask)
-  std::span<const std::uint8_t> labels;    ///< optional: class per pixel (semantic graph)
+  std::span<const std::uint8_t> labels;    ///< optional: class per pixel
+  /// Optional: per-pixel class probabilities, class_count planes of width * height (C x H x W).
+  /// Without them but with labels, one-hot scores of class_count classes are used.
+  std::span<const float> probabilities;
+  std::uint32_t class_count = 0;  ///< classes of labels / probabilities (at most 8)
 };
 
 enum class FrameStatus {
@@ -44,8 +48,10 @@ struct FrameResult {
   std::uint32_t correspondences = 0;
   std::size_t surfels = 0, nodes = 0;
   std::size_t surfels_added = 0, surfels_deleted = 0, surfels_merged = 0;
-  std::map<std::string, double> wall_ms;  ///< host wall clock per stage
-  std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
+  std::uint32_t morph_residuals = 0;  ///< surfels outside their class region (last evaluation)
+  double icp_cost = 0, morph_cost = 0, regulariser_cost = 0;  ///< at the solution
+  std::map<std::string, double> wall_ms;                      ///< host wall clock per stage
+  std::map<std::string, double> gpu_ms;  ///< GPU timestamps per stage (summed over iterations)
   std::uint32_t dispatches = 0;
 };
 

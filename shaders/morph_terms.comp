@@ -1,0 +1,91 @@
+#version 460
+// Semantic morphing terms (paper eq. 6, REFERENCE.md section 4) for a strided sample of surfels:
+// warp, project to pixel q = round(pi(p~)); when the observed label at q is not the surfel's
+// label y = argmax s_i (and q is neither excluded, e.g. under the tool, nor outside the image),
+// take b = the nearest boundary pixel of class y at q (jump flood, held fixed within the
+// iteration) and write two rows, one per image axis. The residual is the pixel offset
+// pi(p~) - b converted to metres at the surfel's depth, r_u = (z / f_x)(u - b_u), so that the
+// morph weight is comparable with the ICP weight (a deviation from the paper's pixels, see
+// README); its derivative with respect to p~ is (1, 0, -x/z) (the factor z / f held fixed).
+// A dead zone (squared pixels) ignores small offsets. Rows use icp_terms' 48-float layout,
+// sample k writing rows 2k and 2k + 1. CPU reference: morph_terms_reference in
+// tracker/src/semantic_reference.cpp.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
+#include "common.glsl"
+#include "semsuper/kernel_params.h"
+#include "warp.glsl"
+#include "semantics.glsl"
+
+SS_LOCAL_SIZE_1D
+
+layout(set = 0, binding = 0, std430) readonly buffer Positions { vec4 positions[]; };
+layout(set = 0, binding = 1, std430) readonly buffer NodeIds { uvec4 node_ids[]; };
+layout(set = 0, binding = 2, std430) readonly buffer Weights { vec4 weights[]; };
+layout(set = 0, binding = 3, std430) readonly buffer Nodes { EdNode nodes[]; };
+layout(set = 0, binding = 4, std430) readonly buffer Affine { EdAffine affine[]; };
+layout(set = 0, binding = 5, std430) readonly buffer SurfelScores { vec4 surfel_scores[]; };
+layout(set = 0, binding = 6, std430) readonly buffer Labels { uint labels[]; };
+layout(set = 0, binding = 7, std430) readonly buffer Excluded { uint excluded[]; };
+layout(set = 0, binding = 8, rgba32ui) uniform readonly uimage2D nearest0;  // classes 0-3
+layout(set = 0, binding = 9, rgba32ui) uniform readonly uimage2D nearest1;  // classes 4-7
+layout(set = 0, binding = 10, std430) writeonly buffer Rows { float rows[]; };
+layout(set = 0, binding = 11, std430) writeonly buffer Partials { float partials[]; };
+
+layout(push_constant) uniform Push { MorphParams p; };
+
+#define REDUCE_WIDTH 2
+#define REDUCE_OUTPUT partials
+#include "reduce.glsl"
+#include "jacobian_rows.glsl"
+
+void main() {
+  const uint sample_index = gl_GlobalInvocationID.x;
+  float acc[REDUCE_WIDTH];
+  acc[0] = 0.0;
+  acc[1] = 0.0;
+  const uint s = sample_index * p.stride;
+  if (sample_index < p.row_count) {
+    const uint base = 2 * sample_index * ROW;
+    clear_row(base);
+    clear_row(base + ROW);
+    if (s < p.surfel_count) {
+      const uint G = p.class_groups;
+      vec4 si[MAX_CLASS_GROUPS];
+      si[0] = vec4(0.0);
+      si[1] = vec4(0.0);
+      for (uint g = 0; g < G; ++g) si[g] = surfel_scores[s * G + g];
+      const uint label = argmax_class(si, G);
+      const vec3 x = positions[s].xyz;
+      const uvec4 ids = node_ids[s];
+      const vec4 w = weights[s];
+      vec3 y = vec3(0.0);
+      [[unroll]] for (int k = 0; k < 4; ++k) y += w[k] * affine_point(affine[ids[k]], x);
+      const vec3 pw = quat_rotate(p.global.q, y) + p.global.t.xyz;
+      const vec4 K = p.camera.intrinsics;
+      if (pw.z > 1e-4) {
+        const vec2 uv = vec2(K.x * pw.x / pw.z + K.z, K.y * pw.y / pw.z + K.w);
+        const ivec2 q = ivec2(round(uv));
+        if (q.x >= 0 && q.y >= 0 && q.x < int(p.camera.width) && q.y < int(p.camera.height)) {
+          const uint i = uint(q.y) * p.camera.width + uint(q.x);
+          if (labels[i] != label && excluded[i] == 0u) {
+            const uint seed = label < 4u ? imageLoad(nearest0, q)[label] : imageLoad(nearest1, q)[label - 4u];
+            if (seed != NO_SEED) {
+              const vec2 b = vec2(unpack_pixel(seed));
+              const vec2 d = uv - b;
+              if (dot(d, d) >= p.dead_zone_px2) {
+                const float ru = p.sqrt_weight * pw.z / K.x * d.x;
+                const float rv = p.sqrt_weight * pw.z / K.y * d.y;
+                write_row(base, ru, p.sqrt_weight * vec3(1.0, 0.0, -pw.x / pw.z), p.global.q, x, y, ids, w);
+                write_row(base + ROW, rv, p.sqrt_weight * vec3(0.0, 1.0, -pw.y / pw.z), p.global.q, x, y, ids, w);
+                acc[0] = ru * ru + rv * rv;
+                acc[1] = 1.0;
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  reduce_workgroup(acc, gl_WorkGroupID.x);
+}

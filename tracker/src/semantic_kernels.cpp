@@ -1,0 +1,105 @@
+// Wrappers of the semantic kernels (tracker/include/semsuper/tracker/semantics.h).
+#include <semsuper/kernel_params.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "kernel_setup.h"
+#include "semsuper/shaders/kernel_id.h"
+#include "semsuper/tracker/semantics.h"
+
+namespace semsuper::tracker {
+
+namespace {
+using engine::BindingKind;
+using shaders::KernelId;
+constexpr BindingKind B = BindingKind::storage_buffer;
+constexpr BindingKind I = BindingKind::storage_image;
+
+static_assert(sizeof(gpu::MorphParams) == 96);
+static_assert(sizeof(gpu::BoundaryParams) == 16);
+static_assert(sizeof(gpu::JumpFloodParams) == 16);
+}  // namespace
+
+NearestBoundaryKernel::NearestBoundaryKernel(engine::Context& context, std::uint32_t width,
+                                             std::uint32_t height)
+    : seeds_kernel_(context, detail::kernel_desc(KernelId::class_boundaries, {B, I},
+                                                 sizeof(gpu::BoundaryParams), true)),
+      flood_kernel_(context, detail::kernel_desc(KernelId::jump_flood, {I, I},
+                                                 sizeof(gpu::JumpFloodParams), true)),
+      width_(width),
+      height_(height),
+      steps_(jump_flood_steps(width, height)) {
+  if (width == 0 || height == 0 || width > 65535 || height > 65534)
+    throw std::invalid_argument("nearest boundary maps: image size " + std::to_string(width) + "x" +
+                                std::to_string(height) + " outside 1..65535");
+  for (auto& group : images_)
+    for (auto& img : group)
+      img = engine::Image(context, width, height, engine::ImageFormat::rgba32ui);
+}
+
+void NearestBoundaryKernel::record(engine::Recorder& rec, const engine::Buffer& labels,
+                                   std::uint32_t class_count) {
+  if (class_count == 0 || class_count > kMaxClasses)
+    throw std::invalid_argument("nearest boundary maps: " + std::to_string(class_count) +
+                                " classes (1.." + std::to_string(kMaxClasses) + " supported)");
+  if (labels.size_bytes() < std::size_t{width_} * height_ * 4)
+    throw std::invalid_argument("nearest boundary maps: label buffer smaller than the image");
+  for (std::uint32_t g = 0; g < class_groups_for(class_count); ++g) {
+    gpu::BoundaryParams bp{width_, height_, 4 * g, class_count};
+    rec.dispatch(seeds_kernel_, {labels, images_[g][0]}, bp, {width_, height_, 1});
+    rec.barrier();
+    for (std::size_t k = 0; k < steps_.size(); ++k) {
+      gpu::JumpFloodParams jp{width_, height_, steps_[k], 0};
+      rec.dispatch(flood_kernel_, {images_[g][k % 2], images_[g][(k + 1) % 2]}, jp,
+                   {width_, height_, 1});
+      rec.barrier();
+    }
+  }
+}
+
+const engine::Image& NearestBoundaryKernel::result(std::uint32_t group) const {
+  if (group >= kMaxClassGroups) throw std::out_of_range("nearest boundary maps: class group");
+  return images_[group][steps_.size() % 2];
+}
+
+MorphTermsKernel::MorphTermsKernel(engine::Context& context)
+    : kernel_(context,
+              detail::kernel_desc(KernelId::morph_terms, {B, B, B, B, B, B, B, B, I, I, B, B},
+                                  sizeof(gpu::MorphParams), false)) {}
+
+void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
+                              const Rigid& global, std::uint32_t surfel_count, std::uint32_t stride,
+                              std::uint32_t class_groups, const MorphSettings& s,
+                              const engine::Buffer& positions, const engine::Buffer& node_ids,
+                              const engine::Buffer& weights, const engine::Buffer& nodes,
+                              const engine::Buffer& affines, const engine::Buffer& surfel_scores,
+                              const engine::Buffer& labels, const engine::Buffer& excluded,
+                              const engine::Image& nearest0, const engine::Image& nearest1,
+                              const engine::Buffer& rows, const engine::Buffer& partials) const {
+  if (stride == 0) throw std::invalid_argument("morph_terms: stride must be positive");
+  if (class_groups == 0 || class_groups > kMaxClassGroups)
+    throw std::invalid_argument("morph_terms: 1 or 2 class groups of scores needed");
+  const std::uint32_t n = sample_count(surfel_count, stride);
+  if (rows.size_bytes() < std::size_t{2} * n * kIcpRowFloats * 4 ||
+      partials.size_bytes() < std::size_t{group_count(n)} * 2 * 4)
+    throw std::invalid_argument("morph_terms: row or partial buffers too small for " +
+                                std::to_string(n) + " samples");
+  gpu::MorphParams p{};
+  p.camera = detail::camera_params(camera);
+  p.global.q = global.q;
+  p.global.t = glm::vec4(global.t, 0.0f);
+  p.surfel_count = surfel_count;
+  p.stride = stride;
+  p.row_count = n;
+  p.class_groups = class_groups;
+  p.sqrt_weight = s.sqrt_weight;
+  p.dead_zone_px2 = s.dead_zone_px2;
+  rec.dispatch(kernel_,
+               {positions, node_ids, weights, nodes, affines, surfel_scores, labels, excluded,
+                nearest0, nearest1, rows, partials},
+               p, {group_count(n) * kLocalSize, 1, 1});
+  rec.barrier();
+}
+
+}  // namespace semsuper::tracker
