@@ -7,7 +7,9 @@
 // pi(p~) - b converted to metres at the surfel's depth, r_u = (z / f_x)(u - b_u), so that the
 // morph weight is comparable with the ICP weight (a deviation from the paper's pixels, see
 // README); its derivative with respect to p~ is (1, 0, -x/z) (the factor z / f held fixed).
-// A dead zone (squared pixels) ignores small offsets. Rows use icp_terms' 48-float layout,
+// A dead zone (squared pixels) ignores small offsets. A surfel more than max_behind_m behind
+// the observed surface at q is taken as occluded (another layer lies on it), not misregistered,
+// and gives no residual. Rows use icp_terms' 48-float layout,
 // sample k writing rows 2k and 2k + 1. CPU reference: morph_terms_reference in
 // tracker/src/semantic_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
@@ -31,6 +33,7 @@ layout(set = 0, binding = 8, rgba32ui) uniform readonly uimage2D nearest0;  // c
 layout(set = 0, binding = 9, rgba32ui) uniform readonly uimage2D nearest1;  // classes 4-7
 layout(set = 0, binding = 10, std430) writeonly buffer Rows { float rows[]; };
 layout(set = 0, binding = 11, std430) writeonly buffer Partials { float partials[]; };
+layout(set = 0, binding = 12, rgba32f) uniform readonly image2D observed_points;
 
 layout(push_constant) uniform Push { MorphParams p; };
 
@@ -68,7 +71,9 @@ void main() {
         const ivec2 q = ivec2(round(uv));
         if (q.x >= 0 && q.y >= 0 && q.x < int(p.camera.width) && q.y < int(p.camera.height)) {
           const uint i = uint(q.y) * p.camera.width + uint(q.x);
-          if (labels[i] != label && excluded[i] == 0u) {
+          const vec4 po = imageLoad(observed_points, q);
+          const bool occluded = po.w > 0.5 && pw.z > po.z + p.max_behind_m;
+          if (labels[i] != label && excluded[i] == 0u && !occluded) {
             const uint seed = label < 4u ? imageLoad(nearest0, q)[label] : imageLoad(nearest1, q)[label - 4u];
             if (seed != NO_SEED) {
               const vec2 b = vec2(unpack_pixel(seed));

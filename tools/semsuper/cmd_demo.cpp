@@ -246,9 +246,8 @@ int run_demo(const cli::Args& args) {
   const auto source = dataset_source(dataset);
   std::printf("%-12s %-24s %-24s %s\n", "method", "reprojection error px", "no-motion baseline px",
               "ms/frame");
-  for (const std::string method : {"super", "nosoftlabel"}) {
-    tracker::TrackerParams tp;
-    tp.graph.semantic_graph = method == "nosoftlabel";
+  for (const std::string& method : tracker::method_names()) {
+    const tracker::TrackerParams tp = tracker::method_preset(method);
     Progress progress("track " + method, static_cast<std::uint32_t>(source.count));
     const auto run = run_tracking(context, source, tp, [&](std::size_t d, std::size_t) {
       progress.update(static_cast<std::uint32_t>(d));
@@ -263,7 +262,7 @@ int run_demo(const cli::Args& args) {
   }
   std::printf(
       "  outputs              %s/data (dataset), "
-      "%s/track-{super,nosoftlabel}/{tracks.json,summary.json,surfels.ply}\n",
+      "%s/track-{super,nosoftlabel,semantic-super}/{tracks.json,summary.json,surfels.ply}\n",
       out.string().c_str(), out.string().c_str());
   std::printf("  total                %.1f s\n", ms_since(t_total) / 1000.0);
   return cli::kOk;

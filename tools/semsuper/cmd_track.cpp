@@ -51,7 +51,7 @@ int run_track(const cli::Args& args) {
   const auto source = dataset_source(dataset);
   std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n",
               dataset.root().c_str(), source.count, source.camera.width, source.camera.height,
-              args.get_or("method", "super").c_str(), context.info().name.c_str());
+              args.get_or("method", "semantic-super").c_str(), context.info().name.c_str());
   Progress progress("track", static_cast<std::uint32_t>(source.count));
   const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
     progress.update(static_cast<std::uint32_t>(d));
@@ -59,13 +59,131 @@ int run_track(const cli::Args& args) {
   const std::filesystem::path dir = *out;
   if (run.predicted) io::write_tracks_json(dir / "tracks.json", *run.predicted);
   io::write_ply(dir / "surfels.ply", to_cloud(run.final_surfels));
-  write_run_summary(dir / "summary.json", run, args.get_or("method", "super"), context);
+  write_run_summary(dir / "summary.json", run, args.get_or("method", "semantic-super"), context);
   print_run(run);
   std::printf("  outputs              %s/{tracks.json,surfels.ply,summary.json}\n", dir.c_str());
   return cli::kOk;
 }
 
+// One row of the ablation: a method preset with some terms switched.
+struct AblationRow {
+  std::string name;
+  bool morph = false, render = false;
+  tracker::TrackerParams params;
+};
+
+std::vector<AblationRow> ablation_rows() {
+  using tracker::method_preset;
+  std::vector<AblationRow> rows;
+  rows.push_back({"SuPer", false, false, method_preset("super")});
+  auto super_morph = method_preset("super");
+  super_morph.semantic.morph_weight = tracker::kPresetMorphWeight;
+  rows.push_back({"SuPer + morph", true, false, super_morph});
+  rows.push_back({"NoSoftLabel-Semantic-SuPer", true, false, method_preset("nosoftlabel")});
+  auto no_morph = method_preset("semantic-super");
+  no_morph.semantic.morph_weight = 0;
+  rows.push_back({"Semantic-SuPer", false, false, no_morph});
+  auto no_jsd = method_preset("semantic-super");
+  no_jsd.semantic.icp = tracker::SemanticParams::IcpWeighting::none;
+  rows.push_back({"Semantic-SuPer without JSD-ICP", true, false, no_jsd});
+  rows.push_back({"Semantic-SuPer", true, false, method_preset("semantic-super")});
+  return rows;
+}
+
+std::string mean_std(const ErrorStats& e) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f(%.2f)", e.mean, e.stddev);
+  return buf;
+}
+
+// The paper's Tables I-II on the synthetic presets: every row on every scene, all points and
+// points near boundaries, as JSON and a Markdown table.
+int run_ablation(const cli::Args& args) {
+  std::vector<std::string> scenes;
+  {
+    std::string list = args.get_or("presets", "lab,large-deformation");
+    for (std::size_t a = 0; a <= list.size();) {
+      const std::size_t b = std::min(list.find(',', a), list.size());
+      if (b > a) scenes.push_back(list.substr(a, b - a));
+      a = b + 1;
+    }
+  }
+  const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 0));
+  const bool noisy = args.get_or("segmentation", "noisy") == "noisy";
+  engine::Context context(context_options(args));
+  const auto rows = ablation_rows();
+  std::vector<std::vector<ErrorStats>> all(rows.size()), near(rows.size());
+  std::vector<std::vector<double>> ms(rows.size());
+  std::vector<ErrorStats> still_all, still_near;
+  io::JsonWriter j;
+  j.begin_object().key("device").value(context.info().name);
+  j.key("segmentation").value(noisy ? "noisy" : "clean");
+  j.key("near_boundary_px").value(kNearBoundaryPx);
+  j.key("results").begin_array();
+  for (const auto& scene : scenes) {
+    FrameSource source;
+    try {
+      source = synth_source(scene, noisy, frames);
+    } catch (const std::invalid_argument& e) {
+      throw cli::UsageError(e.what());
+    }
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      Progress progress(scene + ": " + rows[r].name + (rows[r].morph ? " + morph" : ""),
+                        static_cast<std::uint32_t>(source.count));
+      const auto run = run_tracking(
+          context, source, rows[r].params,
+          [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); });
+      all[r].push_back(run.error);
+      near[r].push_back(run.near_boundary_error);
+      ms[r].push_back(run.median_frame_ms);
+      if (r == 0) {
+        still_all.push_back(run.no_motion_error);
+        still_near.push_back(run.near_boundary_no_motion_error);
+      }
+      std::printf("  %-20s %-32s morph %-3s  all %s  near %s  %.0f ms/frame\n", scene.c_str(),
+                  rows[r].name.c_str(), rows[r].morph ? "yes" : "no", mean_std(run.error).c_str(),
+                  mean_std(run.near_boundary_error).c_str(), run.median_frame_ms);
+      j.begin_object().key("scene").value(scene).key("frames").value(
+          static_cast<std::uint64_t>(source.count));
+      j.key("method").value(rows[r].name).key("morph").value(rows[r].morph);
+      j.key("render").value(rows[r].render);
+      j.key("all_mean").value(run.error.mean).key("all_std").value(run.error.stddev);
+      j.key("near_mean").value(run.near_boundary_error.mean);
+      j.key("near_std").value(run.near_boundary_error.stddev);
+      j.key("no_motion_all_mean").value(run.no_motion_error.mean);
+      j.key("no_motion_near_mean").value(run.near_boundary_no_motion_error.mean);
+      j.key("median_frame_ms").value(run.median_frame_ms);
+      j.end_object();
+    }
+  }
+  j.end_array().end_object();
+  const std::filesystem::path out = args.get_or("out", "ablation.json");
+  io::write_text_file(out, j.str() + "\n");
+  std::string md = "| method | L_morph | L_render |";
+  std::string rule = "|---|---|---|";
+  for (const auto& s : scenes) {
+    md += " " + s + " (all, near) |";
+    rule += "---|";
+  }
+  md += "\n" + rule + "\n| no motion | | |";
+  for (std::size_t s = 0; s < scenes.size(); ++s)
+    md += " " + mean_std(still_all[s]) + ", " + mean_std(still_near[s]) + " |";
+  md += "\n";
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    md += "| " + rows[r].name + " | " + (rows[r].morph ? "yes" : "no") + " | n/a |";
+    for (std::size_t s = 0; s < scenes.size(); ++s)
+      md += " " + mean_std(all[r][s]) + ", " + mean_std(near[r][s]) + " |";
+    md += "\n";
+  }
+  auto md_path = out;
+  md_path.replace_extension(".md");
+  io::write_text_file(md_path, md);
+  std::printf("%s\nablation -> %s, %s\n", md.c_str(), out.c_str(), md_path.c_str());
+  return cli::kOk;
+}
+
 int run_bench(const cli::Args& args) {
+  if (args.flag("ablation")) return run_ablation(args);
   const auto params = tracker_params_from(args);
   const std::string preset = args.get_or("preset", "lab");
   const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 30));
@@ -86,7 +204,7 @@ int run_bench(const cli::Args& args) {
     progress.update(static_cast<std::uint32_t>(d));
   });
   const std::string out = args.get_or("out", "bench.json");
-  write_run_summary(out, run, args.get_or("method", "super"), context);
+  write_run_summary(out, run, args.get_or("method", "semantic-super"), context);
   print_run(run);
   double iterations = 0;
   for (std::size_t i = 1; i < run.frames.size(); ++i) iterations += run.frames[i].lm_iterations;
@@ -131,8 +249,16 @@ Command bench_command() {
       {"frames", "N", "frames to track", "30"},
       {"width", "W", "render width (scales the surfel count)", "from the preset"},
       {"height", "H", "render height", "from the preset"},
-      {"segmentation", "clean|noisy", "segmentation of the synthetic frames", "clean"},
-      {"out", "FILE", "JSON report", "bench.json"}};
+      {"segmentation", "clean|noisy",
+       "segmentation of the synthetic frames (--ablation: noisy unless set)", "clean"},
+      {"out", "FILE", "JSON report (--ablation: ablation.json, plus the table as .md)",
+       "bench.json"},
+      {"ablation", "",
+       "run the paper's ablation rows (SuPer, + morph, NoSoftLabel, Semantic-SuPer without and "
+       "with morph, without JSD-ICP) on every preset of --presets; --frames 0 = whole presets",
+       ""},
+      {"presets", "LIST", "--ablation: comma-separated synthetic presets",
+       "lab,large-deformation"}};
   for (auto& o : tracker_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"bench", "time the tracker on a synthetic preset (per-stage GPU and wall times as JSON)",

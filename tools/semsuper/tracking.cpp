@@ -88,9 +88,18 @@ io::PointCloud to_cloud(const tracker::SurfelArrays& s) {
   return c;
 }
 
-ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred) {
+std::vector<bool> near_boundary_points(const io::Tracks& gt, double threshold_px) {
+  std::vector<bool> near;
+  if (gt.boundary_distance_px.size() != gt.point_count) return near;
+  for (float d : gt.boundary_distance_px) near.push_back(d < threshold_px);
+  return near;
+}
+
+ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
+                              const std::vector<bool>* points) {
   std::vector<double> errors;
   for (std::size_t p = 0; p < gt.point_count; ++p) {
+    if (points && (p >= points->size() || !(*points)[p])) continue;
     bool bound = false;
     for (std::size_t f = 0; f < gt.frame_ids.size(); ++f) {
       const auto& g = gt.at(f, p);
@@ -248,6 +257,11 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   if (gt) {
     run.error = reprojection_error(*gt, pred);
     run.no_motion_error = reprojection_error(*gt, still);
+    const auto near = near_boundary_points(*gt, kNearBoundaryPx);
+    if (!near.empty()) {
+      run.near_boundary_error = reprojection_error(*gt, pred, &near);
+      run.near_boundary_no_motion_error = reprojection_error(*gt, still, &near);
+    }
     std::vector<std::size_t> counts;
     const auto t = per_frame_reprojection_error(*gt, pred, &counts);
     const auto s = per_frame_reprojection_error(*gt, still);
@@ -295,6 +309,15 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
     j.key("no_motion_error_px").begin_object();
     j.key("mean").value(run.no_motion_error.mean).key("std").value(run.no_motion_error.stddev);
     j.end_object();
+    if (run.near_boundary_error.count > 0) {
+      j.key("near_boundary_error_px").begin_object();
+      j.key("threshold_px").value(kNearBoundaryPx);
+      j.key("mean").value(run.near_boundary_error.mean);
+      j.key("std").value(run.near_boundary_error.stddev);
+      j.key("count").value(static_cast<std::uint64_t>(run.near_boundary_error.count));
+      j.key("no_motion_mean").value(run.near_boundary_no_motion_error.mean);
+      j.end_object();
+    }
     j.key("per_frame_error_px").begin_array();
     for (const auto& e : run.per_frame_error) {
       j.begin_object().key("frame").value(e.frame).key("tracker").value(e.tracker);
@@ -348,12 +371,23 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
 std::vector<cli::Option> tracker_options() {
   return {
       {"method", "NAME",
-       "super (SuPer: ICP + graph terms) or nosoftlabel (+ hard semantic skinning)", "super"},
+       "super (SuPer: ICP + graph terms), nosoftlabel (hard semantic skinning, same-label ICP, "
+       "morph) or semantic-super (soft semantic skinning, JSD-weighted ICP, morph)",
+       "semantic-super"},
+      {"icp", "on|off", "point-to-plane ICP term (off: the graph terms alone)", "on"},
+      {"jsd", "on|off", "weight ICP pairs by exp(-kappa JSD) of their scores (method's)", ""},
+      {"jsd-scale", "K", "kappa of the JSD weighting", "1"},
+      {"soft-skinning", "on|off", "skinning weights times exp(-JSD(surfel, node)) (method's)", ""},
+      {"morph", "on|off", "semantic morphing loss (method's)", ""},
+      {"morph-weight", "W", "morphing-loss weight (pixels converted to metres at depth)", "1"},
+      {"morph-dead-zone", "PX2", "ignore morph offsets under this many squared pixels", "0"},
+      {"morph-max-behind-mm", "MM",
+       "no morph term for a surfel this far behind the observed surface (occluded)", "1"},
       {"iterations", "N", "LM iterations per frame", "10"},
       {"max-correspondences", "N", "ICP rows per iteration (surfels are strided)", "30000"},
-      {"arap", "W", "ARAP weight", "10"},
-      {"face", "W", "face-area weight", "1"},
-      {"rot", "W", "quaternion-normalisation weight", "1"},
+      {"arap", "W", "ARAP weight (0: off)", "10"},
+      {"face", "W", "face-area weight (0: off)", "1"},
+      {"rot", "W", "quaternion-normalisation weight (0: off)", "1"},
       {"edge-mm", "MM", "target mean ED edge length", "5"},
       {"optimiser", "lm|adam", "solver: Levenberg-Marquardt or Adam on the same gradients", "lm"},
       {"bilateral-px", "R", "bilateral depth smoothing radius before normals (0: off; 2 = 5x5)",
@@ -363,12 +397,33 @@ std::vector<cli::Option> tracker_options() {
 
 tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   tracker::TrackerParams p;
-  const std::string method = args.get_or("method", "super");
-  if (method == "nosoftlabel")
-    p.graph.semantic_graph = true;
-  else if (method != "super")
-    throw cli::UsageError("--method " + method +
-                          ": known methods are super and nosoftlabel (semantic-super: not yet)");
+  const std::string method = args.get_or("method", "semantic-super");
+  try {
+    p = tracker::method_preset(method);
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(std::string("--method: ") + e.what());
+  }
+  // Term switches override the preset, so each row of the paper's ablation runs by name.
+  auto on_off = [&](const char* name, bool fallback) {
+    const auto v = args.get(name);
+    if (!v) return fallback;
+    if (*v == "on") return true;
+    if (*v == "off") return false;
+    throw cli::UsageError(std::string("--") + name + " must be on or off, not '" + *v + "'");
+  };
+  using Icp = tracker::SemanticParams::IcpWeighting;
+  if (args.get("jsd")) p.semantic.icp = on_off("jsd", false) ? Icp::jsd : Icp::none;
+  p.semantic.jsd_scale = args.get_double("jsd-scale", p.semantic.jsd_scale);
+  p.semantic.soft_skinning = on_off("soft-skinning", p.semantic.soft_skinning);
+  const double morph_weight = args.get_double("morph-weight", tracker::kPresetMorphWeight);
+  if (on_off("morph", p.semantic.morph_weight > 0))
+    p.semantic.morph_weight = morph_weight;
+  else
+    p.semantic.morph_weight = 0.0;
+  p.semantic.morph_dead_zone_px2 = args.get_double("morph-dead-zone", 0.0);
+  p.semantic.morph_max_behind_m =
+      args.get_double("morph-max-behind-mm", 1000.0 * p.semantic.morph_max_behind_m) / 1000.0;
+  if (!on_off("icp", true)) p.solver.icp_weight = 0.0;
   p.solver.max_iterations =
       static_cast<std::uint32_t>(args.get_int("iterations", p.solver.max_iterations));
   p.solver.max_correspondences =

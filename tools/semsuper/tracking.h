@@ -47,6 +47,8 @@ struct TrackingRun {
   std::vector<tracker::FrameResult> frames;
   std::optional<io::Tracks> predicted;  ///< on the ground truth's labelled frames
   ErrorStats error, no_motion_error;
+  /// Over points within kNearBoundaryPx of a ground-truth boundary (count 0: unknown).
+  ErrorStats near_boundary_error, near_boundary_no_motion_error;
   /// Mean error per labelled frame (frame id, tracker, no motion), like the paper's Fig. 5.
   struct FrameError {
     std::int64_t frame = 0;
@@ -64,8 +66,14 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& source,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress = {});
 
-/// Mean (std) of |pred - gt| over entries visible in gt, after each track's binding frame.
-ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred);
+/// Mean (std) of |pred - gt| over entries visible in gt, after each track's binding frame;
+/// with `points`, only the points it marks.
+ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
+                              const std::vector<bool>* points = nullptr);
+/// Points "near object boundaries" (paper Table I): ground-truth boundary distance below the
+/// threshold. Empty when the ground truth has no boundary distances.
+std::vector<bool> near_boundary_points(const io::Tracks& gt, double threshold_px);
+inline constexpr double kNearBoundaryPx = 10.0;
 /// The same, per labelled frame of `gt`: mean over the entries scored in that frame.
 std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
                                                  std::vector<std::size_t>* counts = nullptr);

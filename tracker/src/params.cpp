@@ -1,6 +1,7 @@
 #include "semsuper/tracker/params.h"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace semsuper::tracker {
 
@@ -32,8 +33,33 @@ std::string TrackerParams::validate() const {
     return "semantic.morph_weight must be finite and >= 0";
   if (!(std::isfinite(semantic.morph_dead_zone_px2) && semantic.morph_dead_zone_px2 >= 0))
     return "semantic.morph_dead_zone_px2 must be finite and >= 0";
+  if (!(std::isfinite(semantic.morph_max_behind_m) && semantic.morph_max_behind_m >= 0))
+    return "semantic.morph_max_behind_m must be finite and >= 0";
   if (semantic.max_morph_samples < 100) return "semantic.max_morph_samples must be at least 100";
   return {};
+}
+
+TrackerParams method_preset(std::string_view name) {
+  TrackerParams p;
+  if (name == "super") return p;
+  if (name == "nosoftlabel") {
+    p.graph.semantic_graph = true;
+    p.semantic.icp = SemanticParams::IcpWeighting::same_label;
+    p.semantic.morph_weight = kPresetMorphWeight;
+    return p;
+  }
+  if (name == "semantic-super") {
+    p.semantic.soft_skinning = true;
+    p.semantic.icp = SemanticParams::IcpWeighting::jsd;
+    p.semantic.morph_weight = kPresetMorphWeight;
+    return p;
+  }
+  throw std::invalid_argument("unknown method '" + std::string(name) +
+                              "' (known: super, nosoftlabel, semantic-super)");
+}
+
+std::vector<std::string> method_names() {
+  return {"super", "nosoftlabel", "semantic-super"};
 }
 
 }  // namespace semsuper::tracker

@@ -65,7 +65,7 @@ const engine::Image& NearestBoundaryKernel::result(std::uint32_t group) const {
 
 MorphTermsKernel::MorphTermsKernel(engine::Context& context)
     : kernel_(context,
-              detail::kernel_desc(KernelId::morph_terms, {B, B, B, B, B, B, B, B, I, I, B, B},
+              detail::kernel_desc(KernelId::morph_terms, {B, B, B, B, B, B, B, B, I, I, B, B, I},
                                   sizeof(gpu::MorphParams), false)) {}
 
 void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
@@ -75,8 +75,9 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
                               const engine::Buffer& weights, const engine::Buffer& nodes,
                               const engine::Buffer& affines, const engine::Buffer& surfel_scores,
                               const engine::Buffer& labels, const engine::Buffer& excluded,
-                              const engine::Image& nearest0, const engine::Image& nearest1,
-                              const engine::Buffer& rows, const engine::Buffer& partials) const {
+                              const engine::Image& observed_points, const engine::Image& nearest0,
+                              const engine::Image& nearest1, const engine::Buffer& rows,
+                              const engine::Buffer& partials) const {
   if (stride == 0) throw std::invalid_argument("morph_terms: stride must be positive");
   if (class_groups == 0 || class_groups > kMaxClassGroups)
     throw std::invalid_argument("morph_terms: 1 or 2 class groups of scores needed");
@@ -95,9 +96,10 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
   p.class_groups = class_groups;
   p.sqrt_weight = s.sqrt_weight;
   p.dead_zone_px2 = s.dead_zone_px2;
+  p.max_behind_m = s.max_behind_m;
   rec.dispatch(kernel_,
                {positions, node_ids, weights, nodes, affines, surfel_scores, labels, excluded,
-                nearest0, nearest1, rows, partials},
+                nearest0, nearest1, rows, partials, observed_points},
                p, {group_count(n) * kLocalSize, 1, 1});
   rec.barrier();
 }

@@ -151,6 +151,7 @@ IcpResult morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global
                                 std::span<const GpuNode> nodes, const SurfelArrays& surfels,
                                 std::span<const std::uint32_t> labels,
                                 std::span<const std::uint32_t> excluded,
+                                std::span<const glm::vec4> observed_points,
                                 std::span<const std::vector<glm::uvec4>> nearest,
                                 std::uint32_t stride, const MorphSettings& st) {
   const std::uint32_t G = surfels.class_groups;
@@ -176,7 +177,9 @@ IcpResult morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global
         qy >= static_cast<long>(cam.height))
       continue;
     const std::size_t p = static_cast<std::size_t>(qy) * cam.width + static_cast<std::size_t>(qx);
-    if (labels[p] == label || excluded[p] != 0) continue;
+    const glm::vec4 po = observed_points[p];
+    const bool occluded = po.w > 0.5f && pw.z > po.z + st.max_behind_m;
+    if (labels[p] == label || excluded[p] != 0 || occluded) continue;
     const std::uint32_t seed = nearest[label / 4][p][static_cast<int>(label % 4)];
     if (seed == kNoSeed) continue;
     const glm::vec2 d = uv - glm::vec2(unpack_pixel(seed));

@@ -297,12 +297,13 @@ struct Tracker::Impl {
     if (with_morph) {
       rec.begin_stage("morph_terms");
       const MorphSettings ms{static_cast<float>(std::sqrt(params.semantic.morph_weight)),
-                             static_cast<float>(params.semantic.morph_dead_zone_px2)};
+                             static_cast<float>(params.semantic.morph_dead_zone_px2),
+                             static_cast<float>(params.semantic.morph_max_behind_m)};
       morph.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), morph_stride,
                    groups, ms, s_pos.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(),
                    affines.buffer(), s_scores.buffer(), frame_labels.buffer(), excluded.buffer(),
-                   nearest->result(0), nearest->result(groups > 1 ? 1 : 0), morph_rows.buffer(),
-                   morph_partials.buffer());
+                   points, nearest->result(0), nearest->result(groups > 1 ? 1 : 0),
+                   morph_rows.buffer(), morph_partials.buffer());
       rec.end_stage();
     }
     rec.submit_and_wait();
@@ -449,11 +450,49 @@ struct Tracker::Impl {
                    frame, cur.icp_cost, cur.morph_cost, cur.morph_count, cur.reg_cost, cur.count,
                    x.x[0], x.x[1], x.x[2], x.x[3], x.x[4], x.x[5], x.x[6], bmax);
     }
+    if (std::getenv("SEMSUPER_DEBUG_MORPH") && morph_active()) debug_morph(x);
     if (!x.finite()) {
       r.status = FrameStatus::non_finite;
       return false;
     }
     return true;
+  }
+
+  // Per class of surfel: how many morph residuals, their mean offset (px) at the solution.
+  void debug_morph(const DeformationParams& x) const {
+    const SurfelArrays s = download_model();
+    const auto gn = x.gpu_nodes(graph);
+    std::vector<std::vector<glm::uvec4>> maps;
+    for (std::uint32_t g = 0; g < groups; ++g)
+      maps.push_back(nearest->result(g).download<glm::uvec4>());
+    const auto pts = points.download<glm::vec4>();
+    const auto ex = excluded.download();
+    const MorphSettings ms{1.0f, static_cast<float>(params.semantic.morph_dead_zone_px2),
+                           static_cast<float>(params.semantic.morph_max_behind_m)};
+    const auto ref = morph_terms_reference(cam, x.global(), gn, s, host_labels, ex, pts, maps,
+                                           stride_for(params.semantic.max_morph_samples), ms);
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<int, glm::dvec2>> by;
+    const std::uint32_t st = stride_for(params.semantic.max_morph_samples);
+    for (std::size_t k = 0; 2 * k * kIcpRowFloats < ref.rows.size(); ++k) {
+      const float* row = &ref.rows[2 * k * kIcpRowFloats];
+      if (row[1] == 0.0f) continue;
+      ClassScores sc{};
+      for (std::uint32_t g = 0; g < groups; ++g) sc[g] = s.scores[k * st * groups + g];
+      glm::vec3 pw, nw;
+      const std::size_t i = k * st;
+      warp_surfel(x.global(), gn, s.positions[i], s.normals[i], s.node_ids[i], s.weights[i], pw,
+                  nw);
+      const long u = std::lround(cam.fx * pw.x / pw.z + cam.cx),
+                 v = std::lround(cam.fy * pw.y / pw.z + cam.cy);
+      const std::uint32_t seen = host_labels[static_cast<std::size_t>(v) * cam.width + u];
+      auto& e = by[{argmax_class(sc, groups), seen}];
+      ++e.first;
+      e.second += glm::dvec2(row[0] * cam.fx / pw.z, row[kIcpRowFloats] * cam.fy / pw.z);
+    }
+    for (const auto& [k, e] : by)
+      std::fprintf(stderr,
+                   "  morph: surfel class %u on class %u: %d, mean offset (%.2f, %.2f) px\n",
+                   k.first, k.second, e.first, e.second.x / e.first, e.second.y / e.first);
   }
 
   struct Adam {

@@ -109,8 +109,8 @@ struct MorphParams {
   uint class_groups;
   float sqrt_weight;    // sqrt(morph weight)
   float dead_zone_px2;  // squared pixel distances below this give no residual
+  float max_behind_m;   // a surfel farther than this behind the observed point at q is occluded
   uint pad0;
-  uint pad1;
 };
 
 // class_boundaries: seeds for the jump flood. Pixel p of class c is a boundary pixel of c when a

@@ -2,6 +2,8 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <string_view>
+#include <vector>
 
 namespace semsuper::tracker {
 
@@ -56,7 +58,10 @@ struct SemanticParams {
   /// Morphing loss weight (0: off). Residuals are pixel offsets converted to metres at the
   /// surfel's depth, so 1 weighs a pixel like ICP weighs the same lateral distance.
   double morph_weight = 0.0;
-  double morph_dead_zone_px2 = 0.0;         ///< Python-SuPer ignores offsets under 15 px^2
+  double morph_dead_zone_px2 = 0.0;  ///< Python-SuPer ignores offsets under 15 px^2
+  /// A surfel farther than this behind the observed surface at its pixel is occluded by another
+  /// layer, not misregistered: no morph term (README "Semantic terms").
+  double morph_max_behind_m = 0.001;
   std::uint32_t max_morph_samples = 30000;  ///< surfels sampled (strided) per evaluation
   bool any() const { return icp != IcpWeighting::none || soft_skinning || morph_weight > 0; }
 };
@@ -83,5 +88,15 @@ struct TrackerParams {
   /// Empty when valid, else one line naming the parameter.
   std::string validate() const;
 };
+
+/// The paper's methods by name (Tables I-II): "super" (SuPer: ICP rho = 1, distance skinning,
+/// no morph), "nosoftlabel" (hard semantic skinning and graph, ICP only between pairs of one
+/// label, morph), "semantic-super" (soft semantic skinning, JSD-weighted ICP, morph). Throws
+/// std::invalid_argument for other names.
+TrackerParams method_preset(std::string_view name);
+/// The names method_preset knows, in the order of the paper's tables.
+std::vector<std::string> method_names();
+/// Morph weight of the semantic presets (tuned on the synthetic lab preset, README).
+inline constexpr double kPresetMorphWeight = 1.0;
 
 }  // namespace semsuper::tracker

@@ -100,6 +100,8 @@ class NearestBoundaryKernel {
 struct MorphSettings {
   float sqrt_weight = 1.0f;
   float dead_zone_px2 = 0.0f;  ///< squared pixel offsets below this give no residual
+  /// Farther than this behind the observed point at its pixel, a surfel is occluded (no term).
+  float max_behind_m = 0.001f;
 };
 
 /// Rows of the morphing loss, 2 per sample (u then v), icp_terms' layout. `nearest`: one map
@@ -108,6 +110,7 @@ IcpResult morph_terms_reference(const CameraIntrinsics& camera, const Rigid& glo
                                 std::span<const GpuNode> nodes, const SurfelArrays& surfels,
                                 std::span<const std::uint32_t> labels,
                                 std::span<const std::uint32_t> excluded,
+                                std::span<const glm::vec4> observed_points,
                                 std::span<const std::vector<glm::uvec4>> nearest,
                                 std::uint32_t stride, const MorphSettings& settings);
 
@@ -129,9 +132,9 @@ class MorphTermsKernel {
               const engine::Buffer& node_ids, const engine::Buffer& weights,
               const engine::Buffer& nodes, const engine::Buffer& affines,
               const engine::Buffer& surfel_scores, const engine::Buffer& labels,
-              const engine::Buffer& excluded, const engine::Image& nearest0,
-              const engine::Image& nearest1, const engine::Buffer& rows,
-              const engine::Buffer& partials) const;
+              const engine::Buffer& excluded, const engine::Image& observed_points,
+              const engine::Image& nearest0, const engine::Image& nearest1,
+              const engine::Buffer& rows, const engine::Buffer& partials) const;
 
  private:
   engine::Kernel kernel_;

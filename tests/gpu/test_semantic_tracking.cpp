@@ -1,0 +1,174 @@
+// Semantic-SuPer end to end: the morphing loss pulls a model that is mis-registered against its
+// segmentation back into place (and nothing else does, on a scene whose geometry cannot tell);
+// classes that vanish from frames or appear late break nothing; method presets.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "gpu_test_support.h"
+#include "semsuper/synth/synth.h"
+#include "semsuper/tracker/semantics.h"
+#include "semsuper/tracker/tracker.h"
+
+using namespace semsuper;
+using namespace semsuper::tracker;
+
+namespace {
+
+// A flat, textureless plane 0.1 m away, seen by a 160x120 camera: point-to-plane ICP cannot see
+// sliding within it. Class 1 left of column `boundary`, class 2 right of it.
+struct PlaneFrame {
+  std::vector<float> depth, rgb;
+  std::vector<std::uint8_t> labels, excluded;
+};
+constexpr std::uint32_t kW = 160, kH = 120;
+const CameraIntrinsics kCam{150.0f, 150.0f, 79.5f, 59.5f, kW, kH};
+
+PlaneFrame plane(std::uint32_t boundary) {
+  PlaneFrame f;
+  const std::size_t n = std::size_t{kW} * kH;
+  f.depth.assign(n, 0.1f);
+  f.rgb.assign(3 * n, 0.5f);
+  f.excluded.assign(n, 0);
+  f.labels.resize(n);
+  for (std::size_t i = 0; i < n; ++i) f.labels[i] = (i % kW) < boundary ? 1 : 2;
+  return f;
+}
+
+struct PullBack {
+  double shift_px = 0;      // mean horizontal motion of class-2 surfels' projections
+  double mislabelled = 0;   // fraction of surfels whose pixel shows another class
+  double mislabelled0 = 0;  // the same before the frame was tracked
+};
+
+double mislabelled_fraction(const SurfelArrays& s, const PlaneFrame& f) {
+  std::size_t bad = 0, all = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    ClassScores sc{};
+    sc[0] = s.scores[i];
+    const glm::vec3 p(s.positions[i]);
+    const long u = std::lround(kCam.fx * p.x / p.z + kCam.cx),
+               v = std::lround(kCam.fy * p.y / p.z + kCam.cy);
+    if (u < 0 || v < 0 || u >= static_cast<long>(kW) || v >= static_cast<long>(kH)) continue;
+    ++all;
+    bad += f.labels[static_cast<std::size_t>(v) * kW + static_cast<std::size_t>(u)] !=
+           argmax_class(sc, 1);
+  }
+  return static_cast<double>(bad) / static_cast<double>(std::max<std::size_t>(all, 1));
+}
+
+// Frame 0 with the boundary at column 80, frame 1 with it at 86: the class-2 tissue slid 6 px.
+PullBack slide(const TrackerParams& params) {
+  auto& ctx = test::gpu();
+  Tracker tr(ctx, kCam, params);
+  const PlaneFrame f0 = plane(80), f1 = plane(86);
+  REQUIRE(tr.track({f0.depth, f0.rgb, f0.excluded, f0.labels, {}, 3}).status ==
+          FrameStatus::initialised);
+  const SurfelArrays before = tr.snapshot();
+  PullBack out;
+  out.mislabelled0 = mislabelled_fraction(before, f1);
+  const auto r = tr.track({f1.depth, f1.rgb, f1.excluded, f1.labels, {}, 3});
+  REQUIRE(r.status == FrameStatus::tracked);
+  const SurfelArrays after = tr.snapshot();
+  REQUIRE(after.size() == before.size());  // no fusion: same surfels, same order
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    if (before.scores[i].z < 0.5f) continue;  // class 2
+    const glm::vec3 a(after.positions[i]), b(before.positions[i]);
+    sum += (kCam.fx * a.x / a.z) - (kCam.fx * b.x / b.z);
+    ++n;
+  }
+  out.shift_px = sum / static_cast<double>(n);
+  out.mislabelled = mislabelled_fraction(after, f1);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("tracker: the morph term pulls a model mis-registered against its segmentation back",
+          "[tracker][semantic]") {
+  TrackerParams with = method_preset("semantic-super");
+  with.fuse = false;
+  TrackerParams without = with;
+  without.semantic.morph_weight = 0.0;
+  const PullBack on = slide(with), off = slide(without);
+  INFO("morph on: shift " << on.shift_px << " px, mislabelled " << on.mislabelled0 << " -> "
+                          << on.mislabelled);
+  INFO("morph off: shift " << off.shift_px << " px, mislabelled " << off.mislabelled0 << " -> "
+                           << off.mislabelled);
+  CHECK(on.mislabelled0 > 0.03);  // 6 of ~150 columns
+  CHECK(on.shift_px > 5.0);       // the 6 px slide recovered
+  CHECK(on.shift_px < 7.0);
+  CHECK(on.mislabelled < 0.1 * on.mislabelled0);
+  CHECK(std::abs(off.shift_px) < 1.0);  // ICP alone cannot see the slide
+  CHECK(off.mislabelled > 0.8 * off.mislabelled0);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: a class missing from frames and one appearing late break nothing",
+          "[tracker][semantic]") {
+  auto& ctx = test::gpu();
+  auto sp = synth::preset("tiny", true);
+  sp.frames = 8;
+  const synth::SceneGenerator gen(sp);
+  const auto ci = gen.camera();
+  const CameraIntrinsics cam{static_cast<float>(ci.fx),
+                             static_cast<float>(ci.fy),
+                             static_cast<float>(ci.cx),
+                             static_cast<float>(ci.cy),
+                             ci.width,
+                             ci.height};
+  Tracker tr(ctx, cam, method_preset("semantic-super"));
+  const std::size_t n = std::size_t{ci.width} * ci.height;
+  for (std::uint32_t k = 0; k < sp.frames; ++k) {
+    auto f = gen.render(k);
+    // 5 classes: class 4 ("late") takes over part of the lower sheet from frame 5 on; the
+    // upper band (class 1) is relabelled lower in frames 2-3, so class 1 has no pixel there.
+    std::vector<float> prob(5 * n, 0.0f);
+    std::vector<std::uint8_t> labels(f.labels);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (k >= 2 && k <= 3 && labels[i] == synth::kUpperTissue) labels[i] = synth::kLowerTissue;
+      if (k >= 5 && labels[i] == synth::kLowerTissue && (i % ci.width) < ci.width / 3)
+        labels[i] = 4;
+      prob[labels[i] * n + i] = 1.0f;
+    }
+    std::vector<std::uint8_t> excluded(n);
+    for (std::size_t i = 0; i < n; ++i) excluded[i] = labels[i] == synth::kTool;
+    // Frame 6 comes without any semantics at all.
+    const bool semantic = k != 6;
+    const auto r = tr.track(
+        {f.depth_m, f.rgb.pixels, excluded,
+         semantic ? std::span<const std::uint8_t>(labels) : std::span<const std::uint8_t>(),
+         semantic ? std::span<const float>(prob) : std::span<const float>(), semantic ? 5u : 0u});
+    CAPTURE(k);
+    CHECK((r.status == FrameStatus::tracked || r.status == FrameStatus::initialised));
+    CHECK(std::isfinite(r.cost_after));
+  }
+  const auto s = tr.snapshot();
+  REQUIRE(s.class_groups == 2);
+  for (std::size_t i = 0; i < s.size(); i += 97) {
+    float sum = 0;
+    for (int g = 0; g < 2; ++g)
+      for (int c = 0; c < 4; ++c) sum += s.scores[2 * i + g][c];
+    REQUIRE(std::abs(sum - 1.0f) < 1e-3f);
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("method presets: names and the terms they switch on", "[tracker][semantic]") {
+  CHECK(method_names() == std::vector<std::string>{"super", "nosoftlabel", "semantic-super"});
+  const auto super = method_preset("super");
+  CHECK(!super.semantic.any());
+  CHECK(!super.graph.semantic_graph);
+  const auto hard = method_preset("nosoftlabel");
+  CHECK(hard.graph.semantic_graph);
+  CHECK(hard.semantic.icp == SemanticParams::IcpWeighting::same_label);
+  CHECK(hard.semantic.morph_weight > 0);
+  const auto soft = method_preset("semantic-super");
+  CHECK(soft.semantic.soft_skinning);
+  CHECK(soft.semantic.icp == SemanticParams::IcpWeighting::jsd);
+  CHECK(soft.semantic.morph_weight > 0);
+  CHECK(!soft.graph.semantic_graph);
+  CHECK_THROWS_AS(method_preset("semantic_super"), std::invalid_argument);
+}
