@@ -2,7 +2,8 @@
 // Fusion of a frame into the surfels it sees (REFERENCE.md section 2): where a valid pixel's
 // surfel (index map) is within merge_distance and its normal within the angle, the measurement
 // is averaged in by confidence (position, normal renormalised, radius, colour, semantic scores
-// renormalised to sum 1), confidence
+// renormalised to sum 1; with same_label_only, only into a surfel of the measurement's label),
+// confidence
 // accumulates up to the cap and the surfel is marked seen. Each surfel projects to one pixel,
 // so no two invocations write the same surfel. flags: 0 invalid pixel, 1 merged, 2 new surfel
 // candidate (no surfel in the 3x3 neighbourhood), 3 neither. CPU reference:
@@ -10,6 +11,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
 #include "semsuper/kernel_params.h"
+#include "semantics.glsl"
 
 SS_LOCAL_SIZE_2D
 
@@ -41,13 +43,22 @@ void main() {
     const vec4 pos = surfel_positions[s];
     const vec4 nrm = surfel_normals[s];
     const vec3 n_new = imageLoad(normals, pix).xyz;
-    if (length(pos.xyz - point.xyz) <= p.merge_distance_m && dot(nrm.xyz, n_new) >= p.merge_normal_cos) {
+    const uint G = p.class_groups;
+    bool same_label = true;
+    if (p.same_label_only != 0u && G > 0u) {
+      vec4 a[MAX_CLASS_GROUPS], b[MAX_CLASS_GROUPS];
+      for (uint g = 0; g < MAX_CLASS_GROUPS; ++g) {
+        a[g] = g < G ? surfel_scores[s * G + g] : vec4(0.0);
+        b[g] = g < G ? frame_scores[i * G + g] : vec4(0.0);
+      }
+      same_label = argmax_class(a, G) == argmax_class(b, G);
+    }
+    if (same_label && length(pos.xyz - point.xyz) <= p.merge_distance_m && dot(nrm.xyz, n_new) >= p.merge_normal_cos) {
       const vec4 attr = imageLoad(attributes, pix);
       const float c = nrm.w, c_new = attr.y, total = c + c_new;
       surfel_positions[s] = vec4((c * pos.xyz + c_new * point.xyz) / total, (c * pos.w + c_new * attr.x) / total);
       surfel_normals[s] = vec4(normalize(c * nrm.xyz + c_new * n_new), min(total, p.confidence_cap));
       surfel_colours[s] = vec4((c * surfel_colours[s].rgb + c_new * colours[i].rgb) / total, float(p.frame));
-      const uint G = p.class_groups;
       vec4 fused[2] = vec4[2](vec4(0.0), vec4(0.0));
       float sum = 0.0;
       for (uint g = 0; g < G; ++g) {

@@ -9,7 +9,8 @@
 // README); its derivative with respect to p~ is (1, 0, -x/z) (the factor z / f held fixed).
 // A dead zone (squared pixels) ignores small offsets. A surfel more than max_behind_m behind
 // the observed surface at q is taken as occluded (another layer lies on it), not misregistered,
-// and gives no residual. Rows use icp_terms' 48-float layout,
+// and gives no residual. With soft_labels, both rows are weighted by s_i(y) (1 - s_o(y)), the
+// probability that the surfel is of class y and the pixel is not (1 for one-hot labels). Rows use icp_terms' 48-float layout,
 // sample k writing rows 2k and 2k + 1. CPU reference: morph_terms_reference in
 // tracker/src/semantic_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
@@ -34,6 +35,7 @@ layout(set = 0, binding = 9, rgba32ui) uniform readonly uimage2D nearest1;  // c
 layout(set = 0, binding = 10, std430) writeonly buffer Rows { float rows[]; };
 layout(set = 0, binding = 11, std430) writeonly buffer Partials { float partials[]; };
 layout(set = 0, binding = 12, rgba32f) uniform readonly image2D observed_points;
+layout(set = 0, binding = 13, std430) readonly buffer FrameScores { vec4 frame_scores[]; };
 
 layout(push_constant) uniform Push { MorphParams p; };
 
@@ -77,12 +79,19 @@ void main() {
             const uint seed = label < 4u ? imageLoad(nearest0, q)[label] : imageLoad(nearest1, q)[label - 4u];
             if (seed != NO_SEED) {
               const vec2 b = vec2(unpack_pixel(seed));
-              const vec2 d = uv - b;
-              if (dot(d, d) >= p.dead_zone_px2) {
-                const float ru = p.sqrt_weight * pw.z / K.x * d.x;
-                const float rv = p.sqrt_weight * pw.z / K.y * d.y;
-                write_row(base, ru, p.sqrt_weight * vec3(1.0, 0.0, -pw.x / pw.z), p.global.q, x, y, ids, w);
-                write_row(base + ROW, rv, p.sqrt_weight * vec3(0.0, 1.0, -pw.y / pw.z), p.global.q, x, y, ids, w);
+              // The region ends half a pixel beyond its boundary pixel's centre: aim there.
+              const vec2 e = uv - b;
+              const float len = length(e);
+              const vec2 d = e * (max(len - p.edge_offset_px, 0.0) / max(len, 1e-6));
+              if (dot(e, e) >= p.dead_zone_px2 && len > p.edge_offset_px) {
+                // Soft labels: the term is right with probability s_i(y) (1 - s_o(y)).
+                const float s_obs = label < 4u ? frame_scores[i * G][label] : frame_scores[i * G + 1u][label - 4u];
+                const float s_own = si[label / 4u][label % 4u];
+                const float sw = p.sqrt_weight * (p.soft_labels != 0u ? sqrt(max(s_own * (1.0 - s_obs), 0.0)) : 1.0);
+                const float ru = sw * pw.z / K.x * d.x;
+                const float rv = sw * pw.z / K.y * d.y;
+                write_row(base, ru, sw * vec3(1.0, 0.0, -pw.x / pw.z), p.global.q, x, y, ids, w);
+                write_row(base + ROW, rv, sw * vec3(0.0, 1.0, -pw.y / pw.z), p.global.q, x, y, ids, w);
                 acc[0] = ru * ru + rv * rv;
                 acc[1] = 1.0;
               }

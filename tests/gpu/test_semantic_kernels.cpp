@@ -340,8 +340,8 @@ TEST_CASE("morph_terms matches its reference", "[kernel][semantic]") {
       MorphTermsKernel::sample_count(static_cast<std::uint32_t>(s.surfels.size()), stride);
   engine::TypedBuffer<float> rows(ctx, std::size_t{2} * n * kIcpRowFloats),
       partials(ctx, 2 * k.group_count(n));
-  for (const MorphSettings st :
-       {MorphSettings{1.3f, 0.0f, 0.001f}, MorphSettings{1.0f, 4.0f, 0.01f}}) {
+  for (const MorphSettings st : {MorphSettings{1.3f, 0.0f, 0.001f, 0.5f, true},
+                                 MorphSettings{1.0f, 4.0f, 0.01f, 0.0f, false}}) {
     CAPTURE(st.dead_zone_px2);
     engine::Recorder rec(ctx);
     rec.begin();
@@ -349,12 +349,13 @@ TEST_CASE("morph_terms matches its reference", "[kernel][semantic]") {
     k.record(rec, s.cam, kGlobal, static_cast<std::uint32_t>(s.surfels.size()), stride, 1, st,
              d.positions.buffer(), d.node_ids.buffer(), d.weights.buffer(), d.nodes.buffer(),
              d.affines.buffer(), d.scores.buffer(), d.labels.buffer(), d.excluded.buffer(),
-             d.points, nearest.result(0), nearest.result(0), rows.buffer(), partials.buffer());
+             d.frame_scores.buffer(), d.points, nearest.result(0), nearest.result(0), rows.buffer(),
+             partials.buffer());
     rec.submit_and_wait();
     const std::vector<std::vector<glm::uvec4>> maps{
         nearest_boundary_reference(s.labels, s.cam.width, s.cam.height, 0, 4)};
     const auto ref = morph_terms_reference(s.cam, kGlobal, s.nodes, s.surfels, s.labels, s.excluded,
-                                           s.points, maps, stride, st);
+                                           s.points, s.frame_scores, maps, stride, st);
     const std::size_t valid = compare_rows(rows.download(), ref.rows, 2 * n, 1e-4f);
     CHECK(valid > 2 * 50);  // the perturbed graph puts surfels outside their regions
     const auto part = partials.download();
@@ -371,37 +372,55 @@ TEST_CASE("morph_terms matches its reference", "[kernel][semantic]") {
 
 TEST_CASE("fusion_merge fuses semantic scores like its reference", "[kernel][semantic]") {
   auto& ctx = test::gpu();
-  SemanticScene s = make_semantic_scene(13);
-  SemanticDevice d(ctx, s);
-  const std::size_t pixels = std::size_t{s.cam.width} * s.cam.height;
-  engine::TypedBuffer<std::uint32_t> depth_map(ctx, pixels), index_map(ctx, pixels),
-      flags(ctx, pixels);
-  const FusionIndexMapKernel im(ctx);
-  const FusionMergeKernel merge(ctx);
-  const MergeSettings st{0.003f, 0.8f, 50.0f};
-  engine::Recorder rec(ctx);
-  rec.begin();
-  im.record(rec, s.cam, static_cast<std::uint32_t>(s.surfels.size()), d.positions.buffer(),
-            depth_map.buffer(), index_map.buffer());
-  merge.record(rec, s.cam.width, s.cam.height, 4, st, d.points, d.normals_image, d.attributes,
-               d.frame_colours.buffer(), index_map.buffer(), d.positions.buffer(),
-               d.normals.buffer(), d.colours.buffer(), flags.buffer(),
-               {1, &d.scores.buffer(), &d.frame_scores.buffer()});
-  rec.submit_and_wait();
-  const auto before = s.surfels.scores;
-  const auto ref_index = fusion_index_map_reference(s.cam, s.surfels.positions);
-  fusion_merge_reference(s.cam.width, s.cam.height, 4, st, s.points, s.normals, s.attributes,
-                         s.colours, ref_index, s.surfels, s.frame_scores);
-  const auto gpu = d.scores.download();
-  std::size_t changed = 0;
-  float worst = 0;
-  for (std::size_t i = 0; i < gpu.size(); ++i) {
-    for (int c = 0; c < 4; ++c)
-      worst = std::max(worst, std::abs(gpu[i][c] - s.surfels.scores[i][c]));
-    changed += glm::length(s.surfels.scores[i] - before[i]) > 1e-4f;
-    CHECK(std::abs(gpu[i].x + gpu[i].y + gpu[i].z + gpu[i].w - 1.0f) < 1e-4f);
+  std::size_t merged_any = 0, merged_same_label = 0;
+  for (const bool same_label_only : {false, true}) {
+    CAPTURE(same_label_only);
+    SemanticScene s = make_semantic_scene(13);
+    SemanticDevice d(ctx, s);
+    const std::size_t pixels = std::size_t{s.cam.width} * s.cam.height;
+    engine::TypedBuffer<std::uint32_t> depth_map(ctx, pixels), index_map(ctx, pixels),
+        flags(ctx, pixels);
+    const FusionIndexMapKernel im(ctx);
+    const FusionMergeKernel merge(ctx);
+    MergeSettings st{0.003f, 0.8f, 50.0f};
+    st.same_label_only = same_label_only;
+    engine::Recorder rec(ctx);
+    rec.begin();
+    im.record(rec, s.cam, static_cast<std::uint32_t>(s.surfels.size()), d.positions.buffer(),
+              depth_map.buffer(), index_map.buffer());
+    merge.record(rec, s.cam.width, s.cam.height, 4, st, d.points, d.normals_image, d.attributes,
+                 d.frame_colours.buffer(), index_map.buffer(), d.positions.buffer(),
+                 d.normals.buffer(), d.colours.buffer(), flags.buffer(),
+                 {1, &d.scores.buffer(), &d.frame_scores.buffer()});
+    rec.submit_and_wait();
+    const auto before = s.surfels.scores;
+    const auto ref_index = fusion_index_map_reference(s.cam, s.surfels.positions);
+    const auto ref_flags =
+        fusion_merge_reference(s.cam.width, s.cam.height, 4, st, s.points, s.normals, s.attributes,
+                               s.colours, ref_index, s.surfels, s.frame_scores);
+    const auto gpu_flags = flags.download();
+    std::size_t flag_mismatch = 0, merged = 0;
+    for (std::size_t i = 0; i < pixels; ++i) {
+      flag_mismatch += gpu_flags[i] != ref_flags[i];
+      merged += ref_flags[i] == kMerged;
+    }
+    CHECK(flag_mismatch <= 2);
+    (same_label_only ? merged_same_label : merged_any) = merged;
+    const auto gpu = d.scores.download();
+    std::size_t changed = 0;
+    float worst = 0;
+    for (std::size_t i = 0; i < gpu.size(); ++i) {
+      for (int c = 0; c < 4; ++c)
+        worst = std::max(worst, std::abs(gpu[i][c] - s.surfels.scores[i][c]));
+      changed += glm::length(s.surfels.scores[i] - before[i]) > 1e-4f;
+      CHECK(std::abs(gpu[i].x + gpu[i].y + gpu[i].z + gpu[i].w - 1.0f) < 1e-4f);
+    }
+    CHECK(worst < 1e-5f);
+    CHECK(changed > 1000);
   }
-  CHECK(worst < 1e-5f);
-  CHECK(changed > 1000);
+  // The gate refuses merges across labels (the perturbed model puts some surfels on pixels of
+  // another class), and only those.
+  CHECK(merged_same_label < merged_any);
+  CHECK(merged_same_label > merged_any * 8 / 10);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

@@ -169,6 +169,8 @@ TEST_CASE("method presets: names and the terms they switch on", "[tracker][seman
   CHECK(soft.semantic.soft_skinning);
   CHECK(soft.semantic.icp == SemanticParams::IcpWeighting::jsd);
   CHECK(soft.semantic.morph_weight > 0);
+  CHECK(soft.semantic.morph_soft_labels);
+  CHECK(!hard.semantic.morph_soft_labels);
   CHECK(!soft.graph.semantic_graph);
   CHECK_THROWS_AS(method_preset("semantic_super"), std::invalid_argument);
 }

@@ -1,5 +1,5 @@
 # The demo runs end to end: the preprocessing check on a small frame, then the tiny synthetic
-# scene written as a dataset and tracked with both methods.
+# scene written as a dataset and tracked with the three method presets.
 source "$(dirname "$0")/common.sh"
 skip_without_device
 out=$(scratch)
@@ -9,7 +9,7 @@ for f in depth.exr points.exr normals.exr normals.png depth.png summary.json; do
 done
 grep -q '"validity_mismatches": 0' "$out/summary.json" || fail "GPU and CPU disagree: $(cat "$out/summary.json")"
 grep -q '"validation_messages": 0' "$out/summary.json" || fail "validation messages: $(cat "$out/summary.json")"
-for m in super nosoftlabel; do
+for m in super nosoftlabel semantic-super; do
   for f in tracks.json summary.json surfels.ply; do [ -s "$out/track-$m/$f" ] || fail "missing track-$m/$f"; done
 done
 [ -s "$out/data/tracks.json" ] || fail "demo dataset has no ground truth"

@@ -8,6 +8,7 @@
 
 #include "semsuper/tracker/preprocess.h"
 #include "semsuper/tracker/reduction.h"
+#include "semsuper/tracker/semantics.h"
 #include "test_data.h"
 
 using namespace semsuper;
@@ -108,4 +109,38 @@ TEST_CASE("camera and depth-range validation name the problem", "[reference]") {
   cam = {500, 500, 320, 240, 0, 480};
   CHECK_THAT(cam.validate(), Catch::Contains("width"));
   CHECK(tracker::DepthRange{0.1f, 0.05f}.validate() != "");
+}
+
+TEST_CASE("JSD: zero for equal scores, ln 2 for disjoint ones, symmetric",
+          "[reference][semantic]") {
+  using semsuper::tracker::ClassScores;
+  const std::vector<double> a{0.7, 0.2, 0.1, 0.0, 0.0}, b{0.1, 0.1, 0.3, 0.25, 0.25};
+  CHECK(semsuper::tracker::jsd(a, a) == Approx(0.0).margin(1e-15));
+  CHECK(semsuper::tracker::jsd(std::vector<double>{1, 0}, std::vector<double>{0, 1}) ==
+        Approx(std::log(2.0)));
+  CHECK(semsuper::tracker::jsd(a, b) == Approx(semsuper::tracker::jsd(b, a)));
+  // Definition by hand: 0.5 KL(a || m) + 0.5 KL(b || m), m = (a + b) / 2.
+  double expected = 0;
+  for (std::size_t c = 0; c < a.size(); ++c) {
+    const double m = 0.5 * (a[c] + b[c]);
+    if (a[c] > 0) expected += 0.5 * a[c] * std::log(a[c] / m);
+    if (b[c] > 0) expected += 0.5 * b[c] * std::log(b[c] / m);
+  }
+  CHECK(semsuper::tracker::jsd(a, b) == Approx(expected));
+  // The float / vec4-group version the kernels mirror agrees (5 classes: two groups).
+  ClassScores fa{}, fb{};
+  for (std::size_t c = 0; c < a.size(); ++c) {
+    fa[c / 4][static_cast<int>(c % 4)] = static_cast<float>(a[c]);
+    fb[c / 4][static_cast<int>(c % 4)] = static_cast<float>(b[c]);
+  }
+  CHECK(semsuper::tracker::jsd(fa, fb, 2) == Approx(expected).epsilon(1e-5));
+  CHECK(semsuper::tracker::argmax_class(fb, 2) == 2);
+  // rho = exp(-JSD) stays in [1/2, 1] (REFERENCE section 4).
+  CHECK(std::exp(-semsuper::tracker::jsd(fa, fb, 2)) >= 0.5);
+}
+
+TEST_CASE("jump flood step sequence is 1+JFA", "[reference][semantic]") {
+  CHECK(semsuper::tracker::jump_flood_steps(640, 480) ==
+        std::vector<int>{1, 512, 256, 128, 64, 32, 16, 8, 4, 2, 1});
+  CHECK(semsuper::tracker::jump_flood_steps(16, 9) == std::vector<int>{1, 8, 4, 2, 1});
 }

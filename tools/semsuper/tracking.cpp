@@ -379,6 +379,12 @@ std::vector<cli::Option> tracker_options() {
       {"jsd-scale", "K", "kappa of the JSD weighting", "1"},
       {"soft-skinning", "on|off", "skinning weights times exp(-JSD(surfel, node)) (method's)", ""},
       {"morph", "on|off", "semantic morphing loss (method's)", ""},
+      {"morph-edge-offset", "PX",
+       "morph target: this far past the boundary pixel's centre (0.5 = the region's edge)", "0.5"},
+      {"morph-soft-labels", "on|off",
+       "weight morph terms by s_i(y)(1 - s_o(y)) of the soft labels (method's)", ""},
+      {"same-label-fusion", "on|off",
+       "fuse a measurement only into a surfel of its label (method's)", ""},
       {"morph-weight", "W", "morphing-loss weight (pixels converted to metres at depth)", "1"},
       {"morph-dead-zone", "PX2", "ignore morph offsets under this many squared pixels", "0"},
       {"morph-max-behind-mm", "MM",
@@ -415,6 +421,10 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   if (args.get("jsd")) p.semantic.icp = on_off("jsd", false) ? Icp::jsd : Icp::none;
   p.semantic.jsd_scale = args.get_double("jsd-scale", p.semantic.jsd_scale);
   p.semantic.soft_skinning = on_off("soft-skinning", p.semantic.soft_skinning);
+  p.semantic.same_label_fusion = on_off("same-label-fusion", p.semantic.same_label_fusion);
+  p.semantic.morph_soft_labels = on_off("morph-soft-labels", p.semantic.morph_soft_labels);
+  p.semantic.morph_edge_offset_px =
+      args.get_double("morph-edge-offset", p.semantic.morph_edge_offset_px);
   const double morph_weight = args.get_double("morph-weight", tracker::kPresetMorphWeight);
   if (on_off("morph", p.semantic.morph_weight > 0))
     p.semantic.morph_weight = morph_weight;

@@ -35,6 +35,9 @@ std::string TrackerParams::validate() const {
     return "semantic.morph_dead_zone_px2 must be finite and >= 0";
   if (!(std::isfinite(semantic.morph_max_behind_m) && semantic.morph_max_behind_m >= 0))
     return "semantic.morph_max_behind_m must be finite and >= 0";
+  if (!(std::isfinite(semantic.morph_edge_offset_px) && semantic.morph_edge_offset_px >= 0 &&
+        semantic.morph_edge_offset_px <= 1))
+    return "semantic.morph_edge_offset_px must be in [0, 1]";
   if (semantic.max_morph_samples < 100) return "semantic.max_morph_samples must be at least 100";
   return {};
 }
@@ -52,6 +55,7 @@ TrackerParams method_preset(std::string_view name) {
     p.semantic.soft_skinning = true;
     p.semantic.icp = SemanticParams::IcpWeighting::jsd;
     p.semantic.morph_weight = kPresetMorphWeight;
+    p.semantic.morph_soft_labels = true;
     return p;
   }
   throw std::invalid_argument("unknown method '" + std::string(name) +

@@ -16,7 +16,7 @@ using shaders::KernelId;
 constexpr BindingKind B = BindingKind::storage_buffer;
 constexpr BindingKind I = BindingKind::storage_image;
 
-static_assert(sizeof(gpu::MorphParams) == 96);
+static_assert(sizeof(gpu::MorphParams) == 112);
 static_assert(sizeof(gpu::BoundaryParams) == 16);
 static_assert(sizeof(gpu::JumpFloodParams) == 16);
 }  // namespace
@@ -65,7 +65,7 @@ const engine::Image& NearestBoundaryKernel::result(std::uint32_t group) const {
 
 MorphTermsKernel::MorphTermsKernel(engine::Context& context)
     : kernel_(context,
-              detail::kernel_desc(KernelId::morph_terms, {B, B, B, B, B, B, B, B, I, I, B, B, I},
+              detail::kernel_desc(KernelId::morph_terms, {B, B, B, B, B, B, B, B, I, I, B, B, I, B},
                                   sizeof(gpu::MorphParams), false)) {}
 
 void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
@@ -75,6 +75,7 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
                               const engine::Buffer& weights, const engine::Buffer& nodes,
                               const engine::Buffer& affines, const engine::Buffer& surfel_scores,
                               const engine::Buffer& labels, const engine::Buffer& excluded,
+                              const engine::Buffer& frame_scores,
                               const engine::Image& observed_points, const engine::Image& nearest0,
                               const engine::Image& nearest1, const engine::Buffer& rows,
                               const engine::Buffer& partials) const {
@@ -97,9 +98,11 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
   p.sqrt_weight = s.sqrt_weight;
   p.dead_zone_px2 = s.dead_zone_px2;
   p.max_behind_m = s.max_behind_m;
+  p.edge_offset_px = s.edge_offset_px;
+  p.soft_labels = s.soft_labels ? 1u : 0u;
   rec.dispatch(kernel_,
                {positions, node_ids, weights, nodes, affines, surfel_scores, labels, excluded,
-                nearest0, nearest1, rows, partials, observed_points},
+                nearest0, nearest1, rows, partials, observed_points, frame_scores},
                p, {group_count(n) * kLocalSize, 1, 1});
   rec.barrier();
 }

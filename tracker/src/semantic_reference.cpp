@@ -152,11 +152,13 @@ IcpResult morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global
                                 std::span<const std::uint32_t> labels,
                                 std::span<const std::uint32_t> excluded,
                                 std::span<const glm::vec4> observed_points,
+                                std::span<const glm::vec4> frame_scores,
                                 std::span<const std::vector<glm::uvec4>> nearest,
                                 std::uint32_t stride, const MorphSettings& st) {
   const std::uint32_t G = surfels.class_groups;
   if (G == 0 || G > kMaxClassGroups || nearest.size() < G ||
-      surfels.scores.size() != surfels.size() * G)
+      surfels.scores.size() != surfels.size() * G ||
+      (st.soft_labels && frame_scores.size() != labels.size() * G))
     throw std::invalid_argument("morph_terms_reference: needs scores and one map per class group");
   const auto count = static_cast<std::uint32_t>(surfels.size());
   const std::uint32_t samples = (count + stride - 1) / stride;
@@ -182,16 +184,23 @@ IcpResult morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global
     if (labels[p] == label || excluded[p] != 0 || occluded) continue;
     const std::uint32_t seed = nearest[label / 4][p][static_cast<int>(label % 4)];
     if (seed == kNoSeed) continue;
-    const glm::vec2 d = uv - glm::vec2(unpack_pixel(seed));
-    if (glm::dot(d, d) < st.dead_zone_px2) continue;
-    const float ru = st.sqrt_weight * pw.z / cam.fx * d.x;
-    const float rv = st.sqrt_weight * pw.z / cam.fy * d.y;
+    const glm::vec2 e = uv - glm::vec2(unpack_pixel(seed));
+    const float len = glm::length(e);
+    const glm::vec2 d = e * (std::max(len - st.edge_offset_px, 0.0f) / std::max(len, 1e-6f));
+    if (glm::dot(e, e) < st.dead_zone_px2 || len <= st.edge_offset_px) continue;
+    float sw = st.sqrt_weight;
+    if (st.soft_labels) {
+      const float s_obs = frame_scores[p * G + label / 4][static_cast<int>(label % 4)];
+      const float s_own = si[label / 4][static_cast<int>(label % 4)];
+      sw *= std::sqrt(std::max(s_own * (1.0f - s_obs), 0.0f));
+    }
+    const float ru = sw * pw.z / cam.fx * d.x;
+    const float rv = sw * pw.z / cam.fy * d.y;
     float* row = &out.rows[std::size_t{2} * k * kIcpRowFloats];
-    write_jacobian_row(row, ru, st.sqrt_weight * glm::vec3(1.0f, 0.0f, -pw.x / pw.z), global, nodes,
+    write_jacobian_row(row, ru, sw * glm::vec3(1.0f, 0.0f, -pw.x / pw.z), global, nodes,
                        surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
-    write_jacobian_row(row + kIcpRowFloats, rv,
-                       st.sqrt_weight * glm::vec3(0.0f, 1.0f, -pw.y / pw.z), global, nodes,
-                       surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
+    write_jacobian_row(row + kIcpRowFloats, rv, sw * glm::vec3(0.0f, 1.0f, -pw.y / pw.z), global,
+                       nodes, surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
     out.cost += static_cast<double>(ru) * ru + static_cast<double>(rv) * rv;
     ++out.count;
   }

@@ -155,6 +155,7 @@ void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::
   p.merge_distance_m = s.merge_distance_m;
   p.merge_normal_cos = s.merge_normal_cos;
   p.confidence_cap = s.confidence_cap;
+  p.same_label_only = s.same_label_only ? 1u : 0u;
   p.class_groups = sem.class_groups;
   if (sem.class_groups > 2 || (sem.class_groups > 0 && (!sem.surfel_scores || !sem.frame_scores)))
     throw std::invalid_argument("fusion_merge: scores need 1 or 2 class groups and both buffers");

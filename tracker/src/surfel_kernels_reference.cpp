@@ -232,7 +232,17 @@ std::vector<std::uint32_t> fusion_merge_reference(
       if (s != kNoSurfel) {
         const glm::vec4 pos = sf.positions[s], nrm = sf.normals[s];
         const glm::vec3 n_new(normals[i]);
-        if (glm::length(glm::vec3(pos) - glm::vec3(points[i])) <= st.merge_distance_m &&
+        bool same_label = true;
+        if (st.same_label_only && G > 0) {
+          ClassScores a{}, b{};
+          for (std::uint32_t g = 0; g < G; ++g) {
+            a[g] = sf.scores[std::size_t{s} * G + g];
+            b[g] = frame_scores[i * G + g];
+          }
+          same_label = argmax_class(a, G) == argmax_class(b, G);
+        }
+        if (same_label &&
+            glm::length(glm::vec3(pos) - glm::vec3(points[i])) <= st.merge_distance_m &&
             glm::dot(glm::vec3(nrm), n_new) >= st.merge_normal_cos) {
           const float c = nrm.w, c_new = attributes[i].y, total = c + c_new;
           sf.positions[s] = glm::vec4((c * glm::vec3(pos) + c_new * glm::vec3(points[i])) / total,

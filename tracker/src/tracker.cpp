@@ -298,12 +298,15 @@ struct Tracker::Impl {
       rec.begin_stage("morph_terms");
       const MorphSettings ms{static_cast<float>(std::sqrt(params.semantic.morph_weight)),
                              static_cast<float>(params.semantic.morph_dead_zone_px2),
-                             static_cast<float>(params.semantic.morph_max_behind_m)};
+                             static_cast<float>(params.semantic.morph_max_behind_m),
+                             static_cast<float>(params.semantic.morph_edge_offset_px),
+                             params.semantic.morph_soft_labels};
       morph.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), morph_stride,
                    groups, ms, s_pos.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(),
                    affines.buffer(), s_scores.buffer(), frame_labels.buffer(), excluded.buffer(),
-                   points, nearest->result(0), nearest->result(groups > 1 ? 1 : 0),
-                   morph_rows.buffer(), morph_partials.buffer());
+                   frame_scores.buffer(), points, nearest->result(0),
+                   nearest->result(groups > 1 ? 1 : 0), morph_rows.buffer(),
+                   morph_partials.buffer());
       rec.end_stage();
     }
     rec.submit_and_wait();
@@ -375,6 +378,10 @@ struct Tracker::Impl {
     const auto& sp = params.solver;
     x = DeformationParams::identity(graph.size());
     Evaluation cur = evaluate(x, r);
+    if (std::getenv("SEMSUPER_DEBUG_MORPH") && morph_active()) {
+      std::fprintf(stderr, "frame %zu, start:\n", frame);
+      debug_morph(x);
+    }
     r.cost_before = cur.total();
     r.correspondences = cur.count;
     if (cur.count < sp.min_correspondences) {
@@ -450,7 +457,10 @@ struct Tracker::Impl {
                    frame, cur.icp_cost, cur.morph_cost, cur.morph_count, cur.reg_cost, cur.count,
                    x.x[0], x.x[1], x.x[2], x.x[3], x.x[4], x.x[5], x.x[6], bmax);
     }
-    if (std::getenv("SEMSUPER_DEBUG_MORPH") && morph_active()) debug_morph(x);
+    if (std::getenv("SEMSUPER_DEBUG_MORPH") && morph_active()) {
+      std::fprintf(stderr, "frame %zu, solution:\n", frame);
+      debug_morph(x);
+    }
     if (!x.finite()) {
       r.status = FrameStatus::non_finite;
       return false;
@@ -468,9 +478,11 @@ struct Tracker::Impl {
     const auto pts = points.download<glm::vec4>();
     const auto ex = excluded.download();
     const MorphSettings ms{1.0f, static_cast<float>(params.semantic.morph_dead_zone_px2),
-                           static_cast<float>(params.semantic.morph_max_behind_m)};
-    const auto ref = morph_terms_reference(cam, x.global(), gn, s, host_labels, ex, pts, maps,
-                                           stride_for(params.semantic.max_morph_samples), ms);
+                           static_cast<float>(params.semantic.morph_max_behind_m),
+                           static_cast<float>(params.semantic.morph_edge_offset_px), false};
+    const auto ref =
+        morph_terms_reference(cam, x.global(), gn, s, host_labels, ex, pts, host_scores, maps,
+                              stride_for(params.semantic.max_morph_samples), ms);
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<int, glm::dvec2>> by;
     const std::uint32_t st = stride_for(params.semantic.max_morph_samples);
     for (std::size_t k = 0; 2 * k * kIcpRowFloats < ref.rows.size(); ++k) {
@@ -541,6 +553,7 @@ struct Tracker::Impl {
     ms.merge_distance_m = static_cast<float>(fp.merge_distance_m);
     ms.merge_normal_cos = static_cast<float>(std::cos(fp.merge_normal_angle_rad));
     ms.confidence_cap = static_cast<float>(fp.confidence_cap);
+    ms.same_label_only = params.semantic.same_label_fusion;
     const ScoreBuffers sem = frame_semantic && groups > 0
                                  ? ScoreBuffers{groups, &s_scores.buffer(), &frame_scores.buffer()}
                                  : ScoreBuffers{};

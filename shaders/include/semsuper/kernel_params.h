@@ -110,7 +110,11 @@ struct MorphParams {
   float sqrt_weight;    // sqrt(morph weight)
   float dead_zone_px2;  // squared pixel distances below this give no residual
   float max_behind_m;   // a surfel farther than this behind the observed point at q is occluded
+  float edge_offset_px;  // the target: this far from the boundary pixel's centre, towards q
+  uint soft_labels;      // 1: weight by s_i(y) (1 - s_o(y))
   uint pad0;
+  uint pad1;
+  uint pad2;
 };
 
 // class_boundaries: seeds for the jump flood. Pixel p of class c is a boundary pixel of c when a
@@ -157,7 +161,7 @@ struct MergeParams {
   float merge_distance_m;
   float merge_normal_cos;
   float confidence_cap;
-  float pad1;
+  uint same_label_only;  // 1: a measurement only merges into a surfel of its label
 };
 
 #ifdef __cplusplus

@@ -62,7 +62,14 @@ struct SemanticParams {
   /// A surfel farther than this behind the observed surface at its pixel is occluded by another
   /// layer, not misregistered: no morph term (README "Semantic terms").
   double morph_max_behind_m = 0.001;
+  /// Weight each morph term by s_i(y) (1 - s_o(y)) (the soft labels of Semantic-SuPer).
+  bool morph_soft_labels = false;
+  /// The morph target lies this far beyond the boundary pixel's centre (0.5: on the region's
+  /// edge; 0: the pixel centre, which pulls correctly placed surfels by up to a pixel).
+  double morph_edge_offset_px = 0.5;
   std::uint32_t max_morph_samples = 30000;  ///< surfels sampled (strided) per evaluation
+  /// Fusion merges a measurement only into a surfel of the same label (README "Semantic terms").
+  bool same_label_fusion = false;
   bool any() const { return icp != IcpWeighting::none || soft_skinning || morph_weight > 0; }
 };
 

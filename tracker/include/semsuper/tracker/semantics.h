@@ -102,6 +102,11 @@ struct MorphSettings {
   float dead_zone_px2 = 0.0f;  ///< squared pixel offsets below this give no residual
   /// Farther than this behind the observed point at its pixel, a surfel is occluded (no term).
   float max_behind_m = 0.001f;
+  /// The region's edge lies half a pixel beyond its boundary pixel's centre: the residual aims
+  /// there (0 = at the centre, as the paper), so a surfel exactly on the edge is not pulled.
+  float edge_offset_px = 0.5f;
+  /// Weight by s_i(y) (1 - s_o(y)): how likely the surfel is of class y and the pixel not.
+  bool soft_labels = false;
 };
 
 /// Rows of the morphing loss, 2 per sample (u then v), icp_terms' layout. `nearest`: one map
@@ -111,6 +116,7 @@ IcpResult morph_terms_reference(const CameraIntrinsics& camera, const Rigid& glo
                                 std::span<const std::uint32_t> labels,
                                 std::span<const std::uint32_t> excluded,
                                 std::span<const glm::vec4> observed_points,
+                                std::span<const glm::vec4> frame_scores,
                                 std::span<const std::vector<glm::uvec4>> nearest,
                                 std::uint32_t stride, const MorphSettings& settings);
 
@@ -132,9 +138,10 @@ class MorphTermsKernel {
               const engine::Buffer& node_ids, const engine::Buffer& weights,
               const engine::Buffer& nodes, const engine::Buffer& affines,
               const engine::Buffer& surfel_scores, const engine::Buffer& labels,
-              const engine::Buffer& excluded, const engine::Image& observed_points,
-              const engine::Image& nearest0, const engine::Image& nearest1,
-              const engine::Buffer& rows, const engine::Buffer& partials) const;
+              const engine::Buffer& excluded, const engine::Buffer& frame_scores,
+              const engine::Image& observed_points, const engine::Image& nearest0,
+              const engine::Image& nearest1, const engine::Buffer& rows,
+              const engine::Buffer& partials) const;
 
  private:
   engine::Kernel kernel_;

@@ -199,6 +199,9 @@ struct MergeSettings {
   float merge_distance_m = 0.003f;
   float merge_normal_cos = 0.8f;
   float confidence_cap = 2400.0f;
+  /// With scores: a measurement merges only into a surfel of its own label (argmax), so fusion
+  /// never pulls a surfel of one class onto another class's surface (README "Semantic terms").
+  bool same_label_only = false;
 };
 
 enum MergeFlag : std::uint32_t { kInvalidPixel = 0, kMerged = 1, kNewCandidate = 2, kNeither = 3 };
