@@ -9,7 +9,8 @@
 // README); its derivative with respect to p~ is (1, 0, -x/z) (the factor z / f held fixed).
 // A dead zone (squared pixels) ignores small offsets. A surfel more than max_behind_m behind
 // the observed surface at q is taken as occluded (another layer lies on it), not misregistered,
-// and gives no residual. With soft_labels, both rows are weighted by s_i(y) (1 - s_o(y)), the
+// and gives no residual; so does one farther than max_offset_px from its region (a mislabelled
+// surfel, e.g. made from a misclassified blob, not a misregistered one). With soft_labels, both rows are weighted by s_i(y) (1 - s_o(y)), the
 // probability that the surfel is of class y and the pixel is not (1 for one-hot labels). Rows use icp_terms' 48-float layout,
 // sample k writing rows 2k and 2k + 1. CPU reference: morph_terms_reference in
 // tracker/src/semantic_reference.cpp.
@@ -83,7 +84,7 @@ void main() {
               const vec2 e = uv - b;
               const float len = length(e);
               const vec2 d = e * (max(len - p.edge_offset_px, 0.0) / max(len, 1e-6));
-              if (dot(e, e) >= p.dead_zone_px2 && len > p.edge_offset_px) {
+              if (dot(e, e) >= p.dead_zone_px2 && len > p.edge_offset_px && len <= p.max_offset_px) {
                 // Soft labels: the term is right with probability s_i(y) (1 - s_o(y)).
                 const float s_obs = label < 4u ? frame_scores[i * G][label] : frame_scores[i * G + 1u][label - 4u];
                 const float s_own = si[label / 4u][label % 4u];

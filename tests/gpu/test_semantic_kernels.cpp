@@ -340,8 +340,8 @@ TEST_CASE("morph_terms matches its reference", "[kernel][semantic]") {
       MorphTermsKernel::sample_count(static_cast<std::uint32_t>(s.surfels.size()), stride);
   engine::TypedBuffer<float> rows(ctx, std::size_t{2} * n * kIcpRowFloats),
       partials(ctx, 2 * k.group_count(n));
-  for (const MorphSettings st : {MorphSettings{1.3f, 0.0f, 0.001f, 0.5f, true},
-                                 MorphSettings{1.0f, 4.0f, 0.01f, 0.0f, false}}) {
+  for (const MorphSettings st : {MorphSettings{1.3f, 0.0f, 0.001f, 0.5f, true, 6.0f},
+                                 MorphSettings{1.0f, 4.0f, 0.01f, 0.0f, false, 1e9f}}) {
     CAPTURE(st.dead_zone_px2);
     engine::Recorder rec(ctx);
     rec.begin();

@@ -57,11 +57,12 @@ double mislabelled_fraction(const SurfelArrays& s, const PlaneFrame& f) {
   return static_cast<double>(bad) / static_cast<double>(std::max<std::size_t>(all, 1));
 }
 
-// Frame 0 with the boundary at column 80, frame 1 with it at 86: the class-2 tissue slid 6 px.
+// Frame 0 with the boundary at column 80, frame 1 with it at 84: the class-2 tissue slid 4 px
+// (within the morph term's 5 px reach).
 PullBack slide(const TrackerParams& params) {
   auto& ctx = test::gpu();
   Tracker tr(ctx, kCam, params);
-  const PlaneFrame f0 = plane(80), f1 = plane(86);
+  const PlaneFrame f0 = plane(80), f1 = plane(84);
   REQUIRE(tr.track({f0.depth, f0.rgb, f0.excluded, f0.labels, {}, 3}).status ==
           FrameStatus::initialised);
   const SurfelArrays before = tr.snapshot();
@@ -97,9 +98,11 @@ TEST_CASE("tracker: the morph term pulls a model mis-registered against its segm
                           << on.mislabelled);
   INFO("morph off: shift " << off.shift_px << " px, mislabelled " << off.mislabelled0 << " -> "
                            << off.mislabelled);
-  CHECK(on.mislabelled0 > 0.03);  // 6 of ~150 columns
-  CHECK(on.shift_px > 5.0);       // the 6 px slide recovered
-  CHECK(on.shift_px < 7.0);
+  CHECK(on.mislabelled0 > 0.02);  // 4 of ~150 columns
+  // The 4 px slide recovered, less the half pixel between the edge surfels' centres and the
+  // region's edge (the morph aims at the edge).
+  CHECK(on.shift_px > 3.0);
+  CHECK(on.shift_px < 4.5);
   CHECK(on.mislabelled < 0.1 * on.mislabelled0);
   CHECK(std::abs(off.shift_px) < 1.0);  // ICP alone cannot see the slide
   CHECK(off.mislabelled > 0.8 * off.mislabelled0);

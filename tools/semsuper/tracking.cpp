@@ -381,6 +381,8 @@ std::vector<cli::Option> tracker_options() {
       {"morph", "on|off", "semantic morphing loss (method's)", ""},
       {"morph-edge-offset", "PX",
        "morph target: this far past the boundary pixel's centre (0.5 = the region's edge)", "0.5"},
+      {"morph-max-offset", "PX",
+       "no morph term for a surfel farther than this from its class region (mislabelled)", "5"},
       {"morph-soft-labels", "on|off",
        "weight morph terms by s_i(y)(1 - s_o(y)) of the soft labels (method's)", ""},
       {"same-label-fusion", "on|off",
@@ -425,6 +427,8 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   p.semantic.morph_soft_labels = on_off("morph-soft-labels", p.semantic.morph_soft_labels);
   p.semantic.morph_edge_offset_px =
       args.get_double("morph-edge-offset", p.semantic.morph_edge_offset_px);
+  p.semantic.morph_max_offset_px =
+      args.get_double("morph-max-offset", p.semantic.morph_max_offset_px);
   const double morph_weight = args.get_double("morph-weight", tracker::kPresetMorphWeight);
   if (on_off("morph", p.semantic.morph_weight > 0))
     p.semantic.morph_weight = morph_weight;

@@ -100,6 +100,7 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
   p.max_behind_m = s.max_behind_m;
   p.edge_offset_px = s.edge_offset_px;
   p.soft_labels = s.soft_labels ? 1u : 0u;
+  p.max_offset_px = s.max_offset_px;
   rec.dispatch(kernel_,
                {positions, node_ids, weights, nodes, affines, surfel_scores, labels, excluded,
                 nearest0, nearest1, rows, partials, observed_points, frame_scores},

@@ -187,7 +187,8 @@ IcpResult morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global
     const glm::vec2 e = uv - glm::vec2(unpack_pixel(seed));
     const float len = glm::length(e);
     const glm::vec2 d = e * (std::max(len - st.edge_offset_px, 0.0f) / std::max(len, 1e-6f));
-    if (glm::dot(e, e) < st.dead_zone_px2 || len <= st.edge_offset_px) continue;
+    if (glm::dot(e, e) < st.dead_zone_px2 || len <= st.edge_offset_px || len > st.max_offset_px)
+      continue;
     float sw = st.sqrt_weight;
     if (st.soft_labels) {
       const float s_obs = frame_scores[p * G + label / 4][static_cast<int>(label % 4)];

@@ -300,7 +300,8 @@ struct Tracker::Impl {
                              static_cast<float>(params.semantic.morph_dead_zone_px2),
                              static_cast<float>(params.semantic.morph_max_behind_m),
                              static_cast<float>(params.semantic.morph_edge_offset_px),
-                             params.semantic.morph_soft_labels};
+                             params.semantic.morph_soft_labels,
+                             static_cast<float>(params.semantic.morph_max_offset_px)};
       morph.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), morph_stride,
                    groups, ms, s_pos.buffer(), s_ids.buffer(), s_w.buffer(), nodes.buffer(),
                    affines.buffer(), s_scores.buffer(), frame_labels.buffer(), excluded.buffer(),
@@ -477,9 +478,12 @@ struct Tracker::Impl {
       maps.push_back(nearest->result(g).download<glm::uvec4>());
     const auto pts = points.download<glm::vec4>();
     const auto ex = excluded.download();
-    const MorphSettings ms{1.0f, static_cast<float>(params.semantic.morph_dead_zone_px2),
+    const MorphSettings ms{1.0f,
+                           static_cast<float>(params.semantic.morph_dead_zone_px2),
                            static_cast<float>(params.semantic.morph_max_behind_m),
-                           static_cast<float>(params.semantic.morph_edge_offset_px), false};
+                           static_cast<float>(params.semantic.morph_edge_offset_px),
+                           false,
+                           static_cast<float>(params.semantic.morph_max_offset_px)};
     const auto ref =
         morph_terms_reference(cam, x.global(), gn, s, host_labels, ex, pts, host_scores, maps,
                               stride_for(params.semantic.max_morph_samples), ms);

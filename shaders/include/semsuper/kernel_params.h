@@ -112,7 +112,7 @@ struct MorphParams {
   float max_behind_m;   // a surfel farther than this behind the observed point at q is occluded
   float edge_offset_px;  // the target: this far from the boundary pixel's centre, towards q
   uint soft_labels;      // 1: weight by s_i(y) (1 - s_o(y))
-  uint pad0;
+  float max_offset_px;   // farther from its region than this, a surfel is mislabelled: no term
   uint pad1;
   uint pad2;
 };

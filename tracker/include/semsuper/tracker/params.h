@@ -67,6 +67,9 @@ struct SemanticParams {
   /// The morph target lies this far beyond the boundary pixel's centre (0.5: on the region's
   /// edge; 0: the pixel centre, which pulls correctly placed surfels by up to a pixel).
   double morph_edge_offset_px = 0.5;
+  /// A surfel farther than this from its class region is mislabelled (a misclassified blob
+  /// made it), not misregistered: no morph term. The morph loss's ICP-style rejection.
+  double morph_max_offset_px = 5.0;
   std::uint32_t max_morph_samples = 30000;  ///< surfels sampled (strided) per evaluation
   /// Fusion merges a measurement only into a surfel of the same label (README "Semantic terms").
   bool same_label_fusion = false;

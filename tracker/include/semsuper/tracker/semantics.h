@@ -107,6 +107,8 @@ struct MorphSettings {
   float edge_offset_px = 0.5f;
   /// Weight by s_i(y) (1 - s_o(y)): how likely the surfel is of class y and the pixel not.
   bool soft_labels = false;
+  /// Farther than this from its class region, a surfel is taken as mislabelled: no term.
+  float max_offset_px = 1e9f;
 };
 
 /// Rows of the morphing loss, 2 per sample (u then v), icp_terms' layout. `nearest`: one map
