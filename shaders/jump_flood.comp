@@ -3,8 +3,11 @@
 // pixel looks at the 3x3 pixels `step` apart (itself in the middle) and keeps, per channel
 // (class), the seed nearest to it (squared Euclidean distance; ties keep the earlier candidate
 // in row-major offset order, so the result is exact and reproducible). Sequence 1+JFA: step 1,
-// then N/2, N/4, ..., 1. CPU reference: jump_flood_reference in tracker/src/semantic_reference.cpp.
+// then N/2, N/4, ..., 1 (N = a power of two beyond the distances needed). The 4 channels are compared as vectors: no per-channel branches or
+// dynamic component indexing (which llvmpipe turns into scratch memory).
+// CPU reference: jump_flood_pass_reference in tracker/src/semantic_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "common.glsl"
 #include "semsuper/kernel_params.h"
 #include "semantics.glsl"
@@ -20,21 +23,19 @@ void main() {
   const ivec2 pix = ivec2(gl_GlobalInvocationID.xy);
   if (pix.x >= int(p.width) || pix.y >= int(p.height)) return;
   uvec4 best = uvec4(NO_SEED);
-  ivec4 best_d = ivec4(0x7fffffff);
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) {
-      const ivec2 q = pix + p.step * ivec2(dx, dy);
-      if (q.x < 0 || q.y < 0 || q.x >= int(p.width) || q.y >= int(p.height)) continue;
+  uvec4 best_d = uvec4(0xffffffffu);
+  [[unroll]] for (int dy = -1; dy <= 1; ++dy)
+    [[unroll]] for (int dx = -1; dx <= 1; ++dx) {
+      // Clamped to the image: an edge texel seen twice changes nothing but tie order.
+      const ivec2 q = clamp(pix + p.step * ivec2(dx, dy), ivec2(0), ivec2(int(p.width) - 1, int(p.height) - 1));
       const uvec4 cand = imageLoad(src, q);
-      for (int c = 0; c < 4; ++c) {
-        if (cand[c] == NO_SEED) continue;
-        const ivec2 e = unpack_pixel(cand[c]) - pix;
-        const int d = e.x * e.x + e.y * e.y;
-        if (d < best_d[c]) {
-          best_d[c] = d;
-          best[c] = cand[c];
-        }
-      }
+      // Seeds are inside the image, so |dx|, |dy| < 65536 and d fits in 32 bits unsigned.
+      const ivec4 ex = ivec4(cand & 0xffffu) - pix.x;
+      const ivec4 ey = ivec4(cand >> 16) - pix.y;
+      const uvec4 d = uvec4(ex * ex) + uvec4(ey * ey);
+      const bvec4 better = bvec4(uvec4(lessThan(d, best_d)) & uvec4(notEqual(cand, uvec4(NO_SEED))));
+      best_d = mix(best_d, d, better);
+      best = mix(best, cand, better);
     }
   imageStore(dst, pix, best);
 }

@@ -127,6 +127,37 @@ TEST_CASE("nearest boundary maps: jump flood equals its CPU mirror and is near-e
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
+TEST_CASE("nearest boundary maps with a limited reach find every boundary pixel within it",
+          "[kernel][semantic]") {
+  auto& ctx = test::gpu();
+  const std::uint32_t w = 150, h = 110, reach = 6;
+  const auto labels = voronoi_labels(w, h, 4, 40, 21);
+  engine::TypedBuffer<std::uint32_t> lb(ctx, std::span<const std::uint32_t>(labels));
+  NearestBoundaryKernel k(ctx, w, h, reach);
+  CHECK(k.passes() == 4);
+  engine::Recorder rec(ctx);
+  rec.begin();
+  k.record(rec, lb.buffer(), 4);
+  rec.submit_and_wait();
+  const auto gpu = k.result(0).download<glm::uvec4>();
+  REQUIRE(gpu == nearest_boundary_reference(labels, w, h, 0, 4, reach));
+  const auto exact = nearest_boundary_exact(labels, w, h, 0, 4);
+  std::size_t within = 0, misses = 0;
+  for (std::size_t i = 0; i < gpu.size(); ++i)
+    for (int c = 0; c < 4; ++c) {
+      if (exact[i][c] == kNoSeed) continue;
+      const glm::vec2 p(static_cast<float>(i % w), static_cast<float>(i / w));
+      const double de = glm::length(glm::vec2(unpack_pixel(exact[i][c])) - p);
+      if (de > reach) continue;
+      ++within;
+      REQUIRE(gpu[i][c] != kNoSeed);  // nothing within reach is lost
+      misses += glm::length(glm::vec2(unpack_pixel(gpu[i][c])) - p) > de + 1e-4;
+    }
+  CHECK(within > 20000);
+  CHECK(misses < within / 200);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
 TEST_CASE("nearest boundary maps: a frame without a class and a single class",
           "[kernel][semantic]") {
   auto& ctx = test::gpu();

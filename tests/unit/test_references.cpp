@@ -143,4 +143,6 @@ TEST_CASE("jump flood step sequence is 1+JFA", "[reference][semantic]") {
   CHECK(semsuper::tracker::jump_flood_steps(640, 480) ==
         std::vector<int>{1, 512, 256, 128, 64, 32, 16, 8, 4, 2, 1});
   CHECK(semsuper::tracker::jump_flood_steps(16, 9) == std::vector<int>{1, 8, 4, 2, 1});
+  // Limited reach (the morph term's 5 px + 1): N = 8.
+  CHECK(semsuper::tracker::jump_flood_steps(640, 480, 6) == std::vector<int>{1, 4, 2, 1});
 }

@@ -38,7 +38,8 @@ std::string TrackerParams::validate() const {
   if (!(std::isfinite(semantic.morph_edge_offset_px) && semantic.morph_edge_offset_px >= 0 &&
         semantic.morph_edge_offset_px <= 1))
     return "semantic.morph_edge_offset_px must be in [0, 1]";
-  if (!(semantic.morph_max_offset_px > 0)) return "semantic.morph_max_offset_px must be positive";
+  if (!(semantic.morph_max_offset_px > 0 && semantic.morph_max_offset_px <= 1000))
+    return "semantic.morph_max_offset_px must be in (0, 1000]";
   if (semantic.max_morph_samples < 100) return "semantic.max_morph_samples must be at least 100";
   return {};
 }

@@ -22,14 +22,14 @@ static_assert(sizeof(gpu::JumpFloodParams) == 16);
 }  // namespace
 
 NearestBoundaryKernel::NearestBoundaryKernel(engine::Context& context, std::uint32_t width,
-                                             std::uint32_t height)
+                                             std::uint32_t height, std::uint32_t max_distance_px)
     : seeds_kernel_(context, detail::kernel_desc(KernelId::class_boundaries, {B, I},
                                                  sizeof(gpu::BoundaryParams), true)),
       flood_kernel_(context, detail::kernel_desc(KernelId::jump_flood, {I, I},
                                                  sizeof(gpu::JumpFloodParams), true)),
       width_(width),
       height_(height),
-      steps_(jump_flood_steps(width, height)) {
+      steps_(jump_flood_steps(width, height, max_distance_px)) {
   if (width == 0 || height == 0 || width > 65535 || height > 65534)
     throw std::invalid_argument("nearest boundary maps: image size " + std::to_string(width) + "x" +
                                 std::to_string(height) + " outside 1..65535");

@@ -81,8 +81,8 @@ std::vector<glm::uvec4> jump_flood_pass_reference(std::span<const glm::uvec4> sr
       glm::ivec4 best_d(std::numeric_limits<int>::max());
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const int qx = x + step * dx, qy = y + step * dy;
-          if (qx < 0 || qy < 0 || qx >= W || qy >= H) continue;
+          // Clamped to the image like the shader (an edge texel seen twice: only tie order).
+          const int qx = std::clamp(x + step * dx, 0, W - 1), qy = std::clamp(y + step * dy, 0, H - 1);
           const glm::uvec4 cand = src[static_cast<std::size_t>(qy) * width + qx];
           for (int c = 0; c < 4; ++c) {
             if (cand[c] == kNoSeed) continue;
@@ -99,9 +99,10 @@ std::vector<glm::uvec4> jump_flood_pass_reference(std::span<const glm::uvec4> sr
   return dst;
 }
 
-std::vector<int> jump_flood_steps(std::uint32_t width, std::uint32_t height) {
+std::vector<int> jump_flood_steps(std::uint32_t width, std::uint32_t height,
+                                  std::uint32_t max_distance_px) {
   std::uint32_t n = 1;
-  while (n < std::max(width, height)) n *= 2;
+  while (n < std::max(width, height) && (max_distance_px == 0 || n <= max_distance_px)) n *= 2;
   std::vector<int> steps{1};
   for (std::uint32_t k = n / 2; k >= 1; k /= 2) steps.push_back(static_cast<int>(k));
   return steps;
@@ -110,9 +111,10 @@ std::vector<int> jump_flood_steps(std::uint32_t width, std::uint32_t height) {
 std::vector<glm::uvec4> nearest_boundary_reference(std::span<const std::uint32_t> labels,
                                                    std::uint32_t width, std::uint32_t height,
                                                    std::uint32_t first_class,
-                                                   std::uint32_t class_count) {
+                                                   std::uint32_t class_count,
+                                                   std::uint32_t max_distance_px) {
   auto seeds = class_boundaries_reference(labels, width, height, first_class, class_count);
-  for (int step : jump_flood_steps(width, height))
+  for (int step : jump_flood_steps(width, height, max_distance_px))
     seeds = jump_flood_pass_reference(seeds, width, height, step);
   return seeds;
 }

@@ -676,7 +676,9 @@ FrameResult Tracker::track(const FrameData& in) {
   m.rec.end_stage();
   if (m.morph_active() && m.frame > 0) {  // once per frame: nearest boundary pixels per class
     if (!m.nearest)
-      m.nearest = std::make_unique<NearestBoundaryKernel>(m.ctx, m.cam.width, m.cam.height);
+      m.nearest = std::make_unique<NearestBoundaryKernel>(
+          m.ctx, m.cam.width, m.cam.height,
+          static_cast<std::uint32_t>(std::ceil(m.params.semantic.morph_max_offset_px)) + 1);
     m.rec.begin_stage("nearest_boundary");
     m.nearest->record(m.rec, m.frame_labels.buffer(), m.class_count);
     m.rec.end_stage();

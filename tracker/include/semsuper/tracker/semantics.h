@@ -63,12 +63,16 @@ std::vector<glm::uvec4> jump_flood_pass_reference(std::span<const glm::uvec4> se
                                                   std::uint32_t width, std::uint32_t height,
                                                   int step);
 /// The 1+JFA step sequence: 1, then N/2, N/4, ..., 1 with N the power of two >= max(W, H).
-std::vector<int> jump_flood_steps(std::uint32_t width, std::uint32_t height);
+/// With max_distance_px > 0, N is only the power of two > max_distance_px: boundary pixels up
+/// to that far (Chebyshev) are found, farther ones may not be (fewer passes).
+std::vector<int> jump_flood_steps(std::uint32_t width, std::uint32_t height,
+                                  std::uint32_t max_distance_px = 0);
 /// Seeds, then every pass: what NearestBoundaryKernel computes, bit for bit.
 std::vector<glm::uvec4> nearest_boundary_reference(std::span<const std::uint32_t> labels,
                                                    std::uint32_t width, std::uint32_t height,
                                                    std::uint32_t first_class,
-                                                   std::uint32_t class_count);
+                                                   std::uint32_t class_count,
+                                                   std::uint32_t max_distance_px = 0);
 /// The exact answer by brute force (nearest boundary pixel, lowest packed value on ties), for
 /// measuring how far the jump flood is from it.
 std::vector<glm::uvec4> nearest_boundary_exact(std::span<const std::uint32_t> labels,
@@ -81,7 +85,10 @@ std::vector<glm::uvec4> nearest_boundary_exact(std::span<const std::uint32_t> la
 /// image flood together, so 4 classes cost one set of passes (storage images: LAVAPIPE.md).
 class NearestBoundaryKernel {
  public:
-  NearestBoundaryKernel(engine::Context& context, std::uint32_t width, std::uint32_t height);
+  /// max_distance_px > 0: only boundary pixels up to that far are needed (fewer passes; see
+  /// jump_flood_steps). The morph term needs its reach, 5 px by default.
+  NearestBoundaryKernel(engine::Context& context, std::uint32_t width, std::uint32_t height,
+                        std::uint32_t max_distance_px = 0);
   /// labels: width * height uints. Records seeds and all passes with their barriers.
   void record(engine::Recorder& rec, const engine::Buffer& labels, std::uint32_t class_count);
   /// The result for classes 4g .. 4g + 3 (valid after the recorded work ran).
