@@ -1,6 +1,8 @@
 // Wrappers of the semantic kernels (tracker/include/semsuper/tracker/semantics.h).
 #include <semsuper/kernel_params.h>
 
+#include <algorithm>
+#include <bit>
 #include <stdexcept>
 #include <string>
 
@@ -64,9 +66,9 @@ const engine::Image& NearestBoundaryKernel::result(std::uint32_t group) const {
 }
 
 MorphTermsKernel::MorphTermsKernel(engine::Context& context)
-    : kernel_(context,
-              detail::kernel_desc(KernelId::morph_terms, {B, B, B, B, B, B, B, B, I, I, B, B, I, B},
-                                  sizeof(gpu::MorphParams), false)) {}
+    : kernel_(context, detail::kernel_desc(KernelId::morph_terms,
+                                           {B, B, B, B, B, B, B, B, I, I, B, B, I, B, B},
+                                           sizeof(gpu::MorphParams), false)) {}
 
 void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
                               const Rigid& global, std::uint32_t surfel_count, std::uint32_t stride,
@@ -78,7 +80,8 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
                               const engine::Buffer& frame_scores,
                               const engine::Image& observed_points, const engine::Image& nearest0,
                               const engine::Image& nearest1, const engine::Buffer& rows,
-                              const engine::Buffer& partials) const {
+                              const engine::Buffer& partials,
+                              const engine::Buffer& row_pairs) const {
   if (stride == 0) throw std::invalid_argument("morph_terms: stride must be positive");
   if (class_groups == 0 || class_groups > kMaxClassGroups)
     throw std::invalid_argument("morph_terms: 1 or 2 class groups of scores needed");
@@ -101,11 +104,29 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
   p.edge_offset_px = s.edge_offset_px;
   p.soft_labels = s.soft_labels ? 1u : 0u;
   p.max_offset_px = s.max_offset_px;
+  if (row_pairs.size_bytes() < 4) throw std::invalid_argument("morph_terms: no row counter");
+  rec.fill(row_pairs, 0u);
+  rec.barrier();
   rec.dispatch(kernel_,
                {positions, node_ids, weights, nodes, affines, surfel_scores, labels, excluded,
-                nearest0, nearest1, rows, partials, observed_points, frame_scores},
+                nearest0, nearest1, rows, partials, observed_points, frame_scores, row_pairs},
                p, {group_count(n) * kLocalSize, 1, 1});
   rec.barrier();
+}
+
+std::vector<float> MorphTermsKernel::sorted_rows(std::vector<float> rows, std::uint32_t row_pairs) {
+  const std::size_t pair = 2 * kIcpRowFloats;
+  if (rows.size() < row_pairs * pair)
+    throw std::invalid_argument("morph_terms: fewer rows than the counter says");
+  std::vector<std::uint32_t> order(row_pairs);
+  for (std::uint32_t k = 0; k < row_pairs; ++k) order[k] = k;
+  auto index = [&](std::uint32_t k) { return std::bit_cast<std::uint32_t>(rows[k * pair + 2]); };
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return index(a) < index(b); });
+  std::vector<float> out(row_pairs * pair);
+  for (std::uint32_t k = 0; k < row_pairs; ++k)
+    std::copy_n(&rows[order[k] * pair], pair, &out[k * pair]);
+  return out;
 }
 
 }  // namespace semsuper::tracker

@@ -82,7 +82,8 @@ std::vector<glm::uvec4> jump_flood_pass_reference(std::span<const glm::uvec4> sr
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           // Clamped to the image like the shader (an edge texel seen twice: only tie order).
-          const int qx = std::clamp(x + step * dx, 0, W - 1), qy = std::clamp(y + step * dy, 0, H - 1);
+          const int qx = std::clamp(x + step * dx, 0, W - 1),
+                    qy = std::clamp(y + step * dy, 0, H - 1);
           const glm::uvec4 cand = src[static_cast<std::size_t>(qy) * width + qx];
           for (int c = 0; c < 4; ++c) {
             if (cand[c] == kNoSeed) continue;
@@ -165,12 +166,25 @@ IcpResult morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global
   const auto count = static_cast<std::uint32_t>(surfels.size());
   const std::uint32_t samples = (count + stride - 1) / stride;
   IcpResult out;
-  out.rows.assign(std::size_t{2} * samples * kIcpRowFloats, 0.0f);
   for (std::uint32_t k = 0; k < samples; ++k) {
     const std::uint32_t i = k * stride;
     ClassScores si{};
     for (std::uint32_t g = 0; g < G; ++g) si[g] = surfels.scores[std::size_t{i} * G + g];
     const std::uint32_t label = argmax_class(si, G);
+    // Deep inside its region before the warp (no boundary of its class within the maps'
+    // reach): skipped, as the kernel does.
+    const glm::vec3 x0(surfels.positions[i]);
+    if (x0.z > 1e-4f) {
+      const long u0 = std::lround(cam.fx * x0.x / x0.z + cam.cx),
+                 v0 = std::lround(cam.fy * x0.y / x0.z + cam.cy);
+      if (u0 >= 0 && v0 >= 0 && u0 < static_cast<long>(cam.width) &&
+          v0 < static_cast<long>(cam.height)) {
+        const std::size_t p0 =
+            static_cast<std::size_t>(v0) * cam.width + static_cast<std::size_t>(u0);
+        if (nearest[label / 4][p0][static_cast<int>(label % 4)] == kNoSeed && labels[p0] == label)
+          continue;
+      }
+    }
     glm::vec3 pw, nw, y;
     warp_surfel(global, nodes, surfels.positions[i], surfels.normals[i], surfels.node_ids[i],
                 surfels.weights[i], pw, nw, &y);
@@ -199,11 +213,13 @@ IcpResult morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global
     }
     const float ru = sw * pw.z / cam.fx * d.x;
     const float rv = sw * pw.z / cam.fy * d.y;
-    float* row = &out.rows[std::size_t{2} * k * kIcpRowFloats];
+    out.rows.resize(out.rows.size() + 2 * kIcpRowFloats, 0.0f);
+    float* row = &out.rows[out.rows.size() - 2 * kIcpRowFloats];
     write_jacobian_row(row, ru, sw * glm::vec3(1.0f, 0.0f, -pw.x / pw.z), global, nodes,
                        surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
     write_jacobian_row(row + kIcpRowFloats, rv, sw * glm::vec3(0.0f, 1.0f, -pw.y / pw.z), global,
                        nodes, surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
+    row[2] = row[kIcpRowFloats + 2] = std::bit_cast<float>(k);
     out.cost += static_cast<double>(ru) * ru + static_cast<double>(rv) * rv;
     ++out.count;
   }

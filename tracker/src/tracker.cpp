@@ -81,6 +81,7 @@ struct Tracker::Impl {
   engine::TypedBuffer<std::uint32_t> frame_labels;
   engine::TypedBuffer<glm::vec4> s_scores;
   engine::TypedBuffer<float> morph_rows, morph_partials;
+  engine::TypedBuffer<std::uint32_t> morph_row_pairs;
   // Model on the device.
   std::size_t surfel_count = 0;
   engine::TypedBuffer<glm::vec4> s_pos, s_nrm, s_col, s_w;
@@ -120,7 +121,8 @@ struct Tracker::Impl {
         attrs(c, k.width, k.height, engine::ImageFormat::rgba32f),
         frame_scores(c, 1),
         frame_labels(c, pixels),
-        s_scores(c, 1) {}
+        s_scores(c, 1),
+        morph_row_pairs(c, 1) {}
 
   // Per-pixel scores and labels of a frame, interleaved for the kernels (groups vec4s per
   // pixel); fixes the class count on the first frame with semantics.
@@ -307,7 +309,7 @@ struct Tracker::Impl {
                    affines.buffer(), s_scores.buffer(), frame_labels.buffer(), excluded.buffer(),
                    frame_scores.buffer(), points, nearest->result(0),
                    nearest->result(groups > 1 ? 1 : 0), morph_rows.buffer(),
-                   morph_partials.buffer());
+                   morph_partials.buffer(), morph_row_pairs.buffer());
       rec.end_stage();
     }
     rec.submit_and_wait();
@@ -325,8 +327,12 @@ struct Tracker::Impl {
         e.morph_cost += mp[2 * g];
         e.morph_count += static_cast<std::uint32_t>(mp[2 * g + 1]);
       }
-      e.morph_rows = morph_rows.download();
-      e.morph_row_count = 2 * samples;
+      // Only the pairs written, sorted by sample: deterministic whatever the atomic order.
+      const std::uint32_t pairs = morph_row_pairs.download()[0];
+      std::vector<float> written(std::size_t{2} * pairs * kIcpRowFloats);
+      morph_rows.buffer().download_bytes(std::as_writable_bytes(std::span<float>(written)));
+      e.morph_rows = MorphTermsKernel::sorted_rows(std::move(written), pairs);
+      e.morph_row_count = 2 * pairs;
     }
     e.reg_cost = regulariser_cost(graph, x, params.solver);
     result.wall_ms["readback"] += ms_since(t0);

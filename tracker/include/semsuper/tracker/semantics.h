@@ -118,8 +118,9 @@ struct MorphSettings {
   float max_offset_px = 1e9f;
 };
 
-/// Rows of the morphing loss, 2 per sample (u then v), icp_terms' layout. `nearest`: one map
-/// per class group (as NearestBoundaryKernel::result); labels / excluded per pixel.
+/// Rows of the morphing loss, 2 per sample with a term (u then v), icp_terms' layout, compact
+/// and in sample order, float [2] = the sample index (uint bits). `nearest`: one map per class
+/// group (as NearestBoundaryKernel::result); labels / excluded per pixel.
 IcpResult morph_terms_reference(const CameraIntrinsics& camera, const Rigid& global,
                                 std::span<const GpuNode> nodes, const SurfelArrays& surfels,
                                 std::span<const std::uint32_t> labels,
@@ -139,8 +140,9 @@ class MorphTermsKernel {
   std::uint32_t group_count(std::uint32_t samples) const {
     return (samples + kLocalSize - 1) / kLocalSize;
   }
-  /// rows: >= 2 * samples * kIcpRowFloats floats; partials: >= 2 * group_count floats.
-  /// nearest1 may be nearest0 when there are at most 4 classes.
+  /// rows: >= 2 * samples * kIcpRowFloats floats, written compactly (see morph_terms.comp);
+  /// row_pairs: one uint, zeroed here, then the number of row pairs written; partials: >= 2 *
+  /// group_count floats. nearest1 may be nearest0 when there are at most 4 classes.
   void record(engine::Recorder& rec, const CameraIntrinsics& camera, const Rigid& global,
               std::uint32_t surfel_count, std::uint32_t stride, std::uint32_t class_groups,
               const MorphSettings& settings, const engine::Buffer& positions,
@@ -150,7 +152,9 @@ class MorphTermsKernel {
               const engine::Buffer& excluded, const engine::Buffer& frame_scores,
               const engine::Image& observed_points, const engine::Image& nearest0,
               const engine::Image& nearest1, const engine::Buffer& rows,
-              const engine::Buffer& partials) const;
+              const engine::Buffer& partials, const engine::Buffer& row_pairs) const;
+  /// The written rows, sorted by sample index (host side of the compact layout).
+  static std::vector<float> sorted_rows(std::vector<float> rows, std::uint32_t row_pairs);
 
  private:
   engine::Kernel kernel_;
