@@ -3,6 +3,7 @@
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -496,12 +497,11 @@ struct Tracker::Impl {
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<int, glm::dvec2>> by;
     const std::uint32_t st = stride_for(params.semantic.max_morph_samples);
     for (std::size_t k = 0; 2 * k * kIcpRowFloats < ref.rows.size(); ++k) {
-      const float* row = &ref.rows[2 * k * kIcpRowFloats];
-      if (row[1] == 0.0f) continue;
+      const float* row = &ref.rows[2 * k * kIcpRowFloats];  // compact: float [2] = sample
+      const std::size_t i = std::size_t{std::bit_cast<std::uint32_t>(row[2])} * st;
       ClassScores sc{};
-      for (std::uint32_t g = 0; g < groups; ++g) sc[g] = s.scores[k * st * groups + g];
+      for (std::uint32_t g = 0; g < groups; ++g) sc[g] = s.scores[i * groups + g];
       glm::vec3 pw, nw;
-      const std::size_t i = k * st;
       warp_surfel(x.global(), gn, s.positions[i], s.normals[i], s.node_ids[i], s.weights[i], pw,
                   nw);
       const long u = std::lround(cam.fx * pw.x / pw.z + cam.cx),
