@@ -244,7 +244,7 @@ int run_demo(const cli::Args& args) {
                        [&](std::uint32_t d, std::uint32_t) { synth_progress.update(d); });
   const auto dataset = io::Dataset::open(out / "data");
   const auto source = dataset_source(dataset);
-  std::printf("%-12s %-24s %-24s %s\n", "method", "reprojection error px", "no-motion baseline px",
+  std::printf("%-16s %-24s %-24s %s\n", "method", "reprojection error px", "no-motion baseline px",
               "ms/frame");
   for (const std::string& method : tracker::method_names()) {
     const tracker::TrackerParams tp = tracker::method_preset(method);
@@ -256,7 +256,7 @@ int run_demo(const cli::Args& args) {
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     write_run_summary(dir / "summary.json", run, method, context);
     io::write_ply(dir / "surfels.ply", to_cloud(run.final_surfels));
-    std::printf("%-12s %6.2f (%.2f)            %6.2f (%.2f)            %.0f\n", method.c_str(),
+    std::printf("%-16s %6.2f (%.2f)            %6.2f (%.2f)            %.0f\n", method.c_str(),
                 run.error.mean, run.error.stddev, run.no_motion_error.mean,
                 run.no_motion_error.stddev, run.median_frame_ms);
   }
