@@ -246,7 +246,8 @@ Command track_command() {
 Command bench_command() {
   std::vector<cli::Option> options = {
       {"preset", "NAME", "synthetic preset: tiny, lab, large-deformation", "lab"},
-      {"frames", "N", "frames to track", "30"},
+      {"frames", "N", "frames to track (--ablation: 0 = the whole preset, the default there)",
+       "30"},
       {"width", "W", "render width (scales the surfel count)", "from the preset"},
       {"height", "H", "render height", "from the preset"},
       {"segmentation", "clean|noisy",
@@ -262,11 +263,15 @@ Command bench_command() {
   for (auto& o : tracker_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"bench", "time the tracker on a synthetic preset (per-stage GPU and wall times as JSON)",
-           "semsuper bench [--preset lab] [--frames N] [options]",
+           "semsuper bench [--preset lab] [--frames N] [options]\n       semsuper bench --ablation "
+           "[--presets lab,large-deformation] [--frames N] [--out ablation.json]",
            "Renders the preset in memory, tracks it and writes medians over frames of every "
            "stage's wall-clock "
            "and GPU-timestamp time, dispatch and surfel counts, and the accuracy against the "
-           "ground truth.",
+           "ground truth. With --ablation it runs the paper's ablation rows (Tables I-II: SuPer, "
+           "SuPer + morph, NoSoftLabel, Semantic-SuPer without and with morph, without JSD-ICP) on "
+           "each preset with noisy segmentation and writes the reprojection errors over all points "
+           "and over points near class boundaries as JSON and as a Markdown table.",
            options, 0},
           run_bench};
 }
