@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 
 #include "gpu_test_support.h"
 #include "semsuper/synth/synth.h"
@@ -176,4 +177,38 @@ TEST_CASE("method presets: names and the terms they switch on", "[tracker][seman
   CHECK(!hard.semantic.morph_soft_labels);
   CHECK(!soft.graph.semantic_graph);
   CHECK_THROWS_AS(method_preset("semantic_super"), std::invalid_argument);
+}
+
+TEST_CASE("tracker: semantic-super is deterministic (compact morph rows are sorted)",
+          "[tracker][semantic]") {
+  auto& ctx = test::gpu();
+  auto sp = synth::preset("tiny", true);
+  sp.frames = 5;
+  const synth::SceneGenerator gen(sp);
+  const auto ci = gen.camera();
+  const CameraIntrinsics cam{static_cast<float>(ci.fx),
+                             static_cast<float>(ci.fy),
+                             static_cast<float>(ci.cx),
+                             static_cast<float>(ci.cy),
+                             ci.width,
+                             ci.height};
+  auto run = [&] {
+    Tracker tr(ctx, cam, method_preset("semantic-super"));
+    std::uint32_t morph_terms = 0;
+    for (std::uint32_t k = 0; k < sp.frames; ++k) {
+      const auto f = gen.render(k);
+      std::vector<std::uint8_t> excluded(f.labels.size());
+      for (std::size_t i = 0; i < excluded.size(); ++i) excluded[i] = f.labels[i] == synth::kTool;
+      morph_terms += tr.track({f.depth_m, f.rgb.pixels, excluded, f.labels, f.probabilities, 4})
+                         .morph_residuals;
+    }
+    return std::pair{tr.snapshot().positions, morph_terms};
+  };
+  const auto [a, terms_a] = run();
+  const auto [b, terms_b] = run();
+  CHECK(terms_a > 0);  // the morph term took part
+  CHECK(terms_a == terms_b);
+  REQUIRE(a.size() == b.size());
+  CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0);
+  REQUIRE_NO_VALIDATION_MESSAGES();
 }
