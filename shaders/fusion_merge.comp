@@ -59,7 +59,7 @@ void main() {
       surfel_positions[s] = vec4((c * pos.xyz + c_new * point.xyz) / total, (c * pos.w + c_new * attr.x) / total);
       surfel_normals[s] = vec4(normalize(c * nrm.xyz + c_new * n_new), min(total, p.confidence_cap));
       surfel_colours[s] = vec4((c * surfel_colours[s].rgb + c_new * colours[i].rgb) / total, float(p.frame));
-      vec4 fused[2] = vec4[2](vec4(0.0), vec4(0.0));
+      vec4 fused[MAX_CLASS_GROUPS];
       float sum = 0.0;
       for (uint g = 0; g < G; ++g) {
         fused[g] = (c * surfel_scores[s * G + g] + c_new * frame_scores[i * G + g]) / total;

@@ -109,6 +109,37 @@ void check_nearest_boundary(engine::Context& ctx, const std::vector<std::uint32_
 
 }  // namespace
 
+TEST_CASE("class_boundaries: exactly the boundary pixels of each class are seeds",
+          "[kernel][semantic]") {
+  // The flood keeps a seed's own position (distance 0) at the seed and can give no other pixel
+  // its own position, so the pixels that map to themselves are class_boundaries.comp's seeds.
+  auto& ctx = test::gpu();
+  for (const auto& [labels, w, h, classes] :
+       {std::tuple{structured_labels(97, 61), 97u, 61u, 6u},
+        std::tuple{voronoi_labels(120, 90, 7, 30, 5), 120u, 90u, 7u}}) {
+    engine::TypedBuffer<std::uint32_t> lb(ctx, std::span<const std::uint32_t>(labels));
+    NearestBoundaryKernel k(ctx, w, h, 1);
+    engine::Recorder rec(ctx);
+    rec.begin();
+    k.record(rec, lb.buffer(), classes);
+    rec.submit_and_wait();
+    std::size_t seeds = 0;
+    for (std::uint32_t g = 0; g < class_groups_for(classes); ++g) {
+      const auto gpu = k.result(g).download<glm::uvec4>();
+      const auto ref = class_boundaries_reference(labels, w, h, 4 * g, classes);
+      for (std::size_t i = 0; i < gpu.size(); ++i)
+        for (int c = 0; c < 4; ++c) {
+          const std::uint32_t self =
+              pack_pixel(static_cast<std::uint32_t>(i % w), static_cast<std::uint32_t>(i / w));
+          REQUIRE((gpu[i][c] == self) == (ref[i][c] == self));
+          seeds += ref[i][c] == self;
+        }
+    }
+    CHECK(seeds > 500);
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
 TEST_CASE("nearest boundary maps: jump flood equals its CPU mirror and is near-exact",
           "[kernel][semantic]") {
   auto& ctx = test::gpu();
@@ -396,8 +427,8 @@ TEST_CASE("morph_terms matches its reference", "[kernel][semantic]") {
     const std::uint32_t written = pairs.download()[0];
     const auto gpu = MorphTermsKernel::sorted_rows(rows.download(), written);
     const std::size_t pair = 2 * kIcpRowFloats;
-    auto sample_of = [](const std::vector<float>& r, std::size_t k) {
-      return std::bit_cast<std::uint32_t>(r[k * 2 * kIcpRowFloats + 2]);
+    auto sample_of = [](const std::vector<float>& r, std::size_t pair_index) {
+      return std::bit_cast<std::uint32_t>(r[pair_index * 2 * kIcpRowFloats + 2]);
     };
     std::vector<float> matched_gpu, matched_ref;
     std::size_t a = 0, b = 0, unmatched = 0;

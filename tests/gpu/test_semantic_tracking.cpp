@@ -16,6 +16,17 @@ using namespace semsuper::tracker;
 
 namespace {
 
+// The tracker's intrinsics for a synthetic scene.
+CameraIntrinsics camera_of(const synth::SceneGenerator& gen) {
+  const auto ci = gen.camera();
+  return {static_cast<float>(ci.fx),
+          static_cast<float>(ci.fy),
+          static_cast<float>(ci.cx),
+          static_cast<float>(ci.cy),
+          ci.width,
+          ci.height};
+}
+
 // A flat, textureless plane 0.1 m away, seen by a 160x120 camera: point-to-plane ICP cannot see
 // sliding within it. Class 1 left of column `boundary`, class 2 right of it.
 struct PlaneFrame {
@@ -117,12 +128,7 @@ TEST_CASE("tracker: a class missing from frames and one appearing late break not
   sp.frames = 8;
   const synth::SceneGenerator gen(sp);
   const auto ci = gen.camera();
-  const CameraIntrinsics cam{static_cast<float>(ci.fx),
-                             static_cast<float>(ci.fy),
-                             static_cast<float>(ci.cx),
-                             static_cast<float>(ci.cy),
-                             ci.width,
-                             ci.height};
+  const CameraIntrinsics cam = camera_of(gen);
   Tracker tr(ctx, cam, method_preset("semantic-super"));
   const std::size_t n = std::size_t{ci.width} * ci.height;
   for (std::uint32_t k = 0; k < sp.frames; ++k) {
@@ -167,11 +173,11 @@ TEST_CASE("method presets: names and the terms they switch on", "[tracker][seman
   CHECK(!super.graph.semantic_graph);
   const auto hard = method_preset("nosoftlabel");
   CHECK(hard.graph.semantic_graph);
-  CHECK(hard.semantic.icp == SemanticParams::IcpWeighting::same_label);
+  CHECK(hard.semantic.icp == SemanticIcp::same_label);
   CHECK(hard.semantic.morph_weight > 0);
   const auto soft = method_preset("semantic-super");
   CHECK(soft.semantic.soft_skinning);
-  CHECK(soft.semantic.icp == SemanticParams::IcpWeighting::jsd);
+  CHECK(soft.semantic.icp == SemanticIcp::jsd);
   CHECK(soft.semantic.morph_weight > 0);
   CHECK(soft.semantic.morph_soft_labels);
   CHECK(!hard.semantic.morph_soft_labels);
@@ -185,13 +191,7 @@ TEST_CASE("tracker: semantic-super is deterministic (compact morph rows are sort
   auto sp = synth::preset("tiny", true);
   sp.frames = 5;
   const synth::SceneGenerator gen(sp);
-  const auto ci = gen.camera();
-  const CameraIntrinsics cam{static_cast<float>(ci.fx),
-                             static_cast<float>(ci.fy),
-                             static_cast<float>(ci.cx),
-                             static_cast<float>(ci.cy),
-                             ci.width,
-                             ci.height};
+  const CameraIntrinsics cam = camera_of(gen);
   auto run = [&] {
     Tracker tr(ctx, cam, method_preset("semantic-super"));
     std::uint32_t morph_terms = 0;

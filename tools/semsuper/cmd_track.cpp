@@ -84,7 +84,7 @@ std::vector<AblationRow> ablation_rows() {
   no_morph.semantic.morph_weight = 0;
   rows.push_back({"Semantic-SuPer", false, false, no_morph});
   auto no_jsd = method_preset("semantic-super");
-  no_jsd.semantic.icp = tracker::SemanticParams::IcpWeighting::none;
+  no_jsd.semantic.icp = tracker::SemanticIcp::none;
   rows.push_back({"Semantic-SuPer without JSD-ICP", true, false, no_jsd});
   rows.push_back({"Semantic-SuPer", true, false, method_preset("semantic-super")});
   return rows;

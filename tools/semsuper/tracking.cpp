@@ -339,6 +339,8 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
         .value(tracker::status_name(f.status));
     j.key("lm_iterations")
         .value(f.lm_iterations)
+        .key("evaluations")
+        .value(f.evaluations)
         .key("cost_before")
         .value(f.cost_before)
         .key("cost_after")
@@ -419,7 +421,7 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
     if (*v == "off") return false;
     throw cli::UsageError(std::string("--") + name + " must be on or off, not '" + *v + "'");
   };
-  using Icp = tracker::SemanticParams::IcpWeighting;
+  using Icp = tracker::SemanticIcp;
   if (args.get("jsd")) p.semantic.icp = on_off("jsd", false) ? Icp::jsd : Icp::none;
   p.semantic.jsd_scale = args.get_double("jsd-scale", p.semantic.jsd_scale);
   p.semantic.soft_skinning = on_off("soft-skinning", p.semantic.soft_skinning);

@@ -49,13 +49,13 @@ TrackerParams method_preset(std::string_view name) {
   if (name == "super") return p;
   if (name == "nosoftlabel") {
     p.graph.semantic_graph = true;
-    p.semantic.icp = SemanticParams::IcpWeighting::same_label;
+    p.semantic.icp = SemanticIcp::same_label;
     p.semantic.morph_weight = kPresetMorphWeight;
     return p;
   }
   if (name == "semantic-super") {
     p.semantic.soft_skinning = true;
-    p.semantic.icp = SemanticParams::IcpWeighting::jsd;
+    p.semantic.icp = SemanticIcp::jsd;
     p.semantic.morph_weight = kPresetMorphWeight;
     p.semantic.morph_soft_labels = true;
     return p;

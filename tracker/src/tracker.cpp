@@ -200,8 +200,7 @@ struct Tracker::Impl {
     return params.semantic.morph_weight > 0 && frame_semantic && groups > 0;
   }
   bool icp_semantic_active() const {
-    return params.semantic.icp != SemanticParams::IcpWeighting::none && frame_semantic &&
-           groups > 0;
+    return params.semantic.icp != SemanticIcp::none && frame_semantic && groups > 0;
   }
 
   void collect_gpu(FrameResult& r) {
@@ -263,6 +262,7 @@ struct Tracker::Impl {
     double total() const { return icp_cost + morph_cost + reg_cost; }
   };
   Evaluation evaluate(const DeformationParams& x, FrameResult& result) {
+    ++result.evaluations;
     Evaluation e;
     const auto gpu_nodes = x.gpu_nodes(graph);
     nodes.upload(gpu_nodes);
@@ -277,9 +277,7 @@ struct Tracker::Impl {
     s.sqrt_weight = static_cast<float>(std::sqrt(params.solver.icp_weight));
     ScoreBuffers sem;
     if (icp_semantic_active()) {
-      s.semantic = params.semantic.icp == SemanticParams::IcpWeighting::jsd
-                       ? SemanticIcp::jsd
-                       : SemanticIcp::same_label;
+      s.semantic = params.semantic.icp;
       s.jsd_scale = static_cast<float>(params.semantic.jsd_scale);
       sem = {groups, &s_scores.buffer(), &frame_scores.buffer()};
     }

@@ -107,9 +107,9 @@ struct MorphParams {
   uint stride;
   uint row_count;  // samples; 2 rows each
   uint class_groups;
-  float sqrt_weight;    // sqrt(morph weight)
-  float dead_zone_px2;  // squared pixel distances below this give no residual
-  float max_behind_m;   // a surfel farther than this behind the observed point at q is occluded
+  float sqrt_weight;     // sqrt(morph weight)
+  float dead_zone_px2;   // squared pixel distances below this give no residual
+  float max_behind_m;    // a surfel farther than this behind the observed point at q is occluded
   float edge_offset_px;  // the target: this far from the boundary pixel's centre, towards q
   uint soft_labels;      // 1: weight by s_i(y) (1 - s_o(y))
   float max_offset_px;   // farther from its region than this, a surfel is mislabelled: no term

@@ -47,11 +47,17 @@ struct GraphParams {
   bool semantic_graph = false;
 };
 
+/// How the semantic scores weight an ICP pair (REFERENCE.md section 4); the values are the
+/// icp_terms kernel's semantic_mode.
+enum class SemanticIcp : std::uint32_t {
+  none = 0,        ///< rho = 1 (SuPer)
+  jsd = 1,         ///< rho = exp(-kappa JSD(s_i || s_o)) (Semantic-SuPer)
+  same_label = 2,  ///< pairs whose labels differ are rejected (NoSoftLabel)
+};
+
 /// The semantic terms of Semantic-SuPer (REFERENCE.md sections 2-4). All off: SuPer.
 struct SemanticParams {
-  /// ICP weighting by the semantic scores: none (rho = 1), jsd (rho = exp(-kappa JSD)),
-  /// same_label (pairs whose labels differ are rejected; NoSoftLabel).
-  enum class IcpWeighting { none, jsd, same_label } icp = IcpWeighting::none;
+  SemanticIcp icp = SemanticIcp::none;  ///< ICP weighting by the semantic scores
   double jsd_scale = 1.0;  ///< kappa (Python-SuPer ships 0.1, which makes rho almost 1)
   /// Soft semantic skinning: skinning weights times exp(-JSD(surfel, node)), renormalised.
   bool soft_skinning = false;
@@ -73,7 +79,7 @@ struct SemanticParams {
   std::uint32_t max_morph_samples = 30000;  ///< surfels sampled (strided) per evaluation
   /// Fusion merges a measurement only into a surfel of the same label (README "Semantic terms").
   bool same_label_fusion = false;
-  bool any() const { return icp != IcpWeighting::none || soft_skinning || morph_weight > 0; }
+  bool any() const { return icp != SemanticIcp::none || soft_skinning || morph_weight > 0; }
 };
 
 struct TrackerParams {

@@ -19,6 +19,7 @@
 #include "semsuper/engine/kernel.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/camera.h"
+#include "semsuper/tracker/params.h"
 
 namespace semsuper::tracker {
 
@@ -95,13 +96,6 @@ class FrameAttributesKernel {
 };
 
 // --- icp_terms --------------------------------------------------------------------------------
-
-/// How the semantic scores weight an ICP pair (REFERENCE.md section 4).
-enum class SemanticIcp : std::uint32_t {
-  none = 0,        ///< rho = 1 (SuPer)
-  jsd = 1,         ///< rho = exp(-jsd_scale JSD(s_i || s_o)) (Semantic-SuPer)
-  same_label = 2,  ///< pairs whose labels differ are rejected (NoSoftLabel)
-};
 
 struct IcpSettings {
   float max_distance_m = 0.01f;

@@ -44,6 +44,8 @@ const char* status_name(FrameStatus s);
 struct FrameResult {
   FrameStatus status = FrameStatus::tracked;
   std::uint32_t lm_iterations = 0;
+  std::uint32_t evaluations =
+      0;  ///< runs of the ICP (and morph) kernels: iterations + rejected steps + 1
   double cost_before = 0, cost_after = 0;
   std::uint32_t correspondences = 0;
   std::size_t surfels = 0, nodes = 0;
