@@ -11,8 +11,8 @@ PACKAGES=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools spirv-tools
   # libraries
   libglm-dev libeigen3-dev libopencv-dev libopenimageio-dev
-  # tests
-  catch2
+  # tests (opencv-doc ships the Middlebury Aloe stereo pair with its ground truth)
+  catch2 opencv-doc
   # formatting (STYLE.md: clang-format-14)
   clang-format
 )

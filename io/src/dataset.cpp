@@ -127,7 +127,9 @@ Dataset Dataset::open(const fs::path& root, const DatasetOptions& options) {
     throw IoError(root, "unknown layout '" + options.layout + "' (auto, native, python-super)");
 
   // Camera: explicit file, then preset, then the dataset's own file.
-  if (!options.camera_file.empty()) {
+  if (options.camera) {
+    d.camera_ = *options.camera;
+  } else if (!options.camera_file.empty()) {
     d.camera_ = read_camera_file(options.camera_file);
   } else if (!options.intrinsics_preset.empty()) {
     try {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <string>
 
@@ -46,6 +47,25 @@ std::vector<T> quantise(const std::vector<float>& pixels, float scale) {
   return out;
 }
 
+// Portable float map (Middlebury's disparity format): "Pf" (grey) or "PF" (RGB), rows from the
+// bottom, little-endian (negative scale). OpenImageIO here reads PFM but does not write it.
+std::string pfm_bytes(const std::filesystem::path& file, const ImageF& image) {
+  if (image.channels != 1 && image.channels != 3)
+    throw IoError(file,
+                  "PFM holds 1 or 3 channels, the image has " + std::to_string(image.channels));
+  std::string out = std::string(image.channels == 1 ? "Pf" : "PF") + "\n" +
+                    std::to_string(image.width) + " " + std::to_string(image.height) + "\n-1\n";
+  const std::size_t row = std::size_t{image.width} * image.channels;
+  for (std::size_t y = image.height; y-- > 0;)
+    for (std::size_t i = 0; i < row; ++i) {
+      const float v = image.pixels[y * row + i];
+      std::uint32_t bits;
+      std::memcpy(&bits, &v, sizeof bits);
+      for (int b = 0; b < 4; ++b) out.push_back(static_cast<char>((bits >> (8 * b)) & 0xffu));
+    }
+  return out;
+}
+
 }  // namespace
 
 void write_image(const std::filesystem::path& file, const ImageF& image, PixelType type) {
@@ -57,6 +77,11 @@ void write_image(const std::filesystem::path& file, const ImageF& image, PixelTy
     type = (ext == ".exr" || ext == ".pfm" || ext == ".hdr" || ext == ".tif" || ext == ".tiff")
                ? PixelType::f32
                : PixelType::u8;
+  if (ext == ".pfm") {
+    if (type != PixelType::f32) throw IoError(file, "PFM files hold floats only");
+    write_text_file(file, pfm_bytes(file, image));
+    return;
+  }
   if (!file.parent_path().empty()) {
     std::error_code ec;
     std::filesystem::create_directories(file.parent_path(), ec);

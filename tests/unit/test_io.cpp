@@ -51,6 +51,24 @@ TEST_CASE("PNG (8 and 16 bit) and EXR round-trip", "[io]") {
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("PFM (grey and RGB, written by semsuper) reads back exactly, the right way up", "[io]") {
+  const auto dir = temp_dir();
+  for (const std::uint32_t c : {1u, 3u}) {
+    auto img = gradient(11, 5, c);
+    img.pixels[0] = 123.5f;  // the top-left pixel: catches a flipped row order
+    const auto file = dir / ("d" + std::to_string(c) + ".pfm");
+    io::write_image(file, img);
+    const auto r = io::read_image(file);
+    REQUIRE(r.width == 11);
+    REQUIRE(r.height == 5);
+    REQUIRE(r.channels == c);
+    CHECK(r.pixels == img.pixels);
+  }
+  CHECK_THROWS_WITH(io::write_image(dir / "e.pfm", gradient(4, 4, 2)),
+                    Catch::Contains("e.pfm") && Catch::Contains("1 or 3 channels"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("image errors name the file and the reason", "[io]") {
   const auto dir = temp_dir();
   CHECK_THROWS_WITH(io::read_image(dir / "missing.png"),

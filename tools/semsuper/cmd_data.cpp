@@ -81,7 +81,8 @@ int run_check(const cli::Args& args) {
     std::printf("depth        %.4f..%.4f m, %.1f%% missing\n", zmin, zmax,
                 pixels ? 100.0 * static_cast<double>(missing) / static_cast<double>(pixels) : 0.0);
   else
-    std::printf("depth        none (stereo depth is not implemented yet)\n");
+    std::printf("depth        none%s\n",
+                d.has_right_images() ? " (track / depth compute it from the stereo pairs)" : "");
   std::printf("semantics    %s\nmasks        %s\nright images %s\n", semantics ? "yes" : "none",
               masks ? "yes" : "none", d.has_right_images() ? "yes" : "none");
   if (d.tracks_file()) {

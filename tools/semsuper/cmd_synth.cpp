@@ -34,6 +34,8 @@ int run_synth(const cli::Args& args) {
       static_cast<float>(args.get_double("tug-mm", p.tug_amplitude_m * 1000) / 1000);
   p.depth_noise_m =
       static_cast<float>(args.get_double("depth-noise-mm", p.depth_noise_m * 1000) / 1000);
+  p.stereo_baseline_m =
+      static_cast<float>(args.get_double("stereo-baseline-mm", p.stereo_baseline_m * 1000) / 1000);
   if (const auto problem = p.validate(); !problem.empty()) throw cli::UsageError(problem);
   if (std::filesystem::exists(*out) && !std::filesystem::is_empty(*out) && !args.flag("overwrite"))
     throw cli::UsageError("output folder " + *out + " is not empty (use --overwrite)");
@@ -79,6 +81,10 @@ Command synth_command() {
        {"tug-mm", "MM", "peak tug of the grasper", "from the preset"},
        {"depth-noise-mm", "MM", "depth noise std at 10 cm (grows with depth squared)", "0.3"},
        {"camera-motion", "", "add a slow camera drift", ""},
+       {"stereo-baseline-mm", "MM",
+        "also render a rectified right view (right/) this far to the "
+        "right, for stereo depth",
+        "0 (none)"},
        {"overwrite", "", "write into a non-empty folder", ""}},
       0};
   return {spec, run_synth};

@@ -6,9 +6,11 @@
 
 #include "commands.h"
 #include "progress.h"
+#include "semsuper/io/error.h"
 #include "semsuper/io/image_io.h"
 #include "semsuper/io/json_writer.h"
 #include "semsuper/io/ply.h"
+#include "stereo_options.h"
 #include "tracking.h"
 
 namespace semsuper::tools {
@@ -43,12 +45,46 @@ int run_track(const cli::Args& args) {
   const auto out = args.get("out");
   if (!out) throw cli::UsageError("--out DIR is required");
   const auto params = tracker_params_from(args);
-  const auto dataset = io::Dataset::open(args.positionals()[0], dataset_options_from(args));
-  if (!dataset.has_depth())
-    throw std::runtime_error(dataset.root().string() +
-                             ": has no depth maps (stereo depth is not implemented yet)");
+  const std::filesystem::path root = args.positionals()[0];
+  const auto depth_mode = args.get_or("depth", "auto");
+  if (depth_mode != "auto" && depth_mode != "dataset" && depth_mode != "stereo")
+    throw cli::UsageError("--depth takes auto, dataset or stereo");
+  const auto sgbm = sgbm_params_from(args);
+  // Depth: the dataset's maps, or stereo matching when it has right images and no depth (auto),
+  // or always stereo. A raw stereo dataset may have no camera file: its calibration gives one.
+  std::optional<io::Dataset> plain;
+  bool use_stereo = depth_mode == "stereo";
+  if (!use_stereo) {
+    try {
+      plain = io::Dataset::open(root, dataset_options_from(args));
+    } catch (const io::IoError&) {
+      if (depth_mode == "dataset" || stereo::find_calibration_files(root).empty()) throw;
+    }
+    if (!plain || (!plain->has_depth() && plain->has_right_images() && depth_mode == "auto"))
+      use_stereo = true;
+    else if (!plain->has_depth())
+      throw io::IoError(root, "has no depth maps and no right images for stereo depth");
+  }
+  std::optional<stereo::StereoDataset> stereo_data;
+  std::optional<stereo::StereoDepth> matcher;
+  if (use_stereo) {
+    plain.reset();
+    stereo_data = stereo::open_stereo_dataset(root, dataset_options_from(args),
+                                              calibration_files_from(args), image_state_from(args));
+    matcher.emplace(stereo_data->calibration, sgbm);
+  }
+  const io::Dataset& dataset = use_stereo ? stereo_data->dataset : *plain;
   engine::Context context(context_options(args));
-  const auto source = dataset_source(dataset);
+  auto source = dataset_source(dataset);
+  if (use_stereo) {
+    std::printf("semsuper track: depth from stereo: %s\n",
+                stereo_data->calibration.description.c_str());
+    source.load = [&dataset, &matcher, base = source.load](std::size_t i) {
+      io::Frame f = base(i);
+      matcher->process(f, dataset.classes(), dataset.rgb_file(i));
+      return f;
+    };
+  }
   std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n",
               dataset.root().c_str(), source.count, source.camera.width, source.camera.height,
               args.get_or("method", "semantic-super").c_str(), context.info().name.c_str());
@@ -227,6 +263,11 @@ Command track_command() {
   auto options = dataset_options();
   options.insert(options.begin(), {"out", "DIR", "output folder", ""});
   for (auto& o : tracker_options()) options.push_back(o);
+  options.push_back({"depth", "auto|dataset|stereo",
+                     "depth maps from the dataset, or by stereo matching (auto: stereo when the "
+                     "dataset has right images and no depth)",
+                     "auto"});
+  for (auto& o : stereo_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"track", "track a dataset (native or Python-SuPer layout)",
            "semsuper track DATA --out DIR [options]",
@@ -238,7 +279,9 @@ Command track_command() {
            "correspondences, "
            "surfel and node counts, per-stage wall and GPU times, and the reprojection error when "
            "the dataset "
-           "has ground truth). A frame that cannot be tracked is reported and tracking goes on.",
+           "has ground truth). A frame that cannot be tracked is reported and tracking goes on.\n\n"
+           "Datasets with right images and no depth are tracked on stereo depth computed on the "
+           "fly (see semsuper depth --help for the calibration files and matcher options).",
            options, 1},
           run_track};
 }

@@ -19,6 +19,7 @@ Command check_command();
 Command convert_tracks_command();
 Command track_command();
 Command bench_command();
+Command depth_command();
 
 }  // namespace semsuper::tools
 

@@ -43,6 +43,8 @@ std::string SynthParams::validate() const {
   if (!(depth_noise_m >= 0 && depth_noise_m < 0.01f)) return "depth noise must be in [0, 0.01) m";
   if (!(hole_fraction >= 0 && hole_fraction < 0.5f)) return "hole fraction must be in [0, 0.5)";
   if (track_count < 1 || track_count > 1000) return "track count must be in 1..1000";
+  if (!(stereo_baseline_m >= 0 && stereo_baseline_m <= 0.05f))
+    return "stereo baseline must be in [0, 0.05] m";
   return {};
 }
 
@@ -344,6 +346,30 @@ struct SceneGenerator::Impl {
     return b;
   }
 
+  // Shading: the light sits at the camera (endoscope); Lambert plus a wet specular lobe.
+  // `specular`: where the saturated core of a highlight is (depth is lost there).
+  io::ImageF shade(const Buffers& b, std::mt19937& rng, std::normal_distribution<float>& gauss,
+                   std::vector<bool>* specular) const {
+    const std::size_t n = std::size_t{p.width} * p.height;
+    io::ImageF img{p.width, p.height, 3, std::vector<float>(n * 3)};
+    if (specular) specular->assign(n, false);
+    for (std::size_t i = 0; i < n; ++i) {
+      const vec3 q = b.position[i];
+      const float z = std::max(b.z[i], 0.01f);
+      const vec3 l = glm::normalize(-q);
+      const float ndl = std::max(0.0f, glm::dot(b.normal[i], l));
+      const vec3 a = albedo(b.cls[i], b.material[i], q);
+      const float shininess = b.cls[i] == kTool ? 20.0f : 300.0f;
+      const float spec = (b.cls[i] == kBackground ? 0.0f : 0.55f) * std::pow(ndl, shininess);
+      if (specular) (*specular)[i] = b.cls[i] != kTool && spec > 0.45f;
+      const float falloff = std::min(1.6f, (0.11f / z) * (0.11f / z));
+      for (int c = 0; c < 3; ++c)
+        img.pixels[i * 3 + c] = std::clamp(
+            (a[c] * (0.2f + 0.8f * ndl) + spec) * falloff + 0.01f * gauss(rng), 0.0f, 1.0f);
+    }
+    return img;
+  }
+
   vec3 albedo(std::uint8_t cls, vec2 mat, vec3 camera_point) const {
     const std::uint32_t s = p.seed * 7919u;
     switch (cls) {
@@ -492,23 +518,14 @@ SynthFrame SceneGenerator::render(std::uint32_t frame) const {
   for (auto& z : f.clean_depth_m)
     if (!std::isfinite(z)) z = 0.0f;
 
-  // Shading: the light sits at the camera (endoscope); Lambert plus a wet specular lobe.
-  f.rgb = io::ImageF{p.width, p.height, 3, std::vector<float>(n * 3)};
-  std::vector<bool> specular(n, false);
-  for (std::size_t i = 0; i < n; ++i) {
-    const vec3 q = b.position[i];
-    const float z = std::max(b.z[i], 0.01f);
-    const vec3 l = glm::normalize(-q);
-    const float ndl = std::max(0.0f, glm::dot(b.normal[i], l));
-    const vec3 a = s.albedo(b.cls[i], b.material[i], q);
-    // Wet tissue: a sharp lobe; the saturated core of a highlight also loses its depth.
-    const float shininess = b.cls[i] == kTool ? 20.0f : 300.0f;
-    const float spec = (b.cls[i] == kBackground ? 0.0f : 0.55f) * std::pow(ndl, shininess);
-    specular[i] = b.cls[i] != kTool && spec > 0.45f;
-    const float falloff = std::min(1.6f, (0.11f / z) * (0.11f / z));
-    for (int c = 0; c < 3; ++c)
-      f.rgb.pixels[i * 3 + c] = std::clamp(
-          (a[c] * (0.2f + 0.8f * ndl) + spec) * falloff + 0.01f * gauss(rng), 0.0f, 1.0f);
+  std::vector<bool> specular;
+  f.rgb = s.shade(b, rng, gauss, &specular);
+  if (p.stereo_baseline_m > 0) {  // the right camera of a rectified pair, same intrinsics
+    Motion right = m;
+    right.c_cam += m.R_cam * vec3(p.stereo_baseline_m, 0, 0);
+    std::mt19937 right_rng(p.seed * 1000033u + frame * 7907u + 3u);
+    std::normal_distribution<float> right_gauss(0.0f, 1.0f);
+    f.right = s.shade(s.rasterise(right), right_rng, right_gauss, nullptr);
   }
 
   // Depth sensor: noise growing with depth squared, flying pixels at depth edges, holes at
@@ -658,7 +675,10 @@ std::string frame_name(std::uint32_t k) {
 void write_dataset(const SynthParams& params, const std::filesystem::path& out,
                    const std::function<void(std::uint32_t, std::uint32_t)>& progress) {
   const SceneGenerator gen(params);
-  io::write_camera_json(out / "camera.json", gen.camera());
+  io::CameraInfo camera = gen.camera();
+  if (params.stereo_baseline_m > 0)  // to the micrometre, so 5 mm reads 0.005
+    camera.baseline_m = std::round(static_cast<double>(params.stereo_baseline_m) * 1e6) / 1e6;
+  io::write_camera_json(out / "camera.json", camera);
   io::write_class_table(out / "classes.json", scene_classes());
   const std::size_t n = std::size_t{params.width} * params.height;
   io::Tracks tracks;
@@ -668,6 +688,7 @@ void write_dataset(const SynthParams& params, const std::filesystem::path& out,
     const SynthFrame f = gen.render(k);
     const std::string id = frame_name(k);
     io::write_image(out / "rgb" / (id + ".png"), f.rgb);
+    if (params.stereo_baseline_m > 0) io::write_image(out / "right" / (id + ".png"), f.right);
     io::write_image(out / "depth" / (id + ".exr"),
                     io::ImageF{params.width, params.height, 1, f.depth_m});
     io::ImageF prob{params.width, params.height, 4, std::vector<float>(4 * n)};
@@ -699,6 +720,7 @@ void write_dataset(const SynthParams& params, const std::filesystem::path& out,
   j.key("flying_pixels").value(params.flying_pixels);
   j.key("segmentation_noise").value(params.segmentation.enabled);
   j.key("tracks").value(static_cast<std::uint64_t>(tracks.point_count));
+  j.key("stereo_baseline_m").value(static_cast<double>(params.stereo_baseline_m));
   j.end_object();
   io::write_text_file(out / "synth.json", j.str() + "\n");
 }

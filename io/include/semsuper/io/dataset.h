@@ -32,6 +32,9 @@ struct DatasetOptions {
   /// Camera file overriding the dataset's; or an intrinsics preset (python-super default:
   /// super-v2).
   std::filesystem::path camera_file;
+  /// Camera given by the caller (e.g. the rectified left camera of a stereo calibration); wins
+  /// over camera_file, the preset and the dataset's own file.
+  std::optional<CameraInfo> camera;
   std::string intrinsics_preset;
   /// Python-SuPer: folder under seg/ to read (empty: the only one besides "tissue").
   std::string seg_model;
@@ -65,6 +68,7 @@ class Dataset {
   const ClassTable& classes() const { return classes_; }
   std::size_t frame_count() const { return frames_.size(); }
   std::int64_t frame_id(std::size_t index) const { return frames_.at(index).id; }
+  const std::filesystem::path& rgb_file(std::size_t index) const { return frames_.at(index).rgb; }
   bool has_depth() const { return has_depth_; }
   bool has_right_images() const { return has_right_; }
   /// Ground-truth tracks file, if the dataset has one.

@@ -44,6 +44,9 @@ struct SynthParams {
   bool flying_pixels = true;        ///< mixed depths at depth edges
   SegmentationNoise segmentation;
   std::uint32_t track_count = 60;
+  /// > 0: also render a rectified right view this far to the right (right/ in datasets,
+  /// baseline_m in camera.json), for stereo depth.
+  float stereo_baseline_m = 0.0f;
 
   /// Empty when valid, else what is wrong.
   std::string validate() const;
@@ -62,6 +65,7 @@ struct SynthFrame {
   std::vector<std::uint8_t> labels;          ///< ground-truth classes
   std::vector<float> probabilities;          ///< 4 planes of width*height (C x H x W)
   std::vector<io::TrackPoint> track_points;  ///< ground truth of this frame, one per track
+  io::ImageF right;                          ///< right view (stereo_baseline_m > 0), else empty
 };
 
 class SceneGenerator {
@@ -83,7 +87,8 @@ class SceneGenerator {
 };
 
 /// Writes a native dataset (camera.json, classes.json, rgb/, depth/, semantics/ as per-class
-/// probabilities in EXR, ground_truth/{depth,labels}/, tracks.json, synth.json) into `out`.
+/// probabilities in EXR, ground_truth/{depth,labels}/, tracks.json, synth.json, and right/ with
+/// a stereo baseline) into `out`.
 /// `progress(done, total)` is called after each frame.
 void write_dataset(const SynthParams& params, const std::filesystem::path& out,
                    const std::function<void(std::uint32_t, std::uint32_t)>& progress = {});
