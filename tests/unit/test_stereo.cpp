@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -161,6 +162,36 @@ TEST_CASE("stereo: depth of the synthetic scene's rectified pair matches its exa
     CHECK(tool_with_depth == 0);
     CHECK(masked_with_depth == 0);
     CHECK(check_depth(f.depth_m, frame).valid_fraction > 0.75);
+  }
+  SECTION("a raw calibration of the same (ideal) rig is rectified and gives the same depth") {
+    const auto cam = gen.camera();
+    const auto dir = temp_dir("raw");
+    char m[256];
+    std::snprintf(m, sizeof m,
+                  "!!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [%.9f, 0., %.9f, 0., "
+                  "%.9f, %.9f, 0., 0., 1.]\n",
+                  cam.fx, cam.cx, cam.fy, cam.cy);
+    const auto file = write(dir / "stereo.yml",
+                            std::string("%YAML:1.0\nM1: ") + m + "M2: " + m +
+                                "R: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  data: [0., "
+                                "0., 0.]\nT: !!opencv-matrix\n  rows: 3\n  cols: 1\n  dt: d\n  "
+                                "data: [-5., 0., 0.]\ntranslation_unit: mm\n");
+    const auto raw = stereo::read_stereo_calibration({file}, stereo::ImageState::automatic,
+                                                     std::pair{cam.width, cam.height});
+    REQUIRE(raw.rectify);
+    CHECK(raw.left.fx == Approx(cam.fx).epsilon(0.02));
+    CHECK(raw.baseline_m == Approx(0.005));
+    io::Frame f;
+    f.rgb = frame.rgb;
+    f.right = frame.right;
+    f.labels = frame.labels;
+    stereo::StereoDepth(raw, {}).process(f, synth::scene_classes(), "frame");
+    // The rectified frame is (nearly) the original one: its depth matches the exact depth.
+    const auto c3 = check_depth(f.depth_m, frame);
+    INFO("valid " << c3.valid_fraction << ", median relative error " << c3.median_relative);
+    CHECK(c3.valid_fraction > 0.75);
+    CHECK(c3.median_relative < 0.04);
+    fs::remove_all(dir);
   }
   SECTION("a frame without a right image is an error naming it") {
     io::Frame f;
