@@ -11,6 +11,8 @@ add_library(semsuper_tracker STATIC
   src/surfel_kernels_reference.cpp
   src/semantic_kernels.cpp
   src/semantic_reference.cpp
+  src/splat_kernels.cpp
+  src/splat_reference.cpp
   src/solver.cpp
   src/tracker.cpp)
 add_library(semsuper::tracker ALIAS semsuper_tracker)

@@ -164,6 +164,31 @@ struct MergeParams {
   uint same_label_only;  // 1: a measurement only merges into a surfel of its label
 };
 
+// splat_depth: surfels as oriented discs seen by a camera with pose (view_row0..2 = [R | t],
+// camera = R x + t). Pass 0 = nearest depth per pixel, pass 1 = lowest index at that depth.
+struct SplatParams {
+  CameraParams camera;
+  SS_VEC_ALIGN vec4 view_row0;
+  SS_VEC_ALIGN vec4 view_row1;
+  SS_VEC_ALIGN vec4 view_row2;
+  uint surfel_count;
+  uint pass_index;
+  float max_splat_px;  // footprint half-width cap in pixels (larger discs are clipped)
+  float near_m;        // nearer surfels are not drawn
+};
+
+// splat_shade: per pixel, the visible surfel's colour, semantic colour, normal, depth, label.
+struct SplatShadeParams {
+  CameraParams camera;
+  SS_VEC_ALIGN vec4 view_row0;
+  SS_VEC_ALIGN vec4 view_row1;
+  SS_VEC_ALIGN vec4 view_row2;
+  uint class_groups;  // 0: no scores (label 255, the palette's last entry)
+  uint pad0;
+  uint pad1;
+  uint pad2;
+};
+
 #ifdef __cplusplus
 }  // namespace semsuper::gpu
 #endif
