@@ -22,6 +22,7 @@ find_package(Vulkan REQUIRED)
 find_package(glm REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenImageIO REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d videoio)
 
 # Warnings for our own targets only.
 add_library(semsuper_warnings INTERFACE)

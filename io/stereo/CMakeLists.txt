@@ -1,6 +1,5 @@
 # stereo: depth from a rectified (or OpenCV-rectified) stereo pair with OpenCV's SGBM, for
 # recordings without depth maps. Host-side; reads and writes through io.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
 add_library(semsuper_stereo STATIC src/calibration.cpp src/disparity.cpp)
 add_library(semsuper::stereo ALIAS semsuper_stereo)
 set_target_properties(semsuper_stereo PROPERTIES EXPORT_NAME stereo)

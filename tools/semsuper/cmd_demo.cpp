@@ -255,7 +255,8 @@ int run_demo(const cli::Args& args) {
     const auto dir = out / ("track-" + method);
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     write_run_summary(dir / "summary.json", run, method, context);
-    io::write_ply(dir / "surfels.ply", to_cloud(run.final_surfels));
+    io::write_ply(dir / "surfels.ply",
+                  to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
     std::printf("%-16s %6.2f (%.2f)            %6.2f (%.2f)            %.0f\n", method.c_str(),
                 run.error.mean, run.error.stddev, run.no_motion_error.mean,
                 run.no_motion_error.stddev, run.median_frame_ms);

@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "progress.h"
+#include "render_output.h"
 #include "semsuper/io/error.h"
 #include "semsuper/io/image_io.h"
 #include "semsuper/io/json_writer.h"
@@ -88,16 +89,26 @@ int run_track(const cli::Args& args) {
   std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n",
               dataset.root().c_str(), source.count, source.camera.width, source.camera.height,
               args.get_or("method", "semantic-super").c_str(), context.info().name.c_str());
-  Progress progress("track", static_cast<std::uint32_t>(source.count));
-  const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
-    progress.update(static_cast<std::uint32_t>(d));
-  });
   const std::filesystem::path dir = *out;
+  std::unique_ptr<RunRenderer> renderer;
+  if (args.flag("render"))
+    renderer = std::make_unique<RunRenderer>(context, source.camera, source.classes,
+                                             render_options_from(args, dir / "render"));
+  Progress progress("track", static_cast<std::uint32_t>(source.count));
+  const auto run = run_tracking(
+      context, source, params,
+      [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); },
+      renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook());
+  // The camera and classes next to the model, so `semsuper render DIR` can draw it.
+  io::write_camera_json(dir / "camera.json", source.camera);
+  io::write_class_table(dir / "classes.json", source.classes);
   if (run.predicted) io::write_tracks_json(dir / "tracks.json", *run.predicted);
-  io::write_ply(dir / "surfels.ply", to_cloud(run.final_surfels));
+  io::write_ply(dir / "surfels.ply",
+                to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
   write_run_summary(dir / "summary.json", run, args.get_or("method", "semantic-super"), context);
   print_run(run);
   std::printf("  outputs              %s/{tracks.json,surfels.ply,summary.json}\n", dir.c_str());
+  if (renderer) std::printf("  renders              %s\n", renderer->finish().c_str());
   return cli::kOk;
 }
 
@@ -268,6 +279,7 @@ Command track_command() {
                      "dataset has right images and no depth)",
                      "auto"});
   for (auto& o : stereo_options()) options.push_back(o);
+  for (auto& o : render_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"track", "track a dataset (native or Python-SuPer layout)",
            "semsuper track DATA --out DIR [options]",

@@ -20,6 +20,7 @@ Command convert_tracks_command();
 Command track_command();
 Command bench_command();
 Command depth_command();
+Command render_command();
 
 }  // namespace semsuper::tools
 

@@ -18,7 +18,8 @@ std::vector<Command> commands() {
   return {semsuper::tools::info_command(),           semsuper::tools::demo_command(),
           semsuper::tools::synth_command(),          semsuper::tools::check_command(),
           semsuper::tools::convert_tracks_command(), semsuper::tools::track_command(),
-          semsuper::tools::bench_command(),          semsuper::tools::depth_command()};
+          semsuper::tools::bench_command(),          semsuper::tools::depth_command(),
+          semsuper::tools::render_command()};
 }
 
 void print_overview(std::ostream& out) {

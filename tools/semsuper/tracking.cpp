@@ -73,8 +73,11 @@ FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t fr
   return s;
 }
 
-io::PointCloud to_cloud(const tracker::SurfelArrays& s) {
+io::PointCloud to_cloud(const tracker::SurfelArrays& s, std::uint32_t class_count) {
   io::PointCloud c;
+  const std::uint32_t G = s.class_groups;
+  class_count = std::min(class_count, 4 * G);
+  c.score_count = class_count;
   for (std::size_t i = 0; i < s.size(); ++i) {
     c.positions.push_back({s.positions[i].x, s.positions[i].y, s.positions[i].z});
     c.normals.push_back({s.normals[i].x, s.normals[i].y, s.normals[i].z});
@@ -84,8 +87,53 @@ io::PointCloud to_cloud(const tracker::SurfelArrays& s) {
     c.colors.push_back({u8(s.colours[i].r), u8(s.colours[i].g), u8(s.colours[i].b)});
     c.radius.push_back(s.positions[i].w);
     c.confidence.push_back(s.normals[i].w);
+    if (class_count > 0) {
+      std::uint32_t best = 0;
+      float best_score = -1.0f;
+      for (std::uint32_t k = 0; k < class_count; ++k) {
+        const float v = s.scores[i * G + k / 4][static_cast<int>(k % 4)];
+        c.scores.push_back(v);
+        if (v > best_score) {
+          best_score = v;
+          best = k;
+        }
+      }
+      c.label.push_back(static_cast<std::uint8_t>(best));
+    }
   }
   return c;
+}
+
+tracker::SurfelArrays from_cloud(const io::PointCloud& c) {
+  if (c.normals.size() != c.size() || c.radius.size() != c.size())
+    throw std::runtime_error(
+        "the point cloud needs normals and radii (nx ny nz radius) to be "
+        "rendered as surfels");
+  tracker::SurfelArrays s;
+  const std::uint32_t classes =
+      c.score_count > 0
+          ? c.score_count
+          : (c.label.empty() ? 0u : 1u + *std::max_element(c.label.begin(), c.label.end()));
+  if (classes > 8) throw std::runtime_error("the point cloud has more than 8 classes");
+  s.class_groups = (classes + 3) / 4;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const auto& p = c.positions[i];
+    const auto& n = c.normals[i];
+    s.positions.emplace_back(p[0], p[1], p[2], c.radius[i]);
+    s.normals.emplace_back(n[0], n[1], n[2], c.confidence.empty() ? 1.0f : c.confidence[i]);
+    const auto rgb = c.colors.empty() ? std::array<std::uint8_t, 3>{180, 180, 180} : c.colors[i];
+    s.colours.emplace_back(rgb[0] / 255.0f, rgb[1] / 255.0f, rgb[2] / 255.0f, 0.0f);
+    s.node_ids.emplace_back(0u);
+    s.weights.emplace_back(1, 0, 0, 0);
+    for (std::uint32_t g = 0; g < s.class_groups; ++g) {
+      glm::vec4 v(0.0f);
+      for (std::uint32_t k = 0; k < 4 && 4 * g + k < classes; ++k)
+        v[static_cast<int>(k)] = c.score_count > 0 ? c.scores[i * c.score_count + 4 * g + k]
+                                                   : (c.label[i] == 4 * g + k ? 1.0f : 0.0f);
+      s.scores.push_back(v);
+    }
+  }
+  return s;
 }
 
 std::vector<bool> near_boundary_points(const io::Tracks& gt, double threshold_px) {
@@ -152,7 +200,8 @@ std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io:
 
 TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const tracker::TrackerParams& params,
-                         const std::function<void(std::size_t, std::size_t)>& progress) {
+                         const std::function<void(std::size_t, std::size_t)>& progress,
+                         const FrameHook& hook) {
   const auto& c = src.camera;
   const tracker::CameraIntrinsics cam{static_cast<float>(c.fx),
                                       static_cast<float>(c.fy),
@@ -250,6 +299,22 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
           still.entries.push_back(s);
         }
       }
+    }
+    if (hook) {
+      FrameHookData h;
+      h.index = i;
+      h.id = src.frame_id(i);
+      h.frame = &f;
+      h.tracker = &tr;
+      h.result = &run.frames.back();
+      if (gt && !pred.frame_ids.empty() && pred.frame_ids.back() == h.id) {
+        const auto gf = static_cast<std::size_t>(gt->frame_index(h.id));
+        for (std::size_t p = 0; p < gt->point_count; ++p) {
+          h.truth.push_back(gt->at(gf, p));
+          h.predicted.push_back(pred.at(pred.frame_ids.size() - 1, p));
+        }
+      }
+      hook(h);
     }
     if (progress) progress(i + 1, src.count);
   }

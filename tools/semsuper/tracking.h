@@ -61,10 +61,23 @@ struct TrackingRun {
   tracker::SurfelArrays final_surfels;
 };
 
-/// Runs the tracker over `source`; `progress(done, total)` after every frame.
+/// What a per-frame hook sees after a frame is tracked (e.g. `track --render`).
+struct FrameHookData {
+  std::size_t index = 0;
+  std::int64_t id = 0;
+  const io::Frame* frame = nullptr;
+  const tracker::Tracker* tracker = nullptr;
+  const tracker::FrameResult* result = nullptr;
+  /// This frame's ground truth and prediction; empty on frames without ground truth.
+  std::vector<io::TrackPoint> truth, predicted;
+};
+using FrameHook = std::function<void(const FrameHookData&)>;
+
+/// Runs the tracker over `source`; `progress(done, total)` and `hook` after every frame.
 TrackingRun run_tracking(engine::Context& context, const FrameSource& source,
                          const tracker::TrackerParams& params,
-                         const std::function<void(std::size_t, std::size_t)>& progress = {});
+                         const std::function<void(std::size_t, std::size_t)>& progress = {},
+                         const FrameHook& hook = {});
 
 /// Mean (std) of |pred - gt| over entries visible in gt, after each track's binding frame;
 /// with `points`, only the points it marks.
@@ -78,8 +91,12 @@ inline constexpr double kNearBoundaryPx = 10.0;
 std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
                                                  std::vector<std::size_t>* counts = nullptr);
 
-/// The surfels as a PLY point cloud (position, normal, colour, radius, confidence).
-io::PointCloud to_cloud(const tracker::SurfelArrays& surfels);
+/// The surfels as a PLY point cloud (position, normal, colour, radius, confidence, and with
+/// semantics label and per-class scores).
+io::PointCloud to_cloud(const tracker::SurfelArrays& surfels, std::uint32_t class_count = 0);
+/// The inverse, for rendering a saved model (scores from the cloud's, else one-hot labels).
+/// Throws std::runtime_error when the cloud lacks normals or radii.
+tracker::SurfelArrays from_cloud(const io::PointCloud& cloud);
 
 /// Writes summary.json of a run.
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,

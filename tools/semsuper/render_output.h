@@ -1,0 +1,82 @@
+// Renders of the surfel map as files people open: image sequences (PNG for eyes, EXR for
+// numbers), the per-frame panel of the paper's Fig. 1, track overlays, and MP4 videos.
+// Used by `semsuper render` (a saved model) and `semsuper track --render` (every frame).
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "semsuper/engine/context.h"
+#include "semsuper/io/camera_file.h"
+#include "semsuper/io/image_io.h"
+#include "semsuper/tracker/splat_renderer.h"
+#include "tracking.h"
+
+namespace semsuper::tools {
+
+tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& camera);
+tracker::Palette palette_of(const io::ClassTable& classes);
+
+/// The render's channels as files in `dir` with names `<stem>-<channel>.<ext>`: colour.png,
+/// semantic.png, normal.png ((n + 1) / 2), label.png (class id, 255 = none), depth.exr (m,
+/// 0 = none), confidence.exr, index.exr (surfel index + 1, 0 = none; exact below 2^24).
+void write_render_channels(const std::filesystem::path& dir, const std::string& stem,
+                           const tracker::SplatImages& images);
+
+io::ImageF colour_of(const tracker::SplatImages& images);
+io::ImageF semantic_of(const tracker::SplatImages& images);
+
+/// An MP4 written frame by frame through OpenCV (mp4v). Opens on the first frame; when OpenCV
+/// cannot write MP4 here it says so once on stderr and the run goes on without video.
+class VideoSink {
+ public:
+  VideoSink(std::filesystem::path file, double fps);
+  ~VideoSink();
+  void add(const io::ImageF& rgb);
+  /// Closes the file; true when a video was written.
+  bool close();
+  const std::filesystem::path& file() const { return file_; }
+
+ private:
+  struct Impl;
+  std::filesystem::path file_;
+  double fps_;
+  std::unique_ptr<Impl> impl_;
+  bool failed_ = false;
+};
+
+struct RunRenderOptions {
+  std::filesystem::path dir;    ///< output folder
+  std::uint32_t every = 1;      ///< render every N-th frame
+  float orbit_yaw_deg = 35.0f;  ///< the panel's virtual view
+  float orbit_pitch_deg = 20.0f;
+  bool video = true;
+  bool channels = false;  ///< also every channel of the tracking view per frame
+};
+
+/// --render, --render-every, --render-video, --render-channels, --orbit-yaw, --orbit-pitch.
+std::vector<cli::Option> render_options();
+RunRenderOptions render_options_from(const cli::Args& args, const std::filesystem::path& dir);
+
+/// `track --render`: per rendered frame, model/<id>.png (colour), semantic/<id>.png, orbit/<id>.png
+/// (semantic, virtual camera), overlay/<id>.png (input with ground-truth and predicted tracks),
+/// panel/<id>.png (input | depth | segmentation / model | semantic | virtual view), and
+/// panel.mp4 + overlay.mp4.
+class RunRenderer {
+ public:
+  RunRenderer(engine::Context& context, const io::CameraInfo& camera, const io::ClassTable& classes,
+              RunRenderOptions options);
+  ~RunRenderer();
+  void frame(const FrameHookData& data);
+  /// Closes the videos; returns one line saying what was written.
+  std::string finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace semsuper::tools
