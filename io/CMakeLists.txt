@@ -20,3 +20,4 @@ install(TARGETS semsuper_io EXPORT semsuperTargets ARCHIVE DESTINATION ${CMAKE_I
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 add_subdirectory(synth)
 add_subdirectory(stereo)
+add_subdirectory(eval)

@@ -15,10 +15,11 @@ add_executable(semsuper_unit_tests
   unit/test_dataset.cpp
   unit/test_parser_mutations.cpp
   unit/test_synth.cpp
-  unit/test_stereo.cpp)
+  unit/test_stereo.cpp
+  unit/test_eval.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
 target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::synth semsuper::stereo
+target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::synth semsuper::stereo semsuper::eval
                       Catch2::Catch2 semsuper_warnings)
 catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
 
@@ -43,7 +44,7 @@ catch_discover_tests(semsuper_gpu_tests TEST_PREFIX "gpu: "
 # Command-line and build-system tests (bash scripts; each says what it checks).
 set(SCRIPT_ENV "SEMSUPER=$<TARGET_FILE:semsuper>" "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
     "BINARY_DIR=${CMAKE_BINARY_DIR}" "${SEMSUPER_TEST_ENV}")
-foreach(script cli_no_device cli_info cli_demo cli_data cli_track cli_stereo build_broken_shader install_consumer)
+foreach(script cli_no_device cli_info cli_demo cli_data cli_track cli_stereo cli_eval build_broken_shader install_consumer)
   add_test(NAME "cli: ${script}" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/${script}.sh")
   set_tests_properties("cli: ${script}" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 endforeach()

@@ -10,8 +10,9 @@ add_executable(semsuper
   semsuper/cmd_depth.cpp
   semsuper/render_output.cpp
   semsuper/cmd_render.cpp
+  semsuper/cmd_eval.cpp
   semsuper/tracking.cpp)
 target_compile_definitions(semsuper PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
-target_link_libraries(semsuper PRIVATE semsuper::tracker semsuper::io semsuper::synth semsuper::stereo semsuper::shaders
+target_link_libraries(semsuper PRIVATE semsuper::tracker semsuper::io semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
                       opencv_core opencv_imgproc opencv_videoio semsuper_warnings)
 install(TARGETS semsuper EXPORT semsuperTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

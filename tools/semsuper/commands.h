@@ -21,6 +21,7 @@ Command track_command();
 Command bench_command();
 Command depth_command();
 Command render_command();
+Command eval_command();
 
 }  // namespace semsuper::tools
 

@@ -136,68 +136,6 @@ tracker::SurfelArrays from_cloud(const io::PointCloud& c) {
   return s;
 }
 
-std::vector<bool> near_boundary_points(const io::Tracks& gt, double threshold_px) {
-  std::vector<bool> near;
-  if (gt.boundary_distance_px.size() != gt.point_count) return near;
-  for (float d : gt.boundary_distance_px) near.push_back(d < threshold_px);
-  return near;
-}
-
-ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
-                              const std::vector<bool>* points) {
-  std::vector<double> errors;
-  for (std::size_t p = 0; p < gt.point_count; ++p) {
-    if (points && (p >= points->size() || !(*points)[p])) continue;
-    bool bound = false;
-    for (std::size_t f = 0; f < gt.frame_ids.size(); ++f) {
-      const auto& g = gt.at(f, p);
-      if (!g.visible) continue;
-      if (!bound) {  // the binding frame itself is not scored
-        bound = true;
-        continue;
-      }
-      const auto pf = pred.frame_index(gt.frame_ids[f]);
-      if (pf < 0 || p >= pred.point_count) continue;
-      const auto& q = pred.at(static_cast<std::size_t>(pf), p);
-      errors.push_back(std::hypot(static_cast<double>(q.x - g.x), static_cast<double>(q.y - g.y)));
-    }
-  }
-  ErrorStats s;
-  s.count = errors.size();
-  if (errors.empty()) return s;
-  s.mean = std::accumulate(errors.begin(), errors.end(), 0.0) / static_cast<double>(errors.size());
-  double var = 0;
-  for (double e : errors) var += (e - s.mean) * (e - s.mean);
-  s.stddev = std::sqrt(var / static_cast<double>(errors.size()));
-  return s;
-}
-
-std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
-                                                 std::vector<std::size_t>* counts) {
-  std::vector<double> sum(gt.frame_ids.size(), 0.0);
-  std::vector<std::size_t> n(gt.frame_ids.size(), 0);
-  for (std::size_t p = 0; p < gt.point_count; ++p) {
-    bool bound = false;
-    for (std::size_t f = 0; f < gt.frame_ids.size(); ++f) {
-      const auto& g = gt.at(f, p);
-      if (!g.visible) continue;
-      if (!bound) {
-        bound = true;
-        continue;
-      }
-      const auto pf = pred.frame_index(gt.frame_ids[f]);
-      if (pf < 0 || p >= pred.point_count) continue;
-      const auto& q = pred.at(static_cast<std::size_t>(pf), p);
-      sum[f] += std::hypot(static_cast<double>(q.x - g.x), static_cast<double>(q.y - g.y));
-      ++n[f];
-    }
-  }
-  for (std::size_t f = 0; f < sum.size(); ++f)
-    sum[f] = n[f] ? sum[f] / static_cast<double>(n[f]) : 0.0;
-  if (counts) *counts = n;
-  return sum;
-}
-
 TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress,

@@ -12,6 +12,7 @@
 
 #include "cli.h"
 #include "semsuper/engine/context.h"
+#include "semsuper/eval/metrics.h"
 #include "semsuper/io/camera_file.h"
 #include "semsuper/io/dataset.h"
 #include "semsuper/io/ply.h"
@@ -37,11 +38,11 @@ FrameSource dataset_source(const io::Dataset& dataset);
 FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t frames,
                          std::uint32_t width = 0, std::uint32_t height = 0);
 
-/// Reprojection error over visible ground-truth entries (REFERENCE.md section 6).
-struct ErrorStats {
-  double mean = 0, stddev = 0;
-  std::size_t count = 0;
-};
+/// Scores come from the eval library (REFERENCE.md section 6).
+using eval::ErrorStats;
+using eval::near_boundary_points;
+using eval::per_frame_reprojection_error;
+using eval::reprojection_error;
 
 struct TrackingRun {
   std::vector<tracker::FrameResult> frames;
@@ -79,17 +80,8 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& source,
                          const std::function<void(std::size_t, std::size_t)>& progress = {},
                          const FrameHook& hook = {});
 
-/// Mean (std) of |pred - gt| over entries visible in gt, after each track's binding frame;
-/// with `points`, only the points it marks.
-ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
-                              const std::vector<bool>* points = nullptr);
-/// Points "near object boundaries" (paper Table I): ground-truth boundary distance below the
-/// threshold. Empty when the ground truth has no boundary distances.
-std::vector<bool> near_boundary_points(const io::Tracks& gt, double threshold_px);
+/// Points "near object boundaries" (paper Table I) in summaries: within 10 px.
 inline constexpr double kNearBoundaryPx = 10.0;
-/// The same, per labelled frame of `gt`: mean over the entries scored in that frame.
-std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
-                                                 std::vector<std::size_t>* counts = nullptr);
 
 /// The surfels as a PLY point cloud (position, normal, colour, radius, confidence, and with
 /// semantics label and per-class scores).

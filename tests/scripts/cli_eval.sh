@@ -1,0 +1,47 @@
+# `semsuper eval`: a Fortran-ordered (F,P,2) ground truth with invisible entries against a CSV
+# prediction (numbers worked out by hand), the published pickled dict, the written files, label
+# sequences, and usage errors. Needs no Vulkan device.
+source "$(dirname "$0")/common.sh"
+work=$(scratch)
+data="$SOURCE_DIR/tests/data/tracks"
+cat >"$work/pred.csv" <<CSV
+frame,point,x,y,visible
+0,0,10,20,1
+0,1,30,40,1
+10,0,14,25,1
+10,2,51,61,1
+20,0,12,23,1
+20,1,38,50,1
+20,2,0,0,0
+CSV
+# Scored by hand: p0 at 10 (3,4) -> 5 and at 20 -> 1, p1 at 20 (6,8) -> 10, p2 at 20 missing.
+"$SEMSUPER" eval "$data/tracks_fp2_fortran.npy" "$work/pred.csv" --gt-frame-ids "$data/frame_ids.npy" \
+  --points 0 --names hand --out "$work/eval" >"$work/log" || { cat "$work/log"; fail "eval failed"; }
+grep -q "hand *5.33 (3.68) *3.00 (2.00) *1" "$work/log" || { cat "$work/log"; fail "wrong table"; }
+grep -q '"mean": 5.33333333' "$work/eval/summary.json" || fail "summary.json mean"
+grep -q '"missing": 1' "$work/eval/summary.json" || fail "summary.json missing count"
+[ "$(sed -n 3p "$work/eval/per_frame.csv")" = "10,1,5.0000" ] || { cat "$work/eval/per_frame.csv"; fail "per_frame.csv"; }
+[ "$(sed -n 4p "$work/eval/per_frame.csv")" = "20,2,5.5000" ] || fail "per_frame.csv frame 20"
+head -c 8 "$work/eval/per_frame.png" | grep -q PNG || fail "per_frame.png is not a PNG"
+grep -q "^1,0,,10.0000,0.0000,1$" "$work/eval/per_point.csv" || { cat "$work/eval/per_point.csv"; fail "per_point.csv"; }
+
+# The published pickled dict holds the ground truth and other trackers' results.
+"$SEMSUPER" eval "$data/gt_dict.npy" "$data/gt_dict.npy" --pred-key super >"$work/log" || fail "pickled eval"
+grep -q "1.41 (0.00)" "$work/log" || { cat "$work/log"; fail "pickled: expected sqrt(2)"; }
+
+# Label sequences: identical ones score F1 1 and Hausdorff 0.
+"$SEMSUPER" synth --out "$work/data" --frames 2 >/dev/null 2>&1 || fail "synth"
+"$SEMSUPER" eval --labels "$work/data/ground_truth/labels" "$work/data/ground_truth/labels" \
+  --classes "$work/data/classes.json" --out "$work/seg" >"$work/log" || { cat "$work/log"; fail "labels"; }
+grep -q "lower_tissue *1.0000 *0.00" "$work/log" || { cat "$work/log"; fail "labels: identical maps"; }
+[ -s "$work/seg/segmentation.json" ] || fail "no segmentation.json"
+
+set +e
+"$SEMSUPER" eval "$data/gt_dict.npy" "$work/pred.csv" --points 7 >/dev/null 2>&1; rc=$?
+[ "$rc" -eq 2 ] || fail "--points 7 of 3 points: exit $rc, expected 2"
+"$SEMSUPER" eval "$data/gt_dict.npy" "$work/nope.csv" >/dev/null 2>"$work/err"; rc=$?
+set -e
+[ "$rc" -eq 1 ] && grep -q "nope.csv" "$work/err" || fail "missing PRED: exit $rc"
+ls -a "$work/eval" | grep -q partial && fail "temporary files left behind"
+rm -rf "$work"
+echo "ok"

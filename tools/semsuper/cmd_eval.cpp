@@ -1,0 +1,372 @@
+// semsuper eval: score predicted tracks against ground truth (any supported track format), or
+// one label sequence against another; tables, CSV, a per-frame plot and JSON.
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include "commands.h"
+#include "evaluation_output.h"
+#include "semsuper/eval/metrics.h"
+#include "semsuper/io/camera_file.h"
+#include "semsuper/io/error.h"
+#include "semsuper/io/image_io.h"
+#include "semsuper/io/json_writer.h"
+#include "semsuper/io/tracks.h"
+
+namespace semsuper::tools {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string part;
+  while (std::getline(in, part, ','))
+    if (!part.empty()) out.push_back(part);
+  return out;
+}
+
+std::string fmt(double v, int digits = 3) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+// The paper's Fig. 5: mean error per labelled frame, one curve per prediction.
+void plot_per_frame(const fs::path& file, const std::vector<std::int64_t>& frames,
+                    const std::vector<std::string>& names,
+                    const std::vector<std::vector<double>>& series,
+                    const std::vector<std::size_t>& counts) {
+  const int W = 900, H = 420, left = 70, right = 20, top = 40, bottom = 55;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  double ymax = 0;
+  for (const auto& s : series)
+    for (std::size_t f = 0; f < s.size(); ++f)
+      if (counts[f]) ymax = std::max(ymax, s[f]);
+  ymax = ymax > 0 ? ymax * 1.1 : 1.0;
+  const double step = std::pow(10.0, std::floor(std::log10(ymax / 4)));
+  const double tick = ymax / step > 20 ? 5 * step : (ymax / step > 8 ? 2 * step : step);
+  const double x0 = static_cast<double>(frames.empty() ? 0 : frames.front()),
+               x1 = static_cast<double>(
+                   frames.empty() ? 1 : std::max(frames.back(), frames.front() + 1));
+  auto X = [&](double f) { return left + (f - x0) / (x1 - x0) * (W - left - right); };
+  auto Y = [&](double e) { return H - bottom - e / ymax * (H - top - bottom); };
+  const cv::Scalar axis(60, 60, 60), grid(225, 225, 225);
+  for (double y = 0; y <= ymax; y += tick) {
+    cv::line(img, {left, static_cast<int>(Y(y))}, {W - right, static_cast<int>(Y(y))}, grid, 1);
+    cv::putText(img, fmt(y, tick < 1 ? 1 : 0), {8, static_cast<int>(Y(y)) + 4},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1, cv::LINE_AA);
+  }
+  const double xt = std::max(1.0, std::pow(10.0, std::floor(std::log10((x1 - x0) / 5))));
+  for (double x = std::ceil(x0 / xt) * xt; x <= x1; x += xt) {
+    cv::line(img, {static_cast<int>(X(x)), H - bottom}, {static_cast<int>(X(x)), H - bottom + 5},
+             axis, 1);
+    cv::putText(img, fmt(x, 0), {static_cast<int>(X(x)) - 10, H - bottom + 22},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1, cv::LINE_AA);
+  }
+  cv::rectangle(img, {left, top}, {W - right, H - bottom}, axis, 1);
+  cv::putText(img, "frame", {W / 2 - 20, H - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, axis, 1,
+              cv::LINE_AA);
+  cv::putText(img, "mean reprojection error per frame (px)", {left, 25}, cv::FONT_HERSHEY_SIMPLEX,
+              0.55, axis, 1, cv::LINE_AA);
+  const cv::Scalar colours[] = {{200, 80, 30},  {40, 40, 220},  {40, 160, 40},
+                                {160, 40, 160}, {30, 150, 200}, {100, 100, 100}};
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const auto& col = colours[k % 6];
+    std::vector<cv::Point> pts;
+    for (std::size_t f = 0; f < frames.size(); ++f)
+      if (counts[f])
+        pts.emplace_back(static_cast<int>(X(static_cast<double>(frames[f]))),
+                         static_cast<int>(Y(series[k][f])));
+    if (pts.size() > 1) cv::polylines(img, pts, false, col, 2, cv::LINE_AA);
+    for (const auto& p : pts) cv::circle(img, p, 2, col, cv::FILLED, cv::LINE_AA);
+    const int ly = top + 18 + 20 * static_cast<int>(k);
+    cv::line(img, {W - right - 200, ly - 5}, {W - right - 175, ly - 5}, col, 2, cv::LINE_AA);
+    cv::putText(img, names[k], {W - right - 168, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1,
+                cv::LINE_AA);
+  }
+  io::ImageF out{static_cast<std::uint32_t>(W), static_cast<std::uint32_t>(H), 3, {}};
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int c = 0; c < 3; ++c) out.pixels.push_back(img.at<cv::Vec3b>(y, x)[2 - c] / 255.0f);
+  io::write_image(file, out);
+}
+
+void write_stats(io::JsonWriter& j, const eval::ErrorStats& s) {
+  j.begin_object().key("mean").value(s.mean).key("std").value(s.stddev);
+  j.key("count").value(static_cast<std::uint64_t>(s.count)).end_object();
+}
+
+int run_tracks(const cli::Args& args) {
+  const auto& pos = args.positionals();
+  if (pos.size() < 2) throw cli::UsageError("expected GT and at least one PRED");
+  io::TrackReadOptions gt_options, pred_options;
+  gt_options.key = args.get_or("gt-key", "gt");
+  if (const auto f = args.get("gt-frame-ids")) gt_options.frame_ids_file = *f;
+  pred_options.key = args.get_or("pred-key", "gt");
+  if (const auto f = args.get("pred-frame-ids"))
+    pred_options.frame_ids_file = *f;
+  else
+    pred_options.frame_ids_file = gt_options.frame_ids_file;
+  const auto gt = io::read_tracks(pos[0], gt_options);
+  std::vector<io::Tracks> preds;
+  std::vector<std::string> names = split(args.get_or("names", ""));
+  for (std::size_t k = 1; k < pos.size(); ++k) {
+    preds.push_back(io::read_tracks(pos[k], pred_options));
+    if (preds.back().point_count != gt.point_count)
+      throw io::IoError(pos[k], "has " + std::to_string(preds.back().point_count) +
+                                    " points, the ground truth " + std::to_string(gt.point_count));
+    if (names.size() < k) names.push_back(fs::path(pos[k]).stem().string());
+  }
+  if (names.size() != preds.size())
+    throw cli::UsageError("--names needs one name per PRED (" + std::to_string(preds.size()) + ")");
+
+  // Points near boundaries: an explicit id list, else the ground truth's boundary distances.
+  std::vector<bool> near;
+  std::string near_rule;
+  if (const auto ids = args.get("points")) {
+    near.assign(gt.point_count, false);
+    for (const auto& s : split(*ids)) {
+      std::size_t used = 0;
+      long long id = -1;
+      try {
+        id = std::stoll(s, &used);
+      } catch (const std::exception&) {
+      }
+      if (used != s.size() || id < 0 || static_cast<std::size_t>(id) >= gt.point_count)
+        throw cli::UsageError("--points: '" + s + "' is not a point id in 0.." +
+                              std::to_string(gt.point_count - 1));
+      near[static_cast<std::size_t>(id)] = true;
+    }
+    near_rule = "points " + *ids;
+  } else {
+    const double t = args.get_double("near-boundary-px", 10.0);
+    near = eval::near_boundary_points(gt, t);
+    if (!near.empty()) near_rule = "boundary distance < " + fmt(t, 1) + " px";
+  }
+
+  evaluate_tracks(gt, pos[0], preds, std::vector<std::string>(pos.begin() + 1, pos.end()), names,
+                  near, near_rule,
+                  args.get("out") ? std::optional<fs::path>(*args.get("out")) : std::nullopt);
+  return cli::kOk;
+}
+
+// Label maps of a folder by frame id (the digits of the file name).
+std::map<std::int64_t, fs::path> label_files(const fs::path& dir) {
+  std::map<std::int64_t, fs::path> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw io::IoError(dir, "is not a folder of label images");
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (!e.is_regular_file() || e.path().extension() != ".png") continue;
+    std::string digits;
+    for (char c : e.path().stem().string())
+      if (std::isdigit(static_cast<unsigned char>(c))) digits += c;
+    if (digits.empty() || digits.size() > 15) continue;
+    const auto id = std::stoll(digits);
+    if (out.count(id))
+      throw io::IoError(e.path(), "frame " + std::to_string(id) + " also exists as " +
+                                      out[id].filename().string());
+    out[id] = e.path();
+  }
+  if (out.empty()) throw io::IoError(dir, "holds no label PNGs");
+  return out;
+}
+
+std::vector<std::uint8_t> read_labels(const fs::path& file, std::uint32_t& w, std::uint32_t& h) {
+  const auto img = io::read_image(file);
+  if (img.channels != 1)
+    throw io::IoError(file,
+                      "has " + std::to_string(img.channels) + " channels, expected class ids");
+  w = img.width;
+  h = img.height;
+  std::vector<std::uint8_t> out(img.pixels.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    float id = std::round(img.pixels[i] * 255.0f);
+    if (std::abs(img.pixels[i] * 255.0f - id) > 1e-3f) id = std::round(img.pixels[i] * 65535.0f);
+    if (id > 255) throw io::IoError(file, "has a class id above 255");
+    out[i] = static_cast<std::uint8_t>(id);
+  }
+  return out;
+}
+
+int run_labels(const cli::Args& args) {
+  const auto& pos = args.positionals();
+  if (pos.size() != 2) throw cli::UsageError("--labels needs GT_DIR and PRED_DIR");
+  const auto gt = label_files(pos[0]), pred = label_files(pos[1]);
+  io::ClassTable classes;
+  if (const auto c = args.get("classes")) classes = io::read_class_table(*c);
+  std::uint32_t count = static_cast<std::uint32_t>(classes.size());
+  std::vector<std::pair<std::vector<std::uint8_t>, std::vector<std::uint8_t>>> frames;
+  std::uint32_t w = 0, h = 0;
+  for (const auto& [id, file] : gt) {
+    if (!pred.count(id))
+      throw io::IoError(pos[1], "has no label image for frame " + std::to_string(id) + " (" +
+                                    file.filename().string() + ")");
+    std::uint32_t pw = 0, ph = 0;
+    auto g = read_labels(file, w, h);
+    auto p = read_labels(pred.at(id), pw, ph);
+    if (pw != w || ph != h)
+      throw io::IoError(pred.at(id), "is " + std::to_string(pw) + "x" + std::to_string(ph) +
+                                         ", the ground truth " + std::to_string(w) + "x" +
+                                         std::to_string(h));
+    if (classes.size() == 0)
+      for (auto v : g) count = std::max<std::uint32_t>(count, v + 1u);
+    frames.emplace_back(std::move(g), std::move(p));
+  }
+  eval::SegmentationScorer scorer(count);
+  for (const auto& [g, p] : frames) scorer.add(g, p, w, h);
+  const auto scores = scorer.scores();
+  std::printf("semsuper eval --labels: %zu frames, %u classes\n", frames.size(), count);
+  std::printf("  %-16s %7s %14s %14s %12s %s\n", "class", "F1", "Hausdorff px", "HD95 px",
+              "worst px", "frames (both / one only)");
+  io::JsonWriter j;
+  j.begin_object().key("ground_truth").value(pos[0]).key("prediction").value(pos[1]);
+  j.key("frames").value(static_cast<std::uint64_t>(frames.size())).key("classes").begin_array();
+  for (const auto& s : scores) {
+    const std::string name =
+        s.class_id < classes.size() ? classes.classes[s.class_id].name : std::to_string(s.class_id);
+    std::printf("  %-16s %7.4f %14s %14s %12s %zu / %zu\n", name.c_str(), s.f1,
+                s.frames_both ? fmt(s.hausdorff_mean_px, 2).c_str() : "-",
+                s.frames_both ? fmt(s.hausdorff95_mean_px, 2).c_str() : "-",
+                s.frames_both ? fmt(s.hausdorff_max_px, 2).c_str() : "-", s.frames_both,
+                s.frames_one_only);
+    j.begin_object().key("id").value(s.class_id).key("name").value(name);
+    j.key("f1").value(s.f1).key("true_positive").value(s.true_positive);
+    j.key("false_positive").value(s.false_positive).key("false_negative").value(s.false_negative);
+    j.key("frames_both").value(static_cast<std::uint64_t>(s.frames_both));
+    j.key("frames_one_only").value(static_cast<std::uint64_t>(s.frames_one_only));
+    if (s.frames_both) {
+      j.key("hausdorff_mean_px").value(s.hausdorff_mean_px);
+      j.key("hausdorff95_mean_px").value(s.hausdorff95_mean_px);
+      j.key("hausdorff_max_px").value(s.hausdorff_max_px);
+    }
+    j.end_object();
+  }
+  j.end_array().end_object();
+  if (const auto out = args.get("out")) {
+    io::write_text_file(fs::path(*out) / "segmentation.json", j.str() + "\n");
+    std::printf("  outputs in %s: segmentation.json\n", out->c_str());
+  }
+  return cli::kOk;
+}
+
+int run_eval(const cli::Args& args) {
+  return args.flag("labels") ? run_labels(args) : run_tracks(args);
+}
+
+}  // namespace
+
+void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
+                     const std::vector<io::Tracks>& preds, const std::vector<std::string>& files,
+                     const std::vector<std::string>& names, const std::vector<bool>& near,
+                     const std::string& near_rule, const std::optional<fs::path>& out) {
+  std::printf("semsuper eval: %s, %zu points over %zu labelled frames\n", gt_name.c_str(),
+              gt.point_count, gt.frame_ids.size());
+  std::printf("  %-28s %-18s %-18s %s\n", "prediction", "all points (px)",
+              near.empty() ? "" : "near boundaries", "missing");
+  io::JsonWriter j;
+  j.begin_object().key("ground_truth").value(gt_name);
+  j.key("points").value(static_cast<std::uint64_t>(gt.point_count));
+  j.key("frames").value(static_cast<std::uint64_t>(gt.frame_ids.size()));
+  if (!near.empty()) j.key("near_boundary_rule").value(near_rule);
+  j.key("rule").value(
+      "visible ground-truth entries after each point's first visible frame; "
+      "predictions invisible at (0, 0) are missing (not scored)");
+  j.key("predictions").begin_array();
+  std::vector<std::vector<double>> per_frame;
+  std::vector<std::size_t> counts;
+  std::vector<std::vector<eval::ErrorStats>> per_point;
+  for (std::size_t k = 0; k < preds.size(); ++k) {
+    const auto all = eval::reprojection_error(gt, preds[k]);
+    const auto missing = eval::missing_predictions(gt, preds[k]);
+    j.begin_object().key("name").value(names[k]).key("file").value(files[k]);
+    j.key("all");
+    write_stats(j, all);
+    std::string near_text;
+    if (!near.empty()) {
+      const auto nb = eval::reprojection_error(gt, preds[k], &near);
+      j.key("near_boundary");
+      write_stats(j, nb);
+      near_text = fmt(nb.mean, 2) + " (" + fmt(nb.stddev, 2) + ")";
+    }
+    j.key("missing").value(static_cast<std::uint64_t>(missing)).end_object();
+    std::printf("  %-28s %-18s %-18s %zu\n", names[k].c_str(),
+                (fmt(all.mean, 2) + " (" + fmt(all.stddev, 2) + ")").c_str(), near_text.c_str(),
+                missing);
+    per_frame.push_back(eval::per_frame_reprojection_error(gt, preds[k], &counts));
+    per_point.push_back(eval::per_point_reprojection_error(gt, preds[k]));
+  }
+  j.end_array().end_object();
+
+  if (out) {
+    const fs::path dir = *out;
+    io::write_text_file(dir / "summary.json", j.str() + "\n");
+    std::string csv = "frame,points";
+    for (const auto& n : names) csv += "," + n;
+    csv += "\n";
+    for (std::size_t f = 0; f < gt.frame_ids.size(); ++f) {
+      csv += std::to_string(gt.frame_ids[f]) + "," + std::to_string(counts[f]);
+      for (const auto& s : per_frame) csv += "," + (counts[f] ? fmt(s[f], 4) : std::string());
+      csv += "\n";
+    }
+    io::write_text_file(dir / "per_frame.csv", csv);
+    std::string pts = "point,near_boundary,boundary_distance_px";
+    for (const auto& n : names) pts += "," + n + "_mean," + n + "_std," + n + "_count";
+    pts += "\n";
+    for (std::size_t p = 0; p < gt.point_count; ++p) {
+      pts += std::to_string(p) + "," + (near.empty() ? "" : (near[p] ? "1" : "0")) + "," +
+             (gt.boundary_distance_px.size() == gt.point_count ? fmt(gt.boundary_distance_px[p], 2)
+                                                               : std::string());
+      for (const auto& s : per_point)
+        pts +=
+            "," + fmt(s[p].mean, 4) + "," + fmt(s[p].stddev, 4) + "," + std::to_string(s[p].count);
+      pts += "\n";
+    }
+    io::write_text_file(dir / "per_point.csv", pts);
+    plot_per_frame(dir / "per_frame.png", gt.frame_ids, names, per_frame, counts);
+    std::printf("  outputs in %s: summary.json, per_frame.csv, per_frame.png, per_point.csv\n",
+                dir.c_str());
+  }
+}
+
+Command eval_command() {
+  return {{"eval",
+           "score predicted tracks (or segmentations) against ground truth",
+           "semsuper eval GT PRED [PRED ...] [--out DIR] [options]\n       semsuper eval --labels "
+           "GT_DIR PRED_DIR [--classes classes.json] [--out DIR]",
+           "Tracks: reprojection error in pixels, mean (std), over the ground truth's visible "
+           "entries from each point's second visible labelled frame on (the first is where a "
+           "tracker is given the point), for all points and for points near semantic boundaries "
+           "(boundary distance in the ground truth below --near-boundary-px, or the ids given "
+           "with --points, as the paper's trials chose them). GT and PRED may be any track form "
+           "semsuper reads: native JSON / CSV, the published pickled-dict .npy (--gt-key, "
+           "--pred-key), (F, P, 2) arrays with (0, 0) invisible (--gt-frame-ids, "
+           "--pred-frame-ids), VIA JSON. A prediction invisible at (0, 0) is missing: not scored, "
+           "counted. --out writes summary.json, per_frame.csv and per_frame.png (the paper's "
+           "Fig. 5: mean error per frame, one curve per PRED) and per_point.csv.\n\nLabels: "
+           "per-class F1 over all frames, and the symmetric Hausdorff distance (and its 95th "
+           "percentile) between the class's pixel sets, mean over frames where both have the "
+           "class. Label PNGs (class ids) are matched by the digits of their names.",
+           {{"out", "DIR", "write the tables, CSV, plot and JSON here", ""},
+            {"names", "A,B", "names of the predictions", "file names"},
+            {"gt-key", "KEY", "pickled-dict GT: which entry", "gt"},
+            {"pred-key", "KEY", "pickled-dict PRED: which entry (e.g. super)", "gt"},
+            {"gt-frame-ids", "FILE", "(F,P,2) GT: frame ids (.npy)", "0..F-1"},
+            {"pred-frame-ids", "FILE", "(F,P,2) PRED: frame ids (.npy)", "the GT's"},
+            {"near-boundary-px", "PX", "near boundaries: ground-truth boundary distance below PX",
+             "10"},
+            {"points", "ID,ID", "near boundaries: these point ids instead", ""},
+            {"labels", "", "compare two label sequences instead of tracks", ""},
+            {"classes", "FILE", "--labels: class table (names, count)", "max label + 1"}},
+           8},
+          run_eval};
+}
+
+}  // namespace semsuper::tools
