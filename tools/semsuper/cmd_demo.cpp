@@ -1,7 +1,6 @@
-// semsuper demo: what exists so far, end to end. A generated depth frame of a tissue-like
-// surface goes through the GPU preprocessing (depth -> points -> normals), is checked against
-// the CPU references, and is written as EXR / PNG with a JSON summary. The full tracking demo
-// replaces this once the tracker lands.
+// semsuper demo, end to end: (1) a generated depth frame of a tissue-like surface through the GPU
+// preprocessing, checked against the CPU references; (2) a synthetic deforming scene written as
+// a dataset, tracked, rendered and evaluated.
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
@@ -11,9 +10,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <sstream>
 
 #include "commands.h"
+#include "evaluation_output.h"
 #include "progress.h"
+#include "render_output.h"
 #include "semsuper/engine/buffer.h"
 #include "semsuper/engine/context.h"
 #include "semsuper/engine/image.h"
@@ -226,14 +228,32 @@ int run_demo(const cli::Args& args) {
       out.string().c_str());
   if (!agree) return cli::kFailure;
 
-  // Part 2: a synthetic deforming scene written as a dataset, tracked end to end.
-  const std::string preset = args.get_or("preset", "tiny");
+  // Part 2: a synthetic deforming scene written as a dataset, tracked end to end, rendered and
+  // evaluated.
+  const std::string preset = args.get_or("preset", "lab");
   synth::SynthParams sp;
   try {
     sp = synth::preset(preset, true);
   } catch (const std::invalid_argument& e) {
     throw cli::UsageError(e.what());
   }
+  if (const auto frames = args.get_int("frames", 0); frames > 0)
+    sp.frames = static_cast<std::uint32_t>(frames);
+  std::vector<std::string> methods;
+  {
+    std::stringstream list(args.get_or("methods", "semantic-super,super"));
+    for (std::string m; std::getline(list, m, ',');)
+      if (!m.empty()) methods.push_back(m);
+  }
+  if (methods.empty()) throw cli::UsageError("--methods needs at least one method");
+  for (const auto& m : methods) {
+    try {
+      tracker::method_preset(m);
+    } catch (const std::invalid_argument& e) {
+      throw cli::UsageError(e.what());
+    }
+  }
+  const bool render = args.get_or("render", "on") == "on";
   std::printf(
       "\nsemsuper demo, part 2: synthetic '%s' scene (%ux%u, %u frames, noisy segmentation) -> "
       "%s\n",
@@ -244,28 +264,63 @@ int run_demo(const cli::Args& args) {
                        [&](std::uint32_t d, std::uint32_t) { synth_progress.update(d); });
   const auto dataset = io::Dataset::open(out / "data");
   const auto source = dataset_source(dataset);
-  std::printf("%-16s %-24s %-24s %s\n", "method", "reprojection error px", "no-motion baseline px",
-              "ms/frame");
-  for (const std::string& method : tracker::method_names()) {
-    const tracker::TrackerParams tp = tracker::method_preset(method);
-    Progress progress("track " + method, static_cast<std::uint32_t>(source.count));
-    const auto run = run_tracking(context, source, tp, [&](std::size_t d, std::size_t) {
-      progress.update(static_cast<std::uint32_t>(d));
-    });
+  std::vector<io::Tracks> predictions;
+  std::vector<std::string> names, files;
+  std::vector<double> ms_per_frame;
+  for (std::size_t k = 0; k < methods.size(); ++k) {
+    const auto& method = methods[k];
     const auto dir = out / ("track-" + method);
+    std::unique_ptr<RunRenderer> renderer;
+    if (render && k == 0) {  // the main method is rendered: panels, views, overlays, videos
+      RunRenderOptions ro;
+      ro.dir = dir / "render";
+      renderer = std::make_unique<RunRenderer>(context, source.camera, source.classes, ro);
+    }
+    Progress progress("track " + method, static_cast<std::uint32_t>(source.count));
+    const auto run = run_tracking(
+        context, source, tracker::method_preset(method),
+        [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); },
+        renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook());
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     write_run_summary(dir / "summary.json", run, method, context);
+    io::write_camera_json(dir / "camera.json", source.camera);
+    io::write_class_table(dir / "classes.json", source.classes);
     io::write_ply(dir / "surfels.ply",
                   to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
-    std::printf("%-16s %6.2f (%.2f)            %6.2f (%.2f)            %.0f\n", method.c_str(),
-                run.error.mean, run.error.stddev, run.no_motion_error.mean,
-                run.no_motion_error.stddev, run.median_frame_ms);
+    if (renderer) std::printf("  %s\n", renderer->finish().c_str());
+    predictions.push_back(*run.predicted);
+    names.push_back(method);
+    files.push_back((dir / "tracks.json").string());
+    ms_per_frame.push_back(run.median_frame_ms);
+    if (k + 1 == methods.size()) {  // the baseline is the same for every method
+      predictions.push_back(*run.no_motion);
+      names.push_back("no motion");
+      files.push_back((out / "no-motion-tracks.json").string());
+      io::write_tracks_json(out / "no-motion-tracks.json", *run.no_motion);
+    }
   }
+  std::printf("\n");
+  const auto& gt = *source.ground_truth;
+  evaluate_tracks(gt, (out / "data" / "tracks.json").string(), predictions, files, names,
+                  eval::near_boundary_points(gt, kNearBoundaryPx), "boundary distance < 10 px",
+                  out / "eval");
+  std::printf("\n  time per frame     ");
+  for (std::size_t k = 0; k < methods.size(); ++k)
+    std::printf(" %s %.0f ms%s", methods[k].c_str(), ms_per_frame[k],
+                k + 1 < methods.size() ? "," : " (median wall clock, this machine)\n");
+  std::printf("  dataset             %s/data\n", out.c_str());
+  std::printf("  tracks and models   %s/track-<method>/{tracks.json,summary.json,surfels.ply}\n",
+              out.c_str());
+  if (render)
+    std::printf(
+        "  renders             %s/track-%s/render/ (panel.mp4: input, depth, "
+        "segmentation, model, semantic and virtual views)\n",
+        out.c_str(), methods[0].c_str());
   std::printf(
-      "  outputs              %s/data (dataset), "
-      "%s/track-{super,nosoftlabel,semantic-super}/{tracks.json,summary.json,surfels.ply}\n",
-      out.string().c_str(), out.string().c_str());
-  std::printf("  total                %.1f s\n", ms_since(t_total) / 1000.0);
+      "  evaluation          %s/eval/{summary.json,per_frame.csv,per_frame.png,"
+      "per_point.csv}\n",
+      out.c_str());
+  std::printf("  total               %.1f s\n", ms_since(t_total) / 1000.0);
   return cli::kOk;
 }
 
@@ -279,7 +334,10 @@ Command demo_command() {
        {"width", "W", "frame width in pixels", "640"},
        {"height", "H", "frame height in pixels", "480"},
        {"seed", "N", "random seed of the generated frame", "1"},
-       {"preset", "NAME", "synthetic scene to track: tiny, lab, large-deformation", "tiny"}});
+       {"preset", "NAME", "synthetic scene to track: tiny, lab, large-deformation", "lab"},
+       {"frames", "N", "track only the first N frames", "the preset's"},
+       {"methods", "A,B", "methods to track with; the first is rendered", "semantic-super,super"},
+       {"render", "on|off", "render the first method (panels, views, overlays, MP4)", "on"}});
   cli::CommandSpec spec{
       "demo",
       "run the end-to-end demo: GPU preprocessing check, then a synthetic scene tracked",
@@ -287,10 +345,12 @@ Command demo_command() {
       "Part 1 generates a tissue-like depth frame (holes, noise, a tool-shaped gap), "
       "computes points and normals on the GPU, checks them against the CPU "
       "references and writes depth/points/normals as EXR and PNG plus "
-      "summary.json (exit 1 if GPU and CPU disagree). Part 2 writes a synthetic "
-      "deforming scene as a dataset (DIR/data), tracks it with SuPer and with "
-      "hard semantic skinning (nosoftlabel), and prints the reprojection error "
-      "of each next to a no-motion baseline (DIR/track-*/).",
+      "summary.json (exit 1 if GPU and CPU disagree). Part 2 writes the synthetic "
+      "'lab' scene (or --preset) as a dataset (DIR/data), tracks it with Semantic-SuPer and "
+      "SuPer (DIR/track-*/), renders the first method every frame (the paper's Fig. 1 panel, "
+      "model, semantic and virtual views, track overlays, MP4), and evaluates every method "
+      "against the ground truth next to a no-motion baseline (DIR/eval/: table, per-frame "
+      "CSV and plot, per-point CSV, JSON). About 8 minutes for 'lab' on 2 cores.",
       options,
       0};
   return {spec, run_demo};

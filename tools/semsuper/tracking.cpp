@@ -271,6 +271,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     for (std::size_t f = 0; f < t.size(); ++f)
       if (counts[f]) run.per_frame_error.push_back({gt->frame_ids[f], t[f], s[f], counts[f]});
     run.predicted = pred;
+    run.no_motion = still;
   }
   std::map<std::string, std::vector<double>> wall, gpu;
   std::vector<double> total;

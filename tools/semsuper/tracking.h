@@ -47,6 +47,7 @@ using eval::reprojection_error;
 struct TrackingRun {
   std::vector<tracker::FrameResult> frames;
   std::optional<io::Tracks> predicted;  ///< on the ground truth's labelled frames
+  std::optional<io::Tracks> no_motion;  ///< the baseline: every point where it was first seen
   ErrorStats error, no_motion_error;
   /// Over points within kNearBoundaryPx of a ground-truth boundary (count 0: unknown).
   ErrorStats near_boundary_error, near_boundary_no_motion_error;
