@@ -11,6 +11,7 @@ add_executable(semsuper
   semsuper/render_output.cpp
   semsuper/cmd_render.cpp
   semsuper/cmd_eval.cpp
+  semsuper/config.cpp
   semsuper/tracking.cpp)
 target_compile_definitions(semsuper PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
 target_link_libraries(semsuper PRIVATE semsuper::tracker semsuper::io semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders

@@ -6,6 +6,7 @@ add_library(semsuper_tracker STATIC
   src/preprocess_reference.cpp
   src/reduction.cpp
   src/params.cpp
+  src/param_table.cpp
   src/ed_graph.cpp
   src/surfel_kernels.cpp
   src/surfel_kernels_reference.cpp

@@ -12,5 +12,30 @@ grep -q "reprojection error" "$work/log" || fail "no accuracy line"
 head -c 3 "$work/out/surfels.ply" | grep -q ply || fail "surfels.ply is not a PLY"
 set +e; "$SEMSUPER" track "$work/data" --out "$work/o2" --method nope >/dev/null 2>&1; rc=$?; set -e
 [ "$rc" -eq 2 ] || fail "unknown method: exit $rc, expected 2"
+
+# Configuration: a YAML file, --set and named options (the command line wins), saved as the
+# effective config.json, which repeats the run; unknown keys are one line naming file and line.
+cat >"$work/config.yaml" <<YAML
+# semsuper configuration
+method: super
+solver:
+  arap_weight: 5      # softer graph
+  max_iterations: 4
+semantic.morph_weight: 0.5
+YAML
+"$SEMSUPER" track "$work/data" --out "$work/c1" --config "$work/config.yaml" --set solver.rot_weight=2 \
+  --iterations 3 >"$work/log" 2>&1 || { cat "$work/log"; fail "track --config failed"; }
+c="$work/c1/config.json"
+grep -q '"method": "super"' "$c" && grep -q '"arap_weight": 5,' "$c" && grep -q '"rot_weight": 2,' "$c" \
+  && grep -q '"max_iterations": 3,' "$c" && grep -q '"morph_weight": 0.5,' "$c" || { cat "$c"; fail "effective config"; }
+grep -q '"solver.arap_weight": 5' "$work/c1/summary.json" || fail "summary.json lacks the parameters"
+"$SEMSUPER" track "$work/data" --out "$work/c2" --config "$c" >/dev/null 2>&1 || fail "track --config config.json failed"
+cmp -s "$c" "$work/c2/config.json" || fail "the saved config.json does not repeat the run's parameters"
+cmp -s "$work/c1/tracks.json" "$work/c2/tracks.json" || fail "the saved config.json does not repeat the run"
+printf 'solver:\n  arap_wieght: 3\n' >"$work/bad.yaml"
+set +e; "$SEMSUPER" track "$work/data" --out "$work/c3" --config "$work/bad.yaml" >/dev/null 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] && [ "$(wc -l <"$work/err")" -eq 1 ] && grep -q "bad.yaml: line 2: unknown parameter 'solver.arap_wieght'" "$work/err" \
+  || { cat "$work/err"; fail "unknown key: exit $rc"; }
+"$SEMSUPER" track --help-params | grep -q "semantic.morph_max_offset_px = 5" || fail "--help-params"
 rm -rf "$work"
 echo "ok"

@@ -282,7 +282,9 @@ int run_demo(const cli::Args& args) {
         [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); },
         renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook());
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
-    write_run_summary(dir / "summary.json", run, method, context);
+    write_run_summary(dir / "summary.json", run, method, context, tracker::method_preset(method));
+    io::write_text_file(dir / "config.json",
+                        tracker::params_json(tracker::method_preset(method), method));
     io::write_camera_json(dir / "camera.json", source.camera);
     io::write_class_table(dir / "classes.json", source.classes);
     io::write_ply(dir / "surfels.ply",

@@ -42,6 +42,10 @@ void print_run(const TrackingRun& run) {
 }
 
 int run_track(const cli::Args& args) {
+  if (args.flag("help-params")) {
+    std::printf("%s", params_help(args).c_str());
+    return cli::kOk;
+  }
   if (args.positionals().size() != 1) throw cli::UsageError("expected one dataset folder");
   const auto out = args.get("out");
   if (!out) throw cli::UsageError("--out DIR is required");
@@ -102,12 +106,15 @@ int run_track(const cli::Args& args) {
   // The camera and classes next to the model, so `semsuper render DIR` can draw it.
   io::write_camera_json(dir / "camera.json", source.camera);
   io::write_class_table(dir / "classes.json", source.classes);
+  // The effective configuration: `--config DIR/config.json` repeats the run.
+  io::write_text_file(dir / "config.json", tracker::params_json(params, method_from(args)));
   if (run.predicted) io::write_tracks_json(dir / "tracks.json", *run.predicted);
   io::write_ply(dir / "surfels.ply",
                 to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
-  write_run_summary(dir / "summary.json", run, args.get_or("method", "semantic-super"), context);
+  write_run_summary(dir / "summary.json", run, method_from(args), context, params);
   print_run(run);
-  std::printf("  outputs              %s/{tracks.json,surfels.ply,summary.json}\n", dir.c_str());
+  std::printf("  outputs              %s/{tracks.json,surfels.ply,summary.json,config.json}\n",
+              dir.c_str());
   if (renderer) std::printf("  renders              %s\n", renderer->finish().c_str());
   return cli::kOk;
 }
@@ -231,6 +238,10 @@ int run_ablation(const cli::Args& args) {
 
 int run_bench(const cli::Args& args) {
   if (args.flag("ablation")) return run_ablation(args);
+  if (args.flag("help-params")) {
+    std::printf("%s", params_help(args).c_str());
+    return cli::kOk;
+  }
   const auto params = tracker_params_from(args);
   const std::string preset = args.get_or("preset", "lab");
   const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 30));
@@ -251,7 +262,7 @@ int run_bench(const cli::Args& args) {
     progress.update(static_cast<std::uint32_t>(d));
   });
   const std::string out = args.get_or("out", "bench.json");
-  write_run_summary(out, run, args.get_or("method", "semantic-super"), context);
+  write_run_summary(out, run, method_from(args), context, params);
   print_run(run);
   double iterations = 0;
   for (std::size_t i = 1; i < run.frames.size(); ++i) iterations += run.frames[i].lm_iterations;

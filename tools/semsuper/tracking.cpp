@@ -4,8 +4,11 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <sstream>
 
 #include "cli.h"
+#include "config.h"
+#include "semsuper/io/error.h"
 #include "semsuper/io/json_writer.h"
 #include "semsuper/synth/synth.h"
 
@@ -288,10 +291,23 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
 }
 
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
-                       const std::string& method, const engine::Context& context) {
+                       const std::string& method, const engine::Context& context,
+                       const tracker::TrackerParams& params) {
   io::JsonWriter j;
   j.begin_object();
   j.key("method").value(method);
+  j.key("parameters").begin_object();
+  for (const auto& e : tracker::param_entries()) {
+    const std::string v = tracker::get_param(params, e.key);
+    j.key(e.key);
+    if (e.type == "boolean")
+      j.value(v == "true");
+    else if (e.type == "number" || e.type == "integer")
+      j.value(std::stod(v));
+    else
+      j.value(v);
+  }
+  j.end_object();
   j.key("device").value(context.info().name);
   j.key("frames").value(static_cast<std::uint64_t>(run.frames.size()));
   j.key("median_frame_ms").value(run.median_frame_ms);
@@ -376,6 +392,12 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
 
 std::vector<cli::Option> tracker_options() {
   return {
+      {"config", "FILE",
+       "tracker parameters from a JSON or YAML file (keys: --help-params; options given here "
+       "win)",
+       ""},
+      {"set", "KEY=V[,KEY=V]", "set any tracker parameter (e.g. solver.arap_weight=5)", ""},
+      {"help-params", "", "list every tracker parameter with its value for --method, and exit", ""},
       {"method", "NAME",
        "super (SuPer: ICP + graph terms), nosoftlabel (hard semantic skinning, same-label ICP, "
        "morph) or semantic-super (soft semantic skinning, JSD-weighted ICP, morph)",
@@ -409,13 +431,45 @@ std::vector<cli::Option> tracker_options() {
       {"no-fusion", "", "do not fuse frames into the model", ""}};
 }
 
+std::string method_from(const cli::Args& args) {
+  if (const auto m = args.get("method")) return *m;
+  if (const auto file = args.get("config"))
+    for (const auto& e : read_config(*file))
+      if (e.key == "method") return e.value;
+  return "semantic-super";
+}
+
 tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   tracker::TrackerParams p;
-  const std::string method = args.get_or("method", "semantic-super");
+  const std::string method = method_from(args);
   try {
     p = tracker::method_preset(method);
   } catch (const std::invalid_argument& e) {
     throw cli::UsageError(std::string("--method: ") + e.what());
+  }
+  // Then the configuration file, then --set, then the named options: the command line wins.
+  if (const auto file = args.get("config")) {
+    for (const auto& e : read_config(*file)) {
+      if (e.key == "method") continue;
+      try {
+        tracker::set_param(p, e.key, e.value);
+      } catch (const std::invalid_argument& err) {
+        throw io::IoError(
+            *file, (e.line ? "line " + std::to_string(e.line) + ": " : std::string()) + err.what());
+      }
+    }
+  }
+  if (const auto sets = args.get("set")) {
+    std::stringstream list(*sets);
+    for (std::string kv; std::getline(list, kv, ',');) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) throw cli::UsageError("--set: '" + kv + "' is not KEY=VALUE");
+      try {
+        tracker::set_param(p, kv.substr(0, eq), kv.substr(eq + 1));
+      } catch (const std::invalid_argument& err) {
+        throw cli::UsageError(std::string("--set: ") + err.what());
+      }
+    }
   }
   // Term switches override the preset, so each row of the paper's ablation runs by name.
   auto on_off = [&](const char* name, bool fallback) {
@@ -435,12 +489,16 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
       args.get_double("morph-edge-offset", p.semantic.morph_edge_offset_px);
   p.semantic.morph_max_offset_px =
       args.get_double("morph-max-offset", p.semantic.morph_max_offset_px);
-  const double morph_weight = args.get_double("morph-weight", tracker::kPresetMorphWeight);
-  if (on_off("morph", p.semantic.morph_weight > 0))
+  // --morph on without a weight takes the presets' weight.
+  const double morph_weight =
+      args.get_double("morph-weight", p.semantic.morph_weight > 0 ? p.semantic.morph_weight
+                                                                  : tracker::kPresetMorphWeight);
+  if (on_off("morph", p.semantic.morph_weight > 0 || args.get("morph-weight")))
     p.semantic.morph_weight = morph_weight;
   else
     p.semantic.morph_weight = 0.0;
-  p.semantic.morph_dead_zone_px2 = args.get_double("morph-dead-zone", 0.0);
+  p.semantic.morph_dead_zone_px2 =
+      args.get_double("morph-dead-zone", p.semantic.morph_dead_zone_px2);
   p.semantic.morph_max_behind_m =
       args.get_double("morph-max-behind-mm", 1000.0 * p.semantic.morph_max_behind_m) / 1000.0;
   if (!on_off("icp", true)) p.solver.icp_weight = 0.0;
@@ -451,18 +509,34 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   p.solver.arap_weight = args.get_double("arap", p.solver.arap_weight);
   p.solver.face_weight = args.get_double("face", p.solver.face_weight);
   p.solver.rot_weight = args.get_double("rot", p.solver.rot_weight);
-  p.graph.target_edge_length_m = args.get_double("edge-mm", 5.0) / 1000.0;
-  const std::string opt = args.get_or("optimiser", "lm");
-  if (opt == "adam")
-    p.solver.optimiser = tracker::SolverParams::Optimiser::adam;
-  else if (opt != "lm")
-    throw cli::UsageError("--optimiser must be lm or adam");
-  p.fuse = !args.flag("no-fusion");
-  p.bilateral_radius_px = static_cast<int>(args.get_int("bilateral-px", 0));
+  p.graph.target_edge_length_m =
+      args.get_double("edge-mm", 1000.0 * p.graph.target_edge_length_m) / 1000.0;
+  if (const auto opt = args.get("optimiser")) {
+    if (*opt == "adam")
+      p.solver.optimiser = tracker::SolverParams::Optimiser::adam;
+    else if (*opt == "lm")
+      p.solver.optimiser = tracker::SolverParams::Optimiser::lm;
+    else
+      throw cli::UsageError("--optimiser must be lm or adam");
+  }
+  if (args.flag("no-fusion")) p.fuse = false;
+  p.bilateral_radius_px = static_cast<int>(args.get_int("bilateral-px", p.bilateral_radius_px));
   if (p.bilateral_radius_px < 0 || p.bilateral_radius_px > 8)
     throw cli::UsageError("--bilateral-px must be in 0..8");
   if (const auto problem = p.validate(); !problem.empty()) throw cli::UsageError(problem);
   return p;
+}
+
+std::string params_help(const cli::Args& args) {
+  const auto p = tracker_params_from(args);
+  std::string out = "tracker parameters (value for method " + method_from(args) +
+                    " with the options given; set them in --config FILE or with --set KEY=V):\n";
+  for (const auto& e : tracker::param_entries()) {
+    std::string left = "  " + e.key + " = " + tracker::get_param(p, e.key);
+    left.resize(std::max<std::size_t>(left.size() + 1, 50), ' ');
+    out += left + e.help + " [" + e.type + "]\n";
+  }
+  return out;
 }
 
 }  // namespace semsuper::tools

@@ -92,11 +92,18 @@ io::PointCloud to_cloud(const tracker::SurfelArrays& surfels, std::uint32_t clas
 tracker::SurfelArrays from_cloud(const io::PointCloud& cloud);
 
 /// Writes summary.json of a run.
+/// Writes summary.json of a run, with the effective parameters.
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
-                       const std::string& method, const engine::Context& context);
+                       const std::string& method, const engine::Context& context,
+                       const tracker::TrackerParams& params);
 
 /// Options every tracking command takes (method and main parameters).
 std::vector<cli::Option> tracker_options();
+/// The preset of --method (or the config file's "method"), then --config FILE, then --set, then
+/// the named options. Throws cli::UsageError / io::IoError naming what is wrong.
 tracker::TrackerParams tracker_params_from(const cli::Args& args);
+std::string method_from(const cli::Args& args);
+/// The --help-params table: every parameter with its effective value.
+std::string params_help(const cli::Args& args);
 
 }  // namespace semsuper::tools

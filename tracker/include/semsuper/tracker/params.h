@@ -116,3 +116,24 @@ std::vector<std::string> method_names();
 inline constexpr double kPresetMorphWeight = 1.0;
 
 }  // namespace semsuper::tracker
+
+namespace semsuper::tracker {
+
+/// Every TrackerParams field by a dotted name ("solver.arap_weight"), for configuration files,
+/// `--set key=value`, and the effective configuration saved with every run.
+struct ParamEntry {
+  std::string key;
+  std::string type;  ///< "number", "integer", "boolean" or "a|b|c" (a choice)
+  std::string help;
+};
+const std::vector<ParamEntry>& param_entries();
+/// Sets one parameter from text ("0.003", "true" / "on", "jsd"). Throws std::invalid_argument
+/// naming the key: unknown keys (with the closest known ones), values of the wrong type.
+void set_param(TrackerParams& params, std::string_view key, std::string_view value);
+/// The parameter's value as text (numbers in their shortest exact form).
+std::string get_param(const TrackerParams& params, std::string_view key);
+/// All parameters as a nested JSON object ({"min_depth_m": .., "solver": {..}, ...}), which
+/// set_param reads back to the same TrackerParams.
+std::string params_json(const TrackerParams& params, std::string_view method = {});
+
+}  // namespace semsuper::tracker

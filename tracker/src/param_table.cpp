@@ -1,0 +1,280 @@
+// The table of every tracker parameter (params.h: param_entries, set_param, get_param).
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <stdexcept>
+
+#include "semsuper/tracker/params.h"
+
+namespace semsuper::tracker {
+
+namespace {
+
+// The shortest text that reads back to the same value, in the field's own precision.
+template <class T>
+std::string number_text(T v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+double parse_number(std::string_view key, std::string_view v) {
+  double d = 0;
+  const auto r = std::from_chars(v.data(), v.data() + v.size(), d);
+  if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !std::isfinite(d))
+    throw std::invalid_argument(std::string(key) + ": '" + std::string(v) + "' is not a number");
+  return d;
+}
+std::uint64_t parse_integer(std::string_view key, std::string_view v) {
+  const double d = parse_number(key, v);
+  if (d < 0 || d != std::floor(d) || d > 4e9)
+    throw std::invalid_argument(std::string(key) + ": '" + std::string(v) +
+                                "' is not a non-negative integer");
+  return static_cast<std::uint64_t>(d);
+}
+bool parse_bool(std::string_view key, std::string_view v) {
+  if (v == "true" || v == "on" || v == "1" || v == "yes") return true;
+  if (v == "false" || v == "off" || v == "0" || v == "no") return false;
+  throw std::invalid_argument(std::string(key) + ": '" + std::string(v) +
+                              "' is not a boolean (true / false, on / off)");
+}
+
+struct Entry {
+  ParamEntry info;
+  std::function<std::string(const TrackerParams&)> get;
+  std::function<void(TrackerParams&, std::string_view)> set;
+};
+
+template <class T>
+Entry number(std::string key, T TrackerParams::*field, std::string help) {
+  return {{key, "number", std::move(help)},
+          [field](const TrackerParams& p) { return number_text(p.*field); },
+          [field, key](TrackerParams& p, std::string_view v) {
+            p.*field = static_cast<T>(parse_number(key, v));
+          }};
+}
+// A member of a member (solver.arap_weight): `group` selects the sub-struct.
+template <class G, class T>
+Entry number(std::string key, G TrackerParams::*group, T G::*field, std::string help) {
+  return {{key, std::is_integral_v<T> ? "integer" : "number", std::move(help)},
+          [group, field](const TrackerParams& p) {
+            if constexpr (std::is_integral_v<T>)
+              return std::to_string(p.*group.*field);
+            else
+              return number_text(p.*group.*field);
+          },
+          [group, field, key](TrackerParams& p, std::string_view v) {
+            if constexpr (std::is_integral_v<T>)
+              p.*group.*field = static_cast<T>(parse_integer(key, v));
+            else
+              p.*group.*field = static_cast<T>(parse_number(key, v));
+          }};
+}
+template <class G>
+Entry boolean(std::string key, G TrackerParams::*group, bool G::*field, std::string help) {
+  return {{key, "boolean", std::move(help)},
+          [group, field](const TrackerParams& p) {
+            return std::string(p.*group.*field ? "true" : "false");
+          },
+          [group, field, key](TrackerParams& p, std::string_view v) {
+            p.*group.*field = parse_bool(key, v);
+          }};
+}
+Entry boolean(std::string key, bool TrackerParams::*field, std::string help) {
+  return {{key, "boolean", std::move(help)},
+          [field](const TrackerParams& p) { return std::string(p.*field ? "true" : "false"); },
+          [field, key](TrackerParams& p, std::string_view v) { p.*field = parse_bool(key, v); }};
+}
+Entry integer(std::string key, int TrackerParams::*field, std::string help) {
+  return {{key, "integer", std::move(help)},
+          [field](const TrackerParams& p) { return std::to_string(p.*field); },
+          [field, key](TrackerParams& p, std::string_view v) {
+            p.*field = static_cast<int>(parse_integer(key, v));
+          }};
+}
+Entry integer(std::string key, std::uint32_t TrackerParams::*field, std::string help) {
+  return {{key, "integer", std::move(help)},
+          [field](const TrackerParams& p) { return std::to_string(p.*field); },
+          [field, key](TrackerParams& p, std::string_view v) {
+            p.*field = static_cast<std::uint32_t>(parse_integer(key, v));
+          }};
+}
+
+const std::vector<Entry>& table() {
+  using S = SolverParams;
+  using F = FusionParams;
+  using G = GraphParams;
+  using M = SemanticParams;
+  using P = TrackerParams;
+  static const std::vector<Entry> t = {
+      number("min_depth_m", &P::min_depth_m, "depths below are missing"),
+      number("max_depth_m", &P::max_depth_m, "depths above are missing"),
+      integer("border_px", &P::border_px, "image border band treated as invalid"),
+      number("max_depth_jump_m", &P::max_depth_jump_m, "no normal across depth edges"),
+      integer("bilateral_radius_px", &P::bilateral_radius_px,
+              "bilateral depth smoothing radius (0: off)"),
+      number("bilateral_sigma_space_px", &P::bilateral_sigma_space_px, "bilateral: space sigma"),
+      number("bilateral_sigma_range_m", &P::bilateral_sigma_range_m, "bilateral: depth sigma"),
+      boolean("exclude_tool", &P::exclude_tool, "pixels of tool-role classes are not tissue"),
+      boolean("fuse", &P::fuse, "fuse frames into the model"),
+      number("solver.max_iterations", &P::solver, &S::max_iterations, "LM iterations per frame"),
+      number("solver.initial_damping", &P::solver, &S::initial_damping,
+             "Marquardt mu relative to diag(J^T J)"),
+      number("solver.damping_factor", &P::solver, &S::damping_factor, "mu change on reject/accept"),
+      number("solver.min_relative_decrease", &P::solver, &S::min_relative_decrease,
+             "stop when the cost falls by less"),
+      number("solver.min_correspondences", &P::solver, &S::min_correspondences,
+             "fewer: the frame is reported, the model kept"),
+      number("solver.max_correspondences", &P::solver, &S::max_correspondences,
+             "ICP rows per iteration (surfels strided)"),
+      number("solver.icp_weight", &P::solver, &S::icp_weight, "point-to-plane ICP (0: off)"),
+      number("solver.arap_weight", &P::solver, &S::arap_weight, "as-rigid-as-possible (0: off)"),
+      number("solver.face_weight", &P::solver, &S::face_weight, "face-area term (0: off)"),
+      number("solver.rot_weight", &P::solver, &S::rot_weight, "quaternion normalisation (0: off)"),
+      number("solver.icp_max_distance_m", &P::solver, &S::icp_max_distance_m,
+             "reject correspondences farther"),
+      number("solver.icp_max_normal_angle_rad", &P::solver, &S::icp_max_normal_angle_rad,
+             "reject when normals differ more"),
+      {{"solver.optimiser", "lm|adam", "Levenberg-Marquardt or Adam on the same gradients"},
+       [](const P& p) {
+         return std::string(p.solver.optimiser == S::Optimiser::adam ? "adam" : "lm");
+       },
+       [](P& p, std::string_view v) {
+         if (v == "lm")
+           p.solver.optimiser = S::Optimiser::lm;
+         else if (v == "adam")
+           p.solver.optimiser = S::Optimiser::adam;
+         else
+           throw std::invalid_argument("solver.optimiser: '" + std::string(v) +
+                                       "' is not lm or adam");
+       }},
+      number("solver.adam_learning_rate", &P::solver, &S::adam_learning_rate, "Adam step size"),
+      number("fusion.merge_distance_m", &P::fusion, &F::merge_distance_m, "merge radius"),
+      number("fusion.merge_normal_angle_rad", &P::fusion, &F::merge_normal_angle_rad,
+             "merge normal angle"),
+      number("fusion.confidence_cap", &P::fusion, &F::confidence_cap, "surfel confidence cap"),
+      number("fusion.stable_confidence", &P::fusion, &F::stable_confidence,
+             "surfels at or above never expire"),
+      number("fusion.unseen_frames_before_delete", &P::fusion, &F::unseen_frames_before_delete,
+             "unstable surfels unseen this long are deleted"),
+      number("fusion.max_surfels", &P::fusion, &F::max_surfels, "surfel count bound"),
+      number("fusion.node_reach_factor", &P::fusion, &F::node_reach_factor,
+             "new surfels farther than this x node radius from nodes are not added"),
+      number("graph.target_edge_length_m", &P::graph, &G::target_edge_length_m,
+             "mean ED edge length (0: fixed_step_px)"),
+      number("graph.fixed_step_px", &P::graph, &G::fixed_step_px, "grid step in pixels"),
+      number("graph.max_edge_stretch", &P::graph, &G::max_edge_stretch,
+             "no edge longer than this x the median"),
+      boolean("graph.semantic_graph", &P::graph, &G::semantic_graph,
+              "hard semantic skinning and class-restricted edges"),
+      {{"semantic.icp", "none|jsd|same_label", "ICP pair weighting by the semantic scores"},
+       [](const P& p) {
+         switch (p.semantic.icp) {
+           case SemanticIcp::jsd:
+             return std::string("jsd");
+           case SemanticIcp::same_label:
+             return std::string("same_label");
+           default:
+             return std::string("none");
+         }
+       },
+       [](P& p, std::string_view v) {
+         if (v == "none")
+           p.semantic.icp = SemanticIcp::none;
+         else if (v == "jsd")
+           p.semantic.icp = SemanticIcp::jsd;
+         else if (v == "same_label")
+           p.semantic.icp = SemanticIcp::same_label;
+         else
+           throw std::invalid_argument("semantic.icp: '" + std::string(v) +
+                                       "' is not none, jsd or same_label");
+       }},
+      number("semantic.jsd_scale", &P::semantic, &M::jsd_scale, "kappa of the JSD weight"),
+      boolean("semantic.soft_skinning", &P::semantic, &M::soft_skinning,
+              "skinning weights times exp(-JSD)"),
+      number("semantic.morph_weight", &P::semantic, &M::morph_weight, "morphing loss (0: off)"),
+      number("semantic.morph_dead_zone_px2", &P::semantic, &M::morph_dead_zone_px2,
+             "ignore morph offsets under this"),
+      number("semantic.morph_max_behind_m", &P::semantic, &M::morph_max_behind_m,
+             "no morph term this far behind the observation"),
+      boolean("semantic.morph_soft_labels", &P::semantic, &M::morph_soft_labels,
+              "weight morph terms by the soft labels"),
+      number("semantic.morph_edge_offset_px", &P::semantic, &M::morph_edge_offset_px,
+             "morph target past the boundary pixel"),
+      number("semantic.morph_max_offset_px", &P::semantic, &M::morph_max_offset_px,
+             "no morph term farther than this (mislabelled)"),
+      number("semantic.max_morph_samples", &P::semantic, &M::max_morph_samples,
+             "surfels sampled per evaluation"),
+      boolean("semantic.same_label_fusion", &P::semantic, &M::same_label_fusion,
+              "fuse only into surfels of the same label"),
+  };
+  return t;
+}
+
+const Entry& find(std::string_view key) {
+  for (const auto& e : table())
+    if (e.info.key == key) return e;
+  // The closest keys by shared suffix / prefix, so a typo gets a useful hint.
+  std::string hint;
+  const auto dot = key.rfind('.');
+  const std::string_view leaf = dot == std::string_view::npos ? key : key.substr(dot + 1);
+  for (const auto& e : table())
+    if (e.info.key.find(std::string(leaf.substr(0, std::min<std::size_t>(leaf.size(), 4)))) !=
+        std::string::npos)
+      hint += (hint.empty() ? "" : ", ") + e.info.key;
+  throw std::invalid_argument("unknown parameter '" + std::string(key) + "'" +
+                              (hint.empty()
+                                   ? std::string(" (semsuper track --help-params lists them)")
+                                   : " (did you mean " + hint + "?)"));
+}
+
+}  // namespace
+
+const std::vector<ParamEntry>& param_entries() {
+  static const std::vector<ParamEntry> entries = [] {
+    std::vector<ParamEntry> out;
+    for (const auto& e : table()) out.push_back(e.info);
+    return out;
+  }();
+  return entries;
+}
+
+void set_param(TrackerParams& params, std::string_view key, std::string_view value) {
+  find(key).set(params, value);
+}
+
+std::string get_param(const TrackerParams& params, std::string_view key) {
+  return find(key).get(params);
+}
+
+std::string params_json(const TrackerParams& params, std::string_view method) {
+  std::string out = "{";
+  if (!method.empty()) out += "\n  \"method\": \"" + std::string(method) + "\",";
+  std::string group;
+  bool first = true;
+  for (const auto& e : table()) {
+    const auto dot = e.info.key.find('.');
+    const std::string g = dot == std::string::npos ? "" : e.info.key.substr(0, dot);
+    const std::string leaf = dot == std::string::npos ? e.info.key : e.info.key.substr(dot + 1);
+    if (g != group) {
+      if (!group.empty()) out += "\n  }";
+      out += first ? "" : ",";
+      out += "\n  \"" + g + "\": {";
+      group = g;
+      first = true;
+    } else {
+      out += first ? "" : ",";
+    }
+    const std::string v = e.get(params);
+    const bool quoted = e.info.type.find('|') != std::string::npos;
+    out += (group.empty() ? "\n  " : "\n    ") + ("\"" + leaf + "\": ") +
+           (quoted ? "\"" + v + "\"" : v);
+    first = false;
+  }
+  if (!group.empty()) out += "\n  }";
+  out += "\n}\n";
+  return out;
+}
+
+}  // namespace semsuper::tracker
