@@ -68,7 +68,8 @@ std::string pfm_bytes(const std::filesystem::path& file, const ImageF& image) {
 
 }  // namespace
 
-void write_image(const std::filesystem::path& file, const ImageF& image, PixelType type) {
+void write_image(const std::filesystem::path& file, const ImageF& image, PixelType type,
+                 int png_compression) {
   if (image.width == 0 || image.height == 0 || image.channels == 0 ||
       image.pixels.size() != std::size_t{image.width} * image.height * image.channels)
     throw IoError(file, "image to write is empty or its pixel count does not match its size");
@@ -95,6 +96,7 @@ void write_image(const std::filesystem::path& file, const ImageF& image, PixelTy
                                                      : OIIO::TypeDesc::FLOAT;
   OIIO::ImageSpec spec(static_cast<int>(image.width), static_cast<int>(image.height),
                        static_cast<int>(image.channels), td);
+  if (ext == ".png") spec.attribute("png:compressionLevel", std::clamp(png_compression, 0, 9));
   if (!out->open(tmp.string(), spec))
     throw IoError(file, "cannot open for writing: " + out->geterror());
   bool ok = false;

@@ -14,7 +14,7 @@ for m in semantic-super super; do
   for f in tracks.json summary.json surfels.ply camera.json; do [ -s "$out/track-$m/$f" ] || fail "missing track-$m/$f"; done
 done
 r="$out/track-semantic-super/render"
-for f in panel/000019.png model/000000.png semantic/000010.png orbit/000019.png overlay/000005.png panel.mp4 overlay.mp4; do
+for f in panel/000019.png panel/000000.png overlay/000005.png panel.mp4 overlay.mp4; do
   [ -s "$r/$f" ] || fail "missing render $f"
 done
 head -c 12 "$r/panel.mp4" | grep -q ftyp || fail "panel.mp4 is not an MP4"

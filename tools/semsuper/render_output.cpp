@@ -172,6 +172,7 @@ RunRenderOptions render_options_from(const cli::Args& args, const fs::path& dir)
   if (video != "on" && video != "off") throw cli::UsageError("--render-video takes on or off");
   o.video = video == "on";
   o.channels = args.flag("render-channels");
+  o.views = args.flag("render-views");
   o.orbit_yaw_deg = static_cast<float>(args.get_double("orbit-yaw", o.orbit_yaw_deg));
   o.orbit_pitch_deg = static_cast<float>(args.get_double("orbit-pitch", o.orbit_pitch_deg));
   if (std::abs(o.orbit_pitch_deg) >= 89.0f)
@@ -273,13 +274,19 @@ void RunRenderer::frame(const FrameHookData& d) {
   char name[32];
   std::snprintf(name, sizeof name, "%06lld", static_cast<long long>(d.id));
   const auto& dir = m.options.dir;
-  io::write_image(dir / "model" / (std::string(name) + ".png"), colour_of(model));
-  io::write_image(dir / "semantic" / (std::string(name) + ".png"), semantic_of(model));
-  io::write_image(dir / "orbit" / (std::string(name) + ".png"), semantic_of(orbit));
+  // Sequences are written with fast PNG compression (zlib was a fifth of a rendered frame).
+  auto sequence = [&](const char* folder, const io::ImageF& img) {
+    io::write_image(dir / folder / (std::string(name) + ".png"), img, io::PixelType::u8, 2);
+  };
+  if (m.options.views) {
+    sequence("model", colour_of(model));
+    sequence("semantic", semantic_of(model));
+    sequence("orbit", semantic_of(orbit));
+  }
   if (m.options.channels) write_render_channels(dir / "channels", name, model);
 
   const cv::Mat overlay = m.overlay_tile(d);
-  io::write_image(dir / "overlay" / (std::string(name) + ".png"), from_bgr(overlay));
+  sequence("overlay", from_bgr(overlay));
   cv::Mat tiles[6] = {
       overlay.clone(),          m.depth_tile(d.frame->depth_m), m.segmentation_tile(*d.frame),
       to_bgr(colour_of(model)), to_bgr(semantic_of(model)),     to_bgr(semantic_of(orbit))};
@@ -292,7 +299,7 @@ void RunRenderer::frame(const FrameHookData& d) {
   cv::hconcat(std::vector<cv::Mat>{tiles[3], tiles[4], tiles[5]}, bottom);
   cv::vconcat(top, bottom, panel);
   const io::ImageF panel_image = from_bgr(panel);
-  io::write_image(dir / "panel" / (std::string(name) + ".png"), panel_image);
+  sequence("panel", panel_image);
   if (m.options.video) {
     m.panel_video.add(panel_image);
     m.overlay_video.add(from_bgr(overlay));
@@ -304,7 +311,8 @@ std::string RunRenderer::finish() {
   auto& m = *impl_;
   const bool video = m.panel_video.close() && m.overlay_video.close();
   return std::to_string(m.rendered) + " frames rendered to " + m.options.dir.string() +
-         "/{panel,model,semantic,orbit,overlay}/" + (video ? " and panel.mp4, overlay.mp4" : "");
+         (m.options.views ? "/{panel,overlay,model,semantic,orbit}/" : "/{panel,overlay}/") +
+         (video ? " and panel.mp4, overlay.mp4" : "");
 }
 
 }  // namespace semsuper::tools

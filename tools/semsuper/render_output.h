@@ -54,6 +54,7 @@ struct RunRenderOptions {
   float orbit_yaw_deg = 35.0f;  ///< the panel's virtual view
   float orbit_pitch_deg = 20.0f;
   bool video = true;
+  bool views = false;     ///< also model/, semantic/, orbit/ PNG sequences
   bool channels = false;  ///< also every channel of the tracking view per frame
 };
 
@@ -61,9 +62,9 @@ struct RunRenderOptions {
 std::vector<cli::Option> render_options();
 RunRenderOptions render_options_from(const cli::Args& args, const std::filesystem::path& dir);
 
-/// `track --render`: per rendered frame, model/<id>.png (colour), semantic/<id>.png, orbit/<id>.png
-/// (semantic, virtual camera), overlay/<id>.png (input with ground-truth and predicted tracks),
-/// panel/<id>.png (input | depth | segmentation / model | semantic | virtual view), and
+/// `track --render`: per rendered frame, panel/<id>.png (input + tracks | depth | segmentation /
+/// model | semantic | virtual view), overlay/<id>.png (input with ground-truth and predicted
+/// tracks), with `views` model/, semantic/ and orbit/ (semantic, virtual camera), and
 /// panel.mp4 + overlay.mp4.
 class RunRenderer {
  public:

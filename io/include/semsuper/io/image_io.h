@@ -28,8 +28,10 @@ enum class PixelType { automatic, u8, u16, f32 };
 
 /// Writes `image`; integer types clamp to [0, 1] and scale. Atomic: the file appears complete or
 /// not at all. Throws IoError naming the file and the reason.
+/// `png_compression`: zlib level 0-9 for PNG (OpenImageIO's default 6; image sequences use 2,
+/// about twice as fast for files a few percent larger).
 void write_image(const std::filesystem::path& file, const ImageF& image,
-                 PixelType type = PixelType::automatic);
+                 PixelType type = PixelType::automatic, int png_compression = 6);
 
 /// Reads any format OpenImageIO knows. Throws IoError naming the file and the reason.
 ImageF read_image(const std::filesystem::path& file);
