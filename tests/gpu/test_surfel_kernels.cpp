@@ -228,6 +228,66 @@ TEST_CASE("warp_surfels matches its reference", "[kernel][tracker]") {
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
+// Graphs of more than 1024 nodes take the *_many kernels (node tables in storage buffers): the
+// scene's nodes repeated 3 times, surfels spread over the copies, so high node ids are read.
+Scene with_many_nodes(Scene s) {
+  const std::size_t n = s.nodes.size();
+  REQUIRE(3 * n > 1024);
+  for (int copy = 1; copy < 3; ++copy)
+    for (std::size_t j = 0; j < n; ++j) s.nodes.push_back(s.nodes[j]);
+  for (std::size_t i = 0; i < s.surfels.size(); ++i)
+    s.surfels.node_ids[i] += glm::uvec4(static_cast<std::uint32_t>((i % 3) * n));
+  return s;
+}
+
+TEST_CASE("warp_surfels_many and icp_terms_many (graphs over 1024 nodes) match the references",
+          "[kernel][tracker]") {
+  auto& ctx = test::gpu();
+  Scene s = with_many_nodes(make_scene(160, 4));
+  Device d(ctx, s);
+  auto pi = image_of(ctx, s.cam, s.points), ni = image_of(ctx, s.cam, s.normals);
+  const IcpTermsKernel icp(ctx);
+  const IcpSettings st{0.01f, 0.7f, 1.3f};
+  const auto rows_n = IcpTermsKernel::row_count(static_cast<std::uint32_t>(s.surfels.size()), 1);
+  engine::TypedBuffer<float> rows(ctx, std::size_t{rows_n} * kIcpRowFloats),
+      partials(ctx, 2 * icp.group_count(rows_n));
+  const WarpSurfelsKernel warp(ctx);
+  engine::Recorder rec(ctx);
+  rec.begin();
+  icp.record(rec, s.cam, kGlobal, static_cast<std::uint32_t>(s.surfels.size()), 1, st,
+             d.positions.buffer(), d.normals.buffer(), d.node_ids.buffer(), d.weights.buffer(),
+             d.nodes.buffer(), d.affines.buffer(), pi, ni, rows.buffer(), partials.buffer());
+  warp.record(rec, kGlobal, static_cast<std::uint32_t>(s.surfels.size()), d.positions.buffer(),
+              d.normals.buffer(), d.node_ids.buffer(), d.weights.buffer(), d.affines.buffer());
+  rec.submit_and_wait();
+  const auto ref =
+      icp_terms_reference(s.cam, kGlobal, s.nodes, s.surfels, s.points, s.normals, 1, st);
+  const auto gpu_rows = rows.download();
+  std::size_t valid = 0, mismatch = 0;
+  float worst = 0;
+  for (std::uint32_t r = 0; r < rows_n; ++r) {
+    const float* a = &gpu_rows[std::size_t{r} * kIcpRowFloats];
+    const float* b = &ref.rows[std::size_t{r} * kIcpRowFloats];
+    if (a[1] != b[1]) {
+      ++mismatch;
+      continue;
+    }
+    if (a[1] == 0.0f) continue;
+    ++valid;
+    for (int k4 = 4; k4 < 8; ++k4)  // the high node ids made it into the rows
+      REQUIRE(std::bit_cast<std::uint32_t>(a[k4]) == std::bit_cast<std::uint32_t>(b[k4]));
+    for (std::uint32_t c = 0; c < kIcpRowFloats; ++c)
+      if (c < 4 || c >= 8) worst = std::max(worst, std::abs(a[c] - b[c]) / (1.0f + std::abs(b[c])));
+  }
+  CHECK(valid > rows_n / 3);
+  CHECK(mismatch <= rows_n / 1000 + 1);
+  CHECK(worst < 5e-5f);
+  warp_surfels_reference(kGlobal, s.nodes, s.surfels);
+  CHECK(max_diff(d.positions.download(), s.surfels.positions) < 2e-6f);
+  CHECK(max_diff(d.normals.download(), s.surfels.normals) < 2e-5f);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
 TEST_CASE("fusion_index_map is exact and fusion_merge matches its reference", "[kernel][tracker]") {
   auto& ctx = test::gpu();
   Scene s = make_scene(160, 5);

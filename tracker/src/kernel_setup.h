@@ -4,9 +4,11 @@
 #include <semsuper/kernel_params.h>
 
 #include <array>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
+#include "semsuper/engine/buffer.h"
 #include "semsuper/engine/kernel.h"
 #include "semsuper/shaders/kernel_id.h"
 #include "semsuper/tracker/camera.h"
@@ -26,6 +28,19 @@ inline engine::KernelDesc kernel_desc(shaders::KernelId id,
           push_bytes,
           two_d ? std::array<std::uint32_t, 3>{16, 16, 1} : std::array<std::uint32_t, 3>{256, 1, 1},
           std::move(spec_constants)};
+}
+
+/// Graphs up to this size have their node tables in uniform buffers (48 bytes a node; see
+/// shaders/include/node_tables.glsl); larger ones use the kernels' *_many variants.
+inline constexpr std::size_t kMaxUniformNodes = 1024;
+inline bool nodes_in_uniform(const engine::Buffer& node_table) {
+  return node_table.size_bytes() <= kMaxUniformNodes * 48;
+}
+/// `bindings` with the node-table slots as uniform buffers.
+inline std::vector<engine::BindingKind> with_uniform(std::vector<engine::BindingKind> bindings,
+                                                     std::initializer_list<std::size_t> slots) {
+  for (auto s : slots) bindings[s] = engine::BindingKind::uniform_buffer;
+  return bindings;
 }
 
 inline gpu::CameraParams camera_params(const CameraIntrinsics& c) {

@@ -57,8 +57,11 @@ void FrameAttributesKernel::record(engine::Recorder& rec, const engine::Image& p
 }
 
 IcpTermsKernel::IcpTermsKernel(engine::Context& context)
-    : kernel_(context, desc(KernelId::icp_terms, {B, B, B, B, B, I, I, B, B, B, B, B},
-                            sizeof(gpu::IcpParams), false)) {}
+    : kernel_(context, desc(KernelId::icp_terms,
+                            detail::with_uniform({B, B, B, B, B, I, I, B, B, B, B, B}, {4, 9}),
+                            sizeof(gpu::IcpParams), false)),
+      many_(context, desc(KernelId::icp_terms_many, {B, B, B, B, B, I, I, B, B, B, B, B},
+                          sizeof(gpu::IcpParams), false)) {}
 
 void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
                             const Rigid& global, std::uint32_t surfel_count, std::uint32_t stride,
@@ -93,7 +96,7 @@ void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camer
   // Unused semantic bindings still need a buffer: the positions stand in (never read).
   const engine::Buffer& ss = sem.surfel_scores ? *sem.surfel_scores : positions;
   const engine::Buffer& fs = sem.frame_scores ? *sem.frame_scores : positions;
-  rec.dispatch(kernel_,
+  rec.dispatch(detail::nodes_in_uniform(affines) ? kernel_ : many_,
                {positions, normals, node_ids, weights, nodes, observed_points, observed_normals,
                 rows, partials, affines, ss, fs},
                p, {group_count(n) * kLocalSize, 1, 1});
@@ -101,8 +104,10 @@ void IcpTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camer
 }
 
 WarpSurfelsKernel::WarpSurfelsKernel(engine::Context& context)
-    : kernel_(context,
-              desc(KernelId::warp_surfels, {B, B, B, B, B}, sizeof(gpu::WarpParams), false)) {}
+    : kernel_(context, desc(KernelId::warp_surfels, detail::with_uniform({B, B, B, B, B}, {4}),
+                            sizeof(gpu::WarpParams), false)),
+      many_(context,
+            desc(KernelId::warp_surfels_many, {B, B, B, B, B}, sizeof(gpu::WarpParams), false)) {}
 
 void WarpSurfelsKernel::record(engine::Recorder& rec, const Rigid& global,
                                std::uint32_t surfel_count, const engine::Buffer& positions,
@@ -111,7 +116,8 @@ void WarpSurfelsKernel::record(engine::Recorder& rec, const Rigid& global,
   gpu::WarpParams p{};
   p.global = rigid_params(global);
   p.surfel_count = surfel_count;
-  rec.dispatch(kernel_, {positions, normals, node_ids, weights, affines}, p, {surfel_count, 1, 1});
+  rec.dispatch(detail::nodes_in_uniform(affines) ? kernel_ : many_,
+               {positions, normals, node_ids, weights, affines}, p, {surfel_count, 1, 1});
   rec.barrier();
 }
 

@@ -149,7 +149,7 @@ class IcpTermsKernel {
   }
 
  private:
-  engine::Kernel kernel_;
+  engine::Kernel kernel_, many_;  ///< node tables in uniform / storage buffers
 };
 
 // --- warp_surfels -----------------------------------------------------------------------------
@@ -166,7 +166,7 @@ class WarpSurfelsKernel {
               const engine::Buffer& affines) const;
 
  private:
-  engine::Kernel kernel_;
+  engine::Kernel kernel_, many_;  ///< node tables in uniform / storage buffers
 };
 
 // --- fusion -----------------------------------------------------------------------------------
