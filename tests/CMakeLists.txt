@@ -36,7 +36,8 @@ add_executable(semsuper_gpu_tests
   gpu/test_semantic_kernels.cpp
   gpu/test_tracker_end_to_end.cpp
   gpu/test_semantic_tracking.cpp
-  gpu/test_splat_renderer.cpp)
+  gpu/test_splat_renderer.cpp
+  gpu/test_render_loss_kernels.cpp)
 target_include_directories(semsuper_gpu_tests PRIVATE support)
 target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::synth semsuper::shaders
                       Catch2::Catch2 semsuper_warnings)

@@ -15,6 +15,7 @@ add_library(semsuper_tracker STATIC
   src/splat_kernels.cpp
   src/splat_reference.cpp
   src/render_loss_reference.cpp
+  src/render_loss_kernels.cpp
   src/solver.cpp
   src/tracker.cpp)
 add_library(semsuper::tracker ALIAS semsuper_tracker)

@@ -189,6 +189,20 @@ struct SplatShadeParams {
   uint pad2;
 };
 
+// Render loss (tracker/include/semsuper/tracker/render_loss.h): soft splatting, Gaussian window
+// sums, SSIM terms and the gradient per surfel share these.
+struct RenderLossParams {
+  CameraParams camera;
+  uint surfel_count;
+  uint direction;  // gaussian_window: 0 along x, 1 along y
+  float sigma_px;  // a surfel's contribution footprint
+  float depth_window_m;
+  int window_radius;  // SSIM window (2 r + 1)^2
+  float window_sigma;
+  float c1;
+  float c2;
+};
+
 #ifdef __cplusplus
 }  // namespace semsuper::gpu
 #endif

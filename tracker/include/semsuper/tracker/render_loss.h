@@ -25,7 +25,12 @@
 #include <span>
 #include <vector>
 
+#include "semsuper/engine/buffer.h"
+#include "semsuper/engine/context.h"
+#include "semsuper/engine/kernel.h"
+#include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/camera.h"
+#include "semsuper/tracker/surfel_kernels.h"
 
 namespace semsuper::tracker {
 
@@ -56,5 +61,44 @@ RenderLossResult render_loss_reference(const CameraIntrinsics& camera,
 
 /// The normalised Gaussian window weights, (2 r + 1)^2 row-major.
 std::vector<double> ssim_window(int radius, float sigma);
+
+/// The render loss on the device, mirroring render_loss_reference: fusion_index_map (buckets),
+/// render_soft, gaussian_window (x2 passes x2), ssim_terms, gaussian_window again on the adjoint,
+/// render_grad. 11 dispatches, one host read of the partials.
+class RenderLossKernels {
+ public:
+  RenderLossKernels(engine::Context& context, std::uint32_t width, std::uint32_t height);
+
+  /// `positions`: warped surfels (camera frame); `grey`: one float per surfel; `image`: the
+  /// input's grey values per pixel.
+  void record(engine::Recorder& rec, const CameraIntrinsics& camera,
+              const RenderLossSettings& settings, std::uint32_t surfel_count,
+              const engine::Buffer& positions, const engine::Buffer& grey,
+              const engine::Buffer& image);
+
+  struct Result {
+    double loss = 0;
+    std::size_t scored = 0;
+    std::vector<glm::vec4> gradients;  ///< dL/dx (xyz) and |dL/du| (w) per surfel, scaled by 1/N
+    std::vector<float> ssim;           ///< per pixel, 0 where not scored
+    std::vector<glm::vec4> pixels;     ///< per pixel: R, sum of w, nearest depth, rendered
+  };
+  /// After the recording was submitted.
+  Result download(std::uint32_t surfel_count) const;
+  /// dL/dx per surfel, unscaled (multiply by 1 / scored), for kernels that chain it further.
+  const engine::Buffer& gradients() const { return grad_.buffer(); }
+
+ private:
+  engine::Context* context_;
+  std::uint32_t width_, height_;
+  FusionIndexMapKernel buckets_kernel_;
+  engine::Kernel soft_, window_, ssim_, grad_kernel_;
+  engine::TypedBuffer<std::uint32_t> depth_map_, buckets_;
+  engine::TypedBuffer<glm::vec4> stats0_, stats1_, pixel_, tmp0_, tmp1_, mu0_, mu1_, coef0_, coef1_,
+      g0_, g1_;
+  engine::TypedBuffer<float> ssim_image_, partials_;
+  engine::TypedBuffer<glm::vec4> grad_;
+  std::uint32_t groups_ = 0;
+};
 
 }  // namespace semsuper::tracker
