@@ -1,7 +1,7 @@
 #version 460
-// One separable pass of the SSIM window: out = the normalised 1-D Gaussian (radius r, sigma)
-// along x (direction 0) or y (1), zero outside the image, over two vec4 images at once; two
-// passes give the normalised 2-D window sums of the render loss. CPU reference: window sums in
+// One separable pass of the SSIM window: out = the normalised 1-D Gaussian (radius r, sigma; its
+// taps from the host, computed in double) along x (direction 0) or y (1), zero outside the
+// image, over two vec4 images at once; two passes give the normalised 2-D window sums of the render loss. CPU reference: window sums in
 // render_loss_reference (tracker/src/render_loss_reference.cpp).
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
@@ -13,6 +13,7 @@ layout(set = 0, binding = 0, std430) readonly buffer In0 { vec4 in0[]; };
 layout(set = 0, binding = 1, std430) readonly buffer In1 { vec4 in1[]; };
 layout(set = 0, binding = 2, std430) writeonly buffer Out0 { vec4 out0[]; };
 layout(set = 0, binding = 3, std430) writeonly buffer Out1 { vec4 out1[]; };
+layout(set = 0, binding = 4, std430) readonly buffer Taps { float taps[]; };  // 2 r + 1, sum 1
 
 layout(push_constant) uniform Push { RenderLossParams p; };
 
@@ -21,14 +22,12 @@ void main() {
   const int W = int(p.camera.width), H = int(p.camera.height);
   if (q.x >= W || q.y >= H) return;
   const int r = p.window_radius;
-  float norm = 0.0;
-  for (int k = -r; k <= r; ++k) norm += exp(-float(k * k) / (2.0 * p.window_sigma * p.window_sigma));
   vec4 a = vec4(0.0), b = vec4(0.0);
   const ivec2 step = p.direction == 0u ? ivec2(1, 0) : ivec2(0, 1);
   for (int k = -r; k <= r; ++k) {
     const ivec2 t = q + k * step;
     if (t.x < 0 || t.y < 0 || t.x >= W || t.y >= H) continue;
-    const float g = exp(-float(k * k) / (2.0 * p.window_sigma * p.window_sigma)) / norm;
+    const float g = taps[k + r];
     a += g * in0[t.y * W + t.x];
     b += g * in1[t.y * W + t.x];
   }

@@ -50,21 +50,28 @@ Scene scene(std::uint32_t seed, glm::vec2 shift = glm::vec2(0)) {
   return s;
 }
 
+std::vector<glm::vec4> grey_colours(const std::vector<float>& grey) {
+  std::vector<glm::vec4> c;
+  for (float g : grey) c.emplace_back(g, g, g, 0.0f);
+  return c;
+}
+
 struct Gpu {
   RenderLossKernels kernels;
   engine::TypedBuffer<glm::vec4> positions;
-  engine::TypedBuffer<float> grey, image;
+  engine::TypedBuffer<glm::vec4> colours;  // grey in rgb
+  engine::TypedBuffer<float> image;
   Gpu(engine::Context& ctx, const Scene& s, const std::vector<float>& img)
       : kernels(ctx, camera().width, camera().height),
         positions(ctx, std::span<const glm::vec4>(s.positions)),
-        grey(ctx, std::span<const float>(s.grey)),
+        colours(ctx, std::span<const glm::vec4>(grey_colours(s.grey))),
         image(ctx, std::span<const float>(img)) {}
   RenderLossKernels::Result run(engine::Context& ctx, const std::vector<glm::vec4>& pos) {
     positions.upload(pos);
     engine::Recorder rec(ctx);
     rec.begin();
     kernels.record(rec, camera(), {}, static_cast<std::uint32_t>(pos.size()), positions.buffer(),
-                   grey.buffer(), image.buffer());
+                   colours.buffer(), image.buffer());
     rec.submit_and_wait();
     return kernels.download(static_cast<std::uint32_t>(pos.size()));
   }
@@ -151,4 +158,65 @@ TEST_CASE("render loss kernels: the GPU gradient equals central differences of t
   CHECK(checked >= 6);
   CHECK(worst < 3e-3 * largest);  // measured 2e-4
   REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("render_rows matches its reference", "[kernel][render-loss]") {
+  auto& ctx = test::gpu();
+  const auto c = camera();
+  const auto sc = scene(9);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  SurfelArrays s;
+  for (const auto& p : sc.positions) {
+    s.positions.push_back(p);
+    s.normals.emplace_back(0.0f, 0.0f, -1.0f, 1.0f);
+    s.colours.emplace_back(0.5f);
+    s.node_ids.emplace_back(rng() % 6, rng() % 6, rng() % 6, rng() % 6);
+    glm::vec4 w(0.1f + std::abs(u(rng)), 0.1f + std::abs(u(rng)), 0.1f + std::abs(u(rng)),
+                0.1f + std::abs(u(rng)));
+    s.weights.push_back(w / (w.x + w.y + w.z + w.w));
+  }
+  std::vector<GpuNode> nodes(6);
+  for (auto& n : nodes) {
+    n.g = glm::vec4(0.02f * u(rng), 0.02f * u(rng), 0.3f, 0.0f);
+    n.q = glm::vec4(0.02f * u(rng), 0.02f * u(rng), 0.02f * u(rng), 1.0f);
+    n.b = glm::vec4(0.001f * u(rng), 0.001f * u(rng), 0.001f * u(rng), 0.0f);
+  }
+  std::vector<glm::vec4> grad(s.size());
+  for (std::size_t i = 0; i < grad.size(); ++i)
+    grad[i] = i % 5 == 0 ? glm::vec4(0) : glm::vec4(u(rng), u(rng), 0.1f * u(rng), 0.0f);
+  const Rigid global{glm::vec4(0.01f, -0.005f, 0.002f, 0.9999f), glm::vec3(0.001f, 0.0f, -0.002f)};
+  engine::TypedBuffer<glm::vec4> pos(ctx, std::span<const glm::vec4>(s.positions)),
+      wts(ctx, std::span<const glm::vec4>(s.weights)), g(ctx, std::span<const glm::vec4>(grad));
+  engine::TypedBuffer<glm::uvec4> ids(ctx, std::span<const glm::uvec4>(s.node_ids));
+  engine::TypedBuffer<GpuNode> nd(ctx, std::span<const GpuNode>(nodes));
+  const auto aff = node_affines(nodes);
+  engine::TypedBuffer<GpuNodeAffine> af(ctx, std::span<const GpuNodeAffine>(aff));
+  const std::uint32_t stride = 3;
+  const auto n = static_cast<std::uint32_t>(s.size());
+  engine::TypedBuffer<float> rows(
+      ctx, std::size_t{RenderRowsKernel::row_count(n, stride)} * kIcpRowFloats);
+  const RenderRowsKernel k(ctx);
+  engine::Recorder rec(ctx);
+  rec.begin();
+  k.record(rec, c, global, n, stride, 0.03f, 0.7f, pos.buffer(), ids.buffer(), wts.buffer(),
+           nd.buffer(), af.buffer(), g.buffer(), rows.buffer());
+  rec.submit_and_wait();
+  REQUIRE_NO_VALIDATION_MESSAGES();
+  const auto gpu = rows.download();
+  const auto ref = render_rows_reference(c, global, nodes, s, grad, stride, 0.03f, 0.7f);
+  REQUIRE(gpu.size() == ref.size());
+  std::size_t valid = 0;
+  float worst = 0;
+  for (std::size_t r = 0; r < ref.size() / kIcpRowFloats; ++r) {
+    const float* a = &gpu[r * kIcpRowFloats];
+    const float* b = &ref[r * kIcpRowFloats];
+    REQUIRE(a[1] == b[1]);
+    if (b[1] == 0.0f) continue;
+    ++valid;
+    for (std::uint32_t q = 0; q < kIcpRowFloats; ++q)
+      if (q < 4 || q >= 8) worst = std::max(worst, std::abs(a[q] - b[q]) / (1.0f + std::abs(b[q])));
+  }
+  CHECK(valid > ref.size() / kIcpRowFloats / 2);
+  CHECK(worst < 5e-5f);
 }

@@ -212,3 +212,51 @@ TEST_CASE("tracker: semantic-super is deterministic (compact morph rows are sort
   CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
+
+namespace {
+// A flat plane whose texture slides 2 px sideways between frames: depth (and so ICP) sees no
+// motion, the image does.
+double render_pull(const TrackerParams& params) {
+  auto& ctx = test::gpu();
+  Tracker tr(ctx, kCam, params);
+  auto textured = [](float shift_px) {
+    PlaneFrame f = plane(80);
+    for (std::uint32_t y = 0; y < kH; ++y)
+      for (std::uint32_t x = 0; x < kW; ++x) {
+        const float u = static_cast<float>(x) - shift_px, v = static_cast<float>(y);
+        const float t =
+            0.5f + 0.2f * std::sin(0.9f * u + 0.4f * v) + 0.2f * std::cos(0.3f * u - 1.0f * v);
+        for (int c = 0; c < 3; ++c) f.rgb[3 * (std::size_t{y} * kW + x) + c] = t;
+      }
+    return f;
+  };
+  const PlaneFrame f0 = textured(0.0f), f1 = textured(2.0f);
+  REQUIRE(tr.track({f0.depth, f0.rgb, f0.excluded, {}, {}, 0}).status == FrameStatus::initialised);
+  const SurfelArrays before = tr.snapshot();
+  const auto r = tr.track({f1.depth, f1.rgb, f1.excluded, {}, {}, 0});
+  REQUIRE(r.status == FrameStatus::tracked);
+  const SurfelArrays after = tr.snapshot();
+  REQUIRE(after.size() == before.size());
+  double sum = 0;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    const glm::vec3 a(after.positions[i]), b(before.positions[i]);
+    sum += (kCam.fx * a.x / a.z) - (kCam.fx * b.x / b.z);
+  }
+  return sum / static_cast<double>(after.size());
+}
+}  // namespace
+
+TEST_CASE("tracker: the render loss follows a texture sliding over a flat plane",
+          "[tracker][render-loss]") {
+  TrackerParams with = method_preset("super");
+  with.fuse = false;
+  with.render.weight = kPresetRenderWeight;
+  TrackerParams without = with;
+  without.render.weight = 0.0;
+  const double on = render_pull(with), off = render_pull(without);
+  INFO("mean surfel motion: " << on << " px with the render loss, " << off << " px without");
+  CHECK(on > 1.2);  // of the 2 px slide
+  CHECK(on < 2.5);
+  CHECK(std::abs(off) < 0.3);  // point-to-plane ICP cannot see it
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}

@@ -141,6 +141,13 @@ std::vector<AblationRow> ablation_rows() {
   no_jsd.semantic.icp = tracker::SemanticIcp::none;
   rows.push_back({"Semantic-SuPer without JSD-ICP", true, false, no_jsd});
   rows.push_back({"Semantic-SuPer", true, false, method_preset("semantic-super")});
+  // Paper Table II: the render loss on top.
+  auto super_render = method_preset("super");
+  super_render.render.weight = tracker::kPresetRenderWeight;
+  rows.push_back({"SuPer + render", false, true, super_render});
+  auto full = method_preset("semantic-super");
+  full.render.weight = tracker::kPresetRenderWeight;
+  rows.push_back({"Semantic-SuPer", true, true, full});
   return rows;
 }
 
@@ -224,7 +231,8 @@ int run_ablation(const cli::Args& args) {
     md += " " + mean_std(still_all[s]) + ", " + mean_std(still_near[s]) + " |";
   md += "\n";
   for (std::size_t r = 0; r < rows.size(); ++r) {
-    md += "| " + rows[r].name + " | " + (rows[r].morph ? "yes" : "no") + " | n/a |";
+    md += "| " + rows[r].name + " | " + (rows[r].morph ? "yes" : "no") + " | " +
+          (rows[r].render ? "yes" : "no") + " |";
     for (std::size_t s = 0; s < scenes.size(); ++s)
       md += " " + mean_std(all[r][s]) + ", " + mean_std(near[r][s]) + " |";
     md += "\n";
@@ -273,9 +281,10 @@ int run_bench(const cli::Args& args) {
   std::printf(
       "bench: %.1f ms/frame (median), %.1f LM iterations/frame, GPU per frame: preprocess %.1f ms, "
       "icp_terms %.1f ms, "
-      "warp %.1f ms, fusion %.1f ms; %zu surfels -> %s\n",
+      "warp %.1f ms, fusion %.1f ms, render loss %.1f ms (+ rows %.1f ms); %zu surfels -> %s\n",
       run.median_frame_ms, iterations, gpu("preprocess"), gpu("icp_terms"), gpu("warp_surfels"),
-      gpu("fusion"), run.frames.back().surfels, out.c_str());
+      gpu("fusion"), gpu("render_loss"), gpu("render_rows"), run.frames.back().surfels,
+      out.c_str());
   return cli::kOk;
 }
 

@@ -365,6 +365,8 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
         .value(f.cost_before)
         .key("cost_after")
         .value(f.cost_after);
+    j.key("icp_cost").value(f.icp_cost).key("morph_cost").value(f.morph_cost);
+    j.key("render_cost").value(f.render_cost).key("regulariser_cost").value(f.regulariser_cost);
     j.key("correspondences")
         .value(f.correspondences)
         .key("surfels")
@@ -419,6 +421,11 @@ std::vector<cli::Option> tracker_options() {
       {"morph-dead-zone", "PX2", "ignore morph offsets under this many squared pixels", "0"},
       {"morph-max-behind-mm", "MM",
        "no morph term for a surfel this far behind the observed surface (occluded)", "1"},
+      {"render-loss", "on|off",
+       "the render loss: SSIM between the image and the splat-rendered "
+       "model (paper eq. 5)",
+       "off"},
+      {"render-weight", "W", "render-loss weight (with --render-loss on)", "0.3"},
       {"iterations", "N", "LM iterations per frame", "10"},
       {"max-correspondences", "N", "ICP rows per iteration (surfels are strided)", "30000"},
       {"arap", "W", "ARAP weight (0: off)", "10"},
@@ -502,6 +509,12 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   p.semantic.morph_max_behind_m =
       args.get_double("morph-max-behind-mm", 1000.0 * p.semantic.morph_max_behind_m) / 1000.0;
   if (!on_off("icp", true)) p.solver.icp_weight = 0.0;
+  // --render-loss on without a weight takes the preset weight (or the file's).
+  if (on_off("render-loss", p.render.weight > 0 || args.get("render-weight")))
+    p.render.weight = args.get_double(
+        "render-weight", p.render.weight > 0 ? p.render.weight : tracker::kPresetRenderWeight);
+  else
+    p.render.weight = 0.0;
   p.solver.max_iterations =
       static_cast<std::uint32_t>(args.get_int("iterations", p.solver.max_iterations));
   p.solver.max_correspondences =

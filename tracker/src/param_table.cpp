@@ -107,6 +107,7 @@ const std::vector<Entry>& table() {
   using G = GraphParams;
   using M = SemanticParams;
   using P = TrackerParams;
+  using R = RenderParams;
   static const std::vector<Entry> t = {
       number("min_depth_m", &P::min_depth_m, "depths below are missing"),
       number("max_depth_m", &P::max_depth_m, "depths above are missing"),
@@ -208,6 +209,13 @@ const std::vector<Entry>& table() {
              "surfels sampled per evaluation"),
       boolean("semantic.same_label_fusion", &P::semantic, &M::same_label_fusion,
               "fuse only into surfels of the same label"),
+      number("render.weight", &P::render, &R::weight, "render loss (SSIM, 0: off)"),
+      number("render.sigma_px", &P::render, &R::sigma_px, "render loss: splat footprint"),
+      number("render.depth_window_m", &P::render, &R::depth_window_m,
+             "render loss: blend surfels this close to the nearest"),
+      number("render.curvature", &P::render, &R::curvature,
+             "render loss: curvature per squared pixel in the solver"),
+      number("render.max_rows", &P::render, &R::max_rows, "render loss: solver rows (strided)"),
   };
   return t;
 }

@@ -20,6 +20,12 @@ std::string TrackerParams::validate() const {
   if (!positive(solver.icp_max_distance_m)) return "solver.icp_max_distance_m must be positive";
   if (!(solver.icp_max_normal_angle_rad > 0 && solver.icp_max_normal_angle_rad <= 3.1416))
     return "solver.icp_max_normal_angle_rad must be in (0, pi]";
+  if (!(std::isfinite(render.weight) && render.weight >= 0)) return "render.weight must be >= 0";
+  if (!(render.sigma_px >= 0.2f && render.sigma_px <= 3.0f))
+    return "render.sigma_px must be in [0.2, 3]";
+  if (!positive(render.depth_window_m)) return "render.depth_window_m must be positive";
+  if (!positive(render.curvature)) return "render.curvature must be positive";
+  if (render.max_rows < 100) return "render.max_rows must be at least 100";
   if (!positive(fusion.merge_distance_m)) return "fusion.merge_distance_m must be positive";
   if (!(fusion.merge_normal_angle_rad > 0 && fusion.merge_normal_angle_rad <= 3.1416))
     return "fusion.merge_normal_angle_rad must be in (0, pi]";

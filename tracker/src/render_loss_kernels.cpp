@@ -1,8 +1,10 @@
 // Wrapper of the render-loss kernels (render_soft, gaussian_window, ssim_terms, render_grad).
 #include <semsuper/kernel_params.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include "kernel_setup.h"
 #include "semsuper/shaders/kernel_id.h"
@@ -14,7 +16,7 @@ namespace {
 using engine::BindingKind;
 using shaders::KernelId;
 constexpr BindingKind B = BindingKind::storage_buffer;
-static_assert(sizeof(gpu::RenderLossParams) == 64);
+static_assert(sizeof(gpu::RenderLossParams) == 64 && sizeof(gpu::RenderRowsParams) == 96);
 constexpr std::uint32_t kTile = 16;  // 2-D kernels run 16 x 16 tiles (kernel_setup.h)
 }  // namespace
 
@@ -24,29 +26,34 @@ RenderLossKernels::RenderLossKernels(engine::Context& context, std::uint32_t wid
       width_(width),
       height_(height),
       buckets_kernel_(context),
-      soft_(context, detail::kernel_desc(KernelId::render_soft, {B, B, B, B, B, B, B},
+      bucket_surfels_kernel_(context, detail::kernel_desc(KernelId::render_buckets, {B, B, B, B},
+                                                          sizeof(gpu::RenderLossParams), true)),
+      soft_(context, detail::kernel_desc(KernelId::render_soft, {B, B, B, B, B},
                                          sizeof(gpu::RenderLossParams), true)),
-      window_(context, detail::kernel_desc(KernelId::gaussian_window, {B, B, B, B},
+      window_(context, detail::kernel_desc(KernelId::gaussian_window, {B, B, B, B, B},
                                            sizeof(gpu::RenderLossParams), true)),
       ssim_(context, detail::kernel_desc(KernelId::ssim_terms, {B, B, B, B, B, B},
                                          sizeof(gpu::RenderLossParams), true)),
-      grad_kernel_(context, detail::kernel_desc(KernelId::render_grad, {B, B, B, B, B, B, B, B},
+      adjoint_kernel_(context, detail::kernel_desc(KernelId::render_adjoint, {B, B, B, B, B},
+                                                   sizeof(gpu::RenderLossParams), true)),
+      grad_kernel_(context, detail::kernel_desc(KernelId::render_grad, {B, B, B, B, B},
                                                 sizeof(gpu::RenderLossParams), false)) {
   if (width == 0 || height == 0) throw std::invalid_argument("render loss: empty image");
   const std::size_t n = std::size_t{width} * height;
   depth_map_ = engine::TypedBuffer<std::uint32_t>(context, n);
   buckets_ = engine::TypedBuffer<std::uint32_t>(context, n);
-  for (auto* b :
-       {&stats0_, &stats1_, &pixel_, &tmp0_, &tmp1_, &mu0_, &mu1_, &coef0_, &coef1_, &g0_, &g1_})
+  for (auto* b : {&bucket_surfels_, &stats0_, &stats1_, &pixel_, &tmp0_, &tmp1_, &mu0_, &mu1_,
+                  &coef0_, &coef1_, &g0_, &g1_, &adjoint_})
     *b = engine::TypedBuffer<glm::vec4>(context, n);
   ssim_image_ = engine::TypedBuffer<float>(context, n);
+  taps_ = engine::TypedBuffer<float>(context, 64);
   groups_ = ((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile);
   partials_ = engine::TypedBuffer<float>(context, 2 * std::size_t{groups_});
 }
 
 void RenderLossKernels::record(engine::Recorder& rec, const CameraIntrinsics& camera,
                                const RenderLossSettings& s, std::uint32_t surfel_count,
-                               const engine::Buffer& positions, const engine::Buffer& grey,
+                               const engine::Buffer& positions, const engine::Buffer& colours,
                                const engine::Buffer& image) {
   if (camera.width != width_ || camera.height != height_)
     throw std::invalid_argument("render loss: the camera is not the kernels' size");
@@ -61,21 +68,36 @@ void RenderLossKernels::record(engine::Recorder& rec, const CameraIntrinsics& ca
   p.window_sigma = s.window_sigma;
   p.c1 = s.c1;
   p.c2 = s.c2;
+  if (s.window_radius < 1 || s.window_radius > 31)
+    throw std::invalid_argument("render loss: the SSIM window radius must be in 1..31");
+  {  // the separable window's taps: the 1-D factor of the normalised 2-D Gaussian
+    std::vector<float> taps;
+    double sum = 0;
+    for (int k = -s.window_radius; k <= s.window_radius; ++k)
+      sum += std::exp(-k * k / (2.0 * s.window_sigma * s.window_sigma));
+    for (int k = -s.window_radius; k <= s.window_radius; ++k)
+      taps.push_back(
+          static_cast<float>(std::exp(-k * k / (2.0 * s.window_sigma * s.window_sigma)) / sum));
+    taps_.upload(taps);
+  }
   const engine::Extent3 pixels{width_, height_, 1};
   buckets_kernel_.record(rec, camera, surfel_count, positions, depth_map_.buffer(),
                          buckets_.buffer());
-  rec.dispatch(soft_,
-               {positions, grey, buckets_.buffer(), image, stats0_.buffer(), stats1_.buffer(),
-                pixel_.buffer()},
-               p, pixels);
+  rec.dispatch(bucket_surfels_kernel_,
+               {positions, colours, buckets_.buffer(), bucket_surfels_.buffer()}, p, pixels);
+  rec.barrier();
+  rec.dispatch(
+      soft_, {bucket_surfels_.buffer(), image, stats0_.buffer(), stats1_.buffer(), pixel_.buffer()},
+      p, pixels);
   rec.barrier();
   auto window = [&](const engine::Buffer& a, const engine::Buffer& b, const engine::Buffer& out_a,
                     const engine::Buffer& out_b) {
     p.direction = 0;
-    rec.dispatch(window_, {a, b, tmp0_.buffer(), tmp1_.buffer()}, p, pixels);
+    rec.dispatch(window_, {a, b, tmp0_.buffer(), tmp1_.buffer(), taps_.buffer()}, p, pixels);
     rec.barrier();
     p.direction = 1;
-    rec.dispatch(window_, {tmp0_.buffer(), tmp1_.buffer(), out_a, out_b}, p, pixels);
+    rec.dispatch(window_, {tmp0_.buffer(), tmp1_.buffer(), out_a, out_b, taps_.buffer()}, p,
+                 pixels);
     rec.barrier();
   };
   window(stats0_.buffer(), stats1_.buffer(), mu0_.buffer(), mu1_.buffer());
@@ -85,24 +107,31 @@ void RenderLossKernels::record(engine::Recorder& rec, const CameraIntrinsics& ca
                p, pixels);
   rec.barrier();
   window(coef0_.buffer(), coef1_.buffer(), g0_.buffer(), g1_.buffer());
+  rec.dispatch(adjoint_kernel_,
+               {pixel_.buffer(), image, g0_.buffer(), g1_.buffer(), adjoint_.buffer()}, p, pixels);
+  rec.barrier();
   if (surfel_count > 0)
     rec.dispatch(grad_kernel_,
-                 {positions, grey, buckets_.buffer(), image, pixel_.buffer(), g0_.buffer(),
-                  g1_.buffer(), grad_.buffer()},
-                 p, {surfel_count, 1, 1});
+                 {positions, colours, buckets_.buffer(), adjoint_.buffer(), grad_.buffer()}, p,
+                 {surfel_count, 1, 1});
   rec.barrier();
 }
 
-RenderLossKernels::Result RenderLossKernels::download(std::uint32_t surfel_count) const {
-  Result r;
+std::pair<double, std::size_t> RenderLossKernels::loss() const {
   const auto part = partials_.download();
   double sum = 0, count = 0;
   for (std::size_t g = 0; g < groups_; ++g) {  // in index order: deterministic
     sum += part[2 * g];
     count += part[2 * g + 1];
   }
-  r.scored = static_cast<std::size_t>(count + 0.5);
-  r.loss = r.scored ? sum / count : 0.0;
+  const auto scored = static_cast<std::size_t>(count + 0.5);
+  return {scored ? sum / count : 0.0, scored};
+}
+
+RenderLossKernels::Result RenderLossKernels::download(std::uint32_t surfel_count) const {
+  Result r;
+  std::tie(r.loss, r.scored) = loss();
+  const double count = static_cast<double>(r.scored);
   r.gradients = grad_.download();
   r.gradients.resize(surfel_count);
   const float scale = r.scored ? static_cast<float>(1.0 / count) : 0.0f;
@@ -110,6 +139,33 @@ RenderLossKernels::Result RenderLossKernels::download(std::uint32_t surfel_count
   r.ssim = ssim_image_.download();
   r.pixels = pixel_.download();
   return r;
+}
+
+RenderRowsKernel::RenderRowsKernel(engine::Context& context)
+    : kernel_(context, detail::kernel_desc(KernelId::render_rows, {B, B, B, B, B, B, B},
+                                           sizeof(gpu::RenderRowsParams), false)) {}
+
+void RenderRowsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
+                              const Rigid& global, std::uint32_t surfel_count, std::uint32_t stride,
+                              float sqrt_alpha, float sqrt_kappa, const engine::Buffer& positions,
+                              const engine::Buffer& node_ids, const engine::Buffer& weights,
+                              const engine::Buffer& nodes, const engine::Buffer& affines,
+                              const engine::Buffer& gradients, const engine::Buffer& rows) const {
+  gpu::RenderRowsParams p{};
+  p.camera = detail::camera_params(camera);
+  p.global.q = global.q;
+  p.global.t = glm::vec4(global.t, 0.0f);
+  p.surfel_count = surfel_count;
+  p.stride = std::max(stride, 1u);
+  p.row_count = row_count(surfel_count, p.stride);
+  p.sqrt_alpha = sqrt_alpha;
+  p.sqrt_kappa = sqrt_kappa;
+  if (rows.size_bytes() < std::size_t{p.row_count} * kIcpRowFloats * sizeof(float))
+    throw std::invalid_argument("render_rows: the row buffer is too small");
+  if (p.row_count > 0)
+    rec.dispatch(kernel_, {positions, node_ids, weights, nodes, affines, gradients, rows}, p,
+                 {p.row_count, 1, 1});
+  rec.barrier();
 }
 
 }  // namespace semsuper::tracker

@@ -185,4 +185,30 @@ RenderLossResult render_loss_reference(const CameraIntrinsics& cam,
   return res;
 }
 
+std::vector<float> render_rows_reference(const CameraIntrinsics& cam, const Rigid& global,
+                                         std::span<const GpuNode> nodes,
+                                         const SurfelArrays& surfels,
+                                         std::span<const glm::vec4> gradients, std::uint32_t stride,
+                                         float sqrt_alpha, float sqrt_kappa) {
+  stride = std::max(stride, 1u);
+  const auto n = static_cast<std::uint32_t>(surfels.size());
+  const std::uint32_t rows_n = (n + stride - 1) / stride;
+  std::vector<float> rows(std::size_t{rows_n} * kIcpRowFloats, 0.0f);
+  for (std::uint32_t k = 0; k < rows_n; ++k) {
+    const std::uint32_t s = k * stride;
+    const glm::vec3 g(gradients[s]);
+    const float len = glm::length(g);
+    if (!(len > 0.0f)) continue;
+    glm::vec3 pw, nw, y;
+    warp_surfel(global, nodes, surfels.positions[s], surfels.normals[s], surfels.node_ids[s],
+                surfels.weights[s], pw, nw, &y);
+    if (!(pw.z > 1e-4f)) continue;
+    const float sqrt_lambda = sqrt_alpha * sqrt_kappa * cam.fx / pw.z;
+    const float r = sqrt_alpha * sqrt_alpha * len / (2.0f * sqrt_lambda);
+    write_jacobian_row(&rows[std::size_t{k} * kIcpRowFloats], r, sqrt_lambda * g / len, global,
+                       nodes, surfels.positions[s], y, surfels.node_ids[s], surfels.weights[s]);
+  }
+  return rows;
+}
+
 }  // namespace semsuper::tracker

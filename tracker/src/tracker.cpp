@@ -1,5 +1,7 @@
 #include "semsuper/tracker/tracker.h"
 
+#include "semsuper/tracker/render_loss.h"
+
 #include <glm/geometric.hpp>
 
 #include <algorithm>
@@ -66,6 +68,7 @@ struct Tracker::Impl {
   FusionIndexMapKernel index_map_kernel;
   FusionMergeKernel merge;
   MorphTermsKernel morph;
+  RenderRowsKernel render_rows;
   std::unique_ptr<NearestBoundaryKernel> nearest;  // created with the first labelled frame
   engine::Recorder rec;
   // Frame buffers.
@@ -90,6 +93,10 @@ struct Tracker::Impl {
   engine::TypedBuffer<GpuNode> nodes;
   engine::TypedBuffer<GpuNodeAffine> affines;
   engine::TypedBuffer<float> rows, partials;
+  // Render loss (render_loss.h): its kernels are created on first use.
+  std::unique_ptr<RenderLossKernels> render_loss;
+  engine::TypedBuffer<glm::vec4> r_pos, r_nrm;  // the warped model of an evaluation
+  engine::TypedBuffer<float> frame_grey, r_rows;
   std::vector<std::int64_t> surfel_id;  // stable id per surfel index
   std::int64_t next_id = 0;
   EdGraph graph;
@@ -109,6 +116,7 @@ struct Tracker::Impl {
         index_map_kernel(c),
         merge(c),
         morph(c),
+        render_rows(c),
         rec(c),
         depth(c, pixels),
         filtered_depth(c, pixels),
@@ -199,6 +207,7 @@ struct Tracker::Impl {
   bool morph_active() const {
     return params.semantic.morph_weight > 0 && frame_semantic && groups > 0;
   }
+  bool render_active() const { return params.render.weight > 0; }
   bool icp_semantic_active() const {
     return params.semantic.icp != SemanticIcp::none && frame_semantic && groups > 0;
   }
@@ -255,11 +264,11 @@ struct Tracker::Impl {
 
   // One GPU evaluation of the ICP term at `x`: rows for the linearisation, cost, count.
   struct Evaluation {
-    double icp_cost = 0, morph_cost = 0, reg_cost = 0;
+    double icp_cost = 0, morph_cost = 0, reg_cost = 0, render_cost = 0;
     std::uint32_t count = 0, morph_count = 0;
-    std::vector<float> rows, morph_rows;
-    std::uint32_t row_count = 0, morph_row_count = 0;
-    double total() const { return icp_cost + morph_cost + reg_cost; }
+    std::vector<float> rows, morph_rows, render_rows;
+    std::uint32_t row_count = 0, morph_row_count = 0, render_row_count = 0;
+    double total() const { return icp_cost + morph_cost + reg_cost + render_cost; }
   };
   Evaluation evaluate(const DeformationParams& x, FrameResult& result) {
     ++result.evaluations;
@@ -311,8 +320,51 @@ struct Tracker::Impl {
                    morph_partials.buffer(), morph_row_pairs.buffer());
       rec.end_stage();
     }
+    const bool with_render = render_active();
+    if (with_render) {
+      // The whole model warped by x (a copy: the model itself changes only on commit), then
+      // the loss and its gradient per surfel.
+      if (!render_loss)
+        render_loss = std::make_unique<RenderLossKernels>(ctx, cam.width, cam.height);
+      ensure(ctx, r_pos, surfel_count);
+      ensure(ctx, r_nrm, surfel_count);
+      rec.begin_stage("render_loss");
+      rec.copy(s_pos.buffer(), r_pos.buffer(), surfel_count * sizeof(glm::vec4));
+      rec.copy(s_nrm.buffer(), r_nrm.buffer(), surfel_count * sizeof(glm::vec4));
+      rec.barrier();
+      warp.record(rec, x.global(), static_cast<std::uint32_t>(surfel_count), r_pos.buffer(),
+                  r_nrm.buffer(), s_ids.buffer(), s_w.buffer(), affines.buffer());
+      const RenderLossSettings rs{params.render.sigma_px, params.render.depth_window_m};
+      render_loss->record(rec, cam, rs, static_cast<std::uint32_t>(surfel_count), r_pos.buffer(),
+                          s_col.buffer(), frame_grey.buffer());
+      rec.end_stage();
+    }
     rec.submit_and_wait();
     collect_gpu(result);
+    if (with_render) {
+      // Second submission: the rows need N, the scored pixel count, for their scale.
+      const auto [loss, scored] = render_loss->loss();
+      e.render_cost = params.render.weight * loss;
+      if (scored > 0) {
+        const std::uint32_t rstride = stride_for(params.render.max_rows);
+        e.render_row_count =
+            RenderRowsKernel::row_count(static_cast<std::uint32_t>(surfel_count), rstride);
+        ensure(ctx, r_rows, std::size_t{e.render_row_count} * kIcpRowFloats);
+        const double alpha = params.render.weight * rstride / static_cast<double>(scored);
+        rec.begin();
+        rec.begin_stage("render_rows");
+        render_rows.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), rstride,
+                           static_cast<float>(std::sqrt(alpha)),
+                           static_cast<float>(std::sqrt(params.render.curvature)), s_pos.buffer(),
+                           s_ids.buffer(), s_w.buffer(), nodes.buffer(), affines.buffer(),
+                           render_loss->gradients(), r_rows.buffer());
+        rec.end_stage();
+        rec.submit_and_wait();
+        collect_gpu(result);
+        e.render_rows = r_rows.download();
+        e.render_rows.resize(std::size_t{e.render_row_count} * kIcpRowFloats);
+      }
+    }
     const auto t0 = Clock::now();
     auto part = partials.download();
     for (std::size_t g = 0; g < icp.group_count(e.row_count); ++g) {  // in double, in index order
@@ -404,6 +456,7 @@ struct Tracker::Impl {
       ne.clear();
       ne.add_icp_rows(cur.rows, cur.row_count);
       if (cur.morph_row_count > 0) ne.add_icp_rows(cur.morph_rows, cur.morph_row_count);
+      if (cur.render_row_count > 0) ne.add_icp_rows(cur.render_rows, cur.render_row_count);
       ne.add_regularisers(graph, x, sp);
       r.wall_ms["normal_equations"] += ms_since(t0);
       ++r.lm_iterations;
@@ -451,6 +504,7 @@ struct Tracker::Impl {
     r.icp_cost = cur.icp_cost;
     r.morph_cost = cur.morph_cost;
     r.regulariser_cost = cur.reg_cost;
+    r.render_cost = cur.render_cost;
     r.morph_residuals = cur.morph_count;
     if (std::getenv("SEMSUPER_DEBUG_SOLVER")) {
       double bmax = 0;
@@ -657,6 +711,13 @@ FrameResult Tracker::track(const FrameData& in) {
     if (!in.excluded.empty()) ex[i] = in.excluded[i];
   }
   m.colours.upload(rgba);
+  if (m.render_active()) {  // the render loss compares grey values
+    std::vector<float> grey(m.pixels);
+    for (std::size_t i = 0; i < m.pixels; ++i)
+      grey[i] = (in.rgb[3 * i] + in.rgb[3 * i + 1] + in.rgb[3 * i + 2]) / 3.0f;
+    ensure(m.ctx, m.frame_grey, m.pixels);
+    m.frame_grey.upload(grey);
+  }
   m.excluded.upload(ex);
   m.set_frame_semantics(in);
   r.wall_ms["upload"] = ms_since(t0);

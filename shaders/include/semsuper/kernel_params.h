@@ -203,6 +203,20 @@ struct RenderLossParams {
   float c2;
 };
 
+// render_rows: the render loss's gradient per sampled surfel as one solver row (render_loss.h).
+struct RenderRowsParams {
+  CameraParams camera;
+  RigidParams global;
+  uint surfel_count;
+  uint stride;  // surfel s = row * stride
+  uint row_count;
+  float sqrt_alpha;  // sqrt(weight * stride / N)
+  float sqrt_kappa;  // sqrt of the curvature per squared pixel
+  uint pad0;
+  uint pad1;
+  uint pad2;
+};
+
 #ifdef __cplusplus
 }  // namespace semsuper::gpu
 #endif

@@ -82,6 +82,18 @@ struct SemanticParams {
   bool any() const { return icp != SemanticIcp::none || soft_skinning || morph_weight > 0; }
 };
 
+/// The render loss (paper eq. 5, render_loss.h): SSIM between the input image and a
+/// differentiable splat rendering of the warped model. Off by default.
+struct RenderParams {
+  double weight = 0.0;            ///< 0: off
+  float sigma_px = 0.7f;          ///< a surfel's contribution footprint
+  float depth_window_m = 0.003f;  ///< blend surfels this close to the nearest at a pixel
+  /// Gauss-Newton curvature per squared pixel along the gradient (tuned on tiny: 1 -> 1.41 px,
+  /// 0.1 -> 0.98 px at weight 0.3, 0.01 -> 1.40; README "Render loss").
+  double curvature = 0.1;
+  std::uint32_t max_rows = 30000;  ///< surfels (strided) that give the solver a row
+};
+
 struct TrackerParams {
   float min_depth_m = 0.01f;
   float max_depth_m = 1.0f;
@@ -99,6 +111,7 @@ struct TrackerParams {
   FusionParams fusion;
   GraphParams graph;
   SemanticParams semantic;
+  RenderParams render;
   bool fuse = true;
 
   /// Empty when valid, else one line naming the parameter.
@@ -114,6 +127,9 @@ TrackerParams method_preset(std::string_view name);
 std::vector<std::string> method_names();
 /// Morph weight of the semantic presets (tuned on the synthetic lab preset, README).
 inline constexpr double kPresetMorphWeight = 1.0;
+/// Render-loss weight of `--render-loss on` (tuned on tiny: 0.03 -> 1.07 px, 0.1 -> 0.99,
+/// 0.3 -> 0.98, 1 -> 1.14; README "Render loss").
+inline constexpr double kPresetRenderWeight = 0.3;
 
 }  // namespace semsuper::tracker
 

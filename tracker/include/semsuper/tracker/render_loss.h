@@ -62,18 +62,47 @@ RenderLossResult render_loss_reference(const CameraIntrinsics& camera,
 /// The normalised Gaussian window weights, (2 r + 1)^2 row-major.
 std::vector<double> ssim_window(int radius, float sigma);
 
+/// The render loss in the solver (render_rows.comp): one row per strided sample surfel s =
+/// k * stride with a gradient g (unscaled dL/dx of the warped point): residual |G| / (2 sqrt(l)),
+/// derivative sqrt(l) G / |G| with respect to the warped point, G = alpha g, alpha = weight *
+/// stride / N, l = alpha kappa (fx / z)^2. Then J^T r = G / 2 and J^T J = l along G: the
+/// Gauss-Newton model of weight * L with curvature kappa per squared pixel along the gradient.
+/// Rows in icp_terms' 48-float layout; invalid (zero) where the sample has no gradient.
+std::vector<float> render_rows_reference(const CameraIntrinsics& camera, const Rigid& global,
+                                         std::span<const GpuNode> nodes,
+                                         const SurfelArrays& surfels,
+                                         std::span<const glm::vec4> gradients, std::uint32_t stride,
+                                         float sqrt_alpha, float sqrt_kappa);
+
+class RenderRowsKernel {
+ public:
+  explicit RenderRowsKernel(engine::Context& context);
+  static std::uint32_t row_count(std::uint32_t surfel_count, std::uint32_t stride) {
+    return (surfel_count + stride - 1) / stride;
+  }
+  void record(engine::Recorder& rec, const CameraIntrinsics& camera, const Rigid& global,
+              std::uint32_t surfel_count, std::uint32_t stride, float sqrt_alpha, float sqrt_kappa,
+              const engine::Buffer& positions, const engine::Buffer& node_ids,
+              const engine::Buffer& weights, const engine::Buffer& nodes,
+              const engine::Buffer& affines, const engine::Buffer& gradients,
+              const engine::Buffer& rows) const;
+
+ private:
+  engine::Kernel kernel_;
+};
+
 /// The render loss on the device, mirroring render_loss_reference: fusion_index_map (buckets),
-/// render_soft, gaussian_window (x2 passes x2), ssim_terms, gaussian_window again on the adjoint,
-/// render_grad. 11 dispatches, one host read of the partials.
+/// render_buckets, render_soft, gaussian_window (2 passes), ssim_terms, gaussian_window again on
+/// the adjoint, render_adjoint, render_grad: 11 dispatches in one recording.
 class RenderLossKernels {
  public:
   RenderLossKernels(engine::Context& context, std::uint32_t width, std::uint32_t height);
 
-  /// `positions`: warped surfels (camera frame); `grey`: one float per surfel; `image`: the
-  /// input's grey values per pixel.
+  /// `positions`: warped surfels (camera frame); `colours`: vec4 per surfel, grey = mean of
+  /// rgb; `image`: the input's grey values per pixel (float).
   void record(engine::Recorder& rec, const CameraIntrinsics& camera,
               const RenderLossSettings& settings, std::uint32_t surfel_count,
-              const engine::Buffer& positions, const engine::Buffer& grey,
+              const engine::Buffer& positions, const engine::Buffer& colours,
               const engine::Buffer& image);
 
   struct Result {
@@ -85,6 +114,8 @@ class RenderLossKernels {
   };
   /// After the recording was submitted.
   Result download(std::uint32_t surfel_count) const;
+  /// Only the loss and the scored count (what the solver needs between its two submissions).
+  std::pair<double, std::size_t> loss() const;
   /// dL/dx per surfel, unscaled (multiply by 1 / scored), for kernels that chain it further.
   const engine::Buffer& gradients() const { return grad_.buffer(); }
 
@@ -92,11 +123,11 @@ class RenderLossKernels {
   engine::Context* context_;
   std::uint32_t width_, height_;
   FusionIndexMapKernel buckets_kernel_;
-  engine::Kernel soft_, window_, ssim_, grad_kernel_;
+  engine::Kernel bucket_surfels_kernel_, soft_, window_, ssim_, adjoint_kernel_, grad_kernel_;
   engine::TypedBuffer<std::uint32_t> depth_map_, buckets_;
-  engine::TypedBuffer<glm::vec4> stats0_, stats1_, pixel_, tmp0_, tmp1_, mu0_, mu1_, coef0_, coef1_,
-      g0_, g1_;
-  engine::TypedBuffer<float> ssim_image_, partials_;
+  engine::TypedBuffer<glm::vec4> bucket_surfels_, stats0_, stats1_, pixel_, tmp0_, tmp1_, mu0_,
+      mu1_, coef0_, coef1_, g0_, g1_, adjoint_;
+  engine::TypedBuffer<float> ssim_image_, partials_, taps_;
   engine::TypedBuffer<glm::vec4> grad_;
   std::uint32_t groups_ = 0;
 };

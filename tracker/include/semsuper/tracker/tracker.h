@@ -52,8 +52,9 @@ struct FrameResult {
   std::size_t surfels_added = 0, surfels_deleted = 0, surfels_merged = 0;
   std::uint32_t morph_residuals = 0;  ///< surfels outside their class region (last evaluation)
   double icp_cost = 0, morph_cost = 0, regulariser_cost = 0;  ///< at the solution
-  std::map<std::string, double> wall_ms;                      ///< host wall clock per stage
-  std::map<std::string, double> gpu_ms;  ///< GPU timestamps per stage (summed over iterations)
+  double render_cost = 0;                 ///< weight x render loss at the solution (0 when off)
+  std::map<std::string, double> wall_ms;  ///< host wall clock per stage
+  std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
   std::uint32_t dispatches = 0;
 };
 
