@@ -9,10 +9,10 @@
 
 SS_LOCAL_SIZE_2D
 
-layout(set = 0, binding = 0, std430) readonly buffer In0 { vec4 in0[]; };
-layout(set = 0, binding = 1, std430) readonly buffer In1 { vec4 in1[]; };
-layout(set = 0, binding = 2, std430) writeonly buffer Out0 { vec4 out0[]; };
-layout(set = 0, binding = 3, std430) writeonly buffer Out1 { vec4 out1[]; };
+layout(set = 0, binding = 0, rgba32f) uniform readonly image2D in0;
+layout(set = 0, binding = 1, rgba32f) uniform readonly image2D in1;
+layout(set = 0, binding = 2, rgba32f) uniform writeonly image2D out0;
+layout(set = 0, binding = 3, rgba32f) uniform writeonly image2D out1;
 layout(set = 0, binding = 4, std430) readonly buffer Taps { float taps[]; };  // 2 r + 1, sum 1
 
 layout(push_constant) uniform Push { RenderLossParams p; };
@@ -28,9 +28,9 @@ void main() {
     const ivec2 t = q + k * step;
     if (t.x < 0 || t.y < 0 || t.x >= W || t.y >= H) continue;
     const float g = taps[k + r];
-    a += g * in0[t.y * W + t.x];
-    b += g * in1[t.y * W + t.x];
+    a += g * imageLoad(in0, t);
+    b += g * imageLoad(in1, t);
   }
-  out0[q.y * W + q.x] = a;
-  out1[q.y * W + q.x] = b;
+  imageStore(out0, q, a);
+  imageStore(out1, q, b);
 }

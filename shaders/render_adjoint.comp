@@ -9,11 +9,11 @@
 
 SS_LOCAL_SIZE_2D
 
-layout(set = 0, binding = 0, std430) readonly buffer Pixel { vec4 pixel[]; };  // R W zmin m
+layout(set = 0, binding = 0, rgba32f) uniform readonly image2D pixel;  // R W zmin m
 layout(set = 0, binding = 1, std430) readonly buffer Image { float image[]; };
-layout(set = 0, binding = 2, std430) readonly buffer G0 { vec4 g0[]; };
-layout(set = 0, binding = 3, std430) readonly buffer G1 { vec4 g1[]; };
-layout(set = 0, binding = 4, std430) writeonly buffer Adjoint { vec4 adjoint[]; };
+layout(set = 0, binding = 2, rgba32f) uniform readonly image2D g0;
+layout(set = 0, binding = 3, rgba32f) uniform readonly image2D g1;
+layout(set = 0, binding = 4, rgba32f) uniform writeonly image2D adjoint;
 
 layout(push_constant) uniform Push { RenderLossParams p; };
 
@@ -22,7 +22,8 @@ void main() {
   const int W = int(p.camera.width), H = int(p.camera.height);
   if (q.x >= W || q.y >= H) return;
   const uint i = uint(q.y * W + q.x);
-  const vec4 px = pixel[i], a = g0[i];
-  const float dR = px.y > 0.0 ? a.x + 2.0 * px.x * a.y - 2.0 * a.z + image[i] * a.w - g1[i].x : 0.0;
-  adjoint[i] = vec4(px.x, px.y, px.z, dR);
+  const vec4 px = imageLoad(pixel, q), a = imageLoad(g0, q);
+  const float dR =
+      px.y > 0.0 ? a.x + 2.0 * px.x * a.y - 2.0 * a.z + image[i] * a.w - imageLoad(g1, q).x : 0.0;
+  imageStore(adjoint, q, vec4(px.x, px.y, px.z, dR));
 }

@@ -14,7 +14,7 @@ SS_LOCAL_SIZE_1D
 layout(set = 0, binding = 0, std430) readonly buffer Positions { vec4 positions[]; };
 layout(set = 0, binding = 1, std430) readonly buffer Colours { vec4 colours[]; };  // rgb
 layout(set = 0, binding = 2, std430) readonly buffer Buckets { uint buckets[]; };
-layout(set = 0, binding = 3, std430) readonly buffer Adjoint { vec4 adjoint[]; };  // R W zmin dR
+layout(set = 0, binding = 3, rgba32f) uniform readonly image2D adjoint;  // R W zmin dR
 layout(set = 0, binding = 4, std430) writeonly buffer Grad { vec4 grad[]; };  // dL/dx, |dL/du|
 
 layout(push_constant) uniform Push { RenderLossParams p; };
@@ -35,7 +35,7 @@ void main() {
         for (int dx = -RL_BUCKET_RADIUS; dx <= RL_BUCKET_RADIUS; ++dx) {
           const ivec2 q = b + ivec2(dx, dy);
           if (q.x < 0 || q.y < 0 || q.x >= W || q.y >= H) continue;
-          const vec4 px = adjoint[q.y * W + q.x];  // R, sum of w, nearest depth, dL/dR
+          const vec4 px = imageLoad(adjoint, q);  // R, sum of w, nearest depth, dL/dR
           if (px.w == 0.0 || px.y <= 0.0 || x.z > px.z + p.depth_window_m) continue;
           const vec2 d = vec2(q) - u;
           // dR/du = (g - R) (dw/du) / W, with dw/du = w d / sigma^2

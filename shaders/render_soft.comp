@@ -12,11 +12,11 @@
 
 SS_LOCAL_SIZE_2D
 
-layout(set = 0, binding = 0, std430) readonly buffer BucketSurfels { vec4 bucket_surfels[]; };
+layout(set = 0, binding = 0, rgba32f) uniform readonly image2D bucket_surfels;
 layout(set = 0, binding = 1, std430) readonly buffer Image { float image[]; };  // input, grey
-layout(set = 0, binding = 2, std430) writeonly buffer Stats0 { vec4 stats0[]; };  // x y x2 y2
-layout(set = 0, binding = 3, std430) writeonly buffer Stats1 { vec4 stats1[]; };  // xy m 0 0
-layout(set = 0, binding = 4, std430) writeonly buffer Pixel { vec4 pixel[]; };    // R W zmin m
+layout(set = 0, binding = 2, rgba32f) uniform writeonly image2D stats0;  // x y x2 y2
+layout(set = 0, binding = 3, rgba32f) uniform writeonly image2D stats1;  // xy m 0 0
+layout(set = 0, binding = 4, rgba32f) uniform writeonly image2D pixel;  // R W zmin m
 
 layout(push_constant) uniform Push { RenderLossParams p; };
 
@@ -33,7 +33,7 @@ void main() {
       const int k = (dy + RL_BUCKET_RADIUS) * 5 + dx + RL_BUCKET_RADIUS;
       c[k] = vec4(0.0, 0.0, -1.0, 0.0);
       if (b.x < 0 || b.y < 0 || b.x >= W || b.y >= H) continue;
-      c[k] = bucket_surfels[b.y * W + b.x];
+      c[k] = imageLoad(bucket_surfels, b);
       if (c[k].z >= 0.0) zmin = min(zmin, c[k].z);
     }
   float ws = 0.0, yv = 0.0;
@@ -47,7 +47,7 @@ void main() {
   const float y = ws > 0.0 ? yv / ws : 0.0;
   const float m = ws > 0.0 ? 1.0 : 0.0;
   const float x = image[i];
-  stats0[i] = vec4(x, y, x * x, y * y);
-  stats1[i] = vec4(x * y, m, 0.0, 0.0);
-  pixel[i] = vec4(y, ws, zmin, m);
+  imageStore(stats0, q, vec4(x, y, x * x, y * y));
+  imageStore(stats1, q, vec4(x * y, m, 0.0, 0.0));
+  imageStore(pixel, q, vec4(y, ws, zmin, m));
 }

@@ -11,10 +11,10 @@
 
 SS_LOCAL_SIZE_2D
 
-layout(set = 0, binding = 0, std430) readonly buffer Mu0 { vec4 mu0[]; };
-layout(set = 0, binding = 1, std430) readonly buffer Mu1 { vec4 mu1[]; };
-layout(set = 0, binding = 2, std430) writeonly buffer Coef0 { vec4 coef0[]; };
-layout(set = 0, binding = 3, std430) writeonly buffer Coef1 { vec4 coef1[]; };
+layout(set = 0, binding = 0, rgba32f) uniform readonly image2D mu0;
+layout(set = 0, binding = 1, rgba32f) uniform readonly image2D mu1;
+layout(set = 0, binding = 2, rgba32f) uniform writeonly image2D coef0;
+layout(set = 0, binding = 3, rgba32f) uniform writeonly image2D coef1;
 layout(set = 0, binding = 4, std430) writeonly buffer Ssim { float ssim[]; };
 layout(set = 0, binding = 5, std430) writeonly buffer Partials { float partials[]; };
 
@@ -34,7 +34,7 @@ void main() {
     const uint i = uint(q.y * W + q.x);
     vec4 c0 = vec4(0.0), c1 = vec4(0.0);
     float S = 0.0;
-    const vec4 a = mu0[i], b = mu1[i];
+    const vec4 a = imageLoad(mu0, q), b = imageLoad(mu1, q);
     if (q.x >= r && q.y >= r && q.x < W - r && q.y < H - r && b.y >= 1.0 - 1e-4) {
       const float mx = a.x, my = a.y;
       const float vx = a.z - mx * mx, vy = a.w - my * my, cxy = b.x - mx * my;
@@ -50,8 +50,8 @@ void main() {
       acc[0] = 0.25 * (1.0 - S) * (1.0 - S);
       acc[1] = 1.0;
     }
-    coef0[i] = c0;
-    coef1[i] = c1;
+    imageStore(coef0, q, c0);
+    imageStore(coef1, q, c1);
     ssim[i] = S;
   }
   reduce_workgroup(acc, gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x);

@@ -16,6 +16,7 @@ namespace {
 using engine::BindingKind;
 using shaders::KernelId;
 constexpr BindingKind B = BindingKind::storage_buffer;
+constexpr BindingKind I = BindingKind::storage_image;
 static_assert(sizeof(gpu::RenderLossParams) == 64 && sizeof(gpu::RenderRowsParams) == 96);
 constexpr std::uint32_t kTile = 16;  // 2-D kernels run 16 x 16 tiles (kernel_setup.h)
 }  // namespace
@@ -26,25 +27,25 @@ RenderLossKernels::RenderLossKernels(engine::Context& context, std::uint32_t wid
       width_(width),
       height_(height),
       buckets_kernel_(context),
-      bucket_surfels_kernel_(context, detail::kernel_desc(KernelId::render_buckets, {B, B, B, B},
+      bucket_surfels_kernel_(context, detail::kernel_desc(KernelId::render_buckets, {B, B, B, I},
                                                           sizeof(gpu::RenderLossParams), true)),
-      soft_(context, detail::kernel_desc(KernelId::render_soft, {B, B, B, B, B},
+      soft_(context, detail::kernel_desc(KernelId::render_soft, {I, B, I, I, I},
                                          sizeof(gpu::RenderLossParams), true)),
-      window_(context, detail::kernel_desc(KernelId::gaussian_window, {B, B, B, B, B},
+      window_(context, detail::kernel_desc(KernelId::gaussian_window, {I, I, I, I, B},
                                            sizeof(gpu::RenderLossParams), true)),
-      ssim_(context, detail::kernel_desc(KernelId::ssim_terms, {B, B, B, B, B, B},
+      ssim_(context, detail::kernel_desc(KernelId::ssim_terms, {I, I, I, I, B, B},
                                          sizeof(gpu::RenderLossParams), true)),
-      adjoint_kernel_(context, detail::kernel_desc(KernelId::render_adjoint, {B, B, B, B, B},
+      adjoint_kernel_(context, detail::kernel_desc(KernelId::render_adjoint, {I, B, I, I, I},
                                                    sizeof(gpu::RenderLossParams), true)),
-      grad_kernel_(context, detail::kernel_desc(KernelId::render_grad, {B, B, B, B, B},
+      grad_kernel_(context, detail::kernel_desc(KernelId::render_grad, {B, B, B, I, B},
                                                 sizeof(gpu::RenderLossParams), false)) {
   if (width == 0 || height == 0) throw std::invalid_argument("render loss: empty image");
   const std::size_t n = std::size_t{width} * height;
   depth_map_ = engine::TypedBuffer<std::uint32_t>(context, n);
   buckets_ = engine::TypedBuffer<std::uint32_t>(context, n);
-  for (auto* b : {&bucket_surfels_, &stats0_, &stats1_, &pixel_, &tmp0_, &tmp1_, &mu0_, &mu1_,
-                  &coef0_, &coef1_, &g0_, &g1_, &adjoint_})
-    *b = engine::TypedBuffer<glm::vec4>(context, n);
+  for (auto* img : {&bucket_surfels_, &stats0_, &stats1_, &pixel_, &tmp0_, &tmp1_, &mu0_, &mu1_,
+                    &coef0_, &coef1_, &g0_, &g1_, &adjoint_})
+    *img = engine::Image(context, width, height, engine::ImageFormat::rgba32f);
   ssim_image_ = engine::TypedBuffer<float>(context, n);
   taps_ = engine::TypedBuffer<float>(context, 64);
   groups_ = ((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile);
@@ -83,36 +84,29 @@ void RenderLossKernels::record(engine::Recorder& rec, const CameraIntrinsics& ca
   const engine::Extent3 pixels{width_, height_, 1};
   buckets_kernel_.record(rec, camera, surfel_count, positions, depth_map_.buffer(),
                          buckets_.buffer());
-  rec.dispatch(bucket_surfels_kernel_,
-               {positions, colours, buckets_.buffer(), bucket_surfels_.buffer()}, p, pixels);
+  rec.dispatch(bucket_surfels_kernel_, {positions, colours, buckets_.buffer(), bucket_surfels_}, p,
+               pixels);
   rec.barrier();
-  rec.dispatch(
-      soft_, {bucket_surfels_.buffer(), image, stats0_.buffer(), stats1_.buffer(), pixel_.buffer()},
-      p, pixels);
+  rec.dispatch(soft_, {bucket_surfels_, image, stats0_, stats1_, pixel_}, p, pixels);
   rec.barrier();
-  auto window = [&](const engine::Buffer& a, const engine::Buffer& b, const engine::Buffer& out_a,
-                    const engine::Buffer& out_b) {
+  auto window = [&](const engine::Image& a, const engine::Image& b, const engine::Image& out_a,
+                    const engine::Image& out_b) {
     p.direction = 0;
-    rec.dispatch(window_, {a, b, tmp0_.buffer(), tmp1_.buffer(), taps_.buffer()}, p, pixels);
+    rec.dispatch(window_, {a, b, tmp0_, tmp1_, taps_.buffer()}, p, pixels);
     rec.barrier();
     p.direction = 1;
-    rec.dispatch(window_, {tmp0_.buffer(), tmp1_.buffer(), out_a, out_b, taps_.buffer()}, p,
-                 pixels);
+    rec.dispatch(window_, {tmp0_, tmp1_, out_a, out_b, taps_.buffer()}, p, pixels);
     rec.barrier();
   };
-  window(stats0_.buffer(), stats1_.buffer(), mu0_.buffer(), mu1_.buffer());
-  rec.dispatch(ssim_,
-               {mu0_.buffer(), mu1_.buffer(), coef0_.buffer(), coef1_.buffer(),
-                ssim_image_.buffer(), partials_.buffer()},
-               p, pixels);
+  window(stats0_, stats1_, mu0_, mu1_);
+  rec.dispatch(ssim_, {mu0_, mu1_, coef0_, coef1_, ssim_image_.buffer(), partials_.buffer()}, p,
+               pixels);
   rec.barrier();
-  window(coef0_.buffer(), coef1_.buffer(), g0_.buffer(), g1_.buffer());
-  rec.dispatch(adjoint_kernel_,
-               {pixel_.buffer(), image, g0_.buffer(), g1_.buffer(), adjoint_.buffer()}, p, pixels);
+  window(coef0_, coef1_, g0_, g1_);
+  rec.dispatch(adjoint_kernel_, {pixel_, image, g0_, g1_, adjoint_}, p, pixels);
   rec.barrier();
   if (surfel_count > 0)
-    rec.dispatch(grad_kernel_,
-                 {positions, colours, buckets_.buffer(), adjoint_.buffer(), grad_.buffer()}, p,
+    rec.dispatch(grad_kernel_, {positions, colours, buckets_.buffer(), adjoint_, grad_.buffer()}, p,
                  {surfel_count, 1, 1});
   rec.barrier();
 }
@@ -137,7 +131,7 @@ RenderLossKernels::Result RenderLossKernels::download(std::uint32_t surfel_count
   const float scale = r.scored ? static_cast<float>(1.0 / count) : 0.0f;
   for (auto& g : r.gradients) g *= scale;
   r.ssim = ssim_image_.download();
-  r.pixels = pixel_.download();
+  r.pixels = pixel_.download<glm::vec4>();
   return r;
 }
 

@@ -27,6 +27,7 @@
 
 #include "semsuper/engine/buffer.h"
 #include "semsuper/engine/context.h"
+#include "semsuper/engine/image.h"
 #include "semsuper/engine/kernel.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/camera.h"
@@ -125,8 +126,10 @@ class RenderLossKernels {
   FusionIndexMapKernel buckets_kernel_;
   engine::Kernel bucket_surfels_kernel_, soft_, window_, ssim_, adjoint_kernel_, grad_kernel_;
   engine::TypedBuffer<std::uint32_t> depth_map_, buckets_;
-  engine::TypedBuffer<glm::vec4> bucket_surfels_, stats0_, stats1_, pixel_, tmp0_, tmp1_, mu0_,
-      mu1_, coef0_, coef1_, g0_, g1_, adjoint_;
+  // Per-pixel intermediates are storage images: lavapipe serves 2-D neighbourhood reads from
+  // images much faster than from buffers (LAVAPIPE.md; README "Render loss").
+  engine::Image bucket_surfels_, stats0_, stats1_, pixel_, tmp0_, tmp1_, mu0_, mu1_, coef0_, coef1_,
+      g0_, g1_, adjoint_;
   engine::TypedBuffer<float> ssim_image_, partials_, taps_;
   engine::TypedBuffer<glm::vec4> grad_;
   std::uint32_t groups_ = 0;
