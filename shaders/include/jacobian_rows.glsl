@@ -11,6 +11,12 @@ const uint ROW = 48;
 void write_row(uint base, float r, vec3 a, vec4 global_q, vec3 x, vec3 y, uvec4 ids, vec4 w) {
   rows[base + 0] = r;
   rows[base + 1] = 1.0;
+  // The unused slots too: compact rows (morph_terms) land in memory no one cleared, and a row
+  // must not depend on what was there before (it made the morph test fail at random).
+  rows[base + 2] = 0.0;
+  rows[base + 3] = 0.0;
+  rows[base + 15] = 0.0;
+  for (uint k = 0; k < 4; ++k) rows[base + 23 + 8 * k] = 0.0;
   for (int k = 0; k < 4; ++k) rows[base + 4 + k] = uintBitsToFloat(ids[k]);
   vec3 J[4];
   quat_rotate_jacobian(global_q, y, J);
