@@ -66,9 +66,14 @@ const engine::Image& NearestBoundaryKernel::result(std::uint32_t group) const {
 }
 
 MorphTermsKernel::MorphTermsKernel(engine::Context& context)
-    : kernel_(context, detail::kernel_desc(KernelId::morph_terms,
-                                           {B, B, B, B, B, B, B, B, I, I, B, B, I, B, B},
-                                           sizeof(gpu::MorphParams), false)) {}
+    : kernel_(context,
+              detail::kernel_desc(
+                  KernelId::morph_terms,
+                  detail::with_uniform({B, B, B, B, B, B, B, B, I, I, B, B, I, B, B}, {3, 4}),
+                  sizeof(gpu::MorphParams), false)),
+      many_(context, detail::kernel_desc(KernelId::morph_terms_many,
+                                         {B, B, B, B, B, B, B, B, I, I, B, B, I, B, B},
+                                         sizeof(gpu::MorphParams), false)) {}
 
 void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
                               const Rigid& global, std::uint32_t surfel_count, std::uint32_t stride,
@@ -107,7 +112,7 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
   if (row_pairs.size_bytes() < 4) throw std::invalid_argument("morph_terms: no row counter");
   rec.fill(row_pairs, 0u);
   rec.barrier();
-  rec.dispatch(kernel_,
+  rec.dispatch(detail::nodes_in_uniform(affines) ? kernel_ : many_,
                {positions, node_ids, weights, nodes, affines, surfel_scores, labels, excluded,
                 nearest0, nearest1, rows, partials, observed_points, frame_scores, row_pairs},
                p, {group_count(n) * kLocalSize, 1, 1});

@@ -157,7 +157,7 @@ class MorphTermsKernel {
   static std::vector<float> sorted_rows(std::vector<float> rows, std::uint32_t row_pairs);
 
  private:
-  engine::Kernel kernel_;
+  engine::Kernel kernel_, many_;  ///< node tables in uniform / storage buffers
 };
 
 }  // namespace semsuper::tracker
