@@ -1,5 +1,11 @@
-// The render-loss kernels (render_soft, gaussian_window, ssim_terms, render_grad) against
-// render_loss_reference, and the GPU gradient against central differences of the GPU loss.
+// The render-loss kernels against render_loss_reference, and the GPU gradient against central
+// differences of the GPU loss. Each kernel's output is checked through what it feeds:
+//   render_buckets, render_soft   the rendering R (to 1e-5) and everything after it (checked by
+//                                 breaking render_buckets' grey: R, SSIM, loss and gradients fail)
+//   gaussian_window, ssim_terms   SSIM per pixel (1e-3) and the loss (0.2 %)
+//   render_adjoint, render_grad   the gradients (2e-6 of the largest; breaking render_adjoint's
+//                                 last term fails both gradient checks)
+//   render_rows                   its rows against render_rows_reference
 #include <catch2/catch.hpp>
 
 #include <glm/geometric.hpp>
@@ -219,4 +225,15 @@ TEST_CASE("render_rows matches its reference", "[kernel][render-loss]") {
   }
   CHECK(valid > ref.size() / kIcpRowFloats / 2);
   CHECK(worst < 5e-5f);
+  // What the tracker relies on: rows at alpha scale from rows at alpha = 1 by sqrt(alpha).
+  auto unit = render_rows_reference(c, global, nodes, s, grad, stride, 1.0f, 0.7f);
+  scale_rows(unit, 0.03f);
+  float scale_diff = 0, largest = 0;
+  for (std::size_t i = 0; i < unit.size(); ++i) {
+    if (i % kIcpRowFloats >= 4 && i % kIcpRowFloats < 8) continue;  // node ids
+    scale_diff = std::max(scale_diff, std::abs(unit[i] - ref[i]));
+    largest = std::max(largest, std::abs(ref[i]));
+  }
+  CHECK(largest > 0.0f);
+  CHECK(scale_diff < 1e-5f * largest);  // float rounding only
 }

@@ -391,25 +391,14 @@ TEST_CASE("icp_terms with JSD and same-label weighting matches its reference",
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
-// More than 1024 nodes (morph_terms_many): the scene's nodes repeated 3 times, surfels spread
-// over the copies, so high node ids are read.
-SemanticScene with_many_nodes(SemanticScene s) {
-  const std::size_t n = s.nodes.size();
-  REQUIRE(3 * n > 1024);
-  for (int copy = 1; copy < 3; ++copy)
-    for (std::size_t j = 0; j < n; ++j) s.nodes.push_back(s.nodes[j]);
-  for (std::size_t i = 0; i < s.surfels.size(); ++i)
-    s.surfels.node_ids[i] += glm::uvec4(static_cast<std::uint32_t>((i % 3) * n));
-  return s;
-}
-
 TEST_CASE("morph_terms (and morph_terms_many for graphs over 1024 nodes) match the reference",
           "[kernel][semantic]") {
   auto& ctx = test::gpu();
   for (const bool many : {false, true}) {
     CAPTURE(many);
     const SemanticScene s =
-        many ? with_many_nodes(make_semantic_scene(12)) : make_semantic_scene(12);
+        many ? test::with_node_copies(make_semantic_scene(12)) : make_semantic_scene(12);
+    REQUIRE((!many || s.nodes.size() > 1024));
     SemanticDevice d(ctx, s);
     NearestBoundaryKernel full(ctx, s.cam.width, s.cam.height);
     const MorphTermsKernel k(ctx);

@@ -228,22 +228,11 @@ TEST_CASE("warp_surfels matches its reference", "[kernel][tracker]") {
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
-// Graphs of more than 1024 nodes take the *_many kernels (node tables in storage buffers): the
-// scene's nodes repeated 3 times, surfels spread over the copies, so high node ids are read.
-Scene with_many_nodes(Scene s) {
-  const std::size_t n = s.nodes.size();
-  REQUIRE(3 * n > 1024);
-  for (int copy = 1; copy < 3; ++copy)
-    for (std::size_t j = 0; j < n; ++j) s.nodes.push_back(s.nodes[j]);
-  for (std::size_t i = 0; i < s.surfels.size(); ++i)
-    s.surfels.node_ids[i] += glm::uvec4(static_cast<std::uint32_t>((i % 3) * n));
-  return s;
-}
-
 TEST_CASE("warp_surfels_many and icp_terms_many (graphs over 1024 nodes) match the references",
           "[kernel][tracker]") {
   auto& ctx = test::gpu();
-  Scene s = with_many_nodes(make_scene(160, 4));
+  Scene s = test::with_node_copies(make_scene(160, 4));
+  REQUIRE(s.nodes.size() > 1024);
   Device d(ctx, s);
   auto pi = image_of(ctx, s.cam, s.points), ni = image_of(ctx, s.cam, s.normals);
   const IcpTermsKernel icp(ctx);

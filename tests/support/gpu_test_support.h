@@ -1,5 +1,6 @@
 // Shared helpers of the kernel tests.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,19 @@ engine::Context& gpu();
 
 /// Validation messages since the last call (and clears them).
 std::vector<std::string> take_validation_messages();
+
+/// A test scene (any type with `nodes` and `surfels.node_ids`) whose graph holds its nodes three
+/// times over, with the surfels spread over the copies: graphs over 1024 nodes take the kernels'
+/// *_many variants, and high node ids are read. The rows and warps equal the original scene's.
+template <class Scene>
+Scene with_node_copies(Scene s) {
+  const std::size_t n = s.nodes.size();
+  for (int copy = 1; copy < 3; ++copy)
+    for (std::size_t j = 0; j < n; ++j) s.nodes.push_back(s.nodes[j]);
+  for (std::size_t i = 0; i < s.surfels.size(); ++i)
+    for (int k = 0; k < 4; ++k) s.surfels.node_ids[i][k] += static_cast<std::uint32_t>((i % 3) * n);
+  return s;
+}
 
 }  // namespace semsuper::test
 

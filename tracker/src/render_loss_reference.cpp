@@ -185,6 +185,13 @@ RenderLossResult render_loss_reference(const CameraIntrinsics& cam,
   return res;
 }
 
+void scale_rows(std::vector<float>& rows, float factor) {
+  for (std::size_t base = 0; base + kIcpRowFloats <= rows.size(); base += kIcpRowFloats) {
+    rows[base] *= factor;  // [1] valid, [2..3] unused, [4..7] node ids stay
+    for (std::size_t c = 8; c < kIcpRowFloats; ++c) rows[base + c] *= factor;
+  }
+}
+
 std::vector<float> render_rows_reference(const CameraIntrinsics& cam, const Rigid& global,
                                          std::span<const GpuNode> nodes,
                                          const SurfelArrays& surfels,

@@ -261,6 +261,7 @@ struct Tracker::Impl {
         std::max<std::size_t>(1, (surfel_count + max_samples - 1) / max_samples));
   }
   std::uint32_t stride() const { return stride_for(params.solver.max_correspondences); }
+  std::uint32_t render_stride() const { return stride_for(params.render.max_rows); }
 
   // One GPU evaluation of the ICP term at `x`: rows for the linearisation, cost, count.
   struct Evaluation {
@@ -338,31 +339,32 @@ struct Tracker::Impl {
       render_loss->record(rec, cam, rs, static_cast<std::uint32_t>(surfel_count), r_pos.buffer(),
                           s_col.buffer(), frame_grey.buffer());
       rec.end_stage();
+      // The rows at alpha = 1, in the same submission: a row scales with sqrt(alpha) as a whole
+      // (render_rows.comp), so the host applies alpha = weight * stride / N once N is read.
+      e.render_row_count =
+          RenderRowsKernel::row_count(static_cast<std::uint32_t>(surfel_count), render_stride());
+      ensure(ctx, r_rows, std::size_t{e.render_row_count} * kIcpRowFloats);
+      rec.begin_stage("render_rows");
+      render_rows.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count),
+                         render_stride(), 1.0f,
+                         static_cast<float>(std::sqrt(params.render.curvature)), s_pos.buffer(),
+                         s_ids.buffer(), s_w.buffer(), nodes.buffer(), affines.buffer(),
+                         render_loss->gradients(), r_rows.buffer());
+      rec.end_stage();
     }
     rec.submit_and_wait();
     collect_gpu(result);
     if (with_render) {
-      // Second submission: the rows need N, the scored pixel count, for their scale.
       const auto [loss, scored] = render_loss->loss();
       e.render_cost = params.render.weight * loss;
       if (scored > 0) {
-        const std::uint32_t rstride = stride_for(params.render.max_rows);
-        e.render_row_count =
-            RenderRowsKernel::row_count(static_cast<std::uint32_t>(surfel_count), rstride);
-        ensure(ctx, r_rows, std::size_t{e.render_row_count} * kIcpRowFloats);
-        const double alpha = params.render.weight * rstride / static_cast<double>(scored);
-        rec.begin();
-        rec.begin_stage("render_rows");
-        render_rows.record(rec, cam, x.global(), static_cast<std::uint32_t>(surfel_count), rstride,
-                           static_cast<float>(std::sqrt(alpha)),
-                           static_cast<float>(std::sqrt(params.render.curvature)), s_pos.buffer(),
-                           s_ids.buffer(), s_w.buffer(), nodes.buffer(), affines.buffer(),
-                           render_loss->gradients(), r_rows.buffer());
-        rec.end_stage();
-        rec.submit_and_wait();
-        collect_gpu(result);
         e.render_rows = r_rows.download();
         e.render_rows.resize(std::size_t{e.render_row_count} * kIcpRowFloats);
+        scale_rows(e.render_rows, static_cast<float>(std::sqrt(
+                                      params.render.weight * render_stride() /
+                                      static_cast<double>(scored))));
+      } else {
+        e.render_row_count = 0;
       }
     }
     const auto t0 = Clock::now();

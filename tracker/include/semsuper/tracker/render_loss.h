@@ -75,6 +75,10 @@ std::vector<float> render_rows_reference(const CameraIntrinsics& camera, const R
                                          std::span<const glm::vec4> gradients, std::uint32_t stride,
                                          float sqrt_alpha, float sqrt_kappa);
 
+/// Multiplies rows (render_rows' layout) by `factor`: residual and derivatives, not the valid flag
+/// or the node ids. render_rows(alpha) == scale_rows(render_rows(1), sqrt(alpha)).
+void scale_rows(std::vector<float>& rows, float factor);
+
 class RenderRowsKernel {
  public:
   explicit RenderRowsKernel(engine::Context& context);
