@@ -18,7 +18,8 @@ add_executable(semsuper_unit_tests
   unit/test_stereo.cpp
   unit/test_eval.cpp
   unit/test_params.cpp
-  unit/test_render_loss.cpp)
+  unit/test_render_loss.cpp
+  unit/test_solver.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
 target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::synth semsuper::stereo semsuper::eval

@@ -3,6 +3,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -21,7 +22,7 @@ struct Gpu {
 };
 
 Gpu run_gpu(const tracker::CameraIntrinsics& cam, const std::vector<float>& depth,
-            const tracker::DepthRange& range, float max_jump = 0.0f) {
+            const tracker::DepthRange& range, float max_jump = 0.0f, std::uint32_t radius = 1) {
   auto& ctx = test::gpu();
   const tracker::DepthToPointsKernel to_points(ctx);
   const tracker::EstimateNormalsKernel to_normals(ctx);
@@ -31,7 +32,7 @@ Gpu run_gpu(const tracker::CameraIntrinsics& cam, const std::vector<float>& dept
   engine::Recorder rec(ctx);
   rec.begin();
   to_points.record(rec, cam, range, d.buffer(), points);
-  to_normals.record(rec, points, normals, max_jump);
+  to_normals.record(rec, points, normals, max_jump, radius);
   rec.submit_and_wait();
   return {points.download<glm::vec4>(), normals.download<glm::vec4>()};
 }
@@ -201,5 +202,43 @@ TEST_CASE("preprocessing rejects mismatched inputs with a clear error", "[kernel
   engine::TypedBuffer<float> ok(ctx, 16 * 8);
   CHECK_THROWS_WITH(to_points.record(rec, bad, {}, ok.buffer(), points), Catch::Contains("focal"));
   rec.submit_and_wait();
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("estimate_normals with a wider ring matches the reference and averages depth noise down",
+          "[kernel]") {
+  const tracker::DepthRange range{0.01f, 1.0f};
+  const auto cam = test::test_camera(320, 240);
+  const auto clean = test::smooth_depth(320, 240, 11);
+  auto noisy = clean;
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.0003f);  // the synthetic sensor's 0.3 mm
+  for (auto& z : noisy) z += noise(rng);
+  const auto truth = tracker::estimate_normals_reference(
+      tracker::depth_to_points_reference(cam, clean, range), 320, 240, 0.0f, 3);
+  double error_at[2] = {0, 0};
+  for (const std::uint32_t radius : {1u, 3u}) {
+    CAPTURE(radius);
+    const auto gpu = run_gpu(cam, noisy, range, 0.0f, radius);
+    const auto ref = tracker::estimate_normals_reference(
+        tracker::depth_to_points_reference(cam, noisy, range), 320, 240, 0.0f, radius);
+    const auto c = compare(gpu.normals, ref, false);
+    CHECK(c.validity_mismatches == 0);
+    CHECK(c.max_abs <= 1e-3f);
+    // The ring's radius is the border the kernel leaves invalid.
+    CHECK(ref[std::size_t{120} * 320 + radius - 1].w == 0.0f);
+    CHECK(ref[std::size_t{120} * 320 + radius].w == 1.0f);
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < ref.size(); ++i)
+      if (ref[i].w > 0.5f && truth[i].w > 0.5f) {
+        sum += std::acos(std::clamp(glm::dot(glm::vec3(ref[i]), glm::vec3(truth[i])), -1.0f, 1.0f));
+        ++n;
+      }
+    REQUIRE(n > 40000);
+    error_at[radius == 1 ? 0 : 1] = sum / static_cast<double>(n);
+  }
+  INFO("mean angular error: radius 1 " << error_at[0] << " rad, radius 3 " << error_at[1]);
+  CHECK(error_at[1] < 0.5 * error_at[0]);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

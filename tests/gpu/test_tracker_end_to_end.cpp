@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <functional>
 #include <optional>
 
 #include "gpu_test_support.h"
@@ -22,8 +23,10 @@ struct Outcome {
 
 // Tracks `params` frames; ground-truth points are bound at frame 0 (all are visible there) and
 // predicted as the bound surfel's projection plus the binding offset.
+// `edit_depth(k, depth)` may change frame k's depth before tracking.
+using DepthEdit = std::function<void(std::uint32_t, std::vector<float>&)>;
 Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_frame = std::nullopt,
-            const tracker::TrackerParams& params = {}) {
+            const tracker::TrackerParams& params = {}, const DepthEdit& edit_depth = {}) {
   auto& ctx = test::gpu();
   const synth::SceneGenerator gen(sp);
   const auto ci = gen.camera();
@@ -42,6 +45,7 @@ Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_fra
   for (std::uint32_t k = 0; k < sp.frames; ++k) {
     auto f = gen.render(k);
     if (blank_frame && *blank_frame == k) std::fill(f.depth_m.begin(), f.depth_m.end(), 0.0f);
+    if (edit_depth) edit_depth(k, f.depth_m);
     std::vector<std::uint8_t> excluded(f.labels.size());
     for (std::size_t i = 0; i < excluded.size(); ++i) excluded[i] = f.labels[i] == synth::kTool;
     out.frames.push_back(
@@ -137,5 +141,39 @@ TEST_CASE("tracker: hard semantic skinning follows the tugged layer far better t
   CHECK(nsl.no_motion > 1.0);
   CHECK(nsl.error < 0.75 * nsl.no_motion);
   CHECK(nsl.error < 0.8 * super.error);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: the graph grows over tissue first seen after frame 0", "[tracker][e2e]") {
+  // Frame 0 has no depth in the right 40 % of the image (as behind a tool or a specular patch);
+  // from frame 1 on that tissue is seen. Without growth no node reaches most of it, so it never
+  // enters the model; with growth new nodes and surfels cover it and tracking goes on.
+  auto p = synth::preset("tiny");
+  p.frames = 6;
+  const std::uint32_t w = p.width;
+  const DepthEdit hide_right = [w](std::uint32_t k, std::vector<float>& depth) {
+    if (k != 0) return;
+    for (std::size_t i = 0; i < depth.size(); ++i)
+      if (i % w >= w * 6 / 10) depth[i] = 0.0f;
+  };
+  tracker::TrackerParams fixed;
+  fixed.graph.grow = false;
+  const auto grown = run(p, std::nullopt, {}, hide_right);
+  const auto stuck = run(p, std::nullopt, fixed, hide_right);
+  const auto full = run(p);
+  INFO("nodes: full " << full.frames.back().nodes << ", grown " << grown.frames.back().nodes
+                      << ", fixed " << stuck.frames.back().nodes << "; surfels: full "
+                      << full.frames.back().surfels << ", grown " << grown.frames.back().surfels
+                      << ", fixed " << stuck.frames.back().surfels);
+  CHECK(grown.frames[0].nodes == stuck.frames[0].nodes);
+  CHECK(grown.frames[1].nodes > grown.frames[0].nodes * 13 / 10);
+  CHECK(stuck.frames.back().nodes == stuck.frames[0].nodes);
+  CHECK(grown.frames.back().surfels > stuck.frames.back().surfels * 12 / 10);
+  CHECK(grown.frames.back().surfels > full.frames.back().surfels * 9 / 10);
+  for (std::size_t k = 1; k < grown.frames.size(); ++k)
+    CHECK(grown.frames[k].status == tracker::FrameStatus::tracked);
+  INFO("error px: full " << full.error << ", grown " << grown.error << ", fixed " << stuck.error
+                         << ", no motion " << full.no_motion);
+  CHECK(grown.error < full.error + 0.25);  // the grown part tracks like the rest
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

@@ -24,9 +24,11 @@ solver:
 semantic.morph_weight: 0.5
 YAML
 "$SEMSUPER" track "$work/data" --out "$work/c1" --config "$work/config.yaml" --set solver.rot_weight=2 \
-  --iterations 3 >"$work/log" 2>&1 || { cat "$work/log"; fail "track --config failed"; }
+  --iterations 3 --set solver.face_weight=0.5 >"$work/log" 2>&1 || { cat "$work/log"; fail "track --config failed"; }
 c="$work/c1/config.json"
+# (a repeated --set adds up: both keys count)
 grep -q '"method": "super"' "$c" && grep -q '"arap_weight": 5,' "$c" && grep -q '"rot_weight": 2,' "$c" \
+  && grep -q '"face_weight": 0.5,' "$c" \
   && grep -q '"max_iterations": 3,' "$c" && grep -q '"morph_weight": 0.5,' "$c" || { cat "$c"; fail "effective config"; }
 grep -q '"solver.arap_weight": 5' "$work/c1/summary.json" || fail "summary.json lacks the parameters"
 "$SEMSUPER" track "$work/data" --out "$work/c2" --config "$c" >/dev/null 2>&1 || fail "track --config config.json failed"

@@ -32,13 +32,14 @@ Args::Args(const CommandSpec& spec, const std::vector<std::string>& argv) : spec
       if (o->value_name.empty()) {
         if (inline_value) throw UsageError("option --" + name + " takes no value");
         values_[name] = "1";
-      } else if (inline_value) {
-        values_[name] = *inline_value;
-      } else {
-        if (i + 1 >= argv.size())
-          throw UsageError("option --" + name + " needs a value (" + o->value_name + ")");
-        values_[name] = argv[++i];
+        continue;
       }
+      if (!inline_value && i + 1 >= argv.size())
+        throw UsageError("option --" + name + " needs a value (" + o->value_name + ")");
+      const std::string value = inline_value ? *inline_value : argv[++i];
+      // --set KEY=V lists add up when repeated; any other option: the last value counts.
+      auto [it, fresh] = values_.try_emplace(name, value);
+      if (!fresh) it->second = name == "set" ? it->second + "," + value : value;
       continue;
     }
     if (positionals_.size() >= spec.max_positionals)

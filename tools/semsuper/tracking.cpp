@@ -398,7 +398,8 @@ std::vector<cli::Option> tracker_options() {
        "tracker parameters from a JSON or YAML file (keys: --help-params; options given here "
        "win)",
        ""},
-      {"set", "KEY=V[,KEY=V]", "set any tracker parameter (e.g. solver.arap_weight=5)", ""},
+      {"set", "KEY=V[,KEY=V]",
+       "set any tracker parameter (e.g. solver.arap_weight=5); may be repeated", ""},
       {"help-params", "", "list every tracker parameter with its value for --method, and exit", ""},
       {"method", "NAME",
        "super (SuPer: ICP + graph terms), nosoftlabel (hard semantic skinning, same-label ICP, "
@@ -406,7 +407,8 @@ std::vector<cli::Option> tracker_options() {
        "semantic-super"},
       {"icp", "on|off", "point-to-plane ICP term (off: the graph terms alone)", "on"},
       {"jsd", "on|off", "weight ICP pairs by exp(-kappa JSD) of their scores (method's)", ""},
-      {"jsd-scale", "K", "kappa of the JSD weighting", "1"},
+      {"jsd-scale", "K", "kappa of the ICP pairs' JSD weighting (semantic-super: 10, the paper: 1)",
+       ""},
       {"soft-skinning", "on|off", "skinning weights times exp(-JSD(surfel, node)) (method's)", ""},
       {"morph", "on|off", "semantic morphing loss (method's)", ""},
       {"morph-edge-offset", "PX",

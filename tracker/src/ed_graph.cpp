@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 namespace semsuper::tracker {
 
@@ -156,6 +157,59 @@ NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor)
               z = std::clamp(static_cast<int>(c.z), 0, dims_[2] - 1);
     cells_[(static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x].push_back(i);
   }
+}
+
+std::vector<std::size_t> grow_ed_graph(EdGraph& g, std::span<const glm::vec4> points,
+                                       std::uint32_t width, std::span<const std::size_t> unreached,
+                                       std::span<const std::uint8_t> labels,
+                                       std::size_t max_nodes) {
+  std::vector<std::size_t> added;
+  if (unreached.empty() || g.size() >= max_nodes || width == 0) return added;
+  const std::uint32_t step = std::max<std::uint32_t>(g.step_px, 4);
+  // Per grid cell, the unreached pixel nearest its centre (ties: the lower pixel index).
+  std::map<std::size_t, std::pair<long, std::size_t>> best;  // cell -> (squared distance, pixel)
+  for (const std::size_t i : unreached) {
+    if (!(points[i].w > 0.5f)) continue;
+    const auto x = static_cast<long>(i % width), y = static_cast<long>(i / width);
+    const long cx = (x / step) * step + step / 2, cy = (y / step) * step + step / 2;
+    const std::size_t cell = static_cast<std::size_t>(y / step) * ((width + step - 1) / step) +
+                             static_cast<std::size_t>(x / step);
+    const std::pair<long, std::size_t> cand{(x - cx) * (x - cx) + (y - cy) * (y - cy), i};
+    auto [it, inserted] = best.try_emplace(cell, cand);
+    if (!inserted && cand < it->second) it->second = cand;
+  }
+  const double mean_edge = g.edges.empty() ? 0.005 : g.mean_edge_length();
+  const float link = static_cast<float>(1.5 * mean_edge);
+  const std::size_t first_new = g.size();
+  for (const auto& [cell, c] : best) {
+    if (g.size() >= max_nodes) break;
+    g.positions.push_back(glm::vec3(points[c.second]));
+    if (!g.labels.empty()) g.labels.push_back(labels.empty() ? 0 : labels[c.second]);
+    added.push_back(c.second);
+  }
+  // Edges from each new node to its nearest nodes in reach (each pair once).
+  std::vector<double> sum(g.size(), 0.0);
+  std::vector<int> count(g.size(), 0);
+  for (std::size_t a = first_new; a < g.size(); ++a) {
+    std::vector<std::pair<float, std::uint32_t>> near;
+    for (std::uint32_t b = 0; b < g.size(); ++b) {
+      if (b == a || (b >= first_new && b > a)) continue;  // new-new pairs from the later node
+      if (!g.labels.empty() && g.labels[a] != g.labels[b]) continue;
+      const float d = glm::length(g.positions[a] - g.positions[b]);
+      if (d <= link) near.emplace_back(d, b);
+    }
+    std::sort(near.begin(), near.end());
+    if (near.size() > 8) near.resize(8);
+    for (const auto& [d, b] : near) {
+      g.edges.push_back({b, static_cast<std::uint32_t>(a)});
+      sum[a] += d;
+      ++count[a];
+    }
+  }
+  for (std::size_t a = first_new; a < g.size(); ++a)
+    g.radius.push_back(count[a] ? static_cast<float>(sum[a] / count[a])
+                                : static_cast<float>(mean_edge));
+  return added;
 }
 
 Skinning NodeIndex::skin(const glm::vec3& p, int label,

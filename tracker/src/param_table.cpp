@@ -113,6 +113,8 @@ const std::vector<Entry>& table() {
       number("max_depth_m", &P::max_depth_m, "depths above are missing"),
       integer("border_px", &P::border_px, "image border band treated as invalid"),
       number("max_depth_jump_m", &P::max_depth_jump_m, "no normal across depth edges"),
+      integer("normal_radius_px", &P::normal_radius_px,
+              "normals from the 8 neighbours this many pixels away (paper: 1)"),
       integer("bilateral_radius_px", &P::bilateral_radius_px,
               "bilateral depth smoothing radius (0: off)"),
       number("bilateral_sigma_space_px", &P::bilateral_sigma_space_px, "bilateral: space sigma"),
@@ -123,6 +125,8 @@ const std::vector<Entry>& table() {
       number("solver.initial_damping", &P::solver, &S::initial_damping,
              "Marquardt mu relative to diag(J^T J)"),
       number("solver.damping_factor", &P::solver, &S::damping_factor, "mu change on reject/accept"),
+      number("solver.max_rejections", &P::solver, &S::max_rejections,
+             "rejected LM trials in a row that end a frame's iterations"),
       number("solver.min_relative_decrease", &P::solver, &S::min_relative_decrease,
              "stop when the cost falls by less"),
       number("solver.min_correspondences", &P::solver, &S::min_correspondences,
@@ -150,6 +154,20 @@ const std::vector<Entry>& table() {
            throw std::invalid_argument("solver.optimiser: '" + std::string(v) +
                                        "' is not lm or adam");
        }},
+      {{"solver.damping", "gain|fixed",
+        "LM damping update: by the gain ratio (Nielsen) or SuPer's fixed factor"},
+       [](const P& p) {
+         return std::string(p.solver.damping == S::Damping::fixed ? "fixed" : "gain");
+       },
+       [](P& p, std::string_view v) {
+         if (v == "gain")
+           p.solver.damping = S::Damping::gain;
+         else if (v == "fixed")
+           p.solver.damping = S::Damping::fixed;
+         else
+           throw std::invalid_argument("solver.damping: '" + std::string(v) +
+                                       "' is not gain or fixed");
+       }},
       number("solver.adam_learning_rate", &P::solver, &S::adam_learning_rate, "Adam step size"),
       number("fusion.merge_distance_m", &P::fusion, &F::merge_distance_m, "merge radius"),
       number("fusion.merge_normal_angle_rad", &P::fusion, &F::merge_normal_angle_rad,
@@ -167,6 +185,9 @@ const std::vector<Entry>& table() {
       number("graph.fixed_step_px", &P::graph, &G::fixed_step_px, "grid step in pixels"),
       number("graph.max_edge_stretch", &P::graph, &G::max_edge_stretch,
              "no edge longer than this x the median"),
+      boolean("graph.grow", &P::graph, &G::grow,
+              "new nodes for tissue no node reaches (first seen after frame 0)"),
+      number("graph.max_nodes", &P::graph, &G::max_nodes, "graph growth stops at this many nodes"),
       boolean("graph.semantic_graph", &P::graph, &G::semantic_graph,
               "hard semantic skinning and class-restricted edges"),
       {{"semantic.icp", "none|jsd|same_label", "ICP pair weighting by the semantic scores"},
@@ -192,6 +213,10 @@ const std::vector<Entry>& table() {
                                        "' is not none, jsd or same_label");
        }},
       number("semantic.jsd_scale", &P::semantic, &M::jsd_scale, "kappa of the JSD weight"),
+      number("semantic.skinning_jsd_scale", &P::semantic, &M::skinning_jsd_scale,
+             "kappa_s of the soft skinning factor exp(-kappa_s JSD) (paper: 1)"),
+      number("semantic.graph_jsd_scale", &P::semantic, &M::graph_jsd_scale,
+             "kappa_g: ARAP / face terms weighted by exp(-kappa_g JSD) of the nodes (0: off)"),
       boolean("semantic.soft_skinning", &P::semantic, &M::soft_skinning,
               "skinning weights times exp(-JSD)"),
       number("semantic.morph_weight", &P::semantic, &M::morph_weight, "morphing loss (0: off)"),

@@ -9,6 +9,10 @@ std::string TrackerParams::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   if (!(min_depth_m >= 0 && max_depth_m > min_depth_m))
     return "depth range: need 0 <= min_depth_m < max_depth_m";
+  if (solver.max_rejections < 1 || solver.max_rejections > 100)
+    return "solver.max_rejections must be in 1..100";
+  if (graph.max_nodes < 1 || graph.max_nodes > 65536) return "graph.max_nodes must be in 1..65536";
+  if (normal_radius_px < 1 || normal_radius_px > 16) return "normal_radius_px must be in 1..16";
   if (solver.max_iterations < 1 || solver.max_iterations > 1000)
     return "solver.max_iterations must be in 1..1000";
   if (!positive(solver.damping_factor) || solver.damping_factor <= 1)
@@ -35,6 +39,12 @@ std::string TrackerParams::validate() const {
     return "graph: set target_edge_length_m > 0 or fixed_step_px > 0";
   if (!(std::isfinite(semantic.jsd_scale) && semantic.jsd_scale >= 0))
     return "semantic.jsd_scale must be finite and >= 0";
+  if (!(std::isfinite(semantic.skinning_jsd_scale) && semantic.skinning_jsd_scale >= 0 &&
+        semantic.skinning_jsd_scale <= 50))
+    return "semantic.skinning_jsd_scale must be in [0, 50]";
+  if (!(std::isfinite(semantic.graph_jsd_scale) && semantic.graph_jsd_scale >= 0 &&
+        semantic.graph_jsd_scale <= 50))
+    return "semantic.graph_jsd_scale must be in [0, 50]";
   if (!(std::isfinite(semantic.morph_weight) && semantic.morph_weight >= 0))
     return "semantic.morph_weight must be finite and >= 0";
   if (!(std::isfinite(semantic.morph_dead_zone_px2) && semantic.morph_dead_zone_px2 >= 0))
@@ -62,6 +72,9 @@ TrackerParams method_preset(std::string_view name) {
   if (name == "semantic-super") {
     p.semantic.soft_skinning = true;
     p.semantic.icp = SemanticIcp::jsd;
+    p.semantic.jsd_scale = kPresetJsdScale;
+    p.semantic.skinning_jsd_scale = kPresetJsdScale;
+    p.semantic.graph_jsd_scale = kPresetJsdScale;
     p.semantic.morph_weight = kPresetMorphWeight;
     p.semantic.morph_soft_labels = true;
     return p;

@@ -1,4 +1,5 @@
 #include <semsuper/kernel_params.h>
+#include <algorithm>
 
 #include <stdexcept>
 
@@ -83,7 +84,8 @@ EstimateNormalsKernel::EstimateNormalsKernel(engine::Context& context)
                                sizeof(gpu::EstimateNormalsParams))) {}
 
 void EstimateNormalsKernel::record(engine::Recorder& recorder, const engine::Image& points,
-                                   const engine::Image& normals, float max_depth_jump_m) const {
+                                   const engine::Image& normals, float max_depth_jump_m,
+                                   std::uint32_t radius_px) const {
   if (points.width() != normals.width() || points.height() != normals.height() ||
       points.format() != engine::ImageFormat::rgba32f ||
       normals.format() != engine::ImageFormat::rgba32f)
@@ -94,6 +96,7 @@ void EstimateNormalsKernel::record(engine::Recorder& recorder, const engine::Ima
   p.width = points.width();
   p.height = points.height();
   p.max_depth_jump_m = max_depth_jump_m;
+  p.radius_px = std::max(radius_px, 1u);
   recorder.dispatch(kernel_, {points, normals}, p, {p.width, p.height, 1});
   recorder.barrier();
 }

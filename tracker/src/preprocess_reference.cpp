@@ -2,6 +2,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -53,21 +54,22 @@ std::vector<float> bilateral_depth_reference(std::span<const float> depth, std::
 
 std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> points,
                                                   std::uint32_t width, std::uint32_t height,
-                                                  float max_depth_jump_m) {
+                                                  float max_depth_jump_m, std::uint32_t radius_px) {
   // Counter-clockwise ring of the 8 neighbours, the same order as the shader.
   static constexpr std::array<std::array<int, 2>, 8> ring = {
       {{1, 0}, {1, -1}, {0, -1}, {-1, -1}, {-1, 0}, {-1, 1}, {0, 1}, {1, 1}}};
   std::vector<glm::vec4> normals(points.size(), glm::vec4(0.0f));
-  for (std::uint32_t v = 1; v + 1 < height; ++v)
-    for (std::uint32_t u = 1; u + 1 < width; ++u) {
-      const std::size_t i = std::size_t{v} * width + u;
+  const int r = static_cast<int>(std::max(radius_px, 1u));
+  for (int v = r; v + r < static_cast<int>(height); ++v)
+    for (int u = r; u + r < static_cast<int>(width); ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * width + static_cast<std::size_t>(u);
       const glm::vec4 c = points[i];
       if (!(c.w > 0.5f)) continue;
       std::array<glm::vec3, 8> d;
       bool all_valid = true;
       for (std::size_t k = 0; k < 8; ++k) {
         const glm::vec4 q =
-            points[std::size_t(int(v) + ring[k][1]) * width + std::size_t(int(u) + ring[k][0])];
+            points[std::size_t(v + r * ring[k][1]) * width + std::size_t(u + r * ring[k][0])];
         all_valid = all_valid && q.w > 0.5f &&
                     (max_depth_jump_m <= 0.0f || std::abs(q.z - c.z) <= max_depth_jump_m);
         d[k] = glm::vec3(q) - glm::vec3(c);

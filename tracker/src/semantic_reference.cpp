@@ -29,6 +29,25 @@ float jsd(const ClassScores& a, const ClassScores& b, std::uint32_t groups) {
   return std::max(0.5f * s, 0.0f);
 }
 
+void weigh_graph_by_semantics(EdGraph& graph, double kappa) {
+  graph.edge_weight.clear();
+  graph.triangle_weight.clear();
+  if (kappa <= 0 || graph.class_groups == 0 || graph.scores.empty()) return;
+  const std::uint32_t G = graph.class_groups;
+  auto affinity = [&](std::uint32_t j, std::uint32_t k) {
+    ClassScores a{}, b{};
+    for (std::uint32_t g = 0; g < G; ++g) {
+      a[g] = graph.scores[j * G + g];
+      b[g] = graph.scores[k * G + g];
+    }
+    return static_cast<float>(std::exp(-kappa * jsd(a, b, G)));
+  };
+  for (const auto& e : graph.edges) graph.edge_weight.push_back(affinity(e[0], e[1]));
+  for (const auto& t : graph.triangles)
+    graph.triangle_weight.push_back(
+        std::min({affinity(t[0], t[1]), affinity(t[1], t[2]), affinity(t[0], t[2])}));
+}
+
 double jsd(std::span<const double> a, std::span<const double> b) {
   if (a.size() != b.size()) throw std::invalid_argument("jsd: distributions of different sizes");
   double s = 0.0;

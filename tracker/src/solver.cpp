@@ -35,7 +35,10 @@ void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const So
                s_rot = std::sqrt(w.rot_weight);
   double jac[3 * kBlock];
   if (s_arap > 0)
-    for (const auto& e : g.edges)
+    for (std::size_t ei = 0; ei < g.edges.size(); ++ei) {
+      const auto& e = g.edges[ei];
+      const double s_e = s_arap * std::sqrt(static_cast<double>(g.edge_w(ei)));
+      if (s_e == 0.0) continue;
       for (int dir = 0; dir < 2; ++dir) {
         const std::uint32_t j = dir ? e[1] : e[0], k = dir ? e[0] : e[1];
         const dvec3 gj(g.positions[j]), gk(g.positions[k]);
@@ -47,13 +50,14 @@ void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const So
         const std::uint32_t blocks[2] = {1 + j, 1 + k};
         for (int c = 0; c < 3; ++c) {
           std::fill(jac, jac + 2 * kBlock, 0.0);
-          for (int a = 0; a < 4; ++a) jac[a] = s_arap * J[a][c];
-          jac[4 + c] = s_arap;
-          jac[kBlock + 4 + c] = -s_arap;
-          f(s_arap * r[c], std::span<const std::uint32_t>(blocks, 2),
+          for (int a = 0; a < 4; ++a) jac[a] = s_e * J[a][c];
+          jac[4 + c] = s_e;
+          jac[kBlock + 4 + c] = -s_e;
+          f(s_e * r[c], std::span<const std::uint32_t>(blocks, 2),
             std::span<const double>(jac, 2 * kBlock));
         }
       }
+    }
   if (s_face > 0)
     for (std::size_t t = 0; t < g.triangles.size(); ++t) {
       const auto& tri = g.triangles[t];
@@ -63,7 +67,8 @@ void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const So
       const dvec3 ej = xj - xi, ek = xk - xi, c = glm::cross(ej, ek);
       const double len = glm::length(c);
       const double a0 = std::max(1e-12, static_cast<double>(g.triangle_area[t]));
-      const double scale = s_face / std::sqrt(a0);
+      const double scale = s_face * std::sqrt(static_cast<double>(g.triangle_w(t)) / a0);
+      if (scale == 0.0) continue;
       if (len < 1e-15) continue;
       const dvec3 ch = c / len;
       const dvec3 dj = 0.5 * glm::cross(ek, ch), dk = 0.5 * glm::cross(ch, ej), di = -(dj + dk);
@@ -121,11 +126,20 @@ bool DeformationParams::finite() const {
   return std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); });
 }
 
-NormalEquations::NormalEquations(std::size_t blocks) : blocks_(blocks), g_(blocks * kBlock, 0.0) {
+struct NormalEquations::Assembled {
+  Eigen::SparseMatrix<double> a;
+};
+
+NormalEquations::NormalEquations(std::size_t blocks)
+    : blocks_(blocks), g_(blocks * kBlock, 0.0), a_(std::make_unique<Assembled>()) {
   index_.reserve(blocks * 32);
 }
+NormalEquations::~NormalEquations() = default;
+NormalEquations::NormalEquations(NormalEquations&&) noexcept = default;
+NormalEquations& NormalEquations::operator=(NormalEquations&&) noexcept = default;
 
 void NormalEquations::clear() {
+  assembled_ = false;
   index_.clear();
   data_.clear();
   keys_.clear();
@@ -144,6 +158,7 @@ double* NormalEquations::block(std::uint32_t a, std::uint32_t b) {
 
 void NormalEquations::add_residual(double r, std::span<const std::uint32_t> blocks,
                                    std::span<const double> jac) {
+  assembled_ = false;
   // Merge repeated blocks (a surfel skinned to fewer than 4 distinct nodes), then sort so that
   // every stored pair has a <= b.
   std::uint32_t ids[5];
@@ -207,36 +222,45 @@ double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
   return cost;
 }
 
-bool NormalEquations::solve(double mu, std::vector<double>& delta) const {
+bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   const auto n = static_cast<Eigen::Index>(blocks_ * kBlock);
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(data_.size() + static_cast<std::size_t>(n));
-  std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
-  for (std::size_t k = 0; k < keys_.size(); ++k) {
-    const auto [a, b] = keys_[k];
-    const double* B = &data_[k * kBlock * kBlock];
-    for (int r = 0; r < kBlock; ++r)
-      for (int c = 0; c < kBlock; ++c) {
-        const auto row = static_cast<Eigen::Index>(a * kBlock + r),
-                   col = static_cast<Eigen::Index>(b * kBlock + c);
-        if (row > col) continue;  // upper triangle only
-        if (row == col)
-          diag[static_cast<std::size_t>(row)] += B[r * kBlock + c];
-        else
-          triplets.emplace_back(row, col, B[r * kBlock + c]);
-      }
+  if (!assembled_) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(data_.size() / 2 + static_cast<std::size_t>(n));
+    diag_.assign(static_cast<std::size_t>(n), 0.0);
+    for (std::size_t k = 0; k < keys_.size(); ++k) {
+      const auto [a, b] = keys_[k];
+      const double* B = &data_[k * kBlock * kBlock];
+      for (int r = 0; r < kBlock; ++r)
+        for (int c = 0; c < kBlock; ++c) {
+          const auto row = static_cast<Eigen::Index>(a * kBlock + r),
+                     col = static_cast<Eigen::Index>(b * kBlock + c);
+          if (row > col) continue;  // upper triangle only
+          if (row == col)
+            diag_[static_cast<std::size_t>(row)] += B[r * kBlock + c];
+          else
+            triplets.emplace_back(row, col, B[r * kBlock + c]);
+        }
+    }
+    for (Eigen::Index i = 0; i < n; ++i) triplets.emplace_back(i, i, 0.0);
+    a_->a.resize(n, n);
+    a_->a.setFromTriplets(triplets.begin(), triplets.end());
+    a_->a.makeCompressed();
+    assembled_ = true;
   }
-  // Marquardt damping, with a floor so parameters no term sees stay put.
+  // Marquardt damping, with a floor so parameters no term sees stay put. Columns are sorted
+  // and the upper triangle ends on the diagonal: the last entry of column i is (i, i).
+  auto& A = a_->a;
+  const auto* outer = A.outerIndexPtr();
+  double* values = A.valuePtr();
   for (Eigen::Index i = 0; i < n; ++i) {
-    const double d = diag[static_cast<std::size_t>(i)];
-    triplets.emplace_back(i, i, d + mu * std::max(d, 1e-6) + 1e-12);
+    const double d = diag_[static_cast<std::size_t>(i)];
+    values[outer[i + 1] - 1] = d + mu * std::max(d, 1e-6) + 1e-12;
   }
-  Eigen::SparseMatrix<double> A(n, n);
-  A.setFromTriplets(triplets.begin(), triplets.end());
   Eigen::VectorXd rhs(n);
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = -g_[static_cast<std::size_t>(i)];
-  // Conjugate gradients with a Jacobi preconditioner: the graph couples each node with a few
-  // dozen others and the global block with all, so a direct factorisation fills in badly.
+  // Conjugate gradients with a Jacobi preconditioner (block-Jacobi and incomplete Cholesky
+  // were slower here: issue 4's closing notes).
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Upper,
                            Eigen::DiagonalPreconditioner<double>>
       cg;
@@ -252,6 +276,16 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) const {
   if (!x.allFinite()) return false;
   delta.assign(x.data(), x.data() + n);
   return true;
+}
+
+double NormalEquations::predicted_decrease(double mu, std::span<const double> delta) const {
+  double gd = 0, dd = 0;
+  for (std::size_t i = 0; i < delta.size() && i < g_.size(); ++i) {
+    gd += g_[i] * delta[i];
+    const double d = i < diag_.size() ? diag_[i] : 0.0;
+    dd += (mu * std::max(d, 1e-6) + 1e-12) * delta[i] * delta[i];
+  }
+  return -gd + dd;
 }
 
 }  // namespace semsuper::tracker

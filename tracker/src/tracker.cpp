@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 #include "semsuper/engine/buffer.h"
@@ -194,7 +195,7 @@ struct Tracker::Impl {
     return index.skin(p, label, [&](std::uint32_t j) {
       ClassScores sj{};
       for (std::uint32_t g = 0; g < groups; ++g) sj[g] = graph.scores[j * groups + g];
-      return std::exp(-jsd(si, sj, groups));
+      return std::exp(-params.semantic.skinning_jsd_scale * jsd(si, sj, groups));
     });
   }
 
@@ -360,9 +361,9 @@ struct Tracker::Impl {
       if (scored > 0) {
         e.render_rows = r_rows.download();
         e.render_rows.resize(std::size_t{e.render_row_count} * kIcpRowFloats);
-        scale_rows(e.render_rows, static_cast<float>(std::sqrt(
-                                      params.render.weight * render_stride() /
-                                      static_cast<double>(scored))));
+        scale_rows(e.render_rows,
+                   static_cast<float>(std::sqrt(params.render.weight * render_stride() /
+                                                static_cast<double>(scored))));
       } else {
         e.render_row_count = 0;
       }
@@ -413,6 +414,7 @@ struct Tracker::Impl {
         for (std::uint32_t k = 0; k < groups; ++k) graph.scores.push_back(sc[k]);
       }
     }
+    weigh_graph_by_semantics(graph, params.semantic.graph_jsd_scale);
     NodeIndex index(graph, params.fusion.node_reach_factor);
     SurfelArrays s;
     s.class_groups = groups;
@@ -450,7 +452,12 @@ struct Tracker::Impl {
       return false;
     }
     NormalEquations ne(graph.size() + 1);
-    double mu = sp.initial_damping;
+    double mu = sp.initial_damping, nu = 2.0;
+    const bool gain = sp.damping == SolverParams::Damping::gain;
+    auto reject = [&] {
+      mu *= gain ? nu : sp.damping_factor;
+      if (gain) nu *= 2.0;
+    };
     std::vector<double> delta;
     Adam adam(x.x.size());
     for (std::uint32_t it = 0; it < sp.max_iterations; ++it) {
@@ -472,31 +479,48 @@ struct Tracker::Impl {
         continue;
       }
       bool accepted = false;
-      while (!accepted && mu < 1e10) {
+      // Rejected trials in a row: past max_rejections the cost changes are the noise of the
+      // re-associated pairs, not progress (README "Solver"), and the frame has converged.
+      std::uint32_t rejections = 0;
+      while (!accepted && mu < 1e10 && rejections < sp.max_rejections) {
         const auto t1 = Clock::now();
         const bool ok = ne.solve(mu, delta);
         r.wall_ms["solve"] += ms_since(t1);
         if (!ok) {
-          mu *= sp.damping_factor;
+          reject();
           continue;
         }
         DeformationParams trial = x;
         for (std::size_t i = 0; i < delta.size(); ++i) trial.x[i] += delta[i];
         if (!trial.finite()) {
-          mu *= sp.damping_factor;
+          reject();
           continue;
         }
         Evaluation next = evaluate(trial, r);
+        if (std::getenv("SEMSUPER_DEBUG_SOLVER"))
+          std::fprintf(
+              stderr, "  it %u mu %.3g cur %.6g next %.6g predicted %.3g actual %.3g count %u\n",
+              it, mu, cur.total(), next.total(), ne.predicted_decrease(mu, delta) / cur.total(),
+              (cur.total() - next.total()) / cur.total(), next.count);
         if (std::isfinite(next.total()) && next.total() < cur.total() &&
             next.count >= sp.min_correspondences) {
           const double decrease = (cur.total() - next.total()) / std::max(cur.total(), 1e-30);
+          if (gain) {  // Nielsen (1999): shrink mu by up to 3 when the model predicted well
+            const double predicted = ne.predicted_decrease(mu, delta);
+            const double rho = predicted > 0 ? (cur.total() - next.total()) / predicted : 0.0;
+            mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+            nu = 2.0;
+          } else {
+            mu /= sp.damping_factor;
+          }
+          mu = std::max(mu, 1e-9);
           x = trial;
           cur = std::move(next);
-          mu = std::max(mu / sp.damping_factor, 1e-9);
           accepted = true;
           if (decrease < sp.min_relative_decrease) it = sp.max_iterations;  // converged
         } else {
-          mu *= sp.damping_factor;
+          reject();
+          ++rejections;
         }
       }
       if (!accepted) break;  // no step decreases the cost: converged (or stuck)
@@ -607,6 +631,30 @@ struct Tracker::Impl {
     }
   }
 
+  // New nodes where new surfels have none in reach (tissue first seen now: under a moved tool,
+  // in depth holes of frame 0, past the first view's edge); the node tables are resized.
+  void grow_graph(const NodeIndex& current, std::span<const std::uint32_t> f,
+                  std::span<const glm::vec4> pts, std::span<const std::uint8_t> labels,
+                  std::optional<NodeIndex>& index) {
+    std::vector<std::size_t> unreached;
+    for (std::size_t i = 0; i < pixels; ++i)
+      if (f[i] == kNewCandidate && !skin_surfel(current, glm::vec3(pts[i]), i, labels).valid)
+        unreached.push_back(i);
+    const auto added =
+        grow_ed_graph(graph, pts, cam.width, unreached,
+                      params.graph.semantic_graph ? labels : std::span<const std::uint8_t>{},
+                      params.graph.max_nodes);
+    if (added.empty()) return;
+    for (const std::size_t i : added) {
+      const ClassScores sc = pixel_scores(i);
+      for (std::uint32_t g = 0; g < graph.class_groups; ++g) graph.scores.push_back(sc[g]);
+    }
+    weigh_graph_by_semantics(graph, params.semantic.graph_jsd_scale);
+    nodes = engine::TypedBuffer<GpuNode>(ctx, graph.size());
+    affines = engine::TypedBuffer<GpuNodeAffine>(ctx, graph.size());
+    index.emplace(graph, params.fusion.node_reach_factor);
+  }
+
   void fuse(std::span<const float> rgb, std::span<const std::uint8_t> labels, FrameResult& r) {
     const auto& fp = params.fusion;
     rec.begin();
@@ -654,12 +702,13 @@ struct Tracker::Impl {
     const auto pts = points.download<glm::vec4>();
     const auto nrm = normals.download<glm::vec4>();
     const auto att = attrs.download<glm::vec4>();
-    NodeIndex index(graph, fp.node_reach_factor);
+    std::optional<NodeIndex> index(std::in_place, graph, fp.node_reach_factor);
+    if (params.graph.grow) grow_graph(*index, f, pts, labels, index);
     for (std::size_t i = 0; i < pixels; ++i) {
       if (f[i] == kMerged) ++r.surfels_merged;
       if (f[i] != kNewCandidate || kept.size() >= fp.max_surfels) continue;
-      const auto sk = skin_surfel(index, glm::vec3(pts[i]), i, labels);
-      if (!sk.valid) continue;  // no ED node within reach: not added (REFERENCE section 2)
+      const auto sk = skin_surfel(*index, glm::vec3(pts[i]), i, labels);
+      if (!sk.valid) continue;  // no ED node within reach (growth off or capped): not added
       push_surfel_scores(kept, i);
       kept.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
       kept.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
@@ -737,7 +786,8 @@ FrameResult Tracker::track(const FrameData& in) {
     depth = &m.filtered_depth.buffer();
   }
   m.to_points.record(m.rec, m.cam, range, *depth, m.points);
-  m.to_normals.record(m.rec, m.points, m.normals, m.params.max_depth_jump_m);
+  m.to_normals.record(m.rec, m.points, m.normals, m.params.max_depth_jump_m,
+                      m.params.normal_radius_px);
   m.attributes_kernel.record(m.rec, m.points, m.normals, m.excluded.buffer(), m.attrs,
                              m.params.border_px, 0.5f * (m.cam.fx + m.cam.fy));
   m.rec.end_stage();

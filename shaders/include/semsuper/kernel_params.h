@@ -53,7 +53,7 @@ struct EstimateNormalsParams {
   uint width;
   uint height;
   float max_depth_jump_m;  // > 0: invalid where a neighbour's depth differs by more (edges)
-  uint pad1;
+  uint radius_px;          // the 8 neighbours sit this many pixels from the centre (>= 1)
 };
 
 // partial_sums: `row_count` rows of `width` floats -> one row of sums per workgroup.

@@ -20,6 +20,10 @@ struct EdGraph {
   std::vector<std::array<std::uint32_t, 2>> edges;
   std::vector<std::array<std::uint32_t, 3>> triangles;
   std::vector<float> triangle_area;  ///< A_ijk at initialisation, m^2
+  /// Regulariser weight per edge / triangle in [0, 1] (empty: all 1). Soft semantic graphs
+  /// weigh an edge by exp(-kappa_g JSD(s_j || s_k)), a triangle by its weakest edge's.
+  std::vector<float> edge_weight;
+  std::vector<float> triangle_weight;
   std::vector<std::uint8_t> labels;  ///< class per node (semantic graphs), else empty
   /// Semantic scores per node (class_groups vec4s each, from the node's pixel), else empty.
   std::uint32_t class_groups = 0;
@@ -27,6 +31,10 @@ struct EdGraph {
   std::uint32_t step_px = 0;  ///< grid step the graph was built with
 
   std::size_t size() const { return positions.size(); }
+  float edge_w(std::size_t e) const { return edge_weight.empty() ? 1.0f : edge_weight[e]; }
+  float triangle_w(std::size_t t) const {
+    return triangle_weight.empty() ? 1.0f : triangle_weight[t];
+  }
   double mean_edge_length() const;
 };
 
@@ -36,6 +44,17 @@ struct EdGraph {
 /// nodes of one class are joined.
 EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, std::uint32_t height,
                        const GraphParams& params, std::span<const std::uint8_t> labels = {});
+
+/// Graph growth (SurfelWarp-style): new nodes for the pixels in `unreached` (pixel indices into
+/// the point map, surfels no node reaches), one per cell of the graph's own grid step (the
+/// candidate nearest the cell centre, as at frame 0). Each joins the up to 8 nearest nodes, old
+/// or new, within 1.5 x the mean edge length (of its class on a semantic graph); radius = the
+/// mean of its edges (else the mean edge length). No triangles: the face term keeps covering
+/// the frame-0 mesh. Adds at most `max_nodes - size()` nodes; returns their pixel indices, in
+/// node order (callers append the nodes' scores).
+std::vector<std::size_t> grow_ed_graph(EdGraph& graph, std::span<const glm::vec4> points,
+                                       std::uint32_t width, std::span<const std::size_t> unreached,
+                                       std::span<const std::uint8_t> labels, std::size_t max_nodes);
 
 /// k = 4 nearest nodes of a point with weights exp(-d / r_j) normalised to 1. Nodes beyond
 /// `reach_factor` x their radius do not count; `valid` is false when no node is in reach.

@@ -11,11 +11,15 @@ namespace semsuper::tracker {
 /// LM formulation needs its own weights (the paper's lambda_m = 10, lambda_s = 1, lambda_r = 10
 /// are for its SGD): these were tuned on the synthetic presets.
 struct SolverParams {
-  std::uint32_t max_iterations = 10;       ///< LM iterations per frame (SuPer: 10)
-  double initial_damping = 1e-3;           ///< Marquardt mu, relative to diag(J^T J)
-  double damping_factor = 7.5;             ///< mu *= factor on reject, /= factor on accept (SuPer)
-  double min_relative_decrease = 1e-4;     ///< stop when the cost falls by less than this
-  std::uint32_t min_correspondences = 50;  ///< fewer: the frame is reported, the model kept
+  std::uint32_t max_iterations = 10;  ///< LM iterations per frame (SuPer: 10)
+  double initial_damping = 1e-3;      ///< Marquardt mu, relative to diag(J^T J)
+  double damping_factor = 7.5;        ///< fixed: mu *= factor on reject, /= on accept (SuPer)
+  /// How mu changes: "gain" (Nielsen: by the ratio of actual to predicted decrease, doubling
+  /// steps on reject; fewer rejected steps) or "fixed" (SuPer's factor).
+  enum class Damping { gain, fixed } damping = Damping::gain;
+  double min_relative_decrease = 1e-4;        ///< stop when the cost falls by less than this
+  std::uint32_t max_rejections = 5;           ///< rejected trials in a row that end a frame
+  std::uint32_t min_correspondences = 50;     ///< fewer: the frame is reported, the model kept
   std::uint32_t max_correspondences = 30000;  ///< ICP rows per iteration (surfels are strided)
   double icp_weight = 1.0;
   double arap_weight = 10.0;                 ///< as-rigid-as-possible between graph neighbours
@@ -45,6 +49,9 @@ struct GraphParams {
   /// pixel, surfels skin only to nodes of their own class, and edges join only nodes of one
   /// class. Needs per-pixel labels in the frames.
   bool semantic_graph = false;
+  /// New nodes for tissue no node reaches (first seen after frame 0), up to max_nodes.
+  bool grow = true;
+  std::uint32_t max_nodes = 4096;
 };
 
 /// How the semantic scores weight an ICP pair (REFERENCE.md section 4); the values are the
@@ -61,6 +68,12 @@ struct SemanticParams {
   double jsd_scale = 1.0;  ///< kappa (Python-SuPer ships 0.1, which makes rho almost 1)
   /// Soft semantic skinning: skinning weights times exp(-JSD(surfel, node)), renormalised.
   bool soft_skinning = false;
+  /// kappa_s of the soft skinning factor exp(-kappa_s JSD(s_i || s_j)) (the paper: 1, which
+  /// leaves a node of another class half its weight; README "Semantic terms").
+  double skinning_jsd_scale = 1.0;
+  /// kappa_g: graph regulariser edges weighted by exp(-kappa_g JSD) of their nodes' scores
+  /// (0: off, every edge 1 as in the paper; README "Semantic terms").
+  double graph_jsd_scale = 0.0;
   /// Morphing loss weight (0: off). Residuals are pixel offsets converted to metres at the
   /// surfel's depth, so 1 weighs a pixel like ICP weighs the same lateral distance.
   double morph_weight = 0.0;
@@ -99,8 +112,11 @@ struct TrackerParams {
   float max_depth_m = 1.0f;
   std::uint32_t border_px = 4;      ///< image border band treated as invalid
   float max_depth_jump_m = 0.003f;  ///< no normal across depth edges (flying pixels)
-                                    /// Bilateral depth smoothing before points and normals (radius
-                                    /// 0: off). Off by default: on the
+  /// Normals from the 8 neighbours this many pixels away (paper: 1). Wider rings average the
+  /// depth noise down (README "Accuracy").
+  std::uint32_t normal_radius_px = 1;
+  /// Bilateral depth smoothing before points and normals (radius
+  /// 0: off). Off by default: on the
   /// synthetic presets it helps short and large-motion sequences and hurts the long lab one
   /// (README "Accuracy").
   int bilateral_radius_px = 0;
@@ -125,8 +141,13 @@ struct TrackerParams {
 TrackerParams method_preset(std::string_view name);
 /// The names method_preset knows, in the order of the paper's tables.
 std::vector<std::string> method_names();
-/// Morph weight of the semantic presets (tuned on the synthetic lab preset, README).
-inline constexpr double kPresetMorphWeight = 1.0;
+/// Morph weight of the semantic presets (Python-SuPer's 0.1; measured on the noisy lab preset,
+/// 90 frames: 0 -> 3.16 px, 0.1 -> 2.63, 1 -> 3.20; README "Semantic terms").
+inline constexpr double kPresetMorphWeight = 0.1;
+/// kappa of semantic-super's three JSD factors (ICP pairs, skinning, graph edges). The paper's
+/// exp(-JSD) (kappa 1) leaves a pair of disjoint classes half its weight, which in a
+/// Gauss-Newton solve still couples a layer sliding over another (README "Semantic terms").
+inline constexpr double kPresetJsdScale = 10.0;
 /// Render-loss weight of `--render-loss on` (tuned on tiny: 0.03 -> 1.07 px, 0.1 -> 0.99,
 /// 0.3 -> 0.98, 1 -> 1.14; README "Render loss").
 inline constexpr double kPresetRenderWeight = 0.3;

@@ -27,7 +27,8 @@ std::vector<glm::vec4> depth_to_points_reference(const CameraIntrinsics& camera,
 /// With max_depth_jump_m > 0 a pixel is also invalid where a neighbour's z differs by more.
 std::vector<glm::vec4> estimate_normals_reference(std::span<const glm::vec4> points,
                                                   std::uint32_t width, std::uint32_t height,
-                                                  float max_depth_jump_m = 0.0f);
+                                                  float max_depth_jump_m = 0.0f,
+                                                  std::uint32_t radius_px = 1);
 
 /// Bilateral smoothing parameters (0 radius: off).
 struct BilateralSettings {
@@ -71,7 +72,7 @@ class EstimateNormalsKernel {
  public:
   explicit EstimateNormalsKernel(engine::Context& context);
   void record(engine::Recorder& recorder, const engine::Image& points, const engine::Image& normals,
-              float max_depth_jump_m = 0.0f) const;
+              float max_depth_jump_m = 0.0f, std::uint32_t radius_px = 1) const;
 
  private:
   engine::Kernel kernel_;

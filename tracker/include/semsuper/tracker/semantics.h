@@ -19,6 +19,7 @@
 #include "semsuper/engine/kernel.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/camera.h"
+#include "semsuper/tracker/ed_graph.h"
 #include "semsuper/tracker/surfel_kernels.h"
 
 namespace semsuper::tracker {
@@ -39,6 +40,10 @@ using ClassScores = std::array<glm::vec4, kMaxClassGroups>;
 float jsd(const ClassScores& a, const ClassScores& b, std::uint32_t groups);
 /// The same on plain vectors of equal length, in double: the readable definition.
 double jsd(std::span<const double> a, std::span<const double> b);
+/// Soft semantic graph: edge weights exp(-kappa JSD(s_j || s_k)) of the nodes' scores, triangle
+/// weights the smallest of their three node pairs' (a soft version of NoSoftLabel's
+/// class-restricted edges). Needs graph.scores; kappa 0 clears the weights (all 1).
+void weigh_graph_by_semantics(EdGraph& graph, double kappa);
 /// The first class with the highest score.
 std::uint32_t argmax_class(const ClassScores& s, std::uint32_t groups);
 

@@ -4,6 +4,7 @@
 // Adam steps (section 5).
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <unordered_map>
 #include <vector>
@@ -31,14 +32,21 @@ struct DeformationParams {
 class NormalEquations {
  public:
   explicit NormalEquations(std::size_t blocks);
+  ~NormalEquations();
+  NormalEquations(NormalEquations&&) noexcept;
+  NormalEquations& operator=(NormalEquations&&) noexcept;
   void clear();
   /// Adds ICP rows as written by icp_terms (invalid rows are skipped).
   void add_icp_rows(std::span<const float> rows, std::uint32_t row_count);
   /// Adds ARAP, face and rotation terms at `params`; returns their cost (sum of squares).
   double add_regularisers(const EdGraph& graph, const DeformationParams& params,
                           const SolverParams& weights);
-  /// Solves (A + mu diag(A)) delta = -g. Returns false when the factorisation fails.
-  bool solve(double mu, std::vector<double>& delta) const;
+  /// Solves (A + mu diag(A)) delta = -g. Returns false when the solve fails. The matrix is
+  /// assembled once after the last add; retries with another mu only change its diagonal.
+  bool solve(double mu, std::vector<double>& delta);
+  /// The decrease of the cost sum r^2 that the linear model predicts for a step `delta` solved
+  /// at damping `mu`: -2 g.delta - delta.A.delta = -g.delta + mu delta.D.delta (>= 0).
+  double predicted_decrease(double mu, std::span<const double> delta) const;
   const std::vector<double>& gradient() const { return g_; }  ///< J^T r
   std::size_t block_count() const { return blocks_; }
 
@@ -53,6 +61,11 @@ class NormalEquations {
   std::vector<double> data_;  // 49 per stored block, row-major
   std::vector<std::pair<std::uint32_t, std::uint32_t>> keys_;
   std::vector<double> g_;
+  // Assembled by solve(): A's upper triangle with its undamped diagonal kept aside.
+  struct Assembled;  // Eigen's sparse matrix, kept out of this header
+  std::unique_ptr<Assembled> a_;
+  bool assembled_ = false;
+  std::vector<double> diag_;
 };
 
 /// Cost of the regularisers alone at `params` (for accept / reject).

@@ -1,0 +1,170 @@
+// Host solver: the regularisers' Jacobians against central differences of their cost, the
+// semantic edge weights, and the damped solve with its predicted decrease.
+#include <catch2/catch.hpp>
+#include <glm/geometric.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "semsuper/tracker/semantics.h"
+#include "semsuper/tracker/solver.h"
+
+using namespace semsuper;
+using tracker::kBlock;
+
+namespace {
+
+// A 3 x 2 grid of nodes 5 mm apart, 8-neighbour edges and two triangles per cell; node classes
+// 0 0 1 / 0 1 1 (one-hot scores, one class group).
+tracker::EdGraph small_graph() {
+  tracker::EdGraph g;
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 3; ++x) {
+      const auto fx = static_cast<float>(x), fy = static_cast<float>(y);
+      g.positions.emplace_back(0.005f * fx, 0.005f * fy, 0.1f + 0.001f * fx * fy);
+    }
+  g.edges = {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {0, 3}, {1, 4},
+             {2, 5}, {0, 4}, {1, 5}, {1, 3}, {2, 4}};
+  g.triangles = {{0, 1, 4}, {0, 4, 3}, {1, 2, 5}, {1, 5, 4}};
+  for (const auto& t : g.triangles) {
+    const glm::vec3 a = g.positions[t[0]], b = g.positions[t[1]], c = g.positions[t[2]];
+    g.triangle_area.push_back(0.5f * glm::length(glm::cross(b - a, c - a)));
+  }
+  g.radius.assign(g.size(), 0.005f);
+  g.class_groups = 1;
+  const int cls[6] = {0, 0, 1, 0, 1, 1};
+  for (int c : cls) g.scores.push_back(c == 0 ? glm::vec4(1, 0, 0, 0) : glm::vec4(0, 1, 0, 0));
+  return g;
+}
+
+tracker::DeformationParams perturbed(std::size_t nodes, unsigned seed) {
+  auto p = tracker::DeformationParams::identity(nodes);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (std::size_t b = 0; b <= nodes; ++b) {
+    for (int a = 0; a < 4; ++a) p.x[b * kBlock + a] += 0.05 * u(rng);
+    for (int a = 4; a < 7; ++a) p.x[b * kBlock + a] += 0.001 * u(rng);
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("regularisers: Jacobians match central differences of the cost, edge weights too",
+          "[solver]") {
+  auto g = small_graph();
+  tracker::SolverParams w;
+  w.arap_weight = 10;
+  w.face_weight = 1;
+  w.rot_weight = 1;
+  for (const bool weighted : {false, true}) {
+    tracker::weigh_graph_by_semantics(g, weighted ? 2.0 : 0.0);
+    const auto p = perturbed(g.size(), 7);
+    tracker::NormalEquations ne(g.size() + 1);
+    const double cost = ne.add_regularisers(g, p, w);
+    CHECK(cost == Approx(tracker::regulariser_cost(g, p, w)).epsilon(1e-12));
+    REQUIRE(cost > 0);
+    double worst = 0, largest = 0;
+    for (std::size_t i = 0; i < p.x.size(); ++i) {
+      auto plus = p, minus = p;
+      const double h = 1e-7;
+      plus.x[i] += h;
+      minus.x[i] -= h;
+      const double numeric =
+          (tracker::regulariser_cost(g, plus, w) - tracker::regulariser_cost(g, minus, w)) /
+          (2 * h);
+      const double analytic = 2 * ne.gradient()[i];  // d(sum r^2)/dx = 2 J^T r
+      worst = std::max(worst, std::abs(numeric - analytic));
+      largest = std::max(largest, std::abs(numeric));
+    }
+    INFO("weighted " << weighted << ": largest " << largest << ", worst difference " << worst);
+    REQUIRE(largest > 1e-6);
+    CHECK(worst < 1e-5 * largest);
+  }
+}
+
+TEST_CASE(
+    "weigh_graph_by_semantics: cross-class edges get exp(-kappa ln 2), triangles their weakest",
+    "[solver][semantic]") {
+  auto g = small_graph();
+  tracker::weigh_graph_by_semantics(g, 3.0);
+  REQUIRE(g.edge_weight.size() == g.edges.size());
+  REQUIRE(g.triangle_weight.size() == g.triangles.size());
+  const int cls[6] = {0, 0, 1, 0, 1, 1};
+  const float cross = static_cast<float>(std::exp(-3.0 * std::log(2.0)));
+  for (std::size_t e = 0; e < g.edges.size(); ++e)
+    CHECK(g.edge_w(e) ==
+          Approx(cls[g.edges[e][0]] == cls[g.edges[e][1]] ? 1.0f : cross).epsilon(1e-5));
+  CHECK(g.triangle_w(0) == Approx(cross).epsilon(1e-5));  // 0 0 1
+  CHECK(g.triangle_w(2) == Approx(cross).epsilon(1e-5));  // 0 1 1
+  // A cross-class edge at weight 0 costs nothing however it is stretched.
+  tracker::weigh_graph_by_semantics(g, 0.0);
+  CHECK(g.edge_weight.empty());
+  g.edges = {{1, 2}};
+  g.triangles.clear();
+  g.triangle_area.clear();
+  g.edge_weight = {0.0f};
+  tracker::SolverParams w;
+  w.rot_weight = 0;
+  w.face_weight = 0;
+  auto p = tracker::DeformationParams::identity(g.size());
+  p.x[3 * kBlock + 4] = 0.01;  // node 2 moves 1 cm
+  CHECK(tracker::regulariser_cost(g, p, w) == 0.0);
+  g.edge_weight = {0.25f};
+  CHECK(tracker::regulariser_cost(g, p, w) == Approx(0.25 * 10 * 2 * 0.01 * 0.01).epsilon(1e-6));
+}
+
+TEST_CASE("normal equations: the damped solve and its predicted decrease on a linear problem",
+          "[solver]") {
+  // r = J x - y with fixed random J over two blocks: the cost is exactly quadratic, so the
+  // predicted decrease equals the actual one for any damping.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 1);
+  const std::uint32_t blocks[2] = {0, 1};
+  std::vector<std::vector<double>> J(40, std::vector<double>(2 * kBlock));
+  std::vector<double> y(40);
+  for (auto& row : J)
+    for (auto& v : row) v = n(rng);
+  for (auto& v : y) v = n(rng);
+  auto cost = [&](const std::vector<double>& x) {
+    double c = 0;
+    for (std::size_t k = 0; k < J.size(); ++k) {
+      double r = -y[k];
+      for (int i = 0; i < 2 * kBlock; ++i)
+        r += J[k][static_cast<std::size_t>(i)] * x[static_cast<std::size_t>(i)];
+      c += r * r;
+    }
+    return c;
+  };
+  tracker::NormalEquations ne(2);
+  for (std::size_t k = 0; k < J.size(); ++k) ne.add_residual(-y[k], blocks, J[k]);  // at x = 0
+  const std::vector<double> zero(2 * kBlock, 0.0);
+  double previous = cost(zero);
+  for (const double mu : {10.0, 1.0, 1e-2, 1e-8}) {
+    std::vector<double> delta;
+    REQUIRE(ne.solve(mu, delta));
+    REQUIRE(delta.size() == 2 * kBlock);
+    const double actual = cost(zero) - cost(delta);
+    INFO("mu " << mu);
+    CHECK(ne.predicted_decrease(mu, delta) == Approx(actual).epsilon(1e-4));
+    CHECK(cost(delta) < previous);  // less damping, closer to the minimum
+    previous = cost(delta);
+  }
+  // At mu -> 0 the step is the least-squares solution: the gradient vanishes there (to the
+  // conjugate gradients' relative tolerance of 1e-5).
+  double g0 = 0;
+  for (double v : ne.gradient()) g0 = std::max(g0, std::abs(v));
+  REQUIRE(g0 > 1);
+  std::vector<double> delta;
+  REQUIRE(ne.solve(1e-12, delta));
+  for (int i = 0; i < 2 * kBlock; ++i) {
+    double gi = 0;
+    for (std::size_t k = 0; k < J.size(); ++k) {
+      double r = -y[k];
+      for (int c = 0; c < 2 * kBlock; ++c)
+        r += J[k][static_cast<std::size_t>(c)] * delta[static_cast<std::size_t>(c)];
+      gi += J[k][static_cast<std::size_t>(i)] * r;
+    }
+    CHECK(std::abs(gi) < 1e-4 * g0);
+  }
+}
