@@ -172,7 +172,12 @@ int run_ablation(const cli::Args& args) {
   const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 0));
   const bool noisy = args.get_or("segmentation", "noisy") == "noisy";
   engine::Context context(context_options(args));
-  const auto rows = ablation_rows();
+  auto rows = ablation_rows();
+  // The render-loss rows cost ~6x the others on lavapipe (README "Render loss").
+  const std::string render_rows = args.get_or("render-rows", "on");
+  if (render_rows != "on" && render_rows != "off")
+    throw cli::UsageError("--render-rows: '" + render_rows + "' is not on or off");
+  if (render_rows == "off") std::erase_if(rows, [](const AblationRow& r) { return r.render; });
   std::vector<std::vector<ErrorStats>> all(rows.size()), near(rows.size());
   std::vector<std::vector<double>> ms(rows.size());
   std::vector<ErrorStats> still_all, still_near;
@@ -189,7 +194,8 @@ int run_ablation(const cli::Args& args) {
       throw cli::UsageError(e.what());
     }
     for (std::size_t r = 0; r < rows.size(); ++r) {
-      Progress progress(scene + ": " + rows[r].name + (rows[r].morph ? " + morph" : ""),
+      Progress progress(scene + ": " + rows[r].name + (rows[r].morph ? ", morph" : ", no morph") +
+                            (rows[r].render ? ", render" : ""),
                         static_cast<std::uint32_t>(source.count));
       const auto run = run_tracking(
           context, source, rows[r].params,
@@ -204,6 +210,7 @@ int run_ablation(const cli::Args& args) {
       std::printf("  %-20s %-32s morph %-3s  all %s  near %s  %.0f ms/frame\n", scene.c_str(),
                   rows[r].name.c_str(), rows[r].morph ? "yes" : "no", mean_std(run.error).c_str(),
                   mean_std(run.near_boundary_error).c_str(), run.median_frame_ms);
+      std::fflush(stdout);  // a row's result is not lost if a long ablation is stopped
       j.begin_object().key("scene").value(scene).key("frames").value(
           static_cast<std::uint64_t>(source.count));
       j.key("method").value(rows[r].name).key("morph").value(rows[r].morph);
@@ -333,8 +340,9 @@ Command bench_command() {
        "run the paper's ablation rows (SuPer, + morph, NoSoftLabel, Semantic-SuPer without and "
        "with morph, without JSD-ICP) on every preset of --presets; --frames 0 = whole presets",
        ""},
-      {"presets", "LIST", "--ablation: comma-separated synthetic presets",
-       "lab,large-deformation"}};
+      {"presets", "LIST", "--ablation: comma-separated synthetic presets", "lab,large-deformation"},
+      {"render-rows", "on|off",
+       "--ablation: the two render-loss rows (Table II; about 6x slower each on lavapipe)", "on"}};
   for (auto& o : tracker_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"bench", "time the tracker on a synthetic preset (per-stage GPU and wall times as JSON)",
