@@ -113,12 +113,11 @@ struct TrackerParams {
   std::uint32_t border_px = 4;      ///< image border band treated as invalid
   float max_depth_jump_m = 0.003f;  ///< no normal across depth edges (flying pixels)
   /// Normals from the 8 neighbours this many pixels away (paper: 1). Wider rings average the
-  /// depth noise down (README "Accuracy").
+  /// depth noise down but tracked lab worse (README "Solver").
   std::uint32_t normal_radius_px = 1;
-  /// Bilateral depth smoothing before points and normals (radius
-  /// 0: off). Off by default: on the
-  /// synthetic presets it helps short and large-motion sequences and hurts the long lab one
-  /// (README "Accuracy").
+  /// Bilateral depth smoothing before points and normals (radius 0: off). Off by default: on
+  /// the synthetic presets it helps short and large-motion sequences and hurts the long lab
+  /// one (README "Accuracy").
   int bilateral_radius_px = 0;
   float bilateral_sigma_space_px = 1.5f;
   float bilateral_sigma_range_m = 0.0015f;
