@@ -419,7 +419,7 @@ std::vector<cli::Option> tracker_options() {
        "weight morph terms by s_i(y)(1 - s_o(y)) of the soft labels (method's)", ""},
       {"same-label-fusion", "on|off",
        "fuse a measurement only into a surfel of its label (method's)", ""},
-      {"morph-weight", "W", "morphing-loss weight (pixels converted to metres at depth)", "1"},
+      {"morph-weight", "W", "morphing-loss weight (pixels converted to metres at depth)", "0.1"},
       {"morph-dead-zone", "PX2", "ignore morph offsets under this many squared pixels", "0"},
       {"morph-max-behind-mm", "MM",
        "no morph term for a surfel this far behind the observed surface (occluded)", "1"},
