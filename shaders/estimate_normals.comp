@@ -4,7 +4,7 @@
 // centre or any neighbour is invalid, at the image border, or where the sum vanishes; with
 // max_depth_jump_m > 0 also where a neighbour's depth differs by more (depth edges, flying pixels).
 // The neighbours sit radius_px pixels away: at 1 px a sensor's depth noise dominates the cross
-// products (0.3 mm of noise over 0.17 mm pixels at 10 cm), a wider ring averages it down.
+// products (0.3 mm of noise over 0.13 mm pixels at 10 cm), a wider ring averages it down.
 // CPU reference: tracker/src/preprocess_reference.cpp.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
