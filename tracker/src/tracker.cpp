@@ -631,20 +631,19 @@ struct Tracker::Impl {
     }
   }
 
-  // New nodes where new surfels have none in reach (tissue first seen now: under a moved tool,
-  // in depth holes of frame 0, past the first view's edge); the node tables are resized.
-  void grow_graph(const NodeIndex& current, std::span<const std::uint32_t> f,
-                  std::span<const glm::vec4> pts, std::span<const std::uint8_t> labels,
-                  std::optional<NodeIndex>& index) {
+  // New nodes for the candidates no node reaches (tissue first seen now: under a moved tool,
+  // in depth holes of frame 0, past the first view's edge); resizes the node tables. Returns
+  // whether the graph grew.
+  bool grow_graph(std::span<const std::size_t> candidates, std::span<const Skinning> skins,
+                  std::span<const glm::vec4> pts, std::span<const std::uint8_t> labels) {
     std::vector<std::size_t> unreached;
-    for (std::size_t i = 0; i < pixels; ++i)
-      if (f[i] == kNewCandidate && !skin_surfel(current, glm::vec3(pts[i]), i, labels).valid)
-        unreached.push_back(i);
+    for (std::size_t k = 0; k < candidates.size(); ++k)
+      if (!skins[k].valid) unreached.push_back(candidates[k]);
     const auto added =
         grow_ed_graph(graph, pts, cam.width, unreached,
                       params.graph.semantic_graph ? labels : std::span<const std::uint8_t>{},
                       params.graph.max_nodes);
-    if (added.empty()) return;
+    if (added.empty()) return false;
     for (const std::size_t i : added) {
       const ClassScores sc = pixel_scores(i);
       for (std::uint32_t g = 0; g < graph.class_groups; ++g) graph.scores.push_back(sc[g]);
@@ -652,7 +651,7 @@ struct Tracker::Impl {
     weigh_graph_by_semantics(graph, params.semantic.graph_jsd_scale);
     nodes = engine::TypedBuffer<GpuNode>(ctx, graph.size());
     affines = engine::TypedBuffer<GpuNodeAffine>(ctx, graph.size());
-    index.emplace(graph, params.fusion.node_reach_factor);
+    return true;
   }
 
   void fuse(std::span<const float> rgb, std::span<const std::uint8_t> labels, FrameResult& r) {
@@ -702,12 +701,27 @@ struct Tracker::Impl {
     const auto pts = points.download<glm::vec4>();
     const auto nrm = normals.download<glm::vec4>();
     const auto att = attrs.download<glm::vec4>();
-    std::optional<NodeIndex> index(std::in_place, graph, fp.node_reach_factor);
-    if (params.graph.grow) grow_graph(*index, f, pts, labels, index);
+    // New surfels in pixel order (deterministic), each skinned once; again only if new nodes
+    // (which may be among anyone's nearest) were added for the unreached ones.
+    std::vector<std::size_t> candidates;
     for (std::size_t i = 0; i < pixels; ++i) {
       if (f[i] == kMerged) ++r.surfels_merged;
-      if (f[i] != kNewCandidate || kept.size() >= fp.max_surfels) continue;
-      const auto sk = skin_surfel(*index, glm::vec3(pts[i]), i, labels);
+      if (f[i] == kNewCandidate) candidates.push_back(i);
+    }
+    auto skin_all = [&] {
+      const NodeIndex index(graph, fp.node_reach_factor);
+      std::vector<Skinning> skins;
+      skins.reserve(candidates.size());
+      for (const std::size_t i : candidates)
+        skins.push_back(skin_surfel(index, glm::vec3(pts[i]), i, labels));
+      return skins;
+    };
+    auto skins = skin_all();
+    if (params.graph.grow && grow_graph(candidates, skins, pts, labels)) skins = skin_all();
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      const std::size_t i = candidates[k];
+      const Skinning& sk = skins[k];
+      if (kept.size() >= fp.max_surfels) break;
       if (!sk.valid) continue;  // no ED node within reach (growth off or capped): not added
       push_surfel_scores(kept, i);
       kept.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
