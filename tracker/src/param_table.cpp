@@ -4,6 +4,8 @@
 #include <cmath>
 #include <functional>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "semsuper/tracker/params.h"
 
@@ -69,6 +71,30 @@ Entry number(std::string key, G TrackerParams::*group, T G::*field, std::string 
               p.*group.*field = static_cast<T>(parse_integer(key, v));
             else
               p.*group.*field = static_cast<T>(parse_number(key, v));
+          }};
+}
+// One of a few named values of an enum member (solver.optimiser = lm|adam).
+template <class G, class E>
+Entry choice(std::string key, G TrackerParams::*group, E G::*field,
+             std::vector<std::pair<std::string, E>> names, std::string help) {
+  std::string type, alternatives;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    type += (i ? "|" : "") + names[i].first;
+    alternatives += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i].first;
+  }
+  return {{key, type, std::move(help)},
+          [group, field, names](const TrackerParams& p) {
+            for (const auto& [name, value] : names)
+              if (p.*group.*field == value) return name;
+            return names.front().first;
+          },
+          [group, field, names, key, alternatives](TrackerParams& p, std::string_view v) {
+            for (const auto& [name, value] : names)
+              if (v == name) {
+                p.*group.*field = value;
+                return;
+              }
+            throw std::invalid_argument(key + ": '" + std::string(v) + "' is not " + alternatives);
           }};
 }
 template <class G>
@@ -141,33 +167,12 @@ const std::vector<Entry>& table() {
              "reject correspondences farther"),
       number("solver.icp_max_normal_angle_rad", &P::solver, &S::icp_max_normal_angle_rad,
              "reject when normals differ more"),
-      {{"solver.optimiser", "lm|adam", "Levenberg-Marquardt or Adam on the same gradients"},
-       [](const P& p) {
-         return std::string(p.solver.optimiser == S::Optimiser::adam ? "adam" : "lm");
-       },
-       [](P& p, std::string_view v) {
-         if (v == "lm")
-           p.solver.optimiser = S::Optimiser::lm;
-         else if (v == "adam")
-           p.solver.optimiser = S::Optimiser::adam;
-         else
-           throw std::invalid_argument("solver.optimiser: '" + std::string(v) +
-                                       "' is not lm or adam");
-       }},
-      {{"solver.damping", "gain|fixed",
-        "LM damping update: by the gain ratio (Nielsen) or SuPer's fixed factor"},
-       [](const P& p) {
-         return std::string(p.solver.damping == S::Damping::fixed ? "fixed" : "gain");
-       },
-       [](P& p, std::string_view v) {
-         if (v == "gain")
-           p.solver.damping = S::Damping::gain;
-         else if (v == "fixed")
-           p.solver.damping = S::Damping::fixed;
-         else
-           throw std::invalid_argument("solver.damping: '" + std::string(v) +
-                                       "' is not gain or fixed");
-       }},
+      choice("solver.optimiser", &P::solver, &S::optimiser,
+             {{"lm", S::Optimiser::lm}, {"adam", S::Optimiser::adam}},
+             "Levenberg-Marquardt or Adam on the same gradients"),
+      choice("solver.damping", &P::solver, &S::damping,
+             {{"gain", S::Damping::gain}, {"fixed", S::Damping::fixed}},
+             "LM damping update: by the gain ratio (Nielsen) or SuPer's fixed factor"),
       number("solver.adam_learning_rate", &P::solver, &S::adam_learning_rate, "Adam step size"),
       number("fusion.merge_distance_m", &P::fusion, &F::merge_distance_m, "merge radius"),
       number("fusion.merge_normal_angle_rad", &P::fusion, &F::merge_normal_angle_rad,
@@ -190,28 +195,11 @@ const std::vector<Entry>& table() {
       number("graph.max_nodes", &P::graph, &G::max_nodes, "graph growth stops at this many nodes"),
       boolean("graph.semantic_graph", &P::graph, &G::semantic_graph,
               "hard semantic skinning and class-restricted edges"),
-      {{"semantic.icp", "none|jsd|same_label", "ICP pair weighting by the semantic scores"},
-       [](const P& p) {
-         switch (p.semantic.icp) {
-           case SemanticIcp::jsd:
-             return std::string("jsd");
-           case SemanticIcp::same_label:
-             return std::string("same_label");
-           default:
-             return std::string("none");
-         }
-       },
-       [](P& p, std::string_view v) {
-         if (v == "none")
-           p.semantic.icp = SemanticIcp::none;
-         else if (v == "jsd")
-           p.semantic.icp = SemanticIcp::jsd;
-         else if (v == "same_label")
-           p.semantic.icp = SemanticIcp::same_label;
-         else
-           throw std::invalid_argument("semantic.icp: '" + std::string(v) +
-                                       "' is not none, jsd or same_label");
-       }},
+      choice("semantic.icp", &P::semantic, &M::icp,
+             {{"none", SemanticIcp::none},
+              {"jsd", SemanticIcp::jsd},
+              {"same_label", SemanticIcp::same_label}},
+             "ICP pair weighting by the semantic scores"),
       number("semantic.jsd_scale", &P::semantic, &M::jsd_scale, "kappa of the JSD weight"),
       number("semantic.skinning_jsd_scale", &P::semantic, &M::skinning_jsd_scale,
              "kappa_s of the soft skinning factor exp(-kappa_s JSD) (paper: 1)"),
