@@ -21,7 +21,7 @@ include(SemsuperShaders)
 find_package(Vulkan REQUIRED)
 find_package(glm REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenImageIO REQUIRED)
+include(SemsuperOpenImageIO)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d videoio)
 
 # Warnings for our own targets only.
@@ -54,4 +54,5 @@ write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/semsuperConfigVers
                                  COMPATIBILITY SameMinorVersion)
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/semsuperConfig.cmake"
               "${CMAKE_CURRENT_BINARY_DIR}/semsuperConfigVersion.cmake"
+              cmake/SemsuperOpenImageIO.cmake
         DESTINATION "${SEMSUPER_CMAKE_DIR}")

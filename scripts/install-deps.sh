@@ -2,6 +2,11 @@
 # Installs exactly the Debian 12 packages semsuper needs to build, test and run headless on
 # Mesa's software Vulkan driver (lavapipe). Idempotent; runs apt-get update once; works as root
 # (no sudo needed) or with sudo for a normal user.
+#
+# Checked on a bare Debian 12 root by scripts/fresh-machine-test.sh (a host that already has a
+# package hides a missing one). OpenImageIO is found through its pkg-config file
+# (cmake/SemsuperOpenImageIO.cmake), so neither openimageio-tools - which Debian's OpenImageIO
+# CMake package wrongly requires - nor Imath's PyImath library is needed.
 set -euo pipefail
 
 PACKAGES=(

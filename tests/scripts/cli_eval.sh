@@ -24,6 +24,14 @@ grep -q '"missing": 1' "$work/eval/summary.json" || fail "summary.json missing c
 [ "$(sed -n 4p "$work/eval/per_frame.csv")" = "20,2,5.5000" ] || fail "per_frame.csv frame 20"
 head -c 8 "$work/eval/per_frame.png" | grep -q PNG || fail "per_frame.png is not a PNG"
 grep -q "^1,0,,10.0000,0.0000,1$" "$work/eval/per_point.csv" || { cat "$work/eval/per_point.csv"; fail "per_point.csv"; }
+grep -q "scored: visible ground-truth entries after each point's first" "$work/log" || fail "default rule not printed"
+# --include-first-frame (published SuPer figures): also p0 at 0 -> 0, p1 at 0 -> 0, p2 at 10 -> 0.
+"$SEMSUPER" eval "$data/tracks_fp2_fortran.npy" "$work/pred.csv" --gt-frame-ids "$data/frame_ids.npy" \
+  --points 0 --names hand --include-first-frame --out "$work/eval1" >"$work/log" || { cat "$work/log"; fail "eval --include-first-frame failed"; }
+grep -q "hand *2.67 (3.73) *2.00 (2.16) *1" "$work/log" || { cat "$work/log"; fail "wrong table with --include-first-frame"; }
+grep -q "scored: every visible ground-truth entry" "$work/log" || fail "--include-first-frame rule not printed"
+grep -q '"include_first_frame": true' "$work/eval1/summary.json" || fail "summary.json rule"
+[ "$(sed -n 2p "$work/eval1/per_frame.csv")" = "0,2,0.0000" ] || { cat "$work/eval1/per_frame.csv"; fail "per_frame.csv frame 0"; }
 
 # The published pickled dict holds the ground truth and other trackers' results.
 "$SEMSUPER" eval "$data/gt_dict.npy" "$data/gt_dict.npy" --pred-key super >"$work/log" || fail "pickled eval"

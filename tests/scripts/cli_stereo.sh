@@ -59,6 +59,17 @@ set +e; "$SEMSUPER" depth "$work/data" --out "$work/o" --num-disparities 100 >/d
 skip_without_device
 "$SEMSUPER" track "$work/data" --out "$work/track" >"$work/log" 2>&1 || { cat "$work/log"; fail "track on stereo failed"; }
 grep -q "depth from stereo" "$work/log" || fail "track did not say where depth comes from"
+check_outputs "$work/log"
+# A recording as it comes: no ground-truth points, no semantics. No tracks.json is written and the
+# report does not name one; the semantic views show the model's colour, not the 'none' class.
+rm -rf "$work/data/tracks.json" "$work/data/semantics"
+"$SEMSUPER" track "$work/data" --out "$work/track-nogt" --render --render-views --render-video off \
+  >"$work/log" 2>&1 || { cat "$work/log"; fail "track without ground truth or semantics failed"; }
+cmp -s "$work/track-nogt/render/semantic/000002.png" "$work/track-nogt/render/model/000002.png" ||
+  fail "without semantics the semantic view is not the model's colour"
+check_outputs "$work/log"
+grep "^  outputs " "$work/log" | grep -q "tracks.json}" && fail "outputs line names tracks.json that was not written"
+[ -e "$work/track-nogt/tracks.json" ] && fail "tracks.json written without ground truth"
 [ "$(grep -c '"status": "tracked"' "$work/track/summary.json")" -eq 3 ] || fail "frames 1-3 not tracked on stereo depth"
 rm -rf "$work/data/right"
 set +e; "$SEMSUPER" track "$work/data" --out "$work/t2" >/dev/null 2>"$work/err"; rc=$?; set -e

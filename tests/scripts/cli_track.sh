@@ -5,6 +5,7 @@ work=$(scratch)
 "$SEMSUPER" synth --out "$work/data" --frames 4 >/dev/null 2>&1 || fail "synth failed"
 "$SEMSUPER" track "$work/data" --out "$work/out" >"$work/log" 2>&1 || { cat "$work/log"; fail "track failed"; }
 for f in tracks.json surfels.ply summary.json; do [ -s "$work/out/$f" ] || fail "track did not write $f"; done
+check_outputs "$work/log"
 grep -q '"status": "initialised"' "$work/out/summary.json" || fail "frame 0 not initialised"
 [ "$(grep -c '"status": "tracked"' "$work/out/summary.json")" -eq 3 ] || fail "frames 1-3 not tracked"
 grep -q "reprojection error" "$work/log" || fail "no accuracy line"

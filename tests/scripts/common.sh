@@ -8,3 +8,12 @@ skip_without_device() {
   fi
 }
 scratch() { mktemp -d "${TMPDIR:-/tmp}/semsuper-test.XXXXXX"; }
+# Every file a command's "outputs  DIR/{a,b,...}" line names exists (the report lists only what was
+# written). $1: the command's log.
+check_outputs() {
+  local line dir list f
+  line=$(grep -m1 "^  outputs " "$1") || fail "no outputs line in $1"
+  dir=$(echo "$line" | sed -E 's/^  outputs +([^{]*)\/\{.*$/\1/')
+  list=$(echo "$line" | sed -E 's/^[^{]*\{([^}]*)\}.*$/\1/')
+  for f in ${list//,/ }; do [ -e "$dir/$f" ] || fail "the outputs line names $dir/$f, which was not written"; done
+}

@@ -78,6 +78,34 @@ TEST_CASE("eval: reprojection error of a (F,P,2) Fortran ground truth equals the
   CHECK(eval::missing_predictions(gt, gt) == 0);
 }
 
+TEST_CASE("eval: --include-first-frame scores each point's first visible entry too (hand count)",
+          "[eval]") {
+  const auto gt = fixture_gt();
+  const auto pred = hand_prediction();
+  eval::ScoreRule every;
+  every.include_first_frame = true;
+  // By hand: p0 at 0 (exact: 0), 10 (5), 20 (1); p1 at 0 (0), 20 (10); p2 at 10 (exact: 0),
+  // 20 (missing). Six scored, one missing.
+  const auto all = eval::reprojection_error(gt, pred, nullptr, every);
+  CHECK(all.count == 6);
+  CHECK(all.mean == Approx(16.0 / 6.0));
+  CHECK(eval::missing_predictions(gt, pred, every) == 1);
+  std::vector<std::size_t> counts;
+  const auto per_frame = eval::per_frame_reprojection_error(gt, pred, &counts, nullptr, every);
+  CHECK(counts == std::vector<std::size_t>{2, 2, 2});
+  CHECK(per_frame[0] == Approx(0.0));
+  CHECK(per_frame[1] == Approx(2.5));
+  CHECK(per_frame[2] == Approx(5.5));
+  const auto per_point = eval::per_point_reprojection_error(gt, pred, every);
+  CHECK(per_point[0].count == 3);
+  CHECK(per_point[0].mean == Approx(2.0));
+  CHECK(per_point[2].count == 1);
+  CHECK(eval::reprojection_error(gt, gt, nullptr, every).count == 7);  // every visible entry
+  // The default is unchanged: the first visible entry of each point is not scored.
+  CHECK(eval::reprojection_error(gt, pred).count == 3);
+  CHECK(std::string(every.describe()) != eval::ScoreRule{}.describe());
+}
+
 TEST_CASE("eval: F1 and Hausdorff of shifted squares, and exact distances", "[eval]") {
   const std::uint32_t w = 40, h = 30;
   std::vector<std::uint8_t> gt(w * h, 0), pred(w * h, 0);

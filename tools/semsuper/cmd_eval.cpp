@@ -152,9 +152,11 @@ int run_tracks(const cli::Args& args) {
     if (!near.empty()) near_rule = "boundary distance < " + fmt(t, 1) + " px";
   }
 
+  eval::ScoreRule rule;
+  rule.include_first_frame = args.flag("include-first-frame");
   evaluate_tracks(gt, pos[0], preds, std::vector<std::string>(pos.begin() + 1, pos.end()), names,
                   near, near_rule,
-                  args.get("out") ? std::optional<fs::path>(*args.get("out")) : std::nullopt);
+                  args.get("out") ? std::optional<fs::path>(*args.get("out")) : std::nullopt, rule);
   return cli::kOk;
 }
 
@@ -266,9 +268,11 @@ int run_eval(const cli::Args& args) {
 void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
                      const std::vector<io::Tracks>& preds, const std::vector<std::string>& files,
                      const std::vector<std::string>& names, const std::vector<bool>& near,
-                     const std::string& near_rule, const std::optional<fs::path>& out) {
+                     const std::string& near_rule, const std::optional<fs::path>& out,
+                     const eval::ScoreRule& rule) {
   std::printf("semsuper eval: %s, %zu points over %zu labelled frames\n", gt_name.c_str(),
               gt.point_count, gt.frame_ids.size());
+  std::printf("  scored: %s\n", rule.describe());
   std::printf("  %-28s %-18s %-18s %s\n", "prediction", "all points (px)",
               near.empty() ? "" : "near boundaries", "missing");
   io::JsonWriter j;
@@ -276,22 +280,21 @@ void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
   j.key("points").value(static_cast<std::uint64_t>(gt.point_count));
   j.key("frames").value(static_cast<std::uint64_t>(gt.frame_ids.size()));
   if (!near.empty()) j.key("near_boundary_rule").value(near_rule);
-  j.key("rule").value(
-      "visible ground-truth entries after each point's first visible frame; "
-      "predictions invisible at (0, 0) are missing (not scored)");
+  j.key("rule").value(rule.describe());
+  j.key("include_first_frame").value(rule.include_first_frame);
   j.key("predictions").begin_array();
   std::vector<std::vector<double>> per_frame;
   std::vector<std::size_t> counts;
   std::vector<std::vector<eval::ErrorStats>> per_point;
   for (std::size_t k = 0; k < preds.size(); ++k) {
-    const auto all = eval::reprojection_error(gt, preds[k]);
-    const auto missing = eval::missing_predictions(gt, preds[k]);
+    const auto all = eval::reprojection_error(gt, preds[k], nullptr, rule);
+    const auto missing = eval::missing_predictions(gt, preds[k], rule);
     j.begin_object().key("name").value(names[k]).key("file").value(files[k]);
     j.key("all");
     write_stats(j, all);
     std::string near_text;
     if (!near.empty()) {
-      const auto nb = eval::reprojection_error(gt, preds[k], &near);
+      const auto nb = eval::reprojection_error(gt, preds[k], &near, rule);
       j.key("near_boundary");
       write_stats(j, nb);
       near_text = fmt(nb.mean, 2) + " (" + fmt(nb.stddev, 2) + ")";
@@ -300,8 +303,8 @@ void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
     std::printf("  %-28s %-18s %-18s %zu\n", names[k].c_str(),
                 (fmt(all.mean, 2) + " (" + fmt(all.stddev, 2) + ")").c_str(), near_text.c_str(),
                 missing);
-    per_frame.push_back(eval::per_frame_reprojection_error(gt, preds[k], &counts));
-    per_point.push_back(eval::per_point_reprojection_error(gt, preds[k]));
+    per_frame.push_back(eval::per_frame_reprojection_error(gt, preds[k], &counts, nullptr, rule));
+    per_point.push_back(eval::per_point_reprojection_error(gt, preds[k], rule));
   }
   j.end_array().end_object();
 
@@ -343,7 +346,9 @@ Command eval_command() {
            "GT_DIR PRED_DIR [--classes classes.json] [--out DIR]",
            "Tracks: reprojection error in pixels, mean (std), over the ground truth's visible "
            "entries from each point's second visible labelled frame on (the first is where a "
-           "tracker is given the point), for all points and for points near semantic boundaries "
+           "tracker is given the point; --include-first-frame scores it too, as the published "
+           "SuPer figures do: Python-SuPer's (52, 20, 2) ground truth and the C++ SuPer result "
+           "arrays, frames 10..520 step 10, --gt-frame-ids), for all points and for points near semantic boundaries "
            "(boundary distance in the ground truth below --near-boundary-px, or the ids given "
            "with --points, as the paper's trials chose them). GT and PRED may be any track form "
            "semsuper reads: native JSON / CSV, the published pickled-dict .npy (--gt-key, "
@@ -363,6 +368,10 @@ Command eval_command() {
             {"near-boundary-px", "PX", "near boundaries: ground-truth boundary distance below PX",
              "10"},
             {"points", "ID,ID", "near boundaries: these point ids instead", ""},
+            {"include-first-frame", "",
+             "score every visible entry, each point's first visible frame too (published SuPer "
+             "figures)",
+             "off: from the second visible frame"},
             {"labels", "", "compare two label sequences instead of tracks", ""},
             {"classes", "FILE", "--labels: class table (names, count)", "max label + 1"}},
            8},

@@ -104,17 +104,25 @@ int run_track(const cli::Args& args) {
       [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); },
       renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook());
   // The camera and classes next to the model, so `semsuper render DIR` can draw it.
+  std::vector<std::string> written;  // listed as written, so the report never names a missing file
   io::write_camera_json(dir / "camera.json", source.camera);
   io::write_class_table(dir / "classes.json", source.classes);
   // The effective configuration: `--config DIR/config.json` repeats the run.
   io::write_text_file(dir / "config.json", tracker::params_json(params, method_from(args)));
-  if (run.predicted) io::write_tracks_json(dir / "tracks.json", *run.predicted);
+  if (run.predicted) {
+    io::write_tracks_json(dir / "tracks.json", *run.predicted);
+    written.push_back("tracks.json");
+  }
   io::write_ply(dir / "surfels.ply",
                 to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
   write_run_summary(dir / "summary.json", run, method_from(args), context, params);
+  written.insert(written.end(), {"surfels.ply", "summary.json", "config.json", "camera.json",
+                                 "classes.json"});
   print_run(run);
-  std::printf("  outputs              %s/{tracks.json,surfels.ply,summary.json,config.json}\n",
-              dir.c_str());
+  std::string list;
+  for (const auto& w : written) list += (list.empty() ? "" : ",") + w;
+  std::printf("  outputs              %s/{%s}%s\n", dir.c_str(), list.c_str(),
+              run.predicted ? "" : " (no tracks.json: the dataset has no ground-truth points)");
   if (renderer) std::printf("  renders              %s\n", renderer->finish().c_str());
   return cli::kOk;
 }

@@ -154,6 +154,10 @@ std::vector<cli::Option> render_options() {
            ""},
           {"render-every", "N", "render every N-th frame only", "1"},
           {"render-video", "on|off", "also write panel.mp4 and overlay.mp4", "on"},
+          {"render-views", "",
+           "also the panel's model, semantic and virtual views as image sequences "
+           "(OUT/render/{model,semantic,orbit})",
+           ""},
           {"render-channels", "",
            "also every channel of the tracking view (depth and confidence "
            "EXR, normals, labels, surfel index)",
@@ -278,10 +282,16 @@ void RunRenderer::frame(const FrameHookData& d) {
   auto sequence = [&](const char* folder, const io::ImageF& img) {
     io::write_image(dir / folder / (std::string(name) + ".png"), img, io::PixelType::u8, 2);
   };
+  // Without semantics every surfel is the 'none' class, whose headlight shading over noisy
+  // normals reads as grey noise: the semantic views show the model's colour instead, and say so.
+  const bool semantic = !d.frame->labels.empty() || !d.frame->probabilities.empty();
+  const auto semantic_view = [&](const tracker::SplatImages& s) {
+    return semantic ? semantic_of(s) : colour_of(s);
+  };
   if (m.options.views) {
     sequence("model", colour_of(model));
-    sequence("semantic", semantic_of(model));
-    sequence("orbit", semantic_of(orbit));
+    sequence("semantic", semantic_view(model));
+    sequence("orbit", semantic_view(orbit));
   }
   if (m.options.channels) write_render_channels(dir / "channels", name, model);
 
@@ -289,9 +299,13 @@ void RunRenderer::frame(const FrameHookData& d) {
   sequence("overlay", from_bgr(overlay));
   cv::Mat tiles[6] = {
       overlay.clone(),          m.depth_tile(d.frame->depth_m), m.segmentation_tile(*d.frame),
-      to_bgr(colour_of(model)), to_bgr(semantic_of(model)),     to_bgr(semantic_of(orbit))};
-  const char* names[6] = {"input + tracks",     "depth",       "segmentation", "model (rendered)",
-                          "semantic rendering", "virtual view"};
+      to_bgr(colour_of(model)), to_bgr(semantic_view(model)),   to_bgr(semantic_view(orbit))};
+  const char* names[6] = {"input + tracks",
+                          "depth",
+                          semantic ? "segmentation" : "input (no semantics)",
+                          "model (rendered)",
+                          semantic ? "semantic rendering" : "no semantics: model colour",
+                          semantic ? "virtual view" : "virtual view (colour)"};
   for (int k = 0; k < 6; ++k) caption(tiles[k], names[k]);
   caption(tiles[0], std::string("input + tracks  frame ") + name);
   cv::Mat top, bottom, panel;

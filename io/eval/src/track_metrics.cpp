@@ -10,14 +10,14 @@ namespace {
 // Calls f(frame index in gt, point, error) for every scored entry.
 template <class F>
 void for_each_scored(const io::Tracks& gt, const io::Tracks& pred, const std::vector<bool>* points,
-                     F&& f, std::size_t* missing = nullptr) {
+                     const ScoreRule& rule, F&& f, std::size_t* missing = nullptr) {
   for (std::size_t p = 0; p < gt.point_count; ++p) {
     if (points && (p >= points->size() || !(*points)[p])) continue;
-    bool first = true;
+    bool first = !rule.include_first_frame;
     for (std::size_t fi = 0; fi < gt.frame_ids.size(); ++fi) {
       const auto& g = gt.at(fi, p);
       if (!g.visible) continue;
-      if (first) {  // the frame where the point is handed to the tracker is not scored
+      if (first) {  // by default the frame where the point is handed to the tracker is not scored
         first = false;
         continue;
       }
@@ -45,23 +45,32 @@ ErrorStats stats_of(const std::vector<double>& e) {
 
 }  // namespace
 
+const char* ScoreRule::describe() const {
+  return include_first_frame
+             ? "every visible ground-truth entry, each point's first visible frame included "
+               "(--include-first-frame); predictions invisible at (0, 0) are missing (not scored)"
+             : "visible ground-truth entries after each point's first visible frame; "
+               "predictions invisible at (0, 0) are missing (not scored)";
+}
+
 bool is_missing(const io::TrackPoint& q) {
   return !q.visible && q.x == 0.0f && q.y == 0.0f;
 }
 
 ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
-                              const std::vector<bool>* points) {
+                              const std::vector<bool>* points, const ScoreRule& rule) {
   std::vector<double> e;
-  for_each_scored(gt, pred, points, [&](std::size_t, std::size_t, double d) { e.push_back(d); });
+  for_each_scored(gt, pred, points, rule, [&](std::size_t, std::size_t, double d) { e.push_back(d); });
   return stats_of(e);
 }
 
 std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
                                                  std::vector<std::size_t>* counts,
-                                                 const std::vector<bool>* points) {
+                                                 const std::vector<bool>* points,
+                                                 const ScoreRule& rule) {
   std::vector<double> sum(gt.frame_ids.size(), 0.0);
   std::vector<std::size_t> n(gt.frame_ids.size(), 0);
-  for_each_scored(gt, pred, points, [&](std::size_t f, std::size_t, double d) {
+  for_each_scored(gt, pred, points, rule, [&](std::size_t f, std::size_t, double d) {
     sum[f] += d;
     ++n[f];
   });
@@ -71,19 +80,21 @@ std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io:
   return sum;
 }
 
-std::vector<ErrorStats> per_point_reprojection_error(const io::Tracks& gt, const io::Tracks& pred) {
+std::vector<ErrorStats> per_point_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
+                                                     const ScoreRule& rule) {
   std::vector<std::vector<double>> e(gt.point_count);
-  for_each_scored(gt, pred, nullptr,
+  for_each_scored(gt, pred, nullptr, rule,
                   [&](std::size_t, std::size_t p, double d) { e[p].push_back(d); });
   std::vector<ErrorStats> out;
   for (const auto& v : e) out.push_back(stats_of(v));
   return out;
 }
 
-std::size_t missing_predictions(const io::Tracks& gt, const io::Tracks& pred) {
+std::size_t missing_predictions(const io::Tracks& gt, const io::Tracks& pred,
+                                const ScoreRule& rule) {
   std::size_t missing = 0;
   for_each_scored(
-      gt, pred, nullptr, [](std::size_t, std::size_t, double) {}, &missing);
+      gt, pred, nullptr, rule, [](std::size_t, std::size_t, double) {}, &missing);
   return missing;
 }
 

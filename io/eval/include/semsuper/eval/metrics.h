@@ -2,9 +2,10 @@
 // against ground truth, and segmentation quality (per-class F1 and Hausdorff distances).
 //
 // Tracks (REFERENCE.md section 6): the error is the pixel distance between prediction and ground
-// truth over entries visible in the ground truth, from each point's second visible labelled frame
-// on (the first is where a tracker is given the point). A prediction that is invisible at (0, 0)
-// (the (F, P, 2) arrays' "no value") is missing: not scored, but counted.
+// truth over entries visible in the ground truth, by default from each point's second visible
+// labelled frame on (the first is where a tracker is given the point); `ScoreRule` can count the
+// first too, as published SuPer figures do. A prediction that is invisible at (0, 0) (the
+// (F, P, 2) arrays' "no value") is missing: not scored, but counted.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -18,21 +19,35 @@ struct ErrorStats {
   std::size_t count = 0;        ///< scored entries
 };
 
+/// Which ground-truth entries are scored.
+struct ScoreRule {
+  /// false: from each point's second visible labelled frame on (semsuper's default); true: every
+  /// visible entry, the point's first visible frame too (how Python-SuPer and the C++ SuPer
+  /// results are scored, so needed to reproduce published figures).
+  bool include_first_frame = false;
+  /// One line for reports and JSON.
+  const char* describe() const;
+};
+
 /// True for a prediction that holds no value (invisible at (0, 0)).
 bool is_missing(const io::TrackPoint& prediction);
 
 /// Mean (std) over the scored entries; with `points`, only the points it marks.
 ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
-                              const std::vector<bool>* points = nullptr);
+                              const std::vector<bool>* points = nullptr,
+                              const ScoreRule& rule = {});
 /// Per labelled frame of `gt`: the mean over its scored entries (0 where none; `counts` says).
 std::vector<double> per_frame_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
                                                  std::vector<std::size_t>* counts = nullptr,
-                                                 const std::vector<bool>* points = nullptr);
+                                                 const std::vector<bool>* points = nullptr,
+                                                 const ScoreRule& rule = {});
 /// Per point of `gt`.
-std::vector<ErrorStats> per_point_reprojection_error(const io::Tracks& gt, const io::Tracks& pred);
+std::vector<ErrorStats> per_point_reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
+                                                     const ScoreRule& rule = {});
 /// Entries that would be scored but whose prediction is missing (or whose frame or point the
 /// prediction lacks).
-std::size_t missing_predictions(const io::Tracks& gt, const io::Tracks& pred);
+std::size_t missing_predictions(const io::Tracks& gt, const io::Tracks& pred,
+                                const ScoreRule& rule = {});
 
 /// Points "near object boundaries" (paper Table I): boundary distance below the threshold.
 /// Empty when the ground truth has no boundary distances.
