@@ -22,7 +22,7 @@ find_package(Vulkan REQUIRED)
 find_package(glm REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 include(SemsuperOpenImageIO)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d videoio)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d video videoio)
 
 # Warnings for our own targets only.
 add_library(semsuper_warnings INTERFACE)

@@ -1,6 +1,6 @@
 #version 460
 // morph_terms for graphs of more than 1024 nodes: ED nodes in storage buffers. The kernel itself
-// is shaders/include/kernels/morph_terms.glsl.
+// is shaders/include/morph_terms.glsl.
 #extension GL_GOOGLE_include_directive : require
 #define SS_NODES_IN_STORAGE 1
-#include "kernels/morph_terms.glsl"
+#include "morph_terms.glsl"

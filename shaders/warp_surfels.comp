@@ -1,5 +1,5 @@
 #version 460
 // warp_surfels: ED nodes in uniform buffers (graphs of up to 1024 nodes). The kernel itself is
-// shaders/include/kernels/warp_surfels.glsl.
+// shaders/include/warp_surfels.glsl.
 #extension GL_GOOGLE_include_directive : require
-#include "kernels/warp_surfels.glsl"
+#include "warp_surfels.glsl"

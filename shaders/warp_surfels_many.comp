@@ -1,6 +1,6 @@
 #version 460
 // warp_surfels for graphs of more than 1024 nodes: ED nodes in storage buffers. The kernel itself
-// is shaders/include/kernels/warp_surfels.glsl.
+// is shaders/include/warp_surfels.glsl.
 #extension GL_GOOGLE_include_directive : require
 #define SS_NODES_IN_STORAGE 1
-#include "kernels/warp_surfels.glsl"
+#include "warp_surfels.glsl"

@@ -18,7 +18,7 @@ add_executable(semsuper_unit_tests
   unit/test_stereo.cpp
   unit/test_eval.cpp
   unit/test_params.cpp
-  unit/test_render_loss.cpp
+  unit/test_render_loss_reference.cpp
   unit/test_solver.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
 target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -31,14 +31,18 @@ catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRON
 add_executable(semsuper_gpu_tests
   support/gpu_test_main.cpp
   gpu/test_engine.cpp
-  gpu/test_preprocess_kernels.cpp
+  gpu/test_preprocess.cpp
   gpu/test_partial_sums.cpp
-  gpu/test_surfel_kernels.cpp
-  gpu/test_semantic_kernels.cpp
-  gpu/test_tracker_end_to_end.cpp
-  gpu/test_semantic_tracking.cpp
+  gpu/test_frame_attributes.cpp
+  gpu/test_icp_terms.cpp
+  gpu/test_warp_surfels.cpp
+  gpu/test_fusion_merge.cpp
+  gpu/test_nearest_boundary.cpp
+  gpu/test_morph_terms.cpp
   gpu/test_splat_renderer.cpp
-  gpu/test_render_loss_kernels.cpp)
+  gpu/test_render_loss.cpp
+  gpu/test_tracker_end_to_end.cpp
+  gpu/test_semantic_tracking.cpp)
 target_include_directories(semsuper_gpu_tests PRIVATE support)
 target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::synth semsuper::shaders
                       Catch2::Catch2 semsuper_warnings)

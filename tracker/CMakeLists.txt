@@ -1,22 +1,45 @@
-# tracker: the method (preprocessing, later surfel map, ED graph, energy terms, solver, fusion).
-# Each kernel has a typed wrapper and a CPU reference with the same parameters.
+# tracker: the method. One name per kernel X: include/semsuper/tracker/X.h (wrapper and reference
+# declarations), src/X.cpp (wrapper), src/X_reference.cpp (CPU reference), shaders/X.comp,
+# tests/gpu/test_X.cpp. One component per energy term in src/terms/; the frame's stages in
+# tracker.cpp (ingest, preprocess, solve, commit), solver.cpp (LM / Adam) and fusion.cpp.
 add_library(semsuper_tracker STATIC
   src/camera.cpp
-  src/preprocess.cpp
-  src/preprocess_reference.cpp
-  src/reduction.cpp
   src/params.cpp
   src/param_table.cpp
   src/ed_graph.cpp
-  src/surfel_kernels.cpp
-  src/surfel_kernels_reference.cpp
-  src/semantic_kernels.cpp
-  src/semantic_reference.cpp
-  src/splat_kernels.cpp
-  src/splat_reference.cpp
+  src/surfel_map.cpp
+  src/semantics.cpp
+  src/preprocess.cpp
+  src/preprocess_reference.cpp
+  src/partial_sums.cpp
+  src/frame_attributes.cpp
+  src/frame_attributes_reference.cpp
+  src/icp_terms.cpp
+  src/icp_terms_reference.cpp
+  src/warp_surfels.cpp
+  src/warp_surfels_reference.cpp
+  src/fusion_index_map.cpp
+  src/fusion_index_map_reference.cpp
+  src/fusion_merge.cpp
+  src/fusion_merge_reference.cpp
+  src/nearest_boundary.cpp
+  src/nearest_boundary_reference.cpp
+  src/morph_terms.cpp
+  src/morph_terms_reference.cpp
+  src/splat_renderer.cpp
+  src/splat_renderer_reference.cpp
+  src/render_loss.cpp
   src/render_loss_reference.cpp
-  src/render_loss_kernels.cpp
+  src/terms/icp_term.cpp
+  src/terms/morph_term.cpp
+  src/terms/render_term.cpp
+  src/terms/flow_term.cpp
+  src/flow_terms.cpp
+  src/flow_terms_reference.cpp
+  src/optical_flow.cpp
   src/solver.cpp
+  src/surfel_model.cpp
+  src/fusion.cpp
   src/tracker.cpp)
 add_library(semsuper::tracker ALIAS semsuper_tracker)
 set_target_properties(semsuper_tracker PROPERTIES EXPORT_NAME tracker)
@@ -25,7 +48,7 @@ target_include_directories(semsuper_tracker PUBLIC
 # Public headers expose engine types and glm; the shader table and Eigen are implementation details.
 target_link_libraries(semsuper_tracker
   PUBLIC semsuper::engine glm::glm
-  PRIVATE semsuper::shaders Eigen3::Eigen semsuper_warnings)
+  PRIVATE semsuper::shaders Eigen3::Eigen opencv_core opencv_video semsuper_warnings)
 
 install(TARGETS semsuper_tracker EXPORT semsuperTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

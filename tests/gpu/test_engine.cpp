@@ -16,7 +16,7 @@
 #include "semsuper/engine/kernel.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/shaders/kernel_id.h"
-#include "semsuper/tracker/reduction.h"
+#include "semsuper/tracker/partial_sums.h"
 
 using namespace semsuper;
 

@@ -8,7 +8,7 @@
 #include "gpu_test_support.h"
 #include "semsuper/engine/buffer.h"
 #include "semsuper/engine/recorder.h"
-#include "semsuper/tracker/reduction.h"
+#include "semsuper/tracker/partial_sums.h"
 
 using namespace semsuper;
 

@@ -18,13 +18,7 @@ namespace {
 
 // The tracker's intrinsics for a synthetic scene.
 CameraIntrinsics camera_of(const synth::SceneGenerator& gen) {
-  const auto ci = gen.camera();
-  return {static_cast<float>(ci.fx),
-          static_cast<float>(ci.fy),
-          static_cast<float>(ci.cx),
-          static_cast<float>(ci.cy),
-          ci.width,
-          ci.height};
+  return test::intrinsics_of(gen.camera());
 }
 
 // A flat, textureless plane 0.1 m away, seen by a 160x120 camera: point-to-plane ICP cannot see

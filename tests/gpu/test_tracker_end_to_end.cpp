@@ -30,12 +30,7 @@ Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_fra
   auto& ctx = test::gpu();
   const synth::SceneGenerator gen(sp);
   const auto ci = gen.camera();
-  const tracker::CameraIntrinsics cam{static_cast<float>(ci.fx),
-                                      static_cast<float>(ci.fy),
-                                      static_cast<float>(ci.cx),
-                                      static_cast<float>(ci.cy),
-                                      ci.width,
-                                      ci.height};
+  const tracker::CameraIntrinsics cam = test::intrinsics_of(ci);
   tracker::Tracker tr(ctx, cam, params);
   Outcome out;
   std::vector<std::int64_t> ids;

@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "semsuper/engine/context.h"
+#include "semsuper/io/camera_file.h"
+#include "semsuper/tracker/camera.h"
 
 namespace semsuper::test {
 
@@ -19,6 +21,16 @@ std::vector<std::string> take_validation_messages();
 /// A test scene (any type with `nodes` and `surfels.node_ids`) whose graph holds its nodes three
 /// times over, with the surfels spread over the copies: graphs over 1024 nodes take the kernels'
 /// *_many variants, and high node ids are read. The rows and warps equal the original scene's.
+/// The tracker's intrinsics of a (synthetic) camera.
+inline tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& c) {
+  return {static_cast<float>(c.fx),
+          static_cast<float>(c.fy),
+          static_cast<float>(c.cx),
+          static_cast<float>(c.cy),
+          c.width,
+          c.height};
+}
+
 template <class Scene>
 Scene with_node_copies(Scene s) {
   const std::size_t n = s.nodes.size();

@@ -6,8 +6,9 @@
 #include <cmath>
 #include <limits>
 
+#include "semsuper/tracker/nearest_boundary.h"
+#include "semsuper/tracker/partial_sums.h"
 #include "semsuper/tracker/preprocess.h"
-#include "semsuper/tracker/reduction.h"
 #include "semsuper/tracker/semantics.h"
 #include "test_data.h"
 

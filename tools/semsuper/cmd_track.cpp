@@ -41,6 +41,18 @@ void print_run(const TrackingRun& run) {
         run.no_motion_error.stddev);
 }
 
+// --trace: the solver's trials of one frame, one line each.
+void print_trace(const FrameHookData& h) {
+  const auto& r = *h.result;
+  std::printf("trace frame %lld: %s, %u evaluations\n", static_cast<long long>(h.id),
+              tracker::status_name(r.status), r.evaluations);
+  for (const auto& t : r.trace)
+    std::printf(
+        "  it %u  mu %.3g  cost %.6g -> %.6g  predicted decrease %.3g  pairs %u  cg %u  %s\n",
+        t.iteration, t.mu, t.cost, t.trial_cost, t.predicted_decrease, t.correspondences,
+        t.cg_iterations, t.accepted ? "accepted" : "rejected");
+}
+
 int run_track(const cli::Args& args) {
   if (args.flag("help-params")) {
     std::printf("%s", params_help(args).c_str());
@@ -99,10 +111,16 @@ int run_track(const cli::Args& args) {
     renderer = std::make_unique<RunRenderer>(context, source.camera, source.classes,
                                              render_options_from(args, dir / "render"));
   Progress progress("track", static_cast<std::uint32_t>(source.count));
+  const bool trace = args.flag("trace");
+  FrameHook hook;
+  if (renderer || trace)
+    hook = [&](const FrameHookData& h) {
+      if (trace) print_trace(h);
+      if (renderer) renderer->frame(h);
+    };
   const auto run = run_tracking(
       context, source, params,
-      [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); },
-      renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook());
+      [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); }, hook);
   // The camera and classes next to the model, so `semsuper render DIR` can draw it.
   std::vector<std::string> written;  // listed as written, so the report never names a missing file
   io::write_camera_json(dir / "camera.json", source.camera);
@@ -116,8 +134,8 @@ int run_track(const cli::Args& args) {
   io::write_ply(dir / "surfels.ply",
                 to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
   write_run_summary(dir / "summary.json", run, method_from(args), context, params);
-  written.insert(written.end(), {"surfels.ply", "summary.json", "config.json", "camera.json",
-                                 "classes.json"});
+  written.insert(written.end(),
+                 {"surfels.ply", "summary.json", "config.json", "camera.json", "classes.json"});
   print_run(run);
   std::string list;
   for (const auto& w : written) list += (list.empty() ? "" : ",") + w;
@@ -315,6 +333,11 @@ Command track_command() {
                      "auto"});
   for (auto& o : stereo_options()) options.push_back(o);
   for (auto& o : render_options()) options.push_back(o);
+  options.push_back({"trace", "",
+                     "print every solver trial per frame: iteration, damping mu, cost before and "
+                     "after, the linear model's predicted decrease, ICP pairs, CG iterations, "
+                     "accepted",
+                     ""});
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"track", "track a dataset (native or Python-SuPer layout)",
            "semsuper track DATA --out DIR [options]",

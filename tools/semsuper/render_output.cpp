@@ -14,15 +14,6 @@ namespace semsuper::tools {
 
 namespace fs = std::filesystem;
 
-tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& c) {
-  return {static_cast<float>(c.fx),
-          static_cast<float>(c.fy),
-          static_cast<float>(c.cx),
-          static_cast<float>(c.cy),
-          c.width,
-          c.height};
-}
-
 tracker::Palette palette_of(const io::ClassTable& classes) {
   std::vector<std::array<std::uint8_t, 3>> rgb;
   for (const auto& c : classes.classes) {

@@ -17,7 +17,6 @@
 
 namespace semsuper::tools {
 
-tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& camera);
 tracker::Palette palette_of(const io::ClassTable& classes);
 
 /// The render's channels as files in `dir` with names `<stem>-<channel>.<ext>`: colour.png,

@@ -107,6 +107,15 @@ io::PointCloud to_cloud(const tracker::SurfelArrays& s, std::uint32_t class_coun
   return c;
 }
 
+tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& c) {
+  return {static_cast<float>(c.fx),
+          static_cast<float>(c.fy),
+          static_cast<float>(c.cx),
+          static_cast<float>(c.cy),
+          c.width,
+          c.height};
+}
+
 tracker::SurfelArrays from_cloud(const io::PointCloud& c) {
   if (c.normals.size() != c.size() || c.radius.size() != c.size())
     throw std::runtime_error(
@@ -117,8 +126,10 @@ tracker::SurfelArrays from_cloud(const io::PointCloud& c) {
       c.score_count > 0
           ? c.score_count
           : (c.label.empty() ? 0u : 1u + *std::max_element(c.label.begin(), c.label.end()));
-  if (classes > 8) throw std::runtime_error("the point cloud has more than 8 classes");
-  s.class_groups = (classes + 3) / 4;
+  if (classes > tracker::kMaxClasses)
+    throw std::runtime_error("the point cloud has more than " +
+                             std::to_string(tracker::kMaxClasses) + " classes");
+  s.class_groups = tracker::class_groups_for(classes);
   for (std::size_t i = 0; i < c.size(); ++i) {
     const auto& p = c.positions[i];
     const auto& n = c.normals[i];
@@ -144,13 +155,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const std::function<void(std::size_t, std::size_t)>& progress,
                          const FrameHook& hook) {
   const auto& c = src.camera;
-  const tracker::CameraIntrinsics cam{static_cast<float>(c.fx),
-                                      static_cast<float>(c.fy),
-                                      static_cast<float>(c.cx),
-                                      static_cast<float>(c.cy),
-                                      c.width,
-                                      c.height};
-  tracker::Tracker tr(context, cam, params);
+  tracker::Tracker tr(context, intrinsics_of(c), params);
   TrackingRun run;
   std::optional<io::Tracks> gt = src.ground_truth;
   io::Tracks pred, still;

@@ -90,8 +90,9 @@ io::PointCloud to_cloud(const tracker::SurfelArrays& surfels, std::uint32_t clas
 /// The inverse, for rendering a saved model (scores from the cloud's, else one-hot labels).
 /// Throws std::runtime_error when the cloud lacks normals or radii.
 tracker::SurfelArrays from_cloud(const io::PointCloud& cloud);
+/// The tracker's intrinsics of a camera file's camera.
+tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& camera);
 
-/// Writes summary.json of a run.
 /// Writes summary.json of a run, with the effective parameters.
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
                        const std::string& method, const engine::Context& context,

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <initializer_list>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -12,8 +13,13 @@
 #include "semsuper/engine/kernel.h"
 #include "semsuper/shaders/kernel_id.h"
 #include "semsuper/tracker/camera.h"
+#include "semsuper/tracker/surfel_map.h"
 
 namespace semsuper::tracker::detail {
+
+/// Binding kinds, short: the wrappers list a kernel's bindings in the shader's order.
+inline constexpr engine::BindingKind B = engine::BindingKind::storage_buffer;
+inline constexpr engine::BindingKind I = engine::BindingKind::storage_image;
 
 /// 2-D kernels run 16x16 tiles, 1-D kernels 256 invocations: 256 per group, the streaming size
 /// LAVAPIPE.md recommends.
@@ -49,6 +55,20 @@ inline gpu::CameraParams camera_params(const CameraIntrinsics& c) {
   p.width = c.width;
   p.height = c.height;
   return p;
+}
+
+inline gpu::RigidParams rigid_params(const Rigid& r) {
+  gpu::RigidParams p{};
+  p.q = r.q;
+  p.t = glm::vec4(r.t, 0.0f);
+  return p;
+}
+
+/// A view's buffer that a kernel needs: throws naming the kernel and the missing piece.
+template <class T>
+const T& need(const T* resource, const char* kernel, const char* what) {
+  if (!resource) throw std::invalid_argument(std::string(kernel) + ": no " + what + " bound");
+  return *resource;
 }
 
 }  // namespace semsuper::tracker::detail

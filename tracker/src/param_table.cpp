@@ -134,6 +134,7 @@ const std::vector<Entry>& table() {
   using M = SemanticParams;
   using P = TrackerParams;
   using R = RenderParams;
+  using W = FlowParams;
   static const std::vector<Entry> t = {
       number("min_depth_m", &P::min_depth_m, "depths below are missing"),
       number("max_depth_m", &P::max_depth_m, "depths above are missing"),
@@ -229,6 +230,21 @@ const std::vector<Entry>& table() {
       number("render.curvature", &P::render, &R::curvature,
              "render loss: curvature per squared pixel in the solver"),
       number("render.max_rows", &P::render, &R::max_rows, "render loss: solver rows (strided)"),
+      number("flow.weight", &P::flow, &W::weight, "optical-flow correspondence term (0: off)"),
+      choice("flow.method", &P::flow, &W::method,
+             {{"dis", FlowParams::Method::dis}, {"farneback", FlowParams::Method::farneback}},
+             "dense flow: OpenCV DIS or Farneback"),
+      choice("flow.preset", &P::flow, &W::preset,
+             {{"ultrafast", FlowParams::Preset::ultrafast},
+              {"fast", FlowParams::Preset::fast},
+              {"medium", FlowParams::Preset::medium}},
+             "DIS preset"),
+      number("flow.consistency_px", &P::flow, &W::consistency_px,
+             "forward-backward check threshold"),
+      number("flow.huber_px", &P::flow, &W::huber_px, "flow residuals beyond this are robust"),
+      number("flow.max_depth_gap_rel", &P::flow, &W::max_depth_gap_rel,
+             "visible in the previous frame: depth within this fraction"),
+      number("flow.max_samples", &P::flow, &W::max_samples, "surfels sampled per evaluation"),
   };
   return t;
 }

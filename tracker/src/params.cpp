@@ -30,6 +30,12 @@ std::string TrackerParams::validate() const {
   if (!positive(render.depth_window_m)) return "render.depth_window_m must be positive";
   if (!positive(render.curvature)) return "render.curvature must be positive";
   if (render.max_rows < 100) return "render.max_rows must be at least 100";
+  if (!(std::isfinite(flow.weight) && flow.weight >= 0)) return "flow.weight must be >= 0";
+  if (!positive(flow.consistency_px)) return "flow.consistency_px must be positive";
+  if (!positive(flow.huber_px)) return "flow.huber_px must be positive";
+  if (!(flow.max_depth_gap_rel > 0 && flow.max_depth_gap_rel < 1))
+    return "flow.max_depth_gap_rel must be in (0, 1)";
+  if (flow.max_samples < 100) return "flow.max_samples must be at least 100";
   if (!positive(fusion.merge_distance_m)) return "fusion.merge_distance_m must be positive";
   if (!(fusion.merge_normal_angle_rad > 0 && fusion.merge_normal_angle_rad <= 3.1416))
     return "fusion.merge_normal_angle_rad must be in (0, pi]";

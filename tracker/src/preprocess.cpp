@@ -10,12 +10,9 @@
 namespace semsuper::tracker {
 
 namespace {
-using engine::BindingKind;
+using detail::B;
+using detail::I;
 using shaders::KernelId;
-
-engine::KernelDesc desc_2d(KernelId id, std::vector<BindingKind> bindings, std::uint32_t push) {
-  return detail::kernel_desc(id, std::move(bindings), push, true);
-}
 
 using detail::camera_params;
 
@@ -29,9 +26,8 @@ static_assert(sizeof(gpu::DepthToPointsParams) == 48);
 static_assert(sizeof(gpu::EstimateNormalsParams) == 16);
 
 DepthToPointsKernel::DepthToPointsKernel(engine::Context& context)
-    : kernel_(context, desc_2d(KernelId::depth_to_points,
-                               {BindingKind::storage_buffer, BindingKind::storage_image},
-                               sizeof(gpu::DepthToPointsParams))) {}
+    : kernel_(context, detail::kernel_desc(KernelId::depth_to_points, {B, I},
+                                           sizeof(gpu::DepthToPointsParams), true)) {}
 
 void DepthToPointsKernel::record(engine::Recorder& recorder, const CameraIntrinsics& camera,
                                  const DepthRange& range, const engine::Buffer& depth_m,
@@ -55,9 +51,8 @@ void DepthToPointsKernel::record(engine::Recorder& recorder, const CameraIntrins
 static_assert(sizeof(gpu::BilateralParams) == 32);
 
 BilateralDepthKernel::BilateralDepthKernel(engine::Context& context)
-    : kernel_(context, desc_2d(KernelId::bilateral_depth,
-                               {BindingKind::storage_buffer, BindingKind::storage_buffer},
-                               sizeof(gpu::BilateralParams))) {}
+    : kernel_(context, detail::kernel_desc(KernelId::bilateral_depth, {B, B},
+                                           sizeof(gpu::BilateralParams), true)) {}
 
 void BilateralDepthKernel::record(engine::Recorder& recorder, std::uint32_t width,
                                   std::uint32_t height, const BilateralSettings& s,
@@ -79,9 +74,8 @@ void BilateralDepthKernel::record(engine::Recorder& recorder, std::uint32_t widt
 }
 
 EstimateNormalsKernel::EstimateNormalsKernel(engine::Context& context)
-    : kernel_(context, desc_2d(KernelId::estimate_normals,
-                               {BindingKind::storage_image, BindingKind::storage_image},
-                               sizeof(gpu::EstimateNormalsParams))) {}
+    : kernel_(context, detail::kernel_desc(KernelId::estimate_normals, {I, I},
+                                           sizeof(gpu::EstimateNormalsParams), true)) {}
 
 void EstimateNormalsKernel::record(engine::Recorder& recorder, const engine::Image& points,
                                    const engine::Image& normals, float max_depth_jump_m,

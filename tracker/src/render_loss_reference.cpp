@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "semsuper/tracker/render_loss.h"
-#include "semsuper/tracker/surfel_kernels.h"
+#include "semsuper/tracker/surfel_map.h"
 
 namespace semsuper::tracker {
 

@@ -6,9 +6,8 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "semsuper/tracker/quaternion.h"
 
@@ -188,7 +187,7 @@ void NormalEquations::add_residual(double r, std::span<const std::uint32_t> bloc
     }
 }
 
-void NormalEquations::add_icp_rows(std::span<const float> rows, std::uint32_t row_count) {
+void NormalEquations::add_rows(std::span<const float> rows, std::uint32_t row_count) {
   double jac[5 * kBlock];
   std::uint32_t blocks[5];
   for (std::uint32_t row = 0; row < row_count; ++row) {
@@ -269,10 +268,7 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   cg.compute(A);
   if (cg.info() != Eigen::Success) return false;
   const Eigen::VectorXd x = cg.solve(rhs);
-  if (std::getenv("SEMSUPER_DEBUG_SOLVER"))
-    std::fprintf(stderr, "solve: n %ld, blocks %zu, nnz %ld, cg iterations %ld, error %.3g\n",
-                 static_cast<long>(n), keys_.size(), static_cast<long>(A.nonZeros()),
-                 static_cast<long>(cg.iterations()), cg.error());
+  last_iterations_ = static_cast<std::uint32_t>(cg.iterations());
   if (!x.allFinite()) return false;
   delta.assign(x.data(), x.data() + n);
   return true;
@@ -286,6 +282,135 @@ double NormalEquations::predicted_decrease(double mu, std::span<const double> de
     dd += (mu * std::max(d, 1e-6) + 1e-12) * delta[i] * delta[i];
   }
   return -gd + dd;
+}
+
+double Evaluation::total() const {
+  double t = 0;
+  for (std::size_t k = 0; k < terms.size(); ++k) {
+    if (k == regularisers_after) t += regulariser_cost;
+    t += terms[k].cost;
+  }
+  return regularisers_after < terms.size() ? t : t + regulariser_cost;
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+struct Adam {
+  std::vector<double> m, v;
+  int t = 0;
+  explicit Adam(std::size_t n) : m(n, 0.0), v(n, 0.0) {}
+  void step(std::vector<double>& x, const std::vector<double>& g, double lr) {
+    ++t;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double gi = 2.0 * g[i];  // d/dx of sum r^2 = 2 J^T r
+      m[i] = 0.9 * m[i] + 0.1 * gi;
+      v[i] = 0.999 * v[i] + 0.001 * gi * gi;
+      const double mh = m[i] / (1 - std::pow(0.9, t)), vh = v[i] / (1 - std::pow(0.999, t));
+      x[i] -= lr * mh / (std::sqrt(vh) + 1e-12);
+    }
+  }
+};
+}  // namespace
+
+SolveOutcome solve_deformation(
+    const EdGraph& graph, const SolverParams& sp,
+    const std::function<Evaluation(const DeformationParams&)>& evaluate) {
+  SolveOutcome out;
+  DeformationParams& x = out.x;
+  x = DeformationParams::identity(graph.size());
+  Evaluation cur = evaluate(x);
+  out.cost_before = cur.total();
+  if (cur.correspondences() < sp.min_correspondences) {
+    out.enough_correspondences = false;
+    out.at_solution = std::move(cur);
+    return out;
+  }
+  NormalEquations ne(graph.size() + 1);
+  double mu = sp.initial_damping, nu = 2.0;
+  const bool gain = sp.damping == SolverParams::Damping::gain;
+  auto reject = [&] {
+    mu *= gain ? nu : sp.damping_factor;
+    if (gain) nu *= 2.0;
+  };
+  std::vector<double> delta;
+  Adam adam(x.x.size());
+  for (std::uint32_t it = 0; it < sp.max_iterations; ++it) {
+    const auto t0 = Clock::now();
+    ne.clear();
+    for (const auto& term : cur.terms)
+      if (term.row_count > 0) ne.add_rows(term.rows, term.row_count);
+    ne.add_regularisers(graph, x, sp);
+    out.normal_equations_ms += ms_since(t0);
+    ++out.iterations;
+    if (sp.optimiser == SolverParams::Optimiser::adam) {
+      DeformationParams trial = x;
+      adam.step(trial.x, ne.gradient(), sp.adam_learning_rate);
+      Evaluation next = evaluate(trial);
+      out.trials.push_back({it, 0.0, cur.total(), next.total(), 0.0, next.correspondences(), 0,
+                            trial.finite() && std::isfinite(next.total())});
+      if (!trial.finite() || !std::isfinite(next.total())) break;
+      x = trial;
+      cur = std::move(next);
+      continue;
+    }
+    bool accepted = false;
+    // Rejected trials in a row: past max_rejections the cost changes are the noise of the
+    // re-associated pairs, not progress (docs: "Solver"), and the frame has converged.
+    std::uint32_t rejections = 0;
+    while (!accepted && mu < 1e10 && rejections < sp.max_rejections) {
+      const auto t1 = Clock::now();
+      const bool ok = ne.solve(mu, delta);
+      out.solve_ms += ms_since(t1);
+      if (!ok) {
+        reject();
+        continue;
+      }
+      DeformationParams trial = x;
+      for (std::size_t i = 0; i < delta.size(); ++i) trial.x[i] += delta[i];
+      if (!trial.finite()) {
+        reject();
+        continue;
+      }
+      Evaluation next = evaluate(trial);
+      SolverTrial record{it,
+                         mu,
+                         cur.total(),
+                         next.total(),
+                         ne.predicted_decrease(mu, delta),
+                         next.correspondences(),
+                         ne.last_iterations(),
+                         false};
+      if (std::isfinite(next.total()) && next.total() < cur.total() &&
+          next.correspondences() >= sp.min_correspondences) {
+        const double decrease = (cur.total() - next.total()) / std::max(cur.total(), 1e-30);
+        if (gain) {  // Nielsen (1999): shrink mu by up to 3 when the model predicted well
+          const double predicted = ne.predicted_decrease(mu, delta);
+          const double rho = predicted > 0 ? (cur.total() - next.total()) / predicted : 0.0;
+          mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+          nu = 2.0;
+        } else {
+          mu /= sp.damping_factor;
+        }
+        mu = std::max(mu, 1e-9);
+        x = trial;
+        cur = std::move(next);
+        accepted = true;
+        record.accepted = true;
+        if (decrease < sp.min_relative_decrease) it = sp.max_iterations;  // converged
+      } else {
+        reject();
+        ++rejections;
+      }
+      out.trials.push_back(record);
+    }
+    if (!accepted) break;  // no step decreases the cost: converged (or stuck)
+  }
+  out.at_solution = std::move(cur);
+  return out;
 }
 
 }  // namespace semsuper::tracker

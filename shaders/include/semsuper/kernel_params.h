@@ -117,6 +117,20 @@ struct MorphParams {
   uint pad2;
 };
 
+// flow_terms: optical-flow correspondence rows, 2 per sample (u then v).
+struct FlowTermsParams {
+  CameraParams camera;
+  RigidParams global;
+  uint surfel_count;
+  uint stride;
+  uint row_count;           // samples; 2 rows each
+  float sqrt_weight;        // sqrt(flow weight)
+  float huber_px;           // IRLS Huber threshold (pixels)
+  float max_depth_gap_rel;  // visible in the previous frame: |z - z_prev| <= this * z
+  uint pad1;
+  uint pad2;
+};
+
 // class_boundaries: seeds for the jump flood. Pixel p of class c is a boundary pixel of c when a
 // 4-neighbour has another class. One image holds classes first_class .. first_class + 3.
 struct BoundaryParams {

@@ -107,6 +107,25 @@ struct RenderParams {
   std::uint32_t max_rows = 30000;  ///< surfels (strided) that give the solver a row
 };
 
+/// The optical-flow correspondence term (beyond the paper, like Python-SuPer's latest version):
+/// dense flow from the previous frame's image to this one moves each surfel's previous
+/// projection to a 2-D target, and a robust residual (pixels x z / f, metres like the morph
+/// term) pulls the surfel's projection there. It sees the tangential motion that point-to-plane
+/// ICP cannot. Off by default (weight 0); `--flow on` sets kPresetFlowWeight.
+struct FlowParams {
+  double weight = 0.0;  ///< 0: off
+  enum class Method { dis, farneback } method = Method::dis;
+  enum class Preset { ultrafast, fast, medium } preset = Preset::fast;  ///< DIS only
+  /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
+  float consistency_px = 1.0f;
+  /// Residuals beyond this many pixels are down-weighted (Huber, by IRLS weights).
+  float huber_px = 2.0f;
+  /// A surfel is visible in the previous frame when its depth is within this fraction of the
+  /// previous depth at its previous pixel (scale-free: relative).
+  float max_depth_gap_rel = 0.02f;
+  std::uint32_t max_samples = 20000;  ///< surfels (strided) that give rows
+};
+
 struct TrackerParams {
   float min_depth_m = 0.01f;
   float max_depth_m = 1.0f;
@@ -127,6 +146,7 @@ struct TrackerParams {
   GraphParams graph;
   SemanticParams semantic;
   RenderParams render;
+  FlowParams flow;
   bool fuse = true;
 
   /// Empty when valid, else one line naming the parameter.
@@ -150,6 +170,8 @@ inline constexpr double kPresetJsdScale = 10.0;
 /// Render-loss weight of `--render-loss on` (tuned on tiny: 0.03 -> 1.07 px, 0.1 -> 0.99,
 /// 0.3 -> 0.98, 1 -> 1.14; README "Render loss").
 inline constexpr double kPresetRenderWeight = 0.3;
+/// Flow-term weight of `--flow on` (docs: "Flow term").
+inline constexpr double kPresetFlowWeight = 1.0;
 
 }  // namespace semsuper::tracker
 

@@ -31,7 +31,8 @@
 #include "semsuper/engine/kernel.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/camera.h"
-#include "semsuper/tracker/surfel_kernels.h"
+#include "semsuper/tracker/fusion_index_map.h"
+#include "semsuper/tracker/surfel_map.h"
 
 namespace semsuper::tracker {
 
@@ -85,12 +86,10 @@ class RenderRowsKernel {
   static std::uint32_t row_count(std::uint32_t surfel_count, std::uint32_t stride) {
     return (surfel_count + stride - 1) / stride;
   }
-  void record(engine::Recorder& rec, const CameraIntrinsics& camera, const Rigid& global,
-              std::uint32_t surfel_count, std::uint32_t stride, float sqrt_alpha, float sqrt_kappa,
-              const engine::Buffer& positions, const engine::Buffer& node_ids,
-              const engine::Buffer& weights, const engine::Buffer& nodes,
-              const engine::Buffer& affines, const engine::Buffer& gradients,
-              const engine::Buffer& rows) const;
+  /// Reads the surfels' (unwarped) positions and skinning and the per-surfel gradients.
+  void record(engine::Recorder& rec, const CameraIntrinsics& camera, const SurfelBuffers& surfels,
+              const NodeTables& nodes, std::uint32_t stride, float sqrt_alpha, float sqrt_kappa,
+              const engine::Buffer& gradients, const engine::Buffer& rows) const;
 
  private:
   engine::Kernel kernel_;

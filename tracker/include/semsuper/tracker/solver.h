@@ -1,9 +1,10 @@
 // Host side of the solver: the sparse normal equations over the 7 (n + 1) parameters (global
-// rigid transform first, then per node q_j, b_j), accumulated in double from the kernels' ICP
+// rigid transform first, then per node q_j, b_j), accumulated in double from the energy terms'
 // rows and the graph regularisers (REFERENCE.md section 4), and the Levenberg-Marquardt /
-// Adam steps (section 5).
+// Adam loop over them (section 5), which sees the terms only through an evaluation callback.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <unordered_map>
@@ -11,7 +12,7 @@
 
 #include "semsuper/tracker/ed_graph.h"
 #include "semsuper/tracker/params.h"
-#include "semsuper/tracker/surfel_kernels.h"
+#include "semsuper/tracker/surfel_map.h"
 
 namespace semsuper::tracker {
 
@@ -36,8 +37,8 @@ class NormalEquations {
   NormalEquations(NormalEquations&&) noexcept;
   NormalEquations& operator=(NormalEquations&&) noexcept;
   void clear();
-  /// Adds ICP rows as written by icp_terms (invalid rows are skipped).
-  void add_icp_rows(std::span<const float> rows, std::uint32_t row_count);
+  /// Adds solver rows in icp_terms' layout (every term's; invalid rows are skipped).
+  void add_rows(std::span<const float> rows, std::uint32_t row_count);
   /// Adds ARAP, face and rotation terms at `params`; returns their cost (sum of squares).
   double add_regularisers(const EdGraph& graph, const DeformationParams& params,
                           const SolverParams& weights);
@@ -48,6 +49,8 @@ class NormalEquations {
   /// at damping `mu`: -2 g.delta - delta.A.delta = -g.delta + mu delta.D.delta (>= 0).
   double predicted_decrease(double mu, std::span<const double> delta) const;
   const std::vector<double>& gradient() const { return g_; }  ///< J^T r
+  /// Conjugate-gradient iterations of the last solve().
+  std::uint32_t last_iterations() const { return last_iterations_; }
   std::size_t block_count() const { return blocks_; }
 
   /// Adds one residual with its sparse Jacobian: up to 5 (block, 7 values) segments.
@@ -66,10 +69,62 @@ class NormalEquations {
   std::unique_ptr<Assembled> a_;
   bool assembled_ = false;
   std::vector<double> diag_;
+  std::uint32_t last_iterations_ = 0;
 };
 
 /// Cost of the regularisers alone at `params` (for accept / reject).
 double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
                         const SolverParams& weights);
+
+// --- the LM / Adam loop --------------------------------------------------------------------
+
+/// One energy term at one linearisation point: its cost, residual count and solver rows.
+struct TermEvaluation {
+  double cost = 0;
+  std::uint32_t count = 0;  ///< residuals with a term (ICP: correspondences)
+  std::vector<float> rows;  ///< row_count * kIcpRowFloats, icp_terms' layout
+  std::uint32_t row_count = 0;
+};
+
+/// Every active term at one x (in the tracker's term order), plus the host regularisers.
+struct Evaluation {
+  std::vector<TermEvaluation> terms;
+  double regulariser_cost = 0;
+  /// Where the regulariser cost enters the sum: after this many terms (default: last). Sums of
+  /// doubles depend on their order, and the LM accept test on the sum: the tracker keeps its
+  /// historical order (ICP, morph, regularisers, render) so runs stay bit-identical.
+  std::size_t regularisers_after = static_cast<std::size_t>(-1);
+  double total() const;
+  /// The correspondences that decide whether a frame can be tracked: terms[0]'s count (ICP).
+  std::uint32_t correspondences() const { return terms.empty() ? 0 : terms[0].count; }
+};
+
+/// One LM trial (or Adam step) of a frame: what `semsuper track --trace` prints.
+struct SolverTrial {
+  std::uint32_t iteration = 0;
+  double mu = 0;                      ///< damping of the trial (0 for Adam)
+  double cost = 0;                    ///< at the current x
+  double trial_cost = 0;              ///< at x + delta
+  double predicted_decrease = 0;      ///< of the linear model (LM)
+  std::uint32_t correspondences = 0;  ///< at x + delta
+  std::uint32_t cg_iterations = 0;
+  bool accepted = false;
+};
+
+/// What the loop did: the solution's evaluation and the trials.
+struct SolveOutcome {
+  DeformationParams x;
+  Evaluation at_solution;
+  double cost_before = 0;
+  std::uint32_t iterations = 0;
+  bool enough_correspondences = true;  ///< false: nothing was solved (too few ICP pairs)
+  std::vector<SolverTrial> trials;
+  double normal_equations_ms = 0, solve_ms = 0;
+};
+
+/// Levenberg-Marquardt (or Adam) over the 7 (n + 1) parameters from identity: builds the normal
+/// equations from `evaluate`'s rows and the regularisers, and calls `evaluate` once per trial.
+SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& params,
+                               const std::function<Evaluation(const DeformationParams&)>& evaluate);
 
 }  // namespace semsuper::tracker

@@ -19,7 +19,7 @@
 #include "semsuper/engine/kernel.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/camera.h"
-#include "semsuper/tracker/surfel_kernels.h"
+#include "semsuper/tracker/surfel_map.h"
 
 namespace semsuper::tracker {
 

@@ -1,6 +1,8 @@
-// The per-frame tracker (REFERENCE.md section 1): preprocess, (frame 0) initialise surfels and
-// the ED graph, (later frames) estimate the deformation by LM on the ICP and graph terms,
-// commit it, fuse the frame. Surfels and nodes live on the device between frames.
+// The per-frame tracker (REFERENCE.md section 1). A frame reads one way: ingest (FrameInput) ->
+// preprocess (points, normals; the terms' per-frame preparation) -> (frame 0) initialise the
+// surfels and the ED graph, (later frames) solve for the deformation by LM over the energy terms
+// (ICP, morph, render; tracker/src/terms/) and the graph regularisers -> commit it -> fuse the
+// frame. Surfels and nodes live on the device between frames.
 #pragma once
 #include <glm/vec2.hpp>
 
@@ -16,12 +18,13 @@
 #include "semsuper/tracker/camera.h"
 #include "semsuper/tracker/ed_graph.h"
 #include "semsuper/tracker/params.h"
-#include "semsuper/tracker/surfel_kernels.h"
+#include "semsuper/tracker/solver.h"
+#include "semsuper/tracker/surfel_map.h"
 
 namespace semsuper::tracker {
 
 /// One frame's input, at the camera's size.
-struct FrameData {
+struct FrameInput {
   std::span<const float> depth_m;          ///< width * height, 0 = missing
   std::span<const float> rgb;              ///< width * height * 3, linear 0-1
   std::span<const std::uint8_t> excluded;  ///< optional: 1 = not tissue (tool class, mask)
@@ -53,9 +56,16 @@ struct FrameResult {
   std::uint32_t morph_residuals = 0;  ///< surfels outside their class region (last evaluation)
   double icp_cost = 0, morph_cost = 0, regulariser_cost = 0;  ///< at the solution
   double render_cost = 0;                 ///< weight x render loss at the solution (0 when off)
+  double flow_cost = 0;                   ///< flow term at the solution (0 when off)
+  std::uint32_t flow_residuals = 0;       ///< surfels with a flow target (last evaluation)
+  std::uint32_t flow_pixels = 0;          ///< pixels with a consistent flow this frame
+  std::string flow_problem;               ///< why this frame had no flow (empty: it had)
   std::map<std::string, double> wall_ms;  ///< host wall clock per stage
   std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
   std::uint32_t dispatches = 0;
+  /// Every LM trial (or Adam step) of the solve: damping, costs, pairs, accepted
+  /// (`semsuper track --trace` prints it).
+  std::vector<SolverTrial> trace;
 };
 
 class Tracker {
@@ -65,7 +75,7 @@ class Tracker {
   Tracker(const Tracker&) = delete;
   Tracker& operator=(const Tracker&) = delete;
 
-  FrameResult track(const FrameData& frame);
+  FrameResult track(const FrameInput& frame);
 
   /// Surfels as they are now (downloaded).
   SurfelArrays snapshot() const;

@@ -205,8 +205,13 @@ TEST_CASE("render_rows matches its reference", "[kernel][render-loss]") {
   const RenderRowsKernel k(ctx);
   engine::Recorder rec(ctx);
   rec.begin();
-  k.record(rec, c, global, n, stride, 0.03f, 0.7f, pos.buffer(), ids.buffer(), wts.buffer(),
-           nd.buffer(), af.buffer(), g.buffer(), rows.buffer());
+  SurfelBuffers surfels;
+  surfels.count = n;
+  surfels.positions = &pos.buffer();
+  surfels.node_ids = &ids.buffer();
+  surfels.weights = &wts.buffer();
+  k.record(rec, c, surfels, {global, &nd.buffer(), &af.buffer()}, stride, 0.03f, 0.7f, g.buffer(),
+           rows.buffer());
   rec.submit_and_wait();
   REQUIRE_NO_VALIDATION_MESSAGES();
   const auto gpu = rows.download();

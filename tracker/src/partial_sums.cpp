@@ -1,4 +1,4 @@
-#include "semsuper/tracker/reduction.h"
+#include "semsuper/tracker/partial_sums.h"
 
 #include "kernel_setup.h"
 

@@ -11,9 +11,8 @@
 namespace semsuper::tracker {
 
 namespace {
-using engine::BindingKind;
+using detail::B;
 using shaders::KernelId;
-constexpr BindingKind B = BindingKind::storage_buffer;
 
 void set_view(const RenderView& v, glm::vec4& r0, glm::vec4& r1, glm::vec4& r2) {
   auto row = [&](int r) {

@@ -13,10 +13,9 @@
 namespace semsuper::tracker {
 
 namespace {
-using engine::BindingKind;
+using detail::B;
+using detail::I;
 using shaders::KernelId;
-constexpr BindingKind B = BindingKind::storage_buffer;
-constexpr BindingKind I = BindingKind::storage_image;
 static_assert(sizeof(gpu::RenderLossParams) == 64 && sizeof(gpu::RenderRowsParams) == 96);
 constexpr std::uint32_t kTile = 16;  // 2-D kernels run 16 x 16 tiles (kernel_setup.h)
 }  // namespace
@@ -82,8 +81,10 @@ void RenderLossKernels::record(engine::Recorder& rec, const CameraIntrinsics& ca
     taps_.upload(taps);
   }
   const engine::Extent3 pixels{width_, height_, 1};
-  buckets_kernel_.record(rec, camera, surfel_count, positions, depth_map_.buffer(),
-                         buckets_.buffer());
+  SurfelBuffers bucketed;
+  bucketed.count = surfel_count;
+  bucketed.positions = &positions;
+  buckets_kernel_.record(rec, camera, bucketed, depth_map_.buffer(), buckets_.buffer());
   rec.dispatch(bucket_surfels_kernel_, {positions, colours, buckets_.buffer(), bucket_surfels_}, p,
                pixels);
   rec.barrier();
@@ -140,15 +141,13 @@ RenderRowsKernel::RenderRowsKernel(engine::Context& context)
                                            sizeof(gpu::RenderRowsParams), false)) {}
 
 void RenderRowsKernel::record(engine::Recorder& rec, const CameraIntrinsics& camera,
-                              const Rigid& global, std::uint32_t surfel_count, std::uint32_t stride,
-                              float sqrt_alpha, float sqrt_kappa, const engine::Buffer& positions,
-                              const engine::Buffer& node_ids, const engine::Buffer& weights,
-                              const engine::Buffer& nodes, const engine::Buffer& affines,
+                              const SurfelBuffers& surfels, const NodeTables& nodes,
+                              std::uint32_t stride, float sqrt_alpha, float sqrt_kappa,
                               const engine::Buffer& gradients, const engine::Buffer& rows) const {
   gpu::RenderRowsParams p{};
   p.camera = detail::camera_params(camera);
-  p.global.q = global.q;
-  p.global.t = glm::vec4(global.t, 0.0f);
+  p.global = detail::rigid_params(nodes.global);
+  const std::uint32_t surfel_count = surfels.count;
   p.surfel_count = surfel_count;
   p.stride = std::max(stride, 1u);
   p.row_count = row_count(surfel_count, p.stride);
@@ -157,8 +156,13 @@ void RenderRowsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
   if (rows.size_bytes() < std::size_t{p.row_count} * kIcpRowFloats * sizeof(float))
     throw std::invalid_argument("render_rows: the row buffer is too small");
   if (p.row_count > 0)
-    rec.dispatch(kernel_, {positions, node_ids, weights, nodes, affines, gradients, rows}, p,
-                 {p.row_count, 1, 1});
+    rec.dispatch(kernel_,
+                 {detail::need(surfels.positions, "render_rows", "positions"),
+                  detail::need(surfels.node_ids, "render_rows", "node ids"),
+                  detail::need(surfels.weights, "render_rows", "skinning weights"),
+                  detail::need(nodes.nodes, "render_rows", "nodes"),
+                  detail::need(nodes.affines, "render_rows", "node affines"), gradients, rows},
+                 p, {p.row_count, 1, 1});
   rec.barrier();
 }
 

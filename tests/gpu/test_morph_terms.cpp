@@ -1,0 +1,94 @@
+// morph_terms (and morph_terms_many) against the CPU reference.
+#include <catch2/catch.hpp>
+#include <glm/geometric.hpp>
+
+#include <bit>
+#include <cmath>
+#include <random>
+
+#include "gpu_test_support.h"
+#include "semsuper/engine/buffer.h"
+#include "semsuper/engine/image.h"
+#include "semsuper/engine/recorder.h"
+#include "semsuper/tracker/morph_terms.h"
+#include "semsuper/tracker/nearest_boundary.h"
+#include "surfel_scene.h"
+
+using namespace semsuper;
+using namespace semsuper::tracker;
+using namespace semsuper::test;
+
+TEST_CASE("morph_terms (and morph_terms_many for graphs over 1024 nodes) match the reference",
+          "[kernel][semantic]") {
+  auto& ctx = test::gpu();
+  for (const bool many : {false, true}) {
+    CAPTURE(many);
+    const SemanticScene s =
+        many ? test::with_node_copies(make_semantic_scene(12)) : make_semantic_scene(12);
+    REQUIRE((!many || s.nodes.size() > 1024));
+    SemanticDevice d(ctx, s);
+    NearestBoundaryKernel full(ctx, s.cam.width, s.cam.height);
+    const MorphTermsKernel k(ctx);
+    const std::uint32_t stride = 1;
+    const auto n =
+        MorphTermsKernel::sample_count(static_cast<std::uint32_t>(s.surfels.size()), stride);
+    engine::TypedBuffer<float> rows(ctx, std::size_t{2} * n * kIcpRowFloats),
+        partials(ctx, 2 * k.group_count(n));
+    engine::TypedBuffer<std::uint32_t> pairs(ctx, 1);
+    // Maps of limited reach (as the tracker uses: deep-inside surfels are skipped) and full ones.
+    NearestBoundaryKernel near6(ctx, s.cam.width, s.cam.height, 6);
+    for (const auto& [st, reach] :
+         {std::pair{MorphSettings{1.3f, 0.0f, 0.001f, 0.5f, true, 5.0f}, 6u},
+          std::pair{MorphSettings{1.0f, 4.0f, 0.01f, 0.0f, false, 1e9f}, 0u}}) {
+      CAPTURE(st.dead_zone_px2, reach);
+      NearestBoundaryKernel& nearest = reach ? near6 : full;
+      engine::Recorder rec(ctx);
+      rec.begin();
+      nearest.record(rec, d.labels.buffer(), 4);
+      k.record(rec, s.cam, d.view(static_cast<std::uint32_t>(s.surfels.size())),
+               d.tables(kSemanticGlobal), d.frame(), nearest.result(0), nearest.result(0), stride,
+               st, rows.buffer(), partials.buffer(), pairs.buffer());
+      rec.submit_and_wait();
+      const std::vector<std::vector<glm::uvec4>> maps{
+          nearest_boundary_reference(s.labels, s.cam.width, s.cam.height, 0, 4, reach)};
+      const auto ref =
+          morph_terms_reference(s.cam, kSemanticGlobal, s.nodes, s.surfels, s.labels, s.excluded,
+                                s.points, s.frame_scores, maps, stride, st);
+      // Compact rows: match the GPU's pairs (sorted by sample) with the reference's by sample.
+      const std::uint32_t written = pairs.download()[0];
+      const auto gpu = MorphTermsKernel::sorted_rows(rows.download(), written);
+      const std::size_t pair = 2 * kIcpRowFloats;
+      auto sample_of = [](const std::vector<float>& r, std::size_t pair_index) {
+        return std::bit_cast<std::uint32_t>(r[pair_index * 2 * kIcpRowFloats + 2]);
+      };
+      std::vector<float> matched_gpu, matched_ref;
+      std::size_t a = 0, b = 0, unmatched = 0;
+      const std::size_t ref_pairs = ref.rows.size() / pair;
+      while (a < written || b < ref_pairs) {
+        if (a < written && b < ref_pairs && sample_of(gpu, a) == sample_of(ref.rows, b)) {
+          matched_gpu.insert(matched_gpu.end(), &gpu[a * pair], &gpu[a * pair] + pair);
+          matched_ref.insert(matched_ref.end(), &ref.rows[b * pair], &ref.rows[b * pair] + pair);
+          ++a;
+          ++b;
+        } else if (b >= ref_pairs || (a < written && sample_of(gpu, a) < sample_of(ref.rows, b))) {
+          ++a, ++unmatched;
+        } else {
+          ++b, ++unmatched;
+        }
+      }
+      CHECK(unmatched <= 2);  // a term exactly at a threshold
+      const std::size_t valid =
+          compare_rows(matched_gpu, matched_ref, matched_gpu.size() / kIcpRowFloats, 1e-4f);
+      CHECK(valid > 2 * 50);  // the perturbed graph puts surfels outside their regions
+      const auto part = partials.download();
+      double cost = 0, count = 0;
+      for (std::size_t g = 0; g < part.size() / 2; ++g) {
+        cost += part[2 * g];
+        count += part[2 * g + 1];
+      }
+      CHECK(std::abs(count - ref.count) <= 2);
+      CHECK(cost == Approx(ref.cost).epsilon(1e-2));
+    }
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}

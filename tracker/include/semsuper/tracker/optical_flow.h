@@ -1,0 +1,31 @@
+// Dense optical flow between two frames on the host (OpenCV DIS or Farneback), with a
+// forward-backward consistency check: the flow map the flow term (flow_terms.h) reads.
+#pragma once
+#include <glm/vec4.hpp>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "semsuper/tracker/params.h"
+
+namespace semsuper::tracker {
+
+struct FlowMap {
+  /// Per pixel of the first frame: flow x, flow y (pixels), the first frame's depth (m), valid
+  /// (1: consistent, both pixels tissue, depth present; else 0).
+  std::vector<glm::vec4> texels;
+  std::size_t valid = 0;  ///< pixels with w = 1
+  std::string problem;    ///< why there is no flow (e.g. a blank image); empty when computed
+};
+
+/// Flow from `prev` to `cur` (grey 0-1, width * height). `excluded`: 1 = not tissue (tool,
+/// mask), may be empty. Pixels without depth in `prev_depth_m` are invalid.
+FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur,
+                         std::uint32_t width, std::uint32_t height,
+                         std::span<const float> prev_depth_m,
+                         std::span<const std::uint8_t> prev_excluded,
+                         std::span<const std::uint8_t> cur_excluded, const FlowParams& params);
+
+}  // namespace semsuper::tracker

@@ -1,0 +1,213 @@
+#include "fusion.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "semsuper/tracker/semantics.h"
+
+namespace semsuper::tracker {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+}  // namespace
+
+struct Fusion::PixelContext {
+  const FrameSemantics& semantics;
+  std::uint32_t groups, class_count;
+  std::span<const std::uint8_t> labels;
+  ClassScores scores(std::size_t i) const { return semantics.at(i, groups, class_count); }
+  void push_scores(SurfelArrays& s, std::size_t i) const {
+    if (groups == 0) return;
+    const ClassScores sc = scores(i);
+    for (std::uint32_t g = 0; g < groups; ++g) s.scores.push_back(sc[g]);
+  }
+};
+
+Fusion::Fusion(engine::Context& context, const CameraIntrinsics& camera,
+               const TrackerParams& params)
+    : cam_(camera),
+      params_(params),
+      pixels_(std::size_t{camera.width} * camera.height),
+      index_map_kernel_(context),
+      merge_(context),
+      depth_map_(context, pixels_),
+      index_map_(context, pixels_),
+      flags_(context, pixels_) {}
+
+int Fusion::label_at(std::span<const std::uint8_t> labels, std::size_t i) const {
+  return params_.graph.semantic_graph && !labels.empty() ? labels[i] : -1;
+}
+
+// Skinning of a new surfel at pixel i: class-restricted (hard) and / or JSD-weighted (soft).
+Skinning Fusion::skin_surfel(const NodeIndex& index, const SurfelModel& model,
+                             const PixelContext& px, const glm::vec3& p, std::size_t i) const {
+  const int label = label_at(px.labels, i);
+  const std::uint32_t groups = px.groups;
+  if (!params_.semantic.soft_skinning || groups == 0 || model.graph.scores.empty())
+    return index.skin(p, label);
+  const ClassScores si = px.scores(i);
+  return index.skin(p, label, [&](std::uint32_t j) {
+    ClassScores sj{};
+    for (std::uint32_t g = 0; g < groups; ++g) sj[g] = model.graph.scores[j * groups + g];
+    return std::exp(-params_.semantic.skinning_jsd_scale * jsd(si, sj, groups));
+  });
+}
+
+void Fusion::initialise(SurfelModel& model, const FrameMaps& maps, const FrameSemantics& semantics,
+                        std::uint32_t class_count, std::span<const float> rgb,
+                        std::span<const std::uint8_t> labels) {
+  const auto pts = maps.points->download<glm::vec4>();
+  const auto nrm = maps.normals->download<glm::vec4>();
+  const auto att = maps.attributes->download<glm::vec4>();
+  const std::uint32_t groups = model.class_groups;
+  const PixelContext px{semantics, groups, class_count, labels};
+  auto& graph = model.graph;
+  graph = build_ed_graph(pts, cam_.width, cam_.height, params_.graph, labels);
+  if (groups > 0) {  // node scores: those of the node's pixel (nodes sit on pixels at frame 0)
+    graph.class_groups = groups;
+    graph.scores.clear();
+    for (const auto& g : graph.positions) {
+      const long u = std::clamp(std::lround(cam_.fx * g.x / g.z + cam_.cx), 0L,
+                                static_cast<long>(cam_.width) - 1);
+      const long v = std::clamp(std::lround(cam_.fy * g.y / g.z + cam_.cy), 0L,
+                                static_cast<long>(cam_.height) - 1);
+      const ClassScores sc =
+          px.scores(static_cast<std::size_t>(v) * cam_.width + static_cast<std::size_t>(u));
+      for (std::uint32_t k = 0; k < groups; ++k) graph.scores.push_back(sc[k]);
+    }
+  }
+  weigh_graph_by_semantics(graph, params_.semantic.graph_jsd_scale);
+  NodeIndex index(graph, params_.fusion.node_reach_factor);
+  SurfelArrays s;
+  s.class_groups = groups;
+  for (std::size_t i = 0; i < pixels_; ++i) {
+    if (pts[i].w < 0.5f) continue;
+    const auto sk = skin_surfel(index, model, px, glm::vec3(pts[i]), i);
+    if (!sk.valid) continue;
+    px.push_scores(s, i);
+    s.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
+    s.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
+    s.colours.push_back(glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], 0.0f));
+    s.node_ids.push_back(glm::uvec4(sk.nodes[0], sk.nodes[1], sk.nodes[2], sk.nodes[3]));
+    s.weights.push_back(glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
+    model.ids.push_back(model.next_id++);
+  }
+  model.resize_node_tables();
+  model.upload(s);
+}
+
+// New nodes for the candidates no node reaches (tissue first seen now: under a moved tool,
+// in depth holes of frame 0, past the first view's edge); resizes the node tables. Returns
+// whether the graph grew.
+bool Fusion::grow_graph(SurfelModel& model, const PixelContext& px,
+                        std::span<const std::size_t> candidates, std::span<const Skinning> skins,
+                        std::span<const glm::vec4> pts) const {
+  std::vector<std::size_t> unreached;
+  for (std::size_t k = 0; k < candidates.size(); ++k)
+    if (!skins[k].valid) unreached.push_back(candidates[k]);
+  auto& graph = model.graph;
+  const auto added =
+      grow_ed_graph(graph, pts, cam_.width, unreached,
+                    params_.graph.semantic_graph ? px.labels : std::span<const std::uint8_t>{},
+                    params_.graph.max_nodes);
+  if (added.empty()) return false;
+  for (const std::size_t i : added) {
+    const ClassScores sc = px.scores(i);
+    for (std::uint32_t g = 0; g < graph.class_groups; ++g) graph.scores.push_back(sc[g]);
+  }
+  weigh_graph_by_semantics(graph, params_.semantic.graph_jsd_scale);
+  model.resize_node_tables();
+  return true;
+}
+
+void Fusion::fuse(engine::Recorder& rec, SurfelModel& model, const FrameMaps& maps,
+                  const FrameSemantics& semantics, std::uint32_t class_count,
+                  std::span<const float> rgb, std::span<const std::uint8_t> labels,
+                  std::size_t frame, FrameResult& r) {
+  const auto& fp = params_.fusion;
+  const std::uint32_t groups = model.class_groups;
+  rec.begin();
+  rec.begin_stage("fusion");
+  const SurfelBuffers surfels = model.view();
+  index_map_kernel_.record(rec, cam_, surfels, depth_map_.buffer(), index_map_.buffer());
+  MergeSettings ms;
+  ms.merge_distance_m = static_cast<float>(fp.merge_distance_m);
+  ms.merge_normal_cos = static_cast<float>(std::cos(fp.merge_normal_angle_rad));
+  ms.confidence_cap = static_cast<float>(fp.confidence_cap);
+  ms.same_label_only = params_.semantic.same_label_fusion;
+  merge_.record(rec, cam_.width, cam_.height, static_cast<std::uint32_t>(frame), ms, maps, surfels,
+                index_map_.buffer(), flags_.buffer());
+  rec.end_stage();
+  rec.submit_and_wait();
+  collect_gpu(rec, r);
+
+  // Device marked; the host deletes stale surfels, appends new ones in pixel order (so runs
+  // are deterministic) and compacts (docs/performance.md: the cost; the speed issue moves it).
+  const auto t0 = Clock::now();
+  const auto f = flags_.download();
+  SurfelArrays s = model.download();
+  SurfelArrays kept;
+  kept.class_groups = groups;
+  std::vector<std::int64_t> kept_ids;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const bool stale = static_cast<double>(frame) - s.colours[i].w > fp.unseen_frames_before_delete;
+    if (stale && s.normals[i].w < fp.stable_confidence) {
+      ++r.surfels_deleted;
+      continue;
+    }
+    kept.positions.push_back(s.positions[i]);
+    kept.normals.push_back(s.normals[i]);
+    kept.colours.push_back(s.colours[i]);
+    kept.node_ids.push_back(s.node_ids[i]);
+    kept.weights.push_back(s.weights[i]);
+    for (std::uint32_t g = 0; g < groups; ++g) kept.scores.push_back(s.scores[i * groups + g]);
+    kept_ids.push_back(model.ids[i]);
+  }
+  const auto pts = maps.points->download<glm::vec4>();
+  const auto nrm = maps.normals->download<glm::vec4>();
+  const auto att = maps.attributes->download<glm::vec4>();
+  const PixelContext px{semantics, groups, class_count, labels};
+  // New surfels in pixel order (deterministic), each skinned once; again only if new nodes
+  // (which may be among anyone's nearest) were added for the unreached ones.
+  std::vector<std::size_t> candidates;
+  for (std::size_t i = 0; i < pixels_; ++i) {
+    if (f[i] == kMerged) ++r.surfels_merged;
+    if (f[i] == kNewCandidate) candidates.push_back(i);
+  }
+  auto skin_all = [&] {
+    const NodeIndex index(model.graph, fp.node_reach_factor);
+    std::vector<Skinning> skins;
+    skins.reserve(candidates.size());
+    for (const std::size_t i : candidates)
+      skins.push_back(skin_surfel(index, model, px, glm::vec3(pts[i]), i));
+    return skins;
+  };
+  auto skins = skin_all();
+  if (params_.graph.grow && grow_graph(model, px, candidates, skins, pts)) skins = skin_all();
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    const std::size_t i = candidates[k];
+    const Skinning& sk = skins[k];
+    if (kept.size() >= fp.max_surfels) break;
+    if (!sk.valid) continue;  // no ED node within reach (growth off or capped): not added
+    px.push_scores(kept, i);
+    kept.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
+    kept.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
+    kept.colours.push_back(
+        glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], static_cast<float>(frame)));
+    kept.node_ids.push_back(glm::uvec4(sk.nodes[0], sk.nodes[1], sk.nodes[2], sk.nodes[3]));
+    kept.weights.push_back(glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
+    kept_ids.push_back(model.next_id++);
+    ++r.surfels_added;
+  }
+  model.ids = std::move(kept_ids);
+  model.upload(kept);
+  r.wall_ms["fusion_host"] += ms_since(t0);
+}
+
+}  // namespace semsuper::tracker

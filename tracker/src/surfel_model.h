@@ -1,0 +1,52 @@
+// The tracker's state between frames (implementation detail of tracker/): the surfel model on
+// the device with its stable ids and the ED graph, and the host side of one frame's semantics.
+#pragma once
+#include <glm/vec4.hpp>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "semsuper/engine/buffer.h"
+#include "semsuper/engine/context.h"
+#include "semsuper/engine/recorder.h"
+#include "semsuper/tracker/ed_graph.h"
+#include "semsuper/tracker/surfel_map.h"
+#include "semsuper/tracker/tracker.h"
+
+namespace semsuper::tracker {
+
+struct SurfelModel {
+  explicit SurfelModel(engine::Context& context) : ctx(context), scores(context, 1) {}
+  engine::Context& ctx;
+  std::size_t count = 0;
+  std::uint32_t class_groups = 0;  ///< fixed by the first frame with semantics
+  engine::TypedBuffer<glm::vec4> positions, normals, colours, weights, scores;
+  engine::TypedBuffer<glm::uvec4> node_ids;
+  std::vector<std::int64_t> ids;  ///< stable id per surfel index (ascending)
+  std::int64_t next_id = 0;
+  EdGraph graph;
+  engine::TypedBuffer<GpuNode> nodes;  ///< the node tables of the deformation being evaluated
+  engine::TypedBuffer<GpuNodeAffine> affines;
+
+  void upload(const SurfelArrays& s);
+  SurfelArrays download() const;
+  SurfelBuffers view() const;
+  /// Node tables sized for the graph (after it was built or grew).
+  void resize_node_tables();
+};
+
+/// One frame's semantics on the host (ingest): scores interleaved as the kernels read them
+/// (class_groups vec4s per pixel) and labels (argmax where only scores were given).
+struct FrameSemantics {
+  bool present = false;
+  std::vector<glm::vec4> scores;
+  std::vector<std::uint32_t> labels;
+  /// Pixel i's scores; uniform over the model's classes for a frame without semantics.
+  ClassScores at(std::size_t i, std::uint32_t groups, std::uint32_t class_count) const;
+};
+
+/// Adds the recorder's stage times and dispatch count of its last submission to `r`.
+void collect_gpu(const engine::Recorder& rec, FrameResult& r);
+
+}  // namespace semsuper::tracker

@@ -1,0 +1,66 @@
+// One energy term = one component (STYLE.md 2): it owns its kernels' buffers, builds its settings
+// once from TrackerParams, and per evaluation records its kernels into the solver's one
+// submission and then hands its rows to the normal equations. The solver loop
+// (solve_deformation) sees only the rows; the graph regularisers stay on the host.
+//
+// The shape the next terms fit into: prepare() runs once per frame before the solve (the morph
+// term's boundary maps; a flow term's flow field from the host image), record() may run several
+// kernels (the render term warps, renders and differentiates), and collect() is where a term
+// that reduces its normal-equation blocks on the device would return them instead of rows.
+#pragma once
+#include <cstdint>
+#include <memory>
+
+#include "semsuper/engine/context.h"
+#include "semsuper/engine/recorder.h"
+#include "semsuper/tracker/camera.h"
+#include "semsuper/tracker/params.h"
+#include "semsuper/tracker/solver.h"
+#include "semsuper/tracker/surfel_map.h"
+#include "semsuper/tracker/tracker.h"
+
+namespace semsuper::tracker {
+
+class WarpSurfelsKernel;
+
+/// What the terms see of the frame being solved: the model and the frame on the device.
+struct TermFrame {
+  CameraIntrinsics camera;
+  SurfelBuffers surfels;  ///< the model before this frame's deformation, scores bound if any
+  FrameMaps maps;         ///< this frame; maps.class_groups 0 when it has no semantics
+  std::uint32_t class_count = 0;      ///< the model's classes (0: none)
+  const FrameInput* input = nullptr;  ///< the host input of this frame
+  std::size_t index = 0;              ///< frame number (0 = the first)
+  /// Samples every `stride` surfels so that at most `max_samples` are used.
+  std::uint32_t stride_for(std::uint32_t max_samples) const;
+};
+
+class EnergyTerm {
+ public:
+  virtual ~EnergyTerm() = default;
+  virtual const char* name() const = 0;
+  /// Whether the term contributes to this frame (its weight, and what it needs is there).
+  virtual bool active(const TermFrame& frame) const = 0;
+  /// Once per frame, recorded with the preprocessing (after the frame's maps are written);
+  /// host work (a flow field) may run here too and report into `result`.
+  virtual void prepare(engine::Recorder&, const TermFrame&, FrameResult&) {}
+  /// One evaluation at `nodes`: records the term's kernels (the caller submits once for all).
+  virtual void record(engine::Recorder& rec, const TermFrame& frame, const NodeTables& nodes) = 0;
+  /// After the submission: the term's cost, count and rows at this evaluation.
+  virtual TermEvaluation collect() = 0;
+};
+
+std::unique_ptr<EnergyTerm> make_icp_term(engine::Context& context, const TrackerParams& params);
+std::unique_ptr<EnergyTerm> make_morph_term(engine::Context& context, const TrackerParams& params);
+std::unique_ptr<EnergyTerm> make_flow_term(engine::Context& context, const TrackerParams& params);
+std::unique_ptr<EnergyTerm> make_render_term(engine::Context& context, const TrackerParams& params,
+                                             const WarpSurfelsKernel& warp);
+
+/// Grows a device buffer to at least `count` elements (by 1.5x, so buffers settle quickly).
+template <class T>
+void ensure(engine::Context& c, engine::TypedBuffer<T>& b, std::size_t count) {
+  if (b.count() < count)
+    b = engine::TypedBuffer<T>(c, std::max<std::size_t>(count, b.count() * 3 / 2));
+}
+
+}  // namespace semsuper::tracker

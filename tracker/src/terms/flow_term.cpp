@@ -1,0 +1,100 @@
+// The optical-flow correspondence term (FlowParams): per frame the dense flow from the previous
+// frame's image (optical_flow.h, on the host), per evaluation flow_terms.
+#include <chrono>
+#include <cmath>
+
+#include "energy_term.h"
+#include "semsuper/tracker/flow_terms.h"
+#include "semsuper/tracker/optical_flow.h"
+#include "semsuper/tracker/partial_sums.h"
+
+namespace semsuper::tracker {
+
+namespace {
+
+class FlowTerm final : public EnergyTerm {
+ public:
+  FlowTerm(engine::Context& context, const TrackerParams& p)
+      : ctx_(context), kernel_(context), params_(p.flow) {
+    settings_.sqrt_weight = static_cast<float>(std::sqrt(p.flow.weight));
+    settings_.huber_px = p.flow.huber_px;
+    settings_.max_depth_gap_rel = p.flow.max_depth_gap_rel;
+  }
+  const char* name() const override { return "flow_terms"; }
+  bool active(const TermFrame&) const override { return params_.weight > 0 && has_map_; }
+
+  // The flow from the previous frame to this one; this frame becomes the previous one.
+  void prepare(engine::Recorder&, const TermFrame& f, FrameResult& r) override {
+    has_map_ = false;
+    if (params_.weight <= 0) return;
+    const auto& in = *f.input;
+    const std::size_t pixels = std::size_t{f.camera.width} * f.camera.height;
+    std::vector<float> grey(pixels);
+    for (std::size_t i = 0; i < pixels; ++i)
+      grey[i] = (in.rgb[3 * i] + in.rgb[3 * i + 1] + in.rgb[3 * i + 2]) / 3.0f;
+    if (!prev_grey_.empty()) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const FlowMap map = compute_flow_map(prev_grey_, grey, f.camera.width, f.camera.height,
+                                           prev_depth_, prev_excluded_, in.excluded, params_);
+      r.wall_ms["flow"] =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      r.flow_pixels = static_cast<std::uint32_t>(map.valid);
+      r.flow_problem = map.problem;
+      if (map.problem.empty() && map.valid > 0) {
+        if (!map_)
+          map_ = std::make_unique<engine::Image>(ctx_, f.camera.width, f.camera.height,
+                                                 engine::ImageFormat::rgba32f);
+        map_->upload<glm::vec4>(map.texels);
+        has_map_ = true;
+      }
+    }
+    prev_grey_ = std::move(grey);
+    prev_depth_.assign(in.depth_m.begin(), in.depth_m.end());
+    prev_excluded_.assign(in.excluded.begin(), in.excluded.end());
+  }
+
+  void record(engine::Recorder& rec, const TermFrame& f, const NodeTables& nodes) override {
+    const std::uint32_t stride = f.stride_for(params_.max_samples);
+    const std::uint32_t samples = FlowTermsKernel::sample_count(f.surfels.count, stride);
+    row_count_ = 2 * samples;
+    groups_ = kernel_.group_count(samples);
+    ensure(ctx_, rows_, std::size_t{row_count_} * kIcpRowFloats);
+    ensure(ctx_, partials_, std::size_t{groups_} * 2);
+    rec.begin_stage("flow_terms");
+    kernel_.record(rec, f.camera, f.surfels, nodes, *map_, stride, settings_, rows_.buffer(),
+                   partials_.buffer());
+    rec.end_stage();
+  }
+
+  TermEvaluation collect() override {
+    TermEvaluation e;
+    const auto part = partials_.download();  // cost, count per workgroup
+    const auto sums = sum_rows(std::span<const float>(part).first(std::size_t{2} * groups_), 2);
+    e.cost = sums[0];
+    e.count = static_cast<std::uint32_t>(sums[1]);
+    e.rows = rows_.download();
+    e.rows.resize(std::size_t{row_count_} * kIcpRowFloats);
+    e.row_count = row_count_;
+    return e;
+  }
+
+ private:
+  engine::Context& ctx_;
+  FlowTermsKernel kernel_;
+  FlowParams params_;
+  FlowSettings settings_;
+  std::unique_ptr<engine::Image> map_;
+  bool has_map_ = false;
+  std::vector<float> prev_grey_, prev_depth_;
+  std::vector<std::uint8_t> prev_excluded_;
+  engine::TypedBuffer<float> rows_, partials_;
+  std::uint32_t row_count_ = 0, groups_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<EnergyTerm> make_flow_term(engine::Context& context, const TrackerParams& params) {
+  return std::make_unique<FlowTerm>(context, params);
+}
+
+}  // namespace semsuper::tracker

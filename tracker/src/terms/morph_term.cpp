@@ -1,0 +1,89 @@
+// The semantic morphing loss (paper eq. 6): per frame the nearest boundary pixel of every class
+// (nearest_boundary), per evaluation morph_terms.
+#include <cmath>
+
+#include "energy_term.h"
+#include "semsuper/tracker/morph_terms.h"
+#include "semsuper/tracker/nearest_boundary.h"
+#include "semsuper/tracker/partial_sums.h"
+
+namespace semsuper::tracker {
+
+namespace {
+
+class MorphTerm final : public EnergyTerm {
+ public:
+  MorphTerm(engine::Context& context, const TrackerParams& p)
+      : ctx_(context),
+        kernel_(context),
+        weight_(p.semantic.morph_weight),
+        max_samples_(p.semantic.max_morph_samples),
+        reach_px_(static_cast<std::uint32_t>(std::ceil(p.semantic.morph_max_offset_px)) + 1),
+        row_pairs_(context, 1) {
+    settings_ = {static_cast<float>(std::sqrt(p.semantic.morph_weight)),
+                 static_cast<float>(p.semantic.morph_dead_zone_px2),
+                 static_cast<float>(p.semantic.morph_max_behind_m),
+                 static_cast<float>(p.semantic.morph_edge_offset_px),
+                 p.semantic.morph_soft_labels,
+                 static_cast<float>(p.semantic.morph_max_offset_px)};
+  }
+  const char* name() const override { return "morph_terms"; }
+  bool active(const TermFrame& f) const override { return weight_ > 0 && f.maps.class_groups > 0; }
+
+  void prepare(engine::Recorder& rec, const TermFrame& f, FrameResult&) override {
+    if (!active(f) || f.index == 0) return;  // frame 0 initialises: nothing to solve
+    if (!nearest_)
+      nearest_ =
+          std::make_unique<NearestBoundaryKernel>(ctx_, f.camera.width, f.camera.height, reach_px_);
+    rec.begin_stage("nearest_boundary");
+    nearest_->record(rec, *f.maps.labels, f.class_count);
+    rec.end_stage();
+  }
+
+  void record(engine::Recorder& rec, const TermFrame& f, const NodeTables& nodes) override {
+    const std::uint32_t stride = f.stride_for(max_samples_);
+    const std::uint32_t samples = MorphTermsKernel::sample_count(f.surfels.count, stride);
+    groups_ = kernel_.group_count(samples);
+    ensure(ctx_, rows_, std::size_t{2} * samples * kIcpRowFloats);
+    ensure(ctx_, partials_, std::size_t{groups_} * 2);
+    rec.begin_stage("morph_terms");
+    kernel_.record(rec, f.camera, f.surfels, nodes, f.maps, nearest_->result(0),
+                   nearest_->result(f.surfels.class_groups > 1 ? 1 : 0), stride, settings_,
+                   rows_.buffer(), partials_.buffer(), row_pairs_.buffer());
+    rec.end_stage();
+  }
+
+  TermEvaluation collect() override {
+    TermEvaluation e;
+    const auto part = partials_.download();  // cost, count per workgroup
+    const auto sums = sum_rows(std::span<const float>(part).first(std::size_t{2} * groups_), 2);
+    e.cost = sums[0];
+    e.count = static_cast<std::uint32_t>(sums[1]);
+    // Only the pairs written, sorted by sample: deterministic whatever the atomic order.
+    const std::uint32_t pairs = row_pairs_.download()[0];
+    std::vector<float> written(std::size_t{2} * pairs * kIcpRowFloats);
+    rows_.buffer().download_bytes(std::as_writable_bytes(std::span<float>(written)));
+    e.rows = MorphTermsKernel::sorted_rows(std::move(written), pairs);
+    e.row_count = 2 * pairs;
+    return e;
+  }
+
+ private:
+  engine::Context& ctx_;
+  MorphTermsKernel kernel_;
+  double weight_;
+  std::uint32_t max_samples_, reach_px_;
+  MorphSettings settings_;
+  std::unique_ptr<NearestBoundaryKernel> nearest_;  // sized by the first frame it prepares
+  engine::TypedBuffer<float> rows_, partials_;
+  engine::TypedBuffer<std::uint32_t> row_pairs_;
+  std::uint32_t groups_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<EnergyTerm> make_morph_term(engine::Context& context, const TrackerParams& params) {
+  return std::make_unique<MorphTerm>(context, params);
+}
+
+}  // namespace semsuper::tracker
