@@ -20,6 +20,16 @@ std::int64_t Tracks::frame_index(std::int64_t frame_id) const {
   return it != frame_ids.end() && *it == frame_id ? it - frame_ids.begin() : -1;
 }
 
+std::int64_t Tracks::point_id(std::size_t p) const {
+  return p < point_ids.size() ? point_ids[p] : static_cast<std::int64_t>(p);
+}
+
+std::int64_t Tracks::point_index(std::int64_t id) const {
+  if (point_ids.empty()) return id >= 0 && static_cast<std::size_t>(id) < point_count ? id : -1;
+  const auto it = std::lower_bound(point_ids.begin(), point_ids.end(), id);
+  return it != point_ids.end() && *it == id ? it - point_ids.begin() : -1;
+}
+
 namespace {
 
 struct Record {
@@ -39,6 +49,10 @@ Tracks from_records(const std::vector<Record>& records, const std::filesystem::p
   t.frame_ids.assign(frames.begin(), frames.end());
   const std::vector<std::int64_t> point_ids(points.begin(), points.end());
   t.point_count = point_ids.size();
+  // Ids 0..P-1 stay implicit, so positional forms and files with those ids compare equal.
+  if (!point_ids.empty() && (point_ids.front() != 0 ||
+                             point_ids.back() != static_cast<std::int64_t>(point_ids.size()) - 1))
+    t.point_ids = point_ids;
   t.entries.assign(t.frame_ids.size() * t.point_count, TrackPoint{});
   std::vector<bool> seen(t.entries.size(), false);
   for (const auto& r : records) {
@@ -375,7 +389,7 @@ void write_tracks_json(const std::filesystem::path& file, const Tracks& t) {
   if (!t.boundary_distance_px.empty()) {
     j.key("points").begin_array();
     for (std::size_t p = 0; p < t.point_count; ++p) {
-      j.begin_object().key("point").value(static_cast<std::uint64_t>(p));
+      j.begin_object().key("point").value(t.point_id(p));
       j.key("boundary_distance_px").value(static_cast<double>(t.boundary_distance_px[p]));
       j.end_object();
     }
@@ -386,7 +400,7 @@ void write_tracks_json(const std::filesystem::path& file, const Tracks& t) {
     for (std::size_t p = 0; p < t.point_count; ++p) {
       const auto& e = t.at(f, p);
       j.begin_object();
-      j.key("frame").value(t.frame_ids[f]).key("point").value(static_cast<std::uint64_t>(p));
+      j.key("frame").value(t.frame_ids[f]).key("point").value(t.point_id(p));
       j.key("x").value(static_cast<double>(e.x)).key("y").value(static_cast<double>(e.y));
       j.key("visible").value(e.visible);
       if (e.has_xyz)
@@ -411,7 +425,8 @@ void write_tracks_csv(const std::filesystem::path& file, const Tracks& t) {
   for (std::size_t f = 0; f < t.frame_ids.size(); ++f)
     for (std::size_t p = 0; p < t.point_count; ++p) {
       const auto& e = t.at(f, p);
-      s << t.frame_ids[f] << ',' << p << ',' << e.x << ',' << e.y << ',' << (e.visible ? 1 : 0);
+      s << t.frame_ids[f] << ',' << t.point_id(p) << ',' << e.x << ',' << e.y << ','
+        << (e.visible ? 1 : 0);
       if (xyz) s << ',' << e.xyz[0] << ',' << e.xyz[1] << ',' << e.xyz[2];
       s << '\n';
     }

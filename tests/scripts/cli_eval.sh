@@ -51,5 +51,25 @@ set +e
 set -e
 [ "$rc" -eq 1 ] && grep -q "nope.csv" "$work/err" || fail "missing PRED: exit $rc"
 ls -a "$work/eval" | grep -q partial && fail "temporary files left behind"
+
+# Nothing scored is no score: a prediction sharing no frame (or no point id) with the ground truth
+# prints "nothing scored", writes null and exits 1; points pair by id, and missing ids are named.
+sed 's/^0,/100,/; s/^10,/110,/; s/^20,/120,/' "$work/pred.csv" >"$work/late.csv"
+set +e; "$SEMSUPER" eval "$work/pred.csv" "$work/late.csv" --out "$work/late" >"$work/log" 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] || { cat "$work/log" "$work/err"; fail "no common frame: exit $rc, expected 1"; }
+grep -q "late *nothing scored" "$work/log" || { cat "$work/log"; fail "no common frame: not 'nothing scored'"; }
+[ "$(wc -l <"$work/err")" -eq 1 ] && grep -q "late.csv: nothing scored: no frame id in common" "$work/err" \
+  || { cat "$work/err"; fail "no common frame: one line naming the file"; }
+grep -q '"mean": null' "$work/late/summary.json" || fail "no common frame: summary.json mean is not null"
+awk -F, 'NR > 1 && $1 != "frame" { if ($4 != "") bad = 1 } END { exit bad }' "$work/late/per_point.csv" \
+  || fail "no common frame: per_point.csv has a mean"
+awk -F, 'NR == 1 { print "frame,point,x,y,visible"; next } { $2 += 100; print }' OFS=, "$work/pred.csv" >"$work/ids.csv"
+set +e; "$SEMSUPER" eval "$work/pred.csv" "$work/ids.csv" >"$work/log" 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] && grep -q "no point id in common with the ground truth (ids 100-102; the ground truth's 0-2)" "$work/err" \
+  || { cat "$work/log" "$work/err"; fail "ids 100-102 against 0-2: exit $rc (paired by rank?)"; }
+grep -v '^[0-9]*,0,' "$work/pred.csv" >"$work/no0.csv"
+"$SEMSUPER" eval "$work/pred.csv" "$work/no0.csv" >"$work/log" 2>&1 || { cat "$work/log"; fail "a prediction without point 0"; }
+grep -q "no0 *0.00 (0.00) *2$" "$work/log" && grep -q "no0: no prediction for point ids 0 " "$work/log" \
+  || { cat "$work/log"; fail "a prediction without point 0: pairs by id, names the missing id"; }
 rm -rf "$work"
 echo "ok"

@@ -87,6 +87,18 @@ TEST_CASE("tracks: round trip through native JSON and CSV, with 3-D and boundary
       CHECK(r.entries[i].xyz == t.entries[i].xyz);
     }
     if (std::string(name) == "t.json") CHECK(r.boundary_distance_px == t.boundary_distance_px);
+    CHECK(r.point_ids.empty());  // ids 0..P-1 stay implicit
+  }
+  // Point ids other than 0..P-1 survive both forms, so scores can pair points by id.
+  t.point_ids = {5, 9, 100, 101};
+  for (const char* name : {"ids.json", "ids.csv"}) {
+    io::write_tracks(dir / name, t);
+    const auto r = io::read_tracks(dir / name);
+    CAPTURE(name);
+    CHECK(r.point_ids == t.point_ids);
+    CHECK(r.point_index(100) == 2);
+    CHECK(r.point_index(3) == -1);
+    CHECK(r.point_id(1) == 9);
   }
   { std::ofstream(dir / "bad.csv") << "frame,point,x,y,visible\n1,0,3.5,abc,1\n"; }
   CHECK_THROWS_WITH(io::read_tracks(dir / "bad.csv"),

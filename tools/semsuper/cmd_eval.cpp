@@ -99,6 +99,54 @@ void plot_per_frame(const fs::path& file, const std::vector<std::int64_t>& frame
   io::write_image(file, out);
 }
 
+// "0-59" or "3, 7-9, 12": ids (ascending) as ranges, at most 8 of them.
+std::string id_ranges(const std::vector<std::int64_t>& ids) {
+  std::string out;
+  std::size_t ranges = 0;
+  for (std::size_t a = 0; a < ids.size();) {
+    std::size_t b = a;
+    while (b + 1 < ids.size() && ids[b + 1] == ids[b] + 1) ++b;
+    if (++ranges > 8) return out + ", ... (" + std::to_string(ids.size()) + " in all)";
+    out += (out.empty() ? "" : ", ") + std::to_string(ids[a]) +
+           (b > a ? "-" + std::to_string(ids[b]) : std::string());
+    a = b + 1;
+  }
+  return out.empty() ? "none" : out;
+}
+
+std::vector<std::int64_t> ids_0_to(std::size_t n) {
+  std::vector<std::int64_t> ids(n);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::int64_t>(i);
+  return ids;
+}
+
+std::string point_ids_of(const io::Tracks& t) {
+  return id_ranges(t.point_ids.empty() ? ids_0_to(t.point_count) : t.point_ids);
+}
+
+// "5.33 (3.68)", or "nothing scored".
+std::string mean_std_text(const eval::ErrorStats& s) {
+  return s.count ? fmt(s.mean, 2) + " (" + fmt(s.stddev, 2) + ")" : "nothing scored";
+}
+
+// Why a prediction scored nothing, in one line.
+std::string why_unscored(const io::Tracks& gt, const io::Tracks& pred, std::size_t missing) {
+  bool frames = false;
+  for (const auto id : pred.frame_ids) frames = frames || gt.frame_index(id) >= 0;
+  const auto frame_text = [](const io::Tracks& t) {
+    return t.frame_ids.empty() ? std::string("none") : id_ranges(t.frame_ids);
+  };
+  if (!frames)
+    return "nothing scored: no frame id in common with the ground truth (frames " +
+           frame_text(pred) + "; the ground truth's " + frame_text(gt) + ")";
+  if (eval::unmatched_point_ids(gt, pred).size() == gt.point_count)
+    return "nothing scored: no point id in common with the ground truth (ids " +
+           point_ids_of(pred) + "; the ground truth's " + point_ids_of(gt) + ")";
+  if (missing)
+    return "nothing scored: all " + std::to_string(missing) + " entries to score are missing";
+  return "nothing scored: the ground truth has no entry to score under this rule";
+}
+
 void write_stats(io::JsonWriter& j, const eval::ErrorStats& s) {
   j.begin_object().key("mean").value(s.mean).key("std").value(s.stddev);
   j.key("count").value(static_cast<std::uint64_t>(s.count)).end_object();
@@ -120,9 +168,6 @@ int run_tracks(const cli::Args& args) {
   std::vector<std::string> names = split(args.get_or("names", ""));
   for (std::size_t k = 1; k < pos.size(); ++k) {
     preds.push_back(io::read_tracks(pos[k], pred_options));
-    if (preds.back().point_count != gt.point_count)
-      throw io::IoError(pos[k], "has " + std::to_string(preds.back().point_count) +
-                                    " points, the ground truth " + std::to_string(gt.point_count));
     if (names.size() < k) names.push_back(fs::path(pos[k]).stem().string());
   }
   if (names.size() != preds.size())
@@ -140,10 +185,11 @@ int run_tracks(const cli::Args& args) {
         id = std::stoll(s, &used);
       } catch (const std::exception&) {
       }
-      if (used != s.size() || id < 0 || static_cast<std::size_t>(id) >= gt.point_count)
-        throw cli::UsageError("--points: '" + s + "' is not a point id in 0.." +
-                              std::to_string(gt.point_count - 1));
-      near[static_cast<std::size_t>(id)] = true;
+      const auto p = used == s.size() ? gt.point_index(id) : -1;
+      if (p < 0)
+        throw cli::UsageError("--points: '" + s + "' is not a point id of the ground truth (" +
+                              point_ids_of(gt) + ")");
+      near[static_cast<std::size_t>(p)] = true;
     }
     near_rule = "points " + *ids;
   } else {
@@ -154,9 +200,12 @@ int run_tracks(const cli::Args& args) {
 
   eval::ScoreRule rule;
   rule.include_first_frame = args.flag("include-first-frame");
-  evaluate_tracks(gt, pos[0], preds, std::vector<std::string>(pos.begin() + 1, pos.end()), names,
-                  near, near_rule,
-                  args.get("out") ? std::optional<fs::path>(*args.get("out")) : std::nullopt, rule);
+  const auto unscored = evaluate_tracks(
+      gt, pos[0], preds, std::vector<std::string>(pos.begin() + 1, pos.end()), names, near,
+      near_rule, args.get("out") ? std::optional<fs::path>(*args.get("out")) : std::nullopt, rule);
+  // No scored entry is no score, not an error of 0: a failure, after the outputs are written.
+  for (std::size_t k = 0; k < unscored.size(); ++k)
+    if (!unscored[k].empty()) throw io::IoError(pos[k + 1], unscored[k]);
   return cli::kOk;
 }
 
@@ -265,11 +314,11 @@ int run_eval(const cli::Args& args) {
 
 }  // namespace
 
-void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
-                     const std::vector<io::Tracks>& preds, const std::vector<std::string>& files,
-                     const std::vector<std::string>& names, const std::vector<bool>& near,
-                     const std::string& near_rule, const std::optional<fs::path>& out,
-                     const eval::ScoreRule& rule) {
+std::vector<std::string> evaluate_tracks(
+    const io::Tracks& gt, const std::string& gt_name, const std::vector<io::Tracks>& preds,
+    const std::vector<std::string>& files, const std::vector<std::string>& names,
+    const std::vector<bool>& near, const std::string& near_rule, const std::optional<fs::path>& out,
+    const eval::ScoreRule& rule) {
   std::printf("semsuper eval: %s, %zu points over %zu labelled frames\n", gt_name.c_str(),
               gt.point_count, gt.frame_ids.size());
   std::printf("  scored: %s\n", rule.describe());
@@ -286,9 +335,12 @@ void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
   std::vector<std::vector<double>> per_frame;
   std::vector<std::size_t> counts;
   std::vector<std::vector<eval::ErrorStats>> per_point;
+  std::vector<std::string> unscored(preds.size());
+  std::vector<std::string> notes;
   for (std::size_t k = 0; k < preds.size(); ++k) {
     const auto all = eval::reprojection_error(gt, preds[k], nullptr, rule);
     const auto missing = eval::missing_predictions(gt, preds[k], rule);
+    const auto unmatched = eval::unmatched_point_ids(gt, preds[k]);
     j.begin_object().key("name").value(names[k]).key("file").value(files[k]);
     j.key("all");
     write_stats(j, all);
@@ -297,16 +349,25 @@ void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
       const auto nb = eval::reprojection_error(gt, preds[k], &near, rule);
       j.key("near_boundary");
       write_stats(j, nb);
-      near_text = fmt(nb.mean, 2) + " (" + fmt(nb.stddev, 2) + ")";
+      near_text = mean_std_text(nb);
     }
-    j.key("missing").value(static_cast<std::uint64_t>(missing)).end_object();
-    std::printf("  %-28s %-18s %-18s %zu\n", names[k].c_str(),
-                (fmt(all.mean, 2) + " (" + fmt(all.stddev, 2) + ")").c_str(), near_text.c_str(),
-                missing);
+    j.key("missing").value(static_cast<std::uint64_t>(missing));
+    j.key("points_without_prediction").begin_array();
+    for (const auto id : unmatched) j.value(id);
+    j.end_array().end_object();
+    std::printf("  %-28s %-18s %-18s %zu\n", names[k].c_str(), mean_std_text(all).c_str(),
+                near_text.c_str(), missing);
+    if (!unmatched.empty())
+      notes.push_back(names[k] + ": no prediction for point ids " + id_ranges(unmatched) +
+                      " (counted as missing)");
+    if (!all.count) unscored[k] = why_unscored(gt, preds[k], missing);
     per_frame.push_back(eval::per_frame_reprojection_error(gt, preds[k], &counts, nullptr, rule));
     per_point.push_back(eval::per_point_reprojection_error(gt, preds[k], rule));
   }
   j.end_array().end_object();
+  for (const auto& n : notes) std::printf("  %s\n", n.c_str());
+  for (std::size_t k = 0; k < preds.size(); ++k)
+    if (!unscored[k].empty()) std::printf("  %s: %s\n", names[k].c_str(), unscored[k].c_str());
 
   if (out) {
     const fs::path dir = *out;
@@ -324,12 +385,13 @@ void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
     for (const auto& n : names) pts += "," + n + "_mean," + n + "_std," + n + "_count";
     pts += "\n";
     for (std::size_t p = 0; p < gt.point_count; ++p) {
-      pts += std::to_string(p) + "," + (near.empty() ? "" : (near[p] ? "1" : "0")) + "," +
+      pts += std::to_string(gt.point_id(p)) + "," + (near.empty() ? "" : (near[p] ? "1" : "0")) +
+             "," +
              (gt.boundary_distance_px.size() == gt.point_count ? fmt(gt.boundary_distance_px[p], 2)
                                                                : std::string());
       for (const auto& s : per_point)
-        pts +=
-            "," + fmt(s[p].mean, 4) + "," + fmt(s[p].stddev, 4) + "," + std::to_string(s[p].count);
+        pts += "," + (s[p].count ? fmt(s[p].mean, 4) + "," + fmt(s[p].stddev, 4) : ",") + "," +
+               std::to_string(s[p].count);
       pts += "\n";
     }
     io::write_text_file(dir / "per_point.csv", pts);
@@ -337,6 +399,7 @@ void evaluate_tracks(const io::Tracks& gt, const std::string& gt_name,
     std::printf("  outputs in %s: summary.json, per_frame.csv, per_frame.png, per_point.csv\n",
                 dir.c_str());
   }
+  return unscored;
 }
 
 Command eval_command() {
@@ -348,7 +411,8 @@ Command eval_command() {
            "entries from each point's second visible labelled frame on (the first is where a "
            "tracker is given the point; --include-first-frame scores it too, as the published "
            "SuPer figures do: Python-SuPer's (52, 20, 2) ground truth and the C++ SuPer result "
-           "arrays, frames 10..520 step 10, --gt-frame-ids), for all points and for points near semantic boundaries "
+           "arrays, frames 10..520 step 10, --gt-frame-ids), for all points and for points near "
+           "semantic boundaries "
            "(boundary distance in the ground truth below --near-boundary-px, or the ids given "
            "with --points, as the paper's trials chose them). GT and PRED may be any track form "
            "semsuper reads: native JSON / CSV, the published pickled-dict .npy (--gt-key, "

@@ -33,7 +33,11 @@ void print_run(const TrackingRun& run) {
   std::printf("  surfels / nodes      %zu / %zu\n", run.frames.back().surfels,
               run.frames.back().nodes);
   std::printf("  time per frame       %.1f ms (median wall clock)\n", run.median_frame_ms);
-  if (run.predicted)
+  if (run.predicted && run.error.count == 0)  // no entry scored is no score, not 0 px
+    std::printf(
+        "  reprojection error   nothing scored (no ground-truth entry after a point's first "
+        "visible frame has a prediction)\n");
+  else if (run.predicted)
     std::printf(
         "  reprojection error   %.2f (%.2f) px over %zu visible points; no-motion baseline %.2f "
         "(%.2f) px\n",
@@ -116,8 +120,8 @@ int run_track(const cli::Args& args) {
   io::write_ply(dir / "surfels.ply",
                 to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
   write_run_summary(dir / "summary.json", run, method_from(args), context, params);
-  written.insert(written.end(), {"surfels.ply", "summary.json", "config.json", "camera.json",
-                                 "classes.json"});
+  written.insert(written.end(),
+                 {"surfels.ply", "summary.json", "config.json", "camera.json", "classes.json"});
   print_run(run);
   std::string list;
   for (const auto& w : written) list += (list.empty() ? "" : ",") + w;
@@ -160,6 +164,7 @@ std::vector<AblationRow> ablation_rows() {
 }
 
 std::string mean_std(const ErrorStats& e) {
+  if (e.count == 0) return "-";
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.2f(%.2f)", e.mean, e.stddev);
   return buf;

@@ -160,6 +160,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   if (gt) {
     offset.assign(gt->point_count, glm::vec2(0));
     pred.point_count = still.point_count = gt->point_count;
+    pred.point_ids = still.point_ids = gt->point_ids;
     bound.assign(gt->point_count, -1);
     first_seen.assign(gt->point_count, glm::vec2(0));
     seen.assign(gt->point_count, false);

@@ -1,5 +1,7 @@
 #include <cmath>
+#include <limits>
 #include <numeric>
+#include <unordered_map>
 
 #include "semsuper/eval/metrics.h"
 
@@ -7,12 +9,25 @@ namespace semsuper::eval {
 
 namespace {
 
+// For every point of gt, the index of the prediction's point with the same id, or -1.
+std::vector<std::int64_t> pair_points(const io::Tracks& gt, const io::Tracks& pred) {
+  std::unordered_map<std::int64_t, std::int64_t> by_id;
+  for (std::size_t q = 0; q < pred.point_count; ++q)
+    by_id.emplace(pred.point_id(q), static_cast<std::int64_t>(q));
+  std::vector<std::int64_t> pair(gt.point_count, -1);
+  for (std::size_t p = 0; p < gt.point_count; ++p)
+    if (const auto it = by_id.find(gt.point_id(p)); it != by_id.end()) pair[p] = it->second;
+  return pair;
+}
+
 // Calls f(frame index in gt, point, error) for every scored entry.
 template <class F>
 void for_each_scored(const io::Tracks& gt, const io::Tracks& pred, const std::vector<bool>* points,
                      const ScoreRule& rule, F&& f, std::size_t* missing = nullptr) {
+  const auto pair = pair_points(gt, pred);
   for (std::size_t p = 0; p < gt.point_count; ++p) {
     if (points && (p >= points->size() || !(*points)[p])) continue;
+    const std::int64_t q = pair[p];
     bool first = !rule.include_first_frame;
     for (std::size_t fi = 0; fi < gt.frame_ids.size(); ++fi) {
       const auto& g = gt.at(fi, p);
@@ -22,12 +37,13 @@ void for_each_scored(const io::Tracks& gt, const io::Tracks& pred, const std::ve
         continue;
       }
       const auto pf = pred.frame_index(gt.frame_ids[fi]);
-      if (pf < 0 || p >= pred.point_count || is_missing(pred.at(static_cast<std::size_t>(pf), p))) {
+      if (pf < 0 || q < 0 ||
+          is_missing(pred.at(static_cast<std::size_t>(pf), static_cast<std::size_t>(q)))) {
         if (missing) ++*missing;
         continue;
       }
-      const auto& q = pred.at(static_cast<std::size_t>(pf), p);
-      f(fi, p, std::hypot(static_cast<double>(q.x) - g.x, static_cast<double>(q.y) - g.y));
+      const auto& e = pred.at(static_cast<std::size_t>(pf), static_cast<std::size_t>(q));
+      f(fi, p, std::hypot(static_cast<double>(e.x) - g.x, static_cast<double>(e.y) - g.y));
     }
   }
 }
@@ -35,7 +51,7 @@ void for_each_scored(const io::Tracks& gt, const io::Tracks& pred, const std::ve
 ErrorStats stats_of(const std::vector<double>& e) {
   ErrorStats s;
   s.count = e.size();
-  if (e.empty()) return s;
+  if (e.empty()) return s;  // no value: NaN, written as null
   s.mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
   double var = 0;
   for (double v : e) var += (v - s.mean) * (v - s.mean);
@@ -60,7 +76,8 @@ bool is_missing(const io::TrackPoint& q) {
 ErrorStats reprojection_error(const io::Tracks& gt, const io::Tracks& pred,
                               const std::vector<bool>* points, const ScoreRule& rule) {
   std::vector<double> e;
-  for_each_scored(gt, pred, points, rule, [&](std::size_t, std::size_t, double d) { e.push_back(d); });
+  for_each_scored(gt, pred, points, rule,
+                  [&](std::size_t, std::size_t, double d) { e.push_back(d); });
   return stats_of(e);
 }
 
@@ -96,6 +113,14 @@ std::size_t missing_predictions(const io::Tracks& gt, const io::Tracks& pred,
   for_each_scored(
       gt, pred, nullptr, rule, [](std::size_t, std::size_t, double) {}, &missing);
   return missing;
+}
+
+std::vector<std::int64_t> unmatched_point_ids(const io::Tracks& gt, const io::Tracks& pred) {
+  const auto pair = pair_points(gt, pred);
+  std::vector<std::int64_t> out;
+  for (std::size_t p = 0; p < gt.point_count; ++p)
+    if (pair[p] < 0) out.push_back(gt.point_id(p));
+  return out;
 }
 
 std::vector<bool> near_boundary_points(const io::Tracks& gt, double threshold_px) {

@@ -23,6 +23,9 @@ struct Tracks {
   /// Optional, per point: distance (pixels) to the nearest ground-truth semantic boundary at the
   /// first frame where the point is visible.
   std::vector<float> boundary_distance_px;
+  /// Optional, per point: the id the file gives it (ascending). Empty: ids 0..point_count-1.
+  /// Scores pair a prediction's points with the ground truth's by id.
+  std::vector<std::int64_t> point_ids;
 
   TrackPoint& at(std::size_t frame_index, std::size_t point) {
     return entries[frame_index * point_count + point];
@@ -32,6 +35,9 @@ struct Tracks {
   }
   /// Index of `frame_id` in frame_ids, or -1.
   std::int64_t frame_index(std::int64_t frame_id) const;
+  /// The id of point `p`, and the index of the point with id `id` (or -1).
+  std::int64_t point_id(std::size_t p) const;
+  std::int64_t point_index(std::int64_t id) const;
 };
 
 struct TrackReadOptions {

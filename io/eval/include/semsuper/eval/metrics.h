@@ -5,9 +5,11 @@
 // truth over entries visible in the ground truth, by default from each point's second visible
 // labelled frame on (the first is where a tracker is given the point); `ScoreRule` can count the
 // first too, as published SuPer figures do. A prediction that is invisible at (0, 0) (the
-// (F, P, 2) arrays' "no value") is missing: not scored, but counted.
+// (F, P, 2) arrays' "no value") is missing: not scored, but counted. Points pair by id
+// (io::Tracks::point_id); a ground-truth point the prediction lacks is missing too.
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "semsuper/io/tracks.h"
@@ -15,8 +17,10 @@
 namespace semsuper::eval {
 
 struct ErrorStats {
-  double mean = 0, stddev = 0;  ///< population std, pixels
-  std::size_t count = 0;        ///< scored entries
+  /// Population std, pixels; NaN (no value, JSON null) when nothing was scored.
+  double mean = std::numeric_limits<double>::quiet_NaN();
+  double stddev = std::numeric_limits<double>::quiet_NaN();
+  std::size_t count = 0;  ///< scored entries
 };
 
 /// Which ground-truth entries are scored.
@@ -48,6 +52,9 @@ std::vector<ErrorStats> per_point_reprojection_error(const io::Tracks& gt, const
 /// prediction lacks).
 std::size_t missing_predictions(const io::Tracks& gt, const io::Tracks& pred,
                                 const ScoreRule& rule = {});
+
+/// Ids of ground-truth points the prediction has no point for.
+std::vector<std::int64_t> unmatched_point_ids(const io::Tracks& gt, const io::Tracks& pred);
 
 /// Points "near object boundaries" (paper Table I): boundary distance below the threshold.
 /// Empty when the ground truth has no boundary distances.
