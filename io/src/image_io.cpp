@@ -3,6 +3,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -86,6 +87,7 @@ void write_image(const std::filesystem::path& file, const ImageF& image, PixelTy
   if (!file.parent_path().empty()) {
     std::error_code ec;
     std::filesystem::create_directories(file.parent_path(), ec);
+    if (ec) throw IoError(file.parent_path(), "cannot create the folder: " + ec.message());
   }
   const auto tmp = temporary_name(file);
   auto out = OIIO::ImageOutput::create(tmp.string());
@@ -141,11 +143,15 @@ void write_text_file(const std::filesystem::path& file, std::string_view text) {
   if (!file.parent_path().empty()) {
     std::error_code ec;
     std::filesystem::create_directories(file.parent_path(), ec);
+    if (ec) throw IoError(file.parent_path(), "cannot create the folder: " + ec.message());
   }
   const auto tmp = temporary_name(file);
   {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(file, "cannot open for writing");
+    if (!out)
+      throw IoError(file, std::string("cannot open for writing: ") +
+                              (errno ? std::strerror(errno) : "unknown reason"));
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
     out.flush();
     if (!out) {

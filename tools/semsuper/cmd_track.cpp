@@ -1,8 +1,11 @@
 // semsuper track: track a dataset; semsuper bench: time a synthetic preset.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include "commands.h"
 #include "progress.h"
@@ -20,6 +23,33 @@ std::vector<cli::Option> dataset_options();
 io::DatasetOptions dataset_options_from(const cli::Args& args);
 
 namespace {
+
+namespace fs = std::filesystem;
+
+// What `track` writes into its folder; a folder holding any of them holds another run.
+constexpr const char* kRunOutputs[] = {"summary.json", "tracks.json",  "surfels.ply", "config.json",
+                                       "camera.json",  "classes.json", "render"};
+
+// Before the first frame: an hour of tracking must not end in "cannot write". Creates the folder
+// and writes a probe file into it, so the OS's reason comes out now.
+void prepare_output_folder(const fs::path& dir, bool overwrite) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw io::IoError(dir, "--out exists and is not a folder");
+  if (!overwrite && fs::is_directory(dir, ec))
+    for (const char* name : kRunOutputs)
+      if (fs::exists(dir / name, ec))
+        throw cli::UsageError("output folder " + dir.string() + " holds another run's outputs (" +
+                              name + "; use --overwrite)");
+  fs::create_directories(dir, ec);
+  if (ec) throw io::IoError(dir, "cannot create the output folder: " + ec.message());
+  const auto probe = dir / ".semsuper-write-test";
+  errno = 0;
+  if (!std::ofstream(probe))
+    throw io::IoError(dir, std::string("cannot write into the output folder: ") +
+                               (errno ? std::strerror(errno) : "unknown reason"));
+  fs::remove(probe, ec);
+}
 
 void print_run(const TrackingRun& run) {
   std::size_t tracked = 0, failed = 0;
@@ -83,6 +113,8 @@ int run_track(const cli::Args& args) {
     matcher.emplace(stereo_data->calibration, sgbm);
   }
   const io::Dataset& dataset = use_stereo ? stereo_data->dataset : *plain;
+  const std::filesystem::path dir = *out;
+  prepare_output_folder(dir, args.flag("overwrite"));
   engine::Context context(context_options(args));
   auto source = dataset_source(dataset);
   if (use_stereo) {
@@ -97,7 +129,6 @@ int run_track(const cli::Args& args) {
   std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n",
               dataset.root().c_str(), source.count, source.camera.width, source.camera.height,
               args.get_or("method", "semantic-super").c_str(), context.info().name.c_str());
-  const std::filesystem::path dir = *out;
   std::unique_ptr<RunRenderer> renderer;
   if (args.flag("render"))
     renderer = std::make_unique<RunRenderer>(context, source.camera, source.classes,
@@ -312,7 +343,9 @@ int run_bench(const cli::Args& args) {
 
 Command track_command() {
   auto options = dataset_options();
-  options.insert(options.begin(), {"out", "DIR", "output folder", ""});
+  options.insert(options.begin(),
+                 {{"out", "DIR", "output folder (created; checked before the first frame)", ""},
+                  {"overwrite", "", "write into a folder that holds another run's outputs", ""}});
   for (auto& o : tracker_options()) options.push_back(o);
   options.push_back({"depth", "auto|dataset|stereo",
                      "depth maps from the dataset, or by stereo matching (auto: stereo when the "
