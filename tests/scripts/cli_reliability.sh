@@ -23,5 +23,62 @@ done
 set +e; "$SEMSUPER" track "$work/one" --out "$work/t1" >/dev/null 2>"$work/err"; rc=$?; set -e
 [ "$rc" -eq 2 ] && grep -q "holds another run's outputs.*--overwrite" "$work/err" || { cat "$work/err"; fail "rerun into t1: exit $rc"; }
 "$SEMSUPER" track "$work/one" --out "$work/t1" --overwrite >/dev/null 2>&1 || fail "--overwrite"
+# One unreadable frame (a truncated depth map) is reported in summary.json and on stderr, and the
+# run goes on; --strict stops there, writes the frames done marked partial, exit 1, one line; an
+# incomplete run's videos never take the final names, and the next run removes them.
+"$SEMSUPER" synth --out "$work/six" --frames 6 >/dev/null 2>&1 || fail "synth failed"
+head -c 200 "$work/six/depth/000003.exr" >"$work/cut" && mv "$work/cut" "$work/six/depth/000003.exr"
+"$SEMSUPER" track "$work/six" --out "$work/b1" >"$work/log" 2>"$work/err" || { cat "$work/log" "$work/err"; fail "a bad frame aborted the run"; }
+grep -q "frame 3 unreadable, skipped: .*000003.exr" "$work/err" || { cat "$work/err"; fail "bad frame: not on stderr"; }
+grep -A1 '"status": "unreadable"' "$work/b1/summary.json" | grep -q '"reason": ".*000003.exr' || fail "bad frame: no reason in summary.json"
+[ "$(grep -c '"status": "tracked"' "$work/b1/summary.json")" -eq 4 ] || fail "bad frame: the other frames not tracked"
+[ -s "$work/b1/tracks.json" ] || fail "bad frame: no tracks.json"
+set +e; "$SEMSUPER" track "$work/six" --out "$work/b2" --strict --render >"$work/log" 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] && [ "$(grep -vc '^track:' "$work/err")" -eq 1 ] && grep -q "000003.exr.*--strict: stopped at frame 3" "$work/err" \
+  || { cat "$work/log" "$work/err"; fail "--strict: exit $rc"; }
+grep -A1 '"run"' "$work/b2/summary.json" | grep -q '"status": "partial"' || fail "--strict: summary.json not marked partial"
+for f in tracks.json surfels.ply; do [ -s "$work/b2/$f" ] || fail "--strict: $f not written"; done
+[ -e "$work/b2/render/panel.mp4" ] || [ -e "$work/b2/render/overlay.mp4" ] && fail "--strict: a partial video under the final name"
+if grep -q "videos kept as" "$work/log"; then
+  [ -s "$work/b2/render/.panel.partial.mp4" ] || fail "--strict: the partial video is not kept"
+  "$SEMSUPER" track "$work/six" --out "$work/b2" --overwrite --render --render-video off >/dev/null 2>&1 || fail "rerun"
+  ls -a "$work/b2/render" | grep -q partial && fail "the next run left the stale partial videos"
+fi
+
+# Nothing tracked (no depth in any frame): never-bound points are missing, not predictions; the
+# summary is written and the run exits 1; eval of its tracks has nothing to score.
+"$SEMSUPER" synth --out "$work/flat" --frames 3 >/dev/null 2>&1 || fail "synth failed"
+rm "$work/flat/depth/"*.exr
+for i in 0 1 2; do zeros_npy "$work/flat/depth/00000$i.npy" "(120, 160)" 19200; done
+set +e; "$SEMSUPER" track "$work/flat" --out "$work/f1" >"$work/log" 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] && grep -q "no frame was tracked" "$work/err" || { cat "$work/log" "$work/err"; fail "nothing tracked: exit $rc"; }
+grep -q "reprojection error   nothing scored" "$work/log" || { cat "$work/log"; fail "nothing tracked: a score"; }
+[ -s "$work/f1/summary.json" ] || fail "nothing tracked: no summary.json"
+set +e; "$SEMSUPER" eval "$work/flat/tracks.json" "$work/f1/tracks.json" >"$work/log" 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] && grep -q "nothing scored: all 120 entries to score are missing" "$work/err" \
+  || { cat "$work/log" "$work/err"; fail "nothing tracked: eval scored never-bound points (exit $rc)"; }
+
+# A frame 0 with one valid pixel makes no model: reported (empty_model), and frame 1 initialises.
+zeros_npy "$work/flat/depth/000000.npy" "(120, 160)" 19200
+printf '\xcd\xcc\xcc\x3d' | dd of="$work/flat/depth/000000.npy" bs=1 seek=$((128 + 4 * (60 * 160 + 80))) conv=notrunc 2>/dev/null
+"$SEMSUPER" synth --out "$work/ok" --frames 3 >/dev/null 2>&1 || fail "synth failed"
+rm "$work/flat/depth/000001.npy" "$work/flat/depth/000002.npy"
+cp "$work/ok/depth/000001.exr" "$work/ok/depth/000002.exr" "$work/flat/depth/"
+"$SEMSUPER" track "$work/flat" --out "$work/f2" >"$work/log" 2>&1 || { cat "$work/log"; fail "one-pixel frame 0"; }
+grep -q '"status": "empty_model"' "$work/f2/summary.json" && grep -q "1 tracked, 1 reported" "$work/log" \
+  || { cat "$work/log"; fail "frame 0 with one valid pixel: not reported"; }
+
+# SIGINT: the frame in progress is finished, the outputs of the frames done are written, marked
+# interrupted, exit 130 with one line.
+"$SEMSUPER" synth --out "$work/long" --frames 20 >/dev/null 2>&1 || fail "synth failed"
+"$SEMSUPER" track "$work/long" --out "$work/i1" >"$work/log" 2>"$work/err" &
+pid=$!
+for _ in $(seq 600); do grep -q "^track: 1/20" "$work/err" && break; sleep 0.1; done
+kill -INT "$pid"
+set +e; wait "$pid"; rc=$?; set -e
+[ "$rc" -eq 130 ] && [ "$(grep -vc '^track:' "$work/err")" -eq 1 ] && grep -q "interrupted by SIGINT" "$work/err" \
+  || { cat "$work/log" "$work/err"; fail "SIGINT: exit $rc"; }
+grep -A1 '"run"' "$work/i1/summary.json" | grep -q '"status": "interrupted"' || fail "SIGINT: summary.json not marked"
+for f in tracks.json surfels.ply config.json; do [ -s "$work/i1/$f" ] || fail "SIGINT: $f not written"; done
 rm -rf "$work"
 echo "ok"

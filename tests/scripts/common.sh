@@ -17,3 +17,12 @@ check_outputs() {
   list=$(echo "$line" | sed -E 's/^[^{]*\{([^}]*)\}.*$/\1/')
   for f in ${list//,/ }; do [ -e "$dir/$f" ] || fail "the outputs line names $dir/$f, which was not written"; done
 }
+# zeros_npy FILE SHAPE COUNT: a float32 .npy of COUNT zeros, e.g. zeros_npy d.npy "(120, 160)" 19200.
+zeros_npy() {
+  local header="{'descr': '<f4', 'fortran_order': False, 'shape': $2, }"
+  local pad=$(( (10 + ${#header} + 1 + 63) / 64 * 64 - 10 - ${#header} - 1 ))
+  header="$header$(printf '%*s' "$pad" '')"
+  local n=$(( ${#header} + 1 ))
+  { printf '\x93NUMPY\x01\x00'; printf "\\x$(printf %02x $((n & 255)))\\x$(printf %02x $((n >> 8)))"
+    printf '%s\n' "$header"; head -c $(( $3 * 4 )) /dev/zero; } >"$1"
+}

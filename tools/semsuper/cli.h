@@ -16,7 +16,9 @@ class UsageError : public std::runtime_error {
 };
 
 /// Exit codes shared by every subcommand.
-enum ExitCode : int { kOk = 0, kFailure = 1, kUsage = 2, kNoDevice = 3 };
+/// kInterrupted: SIGINT / SIGTERM, after the outputs of the frames done were written (128 + 2,
+/// as shells report a process stopped by SIGINT).
+enum ExitCode : int { kOk = 0, kFailure = 1, kUsage = 2, kNoDevice = 3, kInterrupted = 130 };
 
 struct Option {
   std::string name;        ///< without the leading dashes

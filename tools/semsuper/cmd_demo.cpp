@@ -281,6 +281,7 @@ int run_demo(const cli::Args& args) {
         context, source, tracker::method_preset(method),
         [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); },
         renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook());
+    throw_if_failed(run);
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     write_run_summary(dir / "summary.json", run, method, context, tracker::method_preset(method));
     io::write_text_file(dir / "config.json",

@@ -1,7 +1,10 @@
 // semsuper track: track a dataset; semsuper bench: time a synthetic preset.
+#include <signal.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -43,6 +46,14 @@ void prepare_output_folder(const fs::path& dir, bool overwrite) {
                               name + "; use --overwrite)");
   fs::create_directories(dir, ec);
   if (ec) throw io::IoError(dir, "cannot create the output folder: " + ec.message());
+  // Temporary files of an earlier run that was stopped (".<name>.partial.<ext>") go now.
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.front() == '.' && name.find(".partial.") != std::string::npos &&
+        it->is_regular_file(ec))
+      fs::remove(it->path(), ec);
+  }
   const auto probe = dir / ".semsuper-write-test";
   errno = 0;
   if (!std::ofstream(probe))
@@ -51,17 +62,55 @@ void prepare_output_folder(const fs::path& dir, bool overwrite) {
   fs::remove(probe, ec);
 }
 
-void print_run(const TrackingRun& run) {
-  std::size_t tracked = 0, failed = 0;
-  for (const auto& f : run.frames) {
-    tracked += f.status == tracker::FrameStatus::tracked;
-    failed +=
-        f.status != tracker::FrameStatus::tracked && f.status != tracker::FrameStatus::initialised;
+// SIGINT / SIGTERM during `track`: the frame in progress is finished, the outputs of the frames
+// done are written, exit 130. The handler resets itself, so a second signal stops at once.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signal) {
+  g_stop_signal = signal;
+}
+
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction a {};
+    a.sa_handler = on_stop_signal;
+    sigemptyset(&a.sa_mask);
+    a.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &a, &old_int_);
+    sigaction(SIGTERM, &a, &old_term_);
   }
-  std::printf("  frames               %zu tracked, %zu reported (see summary.json)\n", tracked,
-              failed);
-  std::printf("  surfels / nodes      %zu / %zu\n", run.frames.back().surfels,
-              run.frames.back().nodes);
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+void print_run(const TrackingRun& run) {
+  std::size_t tracked = 0, reported = 0, unreadable = 0;
+  const tracker::FrameResult* last = nullptr;  // the last frame read
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    const auto status = frame_status(run, i);
+    tracked += status == "tracked";
+    reported += status != "tracked" && status != "initialised";
+    unreadable += status == "unreadable";
+    if (status != "unreadable") last = &run.frames[i];
+  }
+  const std::string unread =
+      unreadable ? " (" + std::to_string(unreadable) + " unreadable)" : std::string();
+  std::printf("  frames               %zu tracked, %zu reported%s (see summary.json)", tracked,
+              reported, unread.c_str());
+  if (run.frames.size() < run.frames_total)
+    std::printf("; %s after %zu of %zu", run_end_name(run.end), run.frames.size(),
+                run.frames_total);
+  std::printf("\n");
+  if (last) std::printf("  surfels / nodes      %zu / %zu\n", last->surfels, last->nodes);
   std::printf("  time per frame       %.1f ms (median wall clock)\n", run.median_frame_ms);
   if (run.predicted && run.error.count == 0)  // no entry scored is no score, not 0 px
     std::printf(
@@ -134,10 +183,15 @@ int run_track(const cli::Args& args) {
     renderer = std::make_unique<RunRenderer>(context, source.camera, source.classes,
                                              render_options_from(args, dir / "render"));
   Progress progress("track", static_cast<std::uint32_t>(source.count));
+  TrackingControl control;
+  control.strict = args.flag("strict");
+  control.stop = [] { return g_stop_signal != 0; };
+  StopSignals signals;
   const auto run = run_tracking(
       context, source, params,
       [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); },
-      renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook());
+      renderer ? FrameHook([&](const FrameHookData& h) { renderer->frame(h); }) : FrameHook(),
+      control);
   // The camera and classes next to the model, so `semsuper render DIR` can draw it.
   std::vector<std::string> written;  // listed as written, so the report never names a missing file
   io::write_camera_json(dir / "camera.json", source.camera);
@@ -156,9 +210,41 @@ int run_track(const cli::Args& args) {
   print_run(run);
   std::string list;
   for (const auto& w : written) list += (list.empty() ? "" : ",") + w;
-  std::printf("  outputs              %s/{%s}%s\n", dir.c_str(), list.c_str(),
-              run.predicted ? "" : " (no tracks.json: the dataset has no ground-truth points)");
-  if (renderer) std::printf("  renders              %s\n", renderer->finish().c_str());
+  const bool complete = run.end == RunEnd::complete;
+  const std::string marked = complete ? "" : std::string(" (") + run_end_name(run.end) + ")";
+  std::printf("  outputs              %s/{%s}%s%s\n", dir.c_str(), list.c_str(),
+              run.predicted ? "" : " (no tracks.json: the dataset has no ground-truth points)",
+              marked.c_str());
+  if (renderer) std::printf("  renders              %s\n", renderer->finish(complete).c_str());
+  std::fflush(stdout);
+  const std::string done = "the outputs of the " + std::to_string(run.frames.size()) + " of " +
+                           std::to_string(run.frames_total) + " frames done are in " +
+                           dir.string() + " (summary.json: run status " + run_end_name(run.end) +
+                           ")";
+  switch (run.end) {
+    case RunEnd::interrupted:
+      std::fprintf(stderr, "semsuper track: interrupted by %s; %s\n",
+                   g_stop_signal == SIGTERM ? "SIGTERM" : "SIGINT", done.c_str());
+      return cli::kInterrupted;
+    case RunEnd::partial:
+      std::fprintf(stderr,
+                   "semsuper track: error: %s; --strict: stopped at frame %lld, the outputs of "
+                   "the %zu frames before it are in %s (summary.json: run status partial)\n",
+                   run.end_reason.c_str(), static_cast<long long>(run.frame_ids.back()),
+                   run.frames.size() - 1, dir.c_str());
+      return cli::kFailure;
+    case RunEnd::failed:
+      std::fprintf(stderr, "semsuper track: error: %s; %s\n", run.end_reason.c_str(), done.c_str());
+      return cli::kFailure;
+    case RunEnd::complete:
+      break;
+  }
+  // A run that tracked nothing has no result, whatever it wrote.
+  if (!tracked_anything(run)) {
+    std::fprintf(stderr, "semsuper track: error: no frame was tracked (see %s/summary.json)\n",
+                 dir.c_str());
+    return cli::kFailure;
+  }
   return cli::kOk;
 }
 
@@ -244,6 +330,7 @@ int run_ablation(const cli::Args& args) {
       const auto run = run_tracking(
           context, source, rows[r].params,
           [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); });
+      throw_if_failed(run);
       all[r].push_back(run.error);
       near[r].push_back(run.near_boundary_error);
       ms[r].push_back(run.median_frame_ms);
@@ -320,6 +407,7 @@ int run_bench(const cli::Args& args) {
   const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
     progress.update(static_cast<std::uint32_t>(d));
   });
+  throw_if_failed(run);
   const std::string out = args.get_or("out", "bench.json");
   write_run_summary(out, run, method_from(args), context, params);
   print_run(run);
@@ -352,6 +440,10 @@ Command track_command() {
                      "dataset has right images and no depth)",
                      "auto"});
   for (auto& o : stereo_options()) options.push_back(o);
+  options.push_back({"strict", "",
+                     "stop at the first unreadable frame (the outputs of the frames done are "
+                     "written, marked partial; exit 1)",
+                     "off: report the frame and go on"});
   for (auto& o : render_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"track", "track a dataset (native or Python-SuPer layout)",
@@ -364,7 +456,10 @@ Command track_command() {
            "correspondences, "
            "surfel and node counts, per-stage wall and GPU times, and the reprojection error when "
            "the dataset "
-           "has ground truth). A frame that cannot be tracked is reported and tracking goes on.\n\n"
+           "has ground truth). A frame that cannot be tracked, or read, is reported and tracking "
+           "goes on "
+           "(--strict: an unreadable frame stops the run). SIGINT / SIGTERM: the frame in "
+           "progress is finished, the outputs of the frames done are written, exit 130.\n\n"
            "Datasets with right images and no depth are tracked on stereo depth computed on the "
            "fly (see semsuper depth --help for the calibration files and matcher options).",
            options, 1},

@@ -117,8 +117,14 @@ struct VideoSink::Impl {
 VideoSink::VideoSink(fs::path file, double fps)
     : file_(std::move(file)), fps_(fps), impl_(std::make_unique<Impl>()) {}
 VideoSink::~VideoSink() {
-  close();
+  abandon();
 }
+
+namespace {
+fs::path partial_name(const fs::path& file) {
+  return file.parent_path() / ("." + file.stem().string() + ".partial.mp4");
+}
+}  // namespace
 
 void VideoSink::add(const io::ImageF& rgb) {
   if (failed_) return;
@@ -126,7 +132,7 @@ void VideoSink::add(const io::ImageF& rgb) {
   if (!impl_->writer.isOpened()) {
     fs::create_directories(file_.parent_path().empty() ? fs::path(".") : file_.parent_path());
     // The partial name keeps an interrupted run from leaving a truncated video that looks done.
-    const auto tmp = file_.parent_path() / ("." + file_.stem().string() + ".partial.mp4");
+    const auto tmp = partial_name(file_);
     impl_->writer.open(tmp.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps_, m.size());
     if (!impl_->writer.isOpened()) {
       std::fprintf(stderr, "semsuper: warning: OpenCV cannot write MP4 here (%s); no video\n",
@@ -141,10 +147,15 @@ void VideoSink::add(const io::ImageF& rgb) {
 bool VideoSink::close() {
   if (!impl_ || !impl_->writer.isOpened()) return false;
   impl_->writer.release();
-  const auto tmp = file_.parent_path() / ("." + file_.stem().string() + ".partial.mp4");
   std::error_code ec;
-  fs::rename(tmp, file_, ec);
+  fs::rename(partial_name(file_), file_, ec);
   return !ec;
+}
+
+fs::path VideoSink::abandon() {
+  if (!impl_ || !impl_->writer.isOpened()) return {};
+  impl_->writer.release();
+  return partial_name(file_);
 }
 
 std::vector<cli::Option> render_options() {
@@ -245,7 +256,7 @@ struct RunRenderer::Impl {
     const double s = std::max(1.0, camera.width / 320.0);
     for (std::size_t p = 0; p < d.truth.size(); ++p) {
       const auto& g = d.truth[p];
-      if (!g.visible) continue;
+      if (!g.visible || eval::is_missing(d.predicted[p])) continue;  // nothing predicted
       const cv::Point2d gp(g.x, g.y), pp(d.predicted[p].x, d.predicted[p].y);
       cv::line(out, gp, pp, cv::Scalar(0, 230, 255), 1, cv::LINE_AA);
       cv::circle(out, gp, static_cast<int>(3 * s), cv::Scalar(60, 220, 60), 1, cv::LINE_AA);
@@ -321,12 +332,20 @@ void RunRenderer::frame(const FrameHookData& d) {
   ++m.rendered;
 }
 
-std::string RunRenderer::finish() {
+std::string RunRenderer::finish(bool complete) {
   auto& m = *impl_;
+  const std::string frames =
+      std::to_string(m.rendered) + " frames rendered to " + m.options.dir.string() +
+      (m.options.views ? "/{panel,overlay,model,semantic,orbit}/" : "/{panel,overlay}/");
+  if (!complete) {  // an incomplete video never takes the name of a complete one
+    const auto panel = m.panel_video.abandon();
+    const auto overlay = m.overlay_video.abandon();
+    if (panel.empty()) return frames;
+    return frames + "; the run is incomplete: videos kept as " + panel.filename().string() + ", " +
+           overlay.filename().string();
+  }
   const bool video = m.panel_video.close() && m.overlay_video.close();
-  return std::to_string(m.rendered) + " frames rendered to " + m.options.dir.string() +
-         (m.options.views ? "/{panel,overlay,model,semantic,orbit}/" : "/{panel,overlay}/") +
-         (video ? " and panel.mp4, overlay.mp4" : "");
+  return frames + (video ? " and panel.mp4, overlay.mp4" : "");
 }
 
 }  // namespace semsuper::tools

@@ -29,15 +29,19 @@ void write_render_channels(const std::filesystem::path& dir, const std::string& 
 io::ImageF colour_of(const tracker::SplatImages& images);
 io::ImageF semantic_of(const tracker::SplatImages& images);
 
-/// An MP4 written frame by frame through OpenCV (mp4v). Opens on the first frame; when OpenCV
-/// cannot write MP4 here it says so once on stderr and the run goes on without video.
+/// An MP4 written frame by frame through OpenCV (mp4v) under `.<stem>.partial.mp4`. Opens on
+/// the first frame; when OpenCV cannot write MP4 here it says so once on stderr and the run goes
+/// on without video. Only close() gives the video its name; destroyed unclosed (a run that did
+/// not complete), it keeps the partial name.
 class VideoSink {
  public:
   VideoSink(std::filesystem::path file, double fps);
   ~VideoSink();
   void add(const io::ImageF& rgb);
-  /// Closes the file; true when a video was written.
+  /// Closes the file and renames it into place; true when a video was written.
   bool close();
+  /// Closes the file under its partial name (returned; empty when none was written).
+  std::filesystem::path abandon();
   const std::filesystem::path& file() const { return file_; }
 
  private:
@@ -72,8 +76,9 @@ class RunRenderer {
               RunRenderOptions options);
   ~RunRenderer();
   void frame(const FrameHookData& data);
-  /// Closes the videos; returns one line saying what was written.
-  std::string finish();
+  /// Closes the videos, named as final only when `complete`; returns one line saying what was
+  /// written.
+  std::string finish(bool complete = true);
 
  private:
   struct Impl;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <numeric>
 #include <sstream>
 
@@ -142,7 +143,7 @@ tracker::SurfelArrays from_cloud(const io::PointCloud& c) {
 TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress,
-                         const FrameHook& hook) {
+                         const FrameHook& hook, const TrackingControl& control) {
   const auto& c = src.camera;
   const tracker::CameraIntrinsics cam{static_cast<float>(c.fx),
                                       static_cast<float>(c.fy),
@@ -169,8 +170,8 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   for (std::size_t k = 0; k < src.classes.size(); ++k)
     tool[k] = src.classes.classes[k].role == io::ClassRole::tool;
 
-  for (std::size_t i = 0; i < src.count; ++i) {
-    const io::Frame f = src.load(i);
+  // One frame: track it, bind and predict the ground truth, call the hook.
+  const auto track_frame = [&](const io::Frame& f, std::size_t i) {
     if (gt && src.synth_tracks) {  // synthetic ground truth arrives with its frame
       const auto& t = (*src.synth_tracks)[i];
       for (std::size_t p = 0; p < gt->point_count; ++p) gt->at(i, p) = t[p];
@@ -188,6 +189,8 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
         !f.probabilities.empty() ? f.probabilities.size() / pixels : src.classes.size());
     run.frames.push_back(
         tr.track({depth, f.rgb.pixels, excluded, f.labels, f.probabilities, classes}));
+    run.frame_ids.push_back(src.frame_id(i));
+    run.unreadable.emplace_back();
 
     if (gt) {
       const std::int64_t id = src.frame_id(i);
@@ -229,11 +232,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
           } else if (bound[p] >= 0 && pred.frame_ids.size() > 1) {  // surfel deleted: keep the last
             e = pred.at(pred.frame_ids.size() - 2, p);
             e.visible = false;
-          } else {  // never bound: stays where the ground truth first saw it (scored like that)
-            e.x = first_seen[p].x;
-            e.y = first_seen[p].y;
-            e.visible = false;
-          }
+          }  // never bound: missing (invisible at (0, 0)), no prediction to score
           s.x = first_seen[p].x;
           s.y = first_seen[p].y;
           s.visible = seen[p];
@@ -258,9 +257,52 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
       }
       hook(h);
     }
+  };
+
+  run.frames_total = src.count;
+  for (std::size_t i = 0; i < src.count; ++i) {
+    std::optional<io::Frame> f;
+    try {
+      f = src.load(i);
+    } catch (const std::exception& e) {
+      // One unreadable frame must not cost a long recording: report it and go on (or stop).
+      run.frames.emplace_back();
+      run.frame_ids.push_back(src.frame_id(i));
+      run.unreadable.emplace_back(e.what());
+      if (control.strict) {  // the caller's error line says it
+        run.end = RunEnd::partial;
+        run.end_reason = e.what();
+        break;
+      }
+      std::fprintf(stderr, "semsuper: frame %lld unreadable, skipped: %s\n",
+                   static_cast<long long>(src.frame_id(i)), e.what());
+    }
+    if (f) {
+      try {
+        track_frame(*f, i);
+      } catch (const std::exception& e) {  // the frames done are kept, the run ends
+        run.end = RunEnd::failed;
+        run.end_reason = e.what();
+        run.frames.resize(run.frame_ids.size());
+        for (auto* t : {&pred, &still}) {  // drop a frame's predictions left half written
+          const std::size_t n = t->point_count ? t->entries.size() / t->point_count : 0;
+          t->frame_ids.resize(std::min(t->frame_ids.size(), n));
+          t->entries.resize(t->frame_ids.size() * t->point_count);
+        }
+        break;
+      }
+    }
     if (progress) progress(i + 1, src.count);
+    if (control.stop && control.stop()) {
+      run.end = RunEnd::interrupted;
+      break;
+    }
   }
-  run.final_surfels = tr.snapshot();
+  try {
+    run.final_surfels = tr.snapshot();
+  } catch (const std::exception&) {
+    if (run.end != RunEnd::failed) throw;  // after a failure the model may be gone with it
+  }
   if (gt) {
     run.error = reprojection_error(*gt, pred);
     run.no_motion_error = reprojection_error(*gt, still);
@@ -279,8 +321,10 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   }
   std::map<std::string, std::vector<double>> wall, gpu;
   std::vector<double> total;
-  for (std::size_t i = 1; i < run.frames.size();
-       ++i) {  // frame 0 initialises: not a tracking frame
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    // Initialising frames are not tracking frames; unreadable ones were not timed.
+    if (!run.unreadable[i].empty() || run.frames[i].status == tracker::FrameStatus::initialised)
+      continue;
     for (const auto& [k, v] : run.frames[i].wall_ms) wall[k].push_back(v);
     for (const auto& [k, v] : run.frames[i].gpu_ms) gpu[k].push_back(v);
     total.push_back(run.frames[i].wall_ms.at("total"));
@@ -289,6 +333,39 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   for (auto& [k, v] : gpu) run.median_gpu_ms[k] = median(v);
   run.median_frame_ms = median(total);
   return run;
+}
+
+const char* run_end_name(RunEnd end) {
+  switch (end) {
+    case RunEnd::complete:
+      return "complete";
+    case RunEnd::partial:
+      return "partial";
+    case RunEnd::interrupted:
+      return "interrupted";
+    case RunEnd::failed:
+      return "failed";
+  }
+  return "?";
+}
+
+void throw_if_failed(const TrackingRun& run) {
+  if (run.end != RunEnd::complete)
+    throw std::runtime_error(std::string("tracking ") + run_end_name(run.end) + ": " +
+                             run.end_reason);
+}
+
+std::string frame_status(const TrackingRun& run, std::size_t i) {
+  if (!run.unreadable[i].empty()) return "unreadable";
+  const auto& f = run.frames[i];
+  if (f.status == tracker::FrameStatus::initialised && f.surfels == 0) return "empty_model";
+  return tracker::status_name(f.status);
+}
+
+bool tracked_anything(const TrackingRun& run) {
+  for (std::size_t i = 0; i < run.frames.size(); ++i)
+    if (frame_status(run, i) == "tracked") return true;
+  return run.frames_total == 1 && run.frames.size() == 1 && frame_status(run, 0) == "initialised";
 }
 
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
@@ -310,6 +387,15 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   }
   j.end_object();
   j.key("device").value(context.info().name);
+  // How the run ended: the outputs of a partial, interrupted or failed run cover frames_done.
+  j.key("run").begin_object().key("status").value(run_end_name(run.end));
+  j.key("frames_done").value(static_cast<std::uint64_t>(run.frames.size()));
+  j.key("frames_total").value(static_cast<std::uint64_t>(run.frames_total));
+  std::uint64_t unreadable = 0;
+  for (const auto& u : run.unreadable) unreadable += !u.empty();
+  j.key("unreadable_frames").value(unreadable);
+  if (!run.end_reason.empty()) j.key("reason").value(run.end_reason);
+  j.end_object();
   j.key("frames").value(static_cast<std::uint64_t>(run.frames.size()));
   j.key("median_frame_ms").value(run.median_frame_ms);
   j.key("median_wall_ms").begin_object();
@@ -354,10 +440,12 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   for (std::size_t i = 0; i < run.frames.size(); ++i) {
     const auto& f = run.frames[i];
     j.begin_object();
-    j.key("frame")
-        .value(static_cast<std::uint64_t>(i))
-        .key("status")
-        .value(tracker::status_name(f.status));
+    j.key("frame").value(static_cast<std::uint64_t>(i)).key("id").value(run.frame_ids[i]);
+    j.key("status").value(frame_status(run, i));
+    if (!run.unreadable[i].empty()) {  // nothing else is known about the frame
+      j.key("reason").value(run.unreadable[i]).end_object();
+      continue;
+    }
     j.key("lm_iterations")
         .value(f.lm_iterations)
         .key("evaluations")

@@ -44,8 +44,24 @@ using eval::near_boundary_points;
 using eval::per_frame_reprojection_error;
 using eval::reprojection_error;
 
+/// How a run ended (summary.json "run"."status").
+enum class RunEnd {
+  complete,     ///< every frame was read (unreadable ones reported) or tracked
+  partial,      ///< --strict: stopped at the first unreadable frame
+  interrupted,  ///< SIGINT / SIGTERM: stopped after the frame in progress
+  failed        ///< an error stopped the run (e.g. the device); the frames done are kept
+};
+const char* run_end_name(RunEnd end);
+
 struct TrackingRun {
+  /// Per frame done: the tracker's result (a default one for an unreadable frame).
   std::vector<tracker::FrameResult> frames;
+  /// Per frame done: its id, and why it could not be read (empty: it was read).
+  std::vector<std::int64_t> frame_ids;
+  std::vector<std::string> unreadable;
+  std::size_t frames_total = 0;
+  RunEnd end = RunEnd::complete;
+  std::string end_reason;               ///< partial / failed: the error
   std::optional<io::Tracks> predicted;  ///< on the ground truth's labelled frames
   std::optional<io::Tracks> no_motion;  ///< the baseline: every point where it was first seen
   ErrorStats error, no_motion_error;
@@ -75,11 +91,26 @@ struct FrameHookData {
 };
 using FrameHook = std::function<void(const FrameHookData&)>;
 
-/// Runs the tracker over `source`; `progress(done, total)` and `hook` after every frame.
+struct TrackingControl {
+  bool strict = false;         ///< stop at the first unreadable frame (default: report, go on)
+  std::function<bool()> stop;  ///< polled after every frame: true ends the run (interrupted)
+};
+
+/// Runs the tracker over `source`; `progress(done, total)` and `hook` after every frame. A frame
+/// that cannot be read is reported on stderr and in the result; an error while tracking ends the
+/// run as failed with the frames done kept (callers that need every frame: throw_if_failed).
 TrackingRun run_tracking(engine::Context& context, const FrameSource& source,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress = {},
-                         const FrameHook& hook = {});
+                         const FrameHook& hook = {}, const TrackingControl& control = {});
+/// Throws std::runtime_error with the reason when `run` did not complete.
+void throw_if_failed(const TrackingRun& run);
+
+/// The status of frame `i` of a run: the tracker's, "unreadable", or "empty_model" (initialised
+/// without a surfel: the next frame initialises again).
+std::string frame_status(const TrackingRun& run, std::size_t i);
+/// Frames that made progress: tracked ones (and a one-frame run's non-empty initialisation).
+bool tracked_anything(const TrackingRun& run);
 
 /// Points "near object boundaries" (paper Table I) in summaries: within 10 px.
 inline constexpr double kNearBoundaryPx = 10.0;
