@@ -80,5 +80,21 @@ set +e; wait "$pid"; rc=$?; set -e
   || { cat "$work/log" "$work/err"; fail "SIGINT: exit $rc"; }
 grep -A1 '"run"' "$work/i1/summary.json" | grep -q '"status": "interrupted"' || fail "SIGINT: summary.json not marked"
 for f in tracks.json surfels.ply config.json; do [ -s "$work/i1/$f" ] || fail "SIGINT: $f not written"; done
+# Config value checks name the file, line and key (a file's error: exit 1; the command line's:
+# exit 2); a file's unknown method is blamed on the file; an empty --set key lists nothing.
+printf 'method: super\nsolver:\n  arap_weight: -5\n' >"$work/neg.yaml"
+printf 'method: foo\n' >"$work/foo.yaml"
+expect_error() {  # expect_error RC PATTERN -- args...
+  local want=$1 pattern=$2; shift 3
+  set +e; "$SEMSUPER" track "$work/one" --out "$work/never" "$@" >/dev/null 2>"$work/err"; local rc=$?; set -e
+  [ "$rc" -eq "$want" ] && [ "$(wc -l <"$work/err")" -eq 1 ] && grep -q -- "$pattern" "$work/err" \
+    || { cat "$work/err"; fail "$*: exit $rc, expected $want and '$pattern'"; }
+}
+expect_error 1 "neg.yaml: line 3: solver.arap_weight = -5: solver weights must be" -- --config "$work/neg.yaml"
+expect_error 1 "foo.yaml: line 1: method: unknown method 'foo'" -- --config "$work/foo.yaml"
+expect_error 2 "^semsuper track: --set solver.arap_weight=-5: solver weights" -- --set solver.arap_weight=-5
+expect_error 2 "solver.arap_weight = -5 (from the command-line options): solver weights" -- --arap -5
+expect_error 2 "'===' has no key" -- --set '==='
+[ -e "$work/never" ] && fail "a configuration error created the output folder"
 rm -rf "$work"
 echo "ok"

@@ -539,36 +539,61 @@ std::string method_from(const cli::Args& args) {
 
 tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   tracker::TrackerParams p;
-  const std::string method = method_from(args);
+  const auto file = args.get("config");
+  const auto entries = file ? read_config(*file) : std::vector<ConfigEntry>{};
+  const auto line_of = [](const ConfigEntry& e) {
+    return e.line ? "line " + std::to_string(e.line) + ": " : std::string();
+  };
+  // The method comes from --method, else the file: an unknown one is blamed where it was given.
+  const ConfigEntry* file_method = nullptr;
+  for (const auto& e : entries)
+    if (e.key == "method") file_method = &e;
   try {
-    p = tracker::method_preset(method);
+    p = tracker::method_preset(method_from(args));
   } catch (const std::invalid_argument& e) {
+    if (!args.get("method") && file_method)
+      throw io::IoError(*file, line_of(*file_method) + "method: " + e.what());
     throw cli::UsageError(std::string("--method: ") + e.what());
   }
+  // Value checks span parameters (TrackerParams::validate), so each step is checked after it is
+  // applied: when the end result is invalid, the step that made it so is named (file, line, key;
+  // or the option).
+  struct Step {
+    std::string file;   ///< empty: the command line
+    std::string where;  ///< "line 3: solver.arap_weight = -5", "--set solver.arap_weight=-5"
+  };
+  std::optional<Step> culprit;
+  bool valid = p.validate().empty();
+  const auto checked = [&](Step step) {
+    const bool now = p.validate().empty();
+    if (valid && !now) culprit = std::move(step);
+    valid = now;
+  };
   // Then the configuration file, then --set, then the named options: the command line wins.
-  if (const auto file = args.get("config")) {
-    for (const auto& e : read_config(*file)) {
-      if (e.key == "method") continue;
-      try {
-        tracker::set_param(p, e.key, e.value);
-      } catch (const std::invalid_argument& err) {
-        throw io::IoError(
-            *file, (e.line ? "line " + std::to_string(e.line) + ": " : std::string()) + err.what());
-      }
+  for (const auto& e : entries) {
+    if (e.key == "method") continue;
+    try {
+      tracker::set_param(p, e.key, e.value);
+    } catch (const std::invalid_argument& err) {
+      throw io::IoError(*file, line_of(e) + err.what());
     }
+    checked({*file, line_of(e) + e.key + " = " + e.value});
   }
   if (const auto sets = args.get("set")) {
     std::stringstream list(*sets);
     for (std::string kv; std::getline(list, kv, ',');) {
       const auto eq = kv.find('=');
       if (eq == std::string::npos) throw cli::UsageError("--set: '" + kv + "' is not KEY=VALUE");
+      if (eq == 0) throw cli::UsageError("--set: '" + kv + "' has no key before '='");
       try {
         tracker::set_param(p, kv.substr(0, eq), kv.substr(eq + 1));
       } catch (const std::invalid_argument& err) {
         throw cli::UsageError(std::string("--set: ") + err.what());
       }
+      checked({"", "--set " + kv});
     }
   }
+  const auto before_options = p;
   // Term switches override the preset, so each row of the paper's ablation runs by name.
   auto on_off = [&](const char* name, bool fallback) {
     const auto v = args.get(name);
@@ -627,7 +652,20 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   p.bilateral_radius_px = static_cast<int>(args.get_int("bilateral-px", p.bilateral_radius_px));
   if (p.bilateral_radius_px < 0 || p.bilateral_radius_px > 8)
     throw cli::UsageError("--bilateral-px must be in 0..8");
-  if (const auto problem = p.validate(); !problem.empty()) throw cli::UsageError(problem);
+  if (valid && !p.validate().empty()) {  // the named options: name the parameters they changed
+    std::string changed;
+    for (const auto& e : tracker::param_entries()) {
+      const auto v = tracker::get_param(p, e.key);
+      if (v != tracker::get_param(before_options, e.key))
+        changed += (changed.empty() ? "" : ", ") + e.key + " = " + v;
+    }
+    culprit = Step{"", changed + " (from the command-line options)"};
+  }
+  if (const auto problem = p.validate(); !problem.empty()) {
+    const std::string where = culprit ? culprit->where + ": " : std::string();
+    if (culprit && !culprit->file.empty()) throw io::IoError(culprit->file, where + problem);
+    throw cli::UsageError(where + problem);
+  }
   return p;
 }
 
