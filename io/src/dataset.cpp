@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "semsuper/io/error.h"
 #include "semsuper/io/npy.h"
+#include "semsuper/io/tracks.h"
 
 namespace semsuper::io {
 
@@ -225,6 +227,36 @@ Dataset Dataset::open(const fs::path& root, const DatasetOptions& options) {
   return d;
 }
 
+Tracks Dataset::read_ground_truth() const {
+  if (!tracks_file_) throw IoError(root_, "has no ground-truth tracks");
+  const auto& file = *tracks_file_;
+  Tracks t = read_tracks(file);
+  std::vector<std::int64_t> ids;
+  for (const auto& f : frames_) ids.push_back(f.id);
+  std::sort(ids.begin(), ids.end());
+  const auto range = " (the dataset's frame ids are " + std::to_string(ids.front()) + ".." +
+                     std::to_string(ids.back()) + ")";
+  const auto w = static_cast<float>(camera_.width), h = static_cast<float>(camera_.height);
+  for (std::size_t f = 0; f < t.frame_ids.size(); ++f) {
+    if (!std::binary_search(ids.begin(), ids.end(), t.frame_ids[f]))
+      throw IoError(file, "frame " + std::to_string(t.frame_ids[f]) +
+                              " is not a frame of the dataset" + range);
+    for (std::size_t p = 0; p < t.point_count; ++p) {
+      const auto& e = t.at(f, p);
+      // A pixel of slack: conventions differ on where a pixel's centre is.
+      if (e.visible && !(e.x >= -1.0f && e.x <= w + 1.0f && e.y >= -1.0f && e.y <= h + 1.0f)) {
+        char xy[64];
+        std::snprintf(xy, sizeof xy, "(%g, %g)", e.x, e.y);
+        throw IoError(file, "frame " + std::to_string(t.frame_ids[f]) + " point " +
+                                std::to_string(t.point_id(p)) + ": visible at " + xy +
+                                ", outside the " + std::to_string(camera_.width) + "x" +
+                                std::to_string(camera_.height) + " image");
+      }
+    }
+  }
+  return t;
+}
+
 Frame Dataset::load(std::size_t index) const {
   const FrameFiles& files = frames_.at(index);
   const CameraInfo& cam = camera_;
@@ -338,6 +370,11 @@ Frame Dataset::load(std::size_t index) const {
                                          " classes, the class table has " + std::to_string(C));
     for (std::size_t i = 0; i < planes.size(); ++i)
       if (!std::isfinite(planes[i])) throw IoError(files.semantics, "holds a non-finite score");
+    // Read as logits, zeros would become uniform probabilities: a frame of no information.
+    if (std::all_of(planes.begin(), planes.end(), [](float v) { return v == 0.0f; }))
+      throw IoError(files.semantics,
+                    "every class score is 0 (no information; remove the file for a frame "
+                    "without semantics)");
     f.class_count = C;
     f.probabilities = to_probabilities(std::move(planes), C, n);
     f.labels.resize(n);

@@ -1,5 +1,5 @@
-# synth -> check -> convert-tracks from the command line; bad datasets are one line naming the
-# file, exit 1.
+# synth -> check -> convert-tracks from the command line; bad datasets (and ground truth that does
+# not fit them) are one line naming the file, exit 1.
 source "$(dirname "$0")/common.sh"
 work=$(scratch)
 "$SEMSUPER" synth --out "$work/tiny" --frames 5 --segmentation noisy >/dev/null 2>&1 || fail "synth failed"
@@ -27,6 +27,23 @@ expect_one_line() {  # expect_one_line WHAT PATTERN -- command...
   [ "$(grep -vc '^check:' "$err")" -eq 1 ] || fail "$what: expected one error line, got: $(cat "$err")"
   grep -q -- "$pattern" "$err" || fail "$what: message lacks '$pattern': $(cat "$err")"
 }
+# Ground truth that does not fit the dataset, all-zero class scores and all-zero depth are refused.
+cp -r "$work/tiny" "$work/t2"
+sed -i '0,/"x": [0-9.]*,/s//"x": 5000,/' "$work/t2/tracks.json"
+grep -q '"x": 5000,' "$work/t2/tracks.json" || fail "test set-up: x = 5000"
+expect_one_line "ground truth outside the image" "tracks.json: frame 0 point 0: visible at (5000, .*outside the 160x120 image" -- "$SEMSUPER" check "$work/t2"
+cp "$work/tiny/tracks.json" "$work/t2/tracks.json"
+sed -i '0,/"frame": 3,/s//"frame": 7,/' "$work/t2/tracks.json"
+expect_one_line "ground truth at a missing frame" "frame 7 is not a frame of the dataset" -- "$SEMSUPER" check "$work/t2"
+cp "$work/tiny/tracks.json" "$work/t2/tracks.json"
+rm "$work/t2/semantics/000001.exr"
+zeros_npy "$work/t2/semantics/000001.npy" "(4, 120, 160)" 76800
+expect_one_line "all-zero class scores" "000001.npy: every class score is 0" -- "$SEMSUPER" check "$work/t2"
+rm "$work/t2/depth/"*.exr "$work/t2/semantics/000001.npy"
+cp "$work/tiny/semantics/000001.exr" "$work/t2/semantics/"
+for i in 0 1 2 3 4; do zeros_npy "$work/t2/depth/00000$i.npy" "(120, 160)" 19200; done
+expect_one_line "all-zero depth" "no valid depth in any frame" -- "$SEMSUPER" check "$work/t2"
+"$SEMSUPER" check "$work/t2" 2>/dev/null | grep -q "inf" && fail "all-zero depth: check prints inf"
 printf 'not an exr' >"$work/tiny/depth/000002.exr"
 expect_one_line "corrupt depth" "000002.exr" -- "$SEMSUPER" check "$work/tiny"
 rm "$work/tiny/depth/000002.exr"

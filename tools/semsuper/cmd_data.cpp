@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "progress.h"
 #include "semsuper/io/dataset.h"
+#include "semsuper/io/error.h"
 #include "semsuper/io/tracks.h"
 
 namespace semsuper::tools {
@@ -77,16 +78,24 @@ int run_check(const cli::Args& args) {
     masks = masks || !f.mask.empty();
     progress.update(static_cast<std::uint32_t>(i + 1));
   }
-  if (d.has_depth())
+  if (d.has_depth() && missing == pixels) {  // nothing to track
+    std::printf("depth        none valid (every pixel 0 = missing)\n");
+    std::fflush(stdout);
+    throw io::IoError(d.root(),
+                      "no valid depth in " +
+                          std::string(limit < d.frame_count() ? "the frames read" : "any frame") +
+                          ": every pixel is 0 (missing)");
+  } else if (d.has_depth()) {
     std::printf("depth        %.4f..%.4f m, %.1f%% missing\n", zmin, zmax,
                 pixels ? 100.0 * static_cast<double>(missing) / static_cast<double>(pixels) : 0.0);
-  else
+  } else {
     std::printf("depth        none%s\n",
                 d.has_right_images() ? " (track / depth compute it from the stereo pairs)" : "");
+  }
   std::printf("semantics    %s\nmasks        %s\nright images %s\n", semantics ? "yes" : "none",
               masks ? "yes" : "none", d.has_right_images() ? "yes" : "none");
   if (d.tracks_file()) {
-    const auto t = io::read_tracks(*d.tracks_file());
+    const auto t = d.read_ground_truth();
     std::size_t vis = 0;
     for (const auto& e : t.entries) vis += e.visible;
     std::printf("tracks       %s: %zu points over %zu labelled frames, %zu visible entries\n",

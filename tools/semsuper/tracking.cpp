@@ -30,7 +30,7 @@ FrameSource dataset_source(const io::Dataset& d) {
   s.count = d.frame_count();
   s.load = [&d](std::size_t i) { return d.load(i); };
   s.frame_id = [&d](std::size_t i) { return d.frame_id(i); };
-  if (d.tracks_file()) s.ground_truth = io::read_tracks(*d.tracks_file());
+  if (d.tracks_file()) s.ground_truth = d.read_ground_truth();
   return s;
 }
 

@@ -21,6 +21,7 @@
 
 #include "semsuper/io/camera_file.h"
 #include "semsuper/io/image_io.h"
+#include "semsuper/io/tracks.h"
 
 namespace semsuper::io {
 
@@ -73,6 +74,9 @@ class Dataset {
   bool has_right_images() const { return has_right_; }
   /// Ground-truth tracks file, if the dataset has one.
   const std::optional<std::filesystem::path>& tracks_file() const { return tracks_file_; }
+  /// Reads tracks_file() and checks it against the dataset: every labelled frame is a frame of
+  /// the dataset, every visible entry lies in the image. Throws IoError naming the file.
+  Tracks read_ground_truth() const;
 
   /// Loads and validates frame `index`. Throws IoError naming the file and what is wrong.
   Frame load(std::size_t index) const;
