@@ -26,22 +26,22 @@ set +e; "$SEMSUPER" track "$work/one" --out "$work/t1" >/dev/null 2>"$work/err";
 # One unreadable frame (a truncated depth map) is reported in summary.json and on stderr, and the
 # run goes on; --strict stops there, writes the frames done marked partial, exit 1, one line; an
 # incomplete run's videos never take the final names, and the next run removes them.
-"$SEMSUPER" synth --out "$work/six" --frames 6 >/dev/null 2>&1 || fail "synth failed"
-head -c 200 "$work/six/depth/000003.exr" >"$work/cut" && mv "$work/cut" "$work/six/depth/000003.exr"
-"$SEMSUPER" track "$work/six" --out "$work/b1" >"$work/log" 2>"$work/err" || { cat "$work/log" "$work/err"; fail "a bad frame aborted the run"; }
-grep -q "frame 3 unreadable, skipped: .*000003.exr" "$work/err" || { cat "$work/err"; fail "bad frame: not on stderr"; }
-grep -A1 '"status": "unreadable"' "$work/b1/summary.json" | grep -q '"reason": ".*000003.exr' || fail "bad frame: no reason in summary.json"
-[ "$(grep -c '"status": "tracked"' "$work/b1/summary.json")" -eq 4 ] || fail "bad frame: the other frames not tracked"
+"$SEMSUPER" synth --out "$work/five" --frames 5 >/dev/null 2>&1 || fail "synth failed"
+head -c 200 "$work/five/depth/000002.exr" >"$work/cut" && mv "$work/cut" "$work/five/depth/000002.exr"
+"$SEMSUPER" track "$work/five" --out "$work/b1" >"$work/log" 2>"$work/err" || { cat "$work/log" "$work/err"; fail "a bad frame aborted the run"; }
+grep -q "frame 2 unreadable, skipped: .*000002.exr" "$work/err" || { cat "$work/err"; fail "bad frame: not on stderr"; }
+grep -A1 '"status": "unreadable"' "$work/b1/summary.json" | grep -q '"reason": ".*000002.exr' || fail "bad frame: no reason in summary.json"
+[ "$(grep -c '"status": "tracked"' "$work/b1/summary.json")" -eq 3 ] || fail "bad frame: the other frames not tracked"
 [ -s "$work/b1/tracks.json" ] || fail "bad frame: no tracks.json"
-set +e; "$SEMSUPER" track "$work/six" --out "$work/b2" --strict --render >"$work/log" 2>"$work/err"; rc=$?; set -e
-[ "$rc" -eq 1 ] && [ "$(grep -vc '^track:' "$work/err")" -eq 1 ] && grep -q "000003.exr.*--strict: stopped at frame 3" "$work/err" \
+set +e; "$SEMSUPER" track "$work/five" --out "$work/b2" --strict --render >"$work/log" 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] && [ "$(grep -vc '^track:' "$work/err")" -eq 1 ] && grep -q "000002.exr.*--strict: stopped at frame 2" "$work/err" \
   || { cat "$work/log" "$work/err"; fail "--strict: exit $rc"; }
 grep -A1 '"run"' "$work/b2/summary.json" | grep -q '"status": "partial"' || fail "--strict: summary.json not marked partial"
 for f in tracks.json surfels.ply; do [ -s "$work/b2/$f" ] || fail "--strict: $f not written"; done
 [ -e "$work/b2/render/panel.mp4" ] || [ -e "$work/b2/render/overlay.mp4" ] && fail "--strict: a partial video under the final name"
 if grep -q "videos kept as" "$work/log"; then
   [ -s "$work/b2/render/.panel.partial.mp4" ] || fail "--strict: the partial video is not kept"
-  "$SEMSUPER" track "$work/six" --out "$work/b2" --overwrite --render --render-video off >/dev/null 2>&1 || fail "rerun"
+  "$SEMSUPER" track "$work/five" --out "$work/b2" --overwrite >/dev/null 2>&1 || fail "rerun"
   ls -a "$work/b2/render" | grep -q partial && fail "the next run left the stale partial videos"
 fi
 
@@ -57,6 +57,12 @@ grep -q "reprojection error   nothing scored" "$work/log" || { cat "$work/log"; 
 set +e; "$SEMSUPER" eval "$work/flat/tracks.json" "$work/f1/tracks.json" >"$work/log" 2>"$work/err"; rc=$?; set -e
 [ "$rc" -eq 1 ] && grep -q "nothing scored: all 120 entries to score are missing" "$work/err" \
   || { cat "$work/log" "$work/err"; fail "nothing tracked: eval scored never-bound points (exit $rc)"; }
+
+# No frame read: no time per frame either.
+cp -r "$work/one" "$work/none" && head -c 100 "$work/one/depth/000000.exr" >"$work/none/depth/000000.exr"
+set +e; "$SEMSUPER" track "$work/none" --out "$work/n1" >"$work/log" 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 1 ] && grep -q "time per frame       none" "$work/log" && grep -q '"median_frame_ms": null' "$work/n1/summary.json" \
+  || { cat "$work/log" "$work/err"; fail "no frame read: exit $rc, or a time per frame"; }
 
 # A frame 0 with one valid pixel makes no model: reported (empty_model), and frame 1 initialises.
 zeros_npy "$work/flat/depth/000000.npy" "(120, 160)" 19200

@@ -111,7 +111,10 @@ void print_run(const TrackingRun& run) {
                 run.frames_total);
   std::printf("\n");
   if (last) std::printf("  surfels / nodes      %zu / %zu\n", last->surfels, last->nodes);
-  std::printf("  time per frame       %.1f ms (median wall clock)\n", run.median_frame_ms);
+  if (std::isnan(run.median_frame_ms))
+    std::printf("  time per frame       none (no frame was tracked)\n");
+  else
+    std::printf("  time per frame       %.1f ms (median wall clock)\n", run.median_frame_ms);
   if (run.predicted && run.error.count == 0)  // no entry scored is no score, not 0 px
     std::printf(
         "  reprojection error   nothing scored (no ground-truth entry after a point's first "

@@ -331,7 +331,8 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   }
   for (auto& [k, v] : wall) run.median_wall_ms[k] = median(v);
   for (auto& [k, v] : gpu) run.median_gpu_ms[k] = median(v);
-  run.median_frame_ms = median(total);
+  // No tracked frame has no time per frame (NaN, written as null), not 0 ms.
+  run.median_frame_ms = total.empty() ? std::nan("") : median(total);
   return run;
 }
 
