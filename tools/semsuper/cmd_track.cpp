@@ -1,8 +1,14 @@
 // semsuper track: track a dataset; semsuper bench: time a synthetic preset.
+#include <signal.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include "commands.h"
 #include "progress.h"
@@ -21,19 +27,99 @@ io::DatasetOptions dataset_options_from(const cli::Args& args);
 
 namespace {
 
-void print_run(const TrackingRun& run) {
-  std::size_t tracked = 0, failed = 0;
-  for (const auto& f : run.frames) {
-    tracked += f.status == tracker::FrameStatus::tracked;
-    failed +=
-        f.status != tracker::FrameStatus::tracked && f.status != tracker::FrameStatus::initialised;
+namespace fs = std::filesystem;
+
+// What `track` writes into its folder; a folder holding any of them holds another run.
+constexpr const char* kRunOutputs[] = {"summary.json", "tracks.json",  "surfels.ply", "config.json",
+                                       "camera.json",  "classes.json", "render"};
+
+// Before the first frame: an hour of tracking must not end in "cannot write". Creates the folder
+// and writes a probe file into it, so the OS's reason comes out now.
+void prepare_output_folder(const fs::path& dir, bool overwrite) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw io::IoError(dir, "--out exists and is not a folder");
+  if (!overwrite && fs::is_directory(dir, ec))
+    for (const char* name : kRunOutputs)
+      if (fs::exists(dir / name, ec))
+        throw cli::UsageError("output folder " + dir.string() + " holds another run's outputs (" +
+                              name + "; use --overwrite)");
+  fs::create_directories(dir, ec);
+  if (ec) throw io::IoError(dir, "cannot create the output folder: " + ec.message());
+  // Temporary files of an earlier run that was stopped (".<name>.partial.<ext>") go now.
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.front() == '.' && name.find(".partial.") != std::string::npos &&
+        it->is_regular_file(ec))
+      fs::remove(it->path(), ec);
   }
-  std::printf("  frames               %zu tracked, %zu reported (see summary.json)\n", tracked,
-              failed);
-  std::printf("  surfels / nodes      %zu / %zu\n", run.frames.back().surfels,
-              run.frames.back().nodes);
-  std::printf("  time per frame       %.1f ms (median wall clock)\n", run.median_frame_ms);
-  if (run.predicted)
+  const auto probe = dir / ".semsuper-write-test";
+  errno = 0;
+  if (!std::ofstream(probe))
+    throw io::IoError(dir, std::string("cannot write into the output folder: ") +
+                               (errno ? std::strerror(errno) : "unknown reason"));
+  fs::remove(probe, ec);
+}
+
+// SIGINT / SIGTERM during `track`: the frame in progress is finished, the outputs of the frames
+// done are written, exit 130. The handler resets itself, so a second signal stops at once.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signal) {
+  g_stop_signal = signal;
+}
+
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction a {};
+    a.sa_handler = on_stop_signal;
+    sigemptyset(&a.sa_mask);
+    a.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &a, &old_int_);
+    sigaction(SIGTERM, &a, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+void print_run(const TrackingRun& run) {
+  std::size_t tracked = 0, reported = 0, unreadable = 0;
+  const tracker::FrameResult* last = nullptr;  // the last frame read
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    const auto status = frame_status(run, i);
+    tracked += status == "tracked";
+    reported += status != "tracked" && status != "initialised";
+    unreadable += status == "unreadable";
+    if (status != "unreadable") last = &run.frames[i];
+  }
+  const std::string unread =
+      unreadable ? " (" + std::to_string(unreadable) + " unreadable)" : std::string();
+  std::printf("  frames               %zu tracked, %zu reported%s (see summary.json)", tracked,
+              reported, unread.c_str());
+  if (run.frames.size() < run.frames_total)
+    std::printf("; %s after %zu of %zu", run_end_name(run.end), run.frames.size(),
+                run.frames_total);
+  std::printf("\n");
+  if (last) std::printf("  surfels / nodes      %zu / %zu\n", last->surfels, last->nodes);
+  if (std::isnan(run.median_frame_ms))
+    std::printf("  time per frame       none (no frame was tracked)\n");
+  else
+    std::printf("  time per frame       %.1f ms (median wall clock)\n", run.median_frame_ms);
+  if (run.predicted && run.error.count == 0)  // no entry scored is no score, not 0 px
+    std::printf(
+        "  reprojection error   nothing scored (no ground-truth entry after a point's first "
+        "visible frame has a prediction)\n");
+  else if (run.predicted)
     std::printf(
         "  reprojection error   %.2f (%.2f) px over %zu visible points; no-motion baseline %.2f "
         "(%.2f) px\n",
@@ -91,6 +177,8 @@ int run_track(const cli::Args& args) {
     matcher.emplace(stereo_data->calibration, sgbm);
   }
   const io::Dataset& dataset = use_stereo ? stereo_data->dataset : *plain;
+  const std::filesystem::path dir = *out;
+  prepare_output_folder(dir, args.flag("overwrite"));
   engine::Context context(context_options(args));
   auto source = dataset_source(dataset);
   if (use_stereo) {
@@ -105,7 +193,6 @@ int run_track(const cli::Args& args) {
   std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n",
               dataset.root().c_str(), source.count, source.camera.width, source.camera.height,
               args.get_or("method", "semantic-super").c_str(), context.info().name.c_str());
-  const std::filesystem::path dir = *out;
   std::unique_ptr<RunRenderer> renderer;
   if (args.flag("render"))
     renderer = std::make_unique<RunRenderer>(context, source.camera, source.classes,
@@ -118,9 +205,14 @@ int run_track(const cli::Args& args) {
       if (trace) print_trace(h);
       if (renderer) renderer->frame(h);
     };
+  TrackingControl control;
+  control.strict = args.flag("strict");
+  control.stop = [] { return g_stop_signal != 0; };
+  StopSignals signals;
   const auto run = run_tracking(
       context, source, params,
-      [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); }, hook);
+      [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); }, hook,
+      control);
   // The camera and classes next to the model, so `semsuper render DIR` can draw it.
   std::vector<std::string> written;  // listed as written, so the report never names a missing file
   io::write_camera_json(dir / "camera.json", source.camera);
@@ -139,9 +231,41 @@ int run_track(const cli::Args& args) {
   print_run(run);
   std::string list;
   for (const auto& w : written) list += (list.empty() ? "" : ",") + w;
-  std::printf("  outputs              %s/{%s}%s\n", dir.c_str(), list.c_str(),
-              run.predicted ? "" : " (no tracks.json: the dataset has no ground-truth points)");
-  if (renderer) std::printf("  renders              %s\n", renderer->finish().c_str());
+  const bool complete = run.end == RunEnd::complete;
+  const std::string marked = complete ? "" : std::string(" (") + run_end_name(run.end) + ")";
+  std::printf("  outputs              %s/{%s}%s%s\n", dir.c_str(), list.c_str(),
+              run.predicted ? "" : " (no tracks.json: the dataset has no ground-truth points)",
+              marked.c_str());
+  if (renderer) std::printf("  renders              %s\n", renderer->finish(complete).c_str());
+  std::fflush(stdout);
+  const std::string done = "the outputs of the " + std::to_string(run.frames.size()) + " of " +
+                           std::to_string(run.frames_total) + " frames done are in " +
+                           dir.string() + " (summary.json: run status " + run_end_name(run.end) +
+                           ")";
+  switch (run.end) {
+    case RunEnd::interrupted:
+      std::fprintf(stderr, "semsuper track: interrupted by %s; %s\n",
+                   g_stop_signal == SIGTERM ? "SIGTERM" : "SIGINT", done.c_str());
+      return cli::kInterrupted;
+    case RunEnd::partial:
+      std::fprintf(stderr,
+                   "semsuper track: error: %s; --strict: stopped at frame %lld, the outputs of "
+                   "the %zu frames before it are in %s (summary.json: run status partial)\n",
+                   run.end_reason.c_str(), static_cast<long long>(run.frame_ids.back()),
+                   run.frames.size() - 1, dir.c_str());
+      return cli::kFailure;
+    case RunEnd::failed:
+      std::fprintf(stderr, "semsuper track: error: %s; %s\n", run.end_reason.c_str(), done.c_str());
+      return cli::kFailure;
+    case RunEnd::complete:
+      break;
+  }
+  // A run that tracked nothing has no result, whatever it wrote.
+  if (!tracked_anything(run)) {
+    std::fprintf(stderr, "semsuper track: error: no frame was tracked (see %s/summary.json)\n",
+                 dir.c_str());
+    return cli::kFailure;
+  }
   return cli::kOk;
 }
 
@@ -178,6 +302,7 @@ std::vector<AblationRow> ablation_rows() {
 }
 
 std::string mean_std(const ErrorStats& e) {
+  if (e.count == 0) return "-";
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.2f(%.2f)", e.mean, e.stddev);
   return buf;
@@ -226,6 +351,7 @@ int run_ablation(const cli::Args& args) {
       const auto run = run_tracking(
           context, source, rows[r].params,
           [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); });
+      throw_if_failed(run);
       all[r].push_back(run.error);
       near[r].push_back(run.near_boundary_error);
       ms[r].push_back(run.median_frame_ms);
@@ -302,6 +428,7 @@ int run_bench(const cli::Args& args) {
   const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
     progress.update(static_cast<std::uint32_t>(d));
   });
+  throw_if_failed(run);
   const std::string out = args.get_or("out", "bench.json");
   write_run_summary(out, run, method_from(args), context, params);
   print_run(run);
@@ -325,13 +452,19 @@ int run_bench(const cli::Args& args) {
 
 Command track_command() {
   auto options = dataset_options();
-  options.insert(options.begin(), {"out", "DIR", "output folder", ""});
+  options.insert(options.begin(),
+                 {{"out", "DIR", "output folder (created; checked before the first frame)", ""},
+                  {"overwrite", "", "write into a folder that holds another run's outputs", ""}});
   for (auto& o : tracker_options()) options.push_back(o);
   options.push_back({"depth", "auto|dataset|stereo",
                      "depth maps from the dataset, or by stereo matching (auto: stereo when the "
                      "dataset has right images and no depth)",
                      "auto"});
   for (auto& o : stereo_options()) options.push_back(o);
+  options.push_back({"strict", "",
+                     "stop at the first unreadable frame (the outputs of the frames done are "
+                     "written, marked partial; exit 1)",
+                     "off: report the frame and go on"});
   for (auto& o : render_options()) options.push_back(o);
   options.push_back({"trace", "",
                      "print every solver trial per frame: iteration, damping mu, cost before and "
@@ -349,7 +482,10 @@ Command track_command() {
            "correspondences, "
            "surfel and node counts, per-stage wall and GPU times, and the reprojection error when "
            "the dataset "
-           "has ground truth). A frame that cannot be tracked is reported and tracking goes on.\n\n"
+           "has ground truth). A frame that cannot be tracked, or read, is reported and tracking "
+           "goes on "
+           "(--strict: an unreadable frame stops the run). SIGINT / SIGTERM: the frame in "
+           "progress is finished, the outputs of the frames done are written, exit 130.\n\n"
            "Datasets with right images and no depth are tracked on stereo depth computed on the "
            "fly (see semsuper depth --help for the calibration files and matcher options).",
            options, 1},

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <numeric>
 #include <sstream>
 
@@ -29,7 +30,7 @@ FrameSource dataset_source(const io::Dataset& d) {
   s.count = d.frame_count();
   s.load = [&d](std::size_t i) { return d.load(i); };
   s.frame_id = [&d](std::size_t i) { return d.frame_id(i); };
-  if (d.tracks_file()) s.ground_truth = io::read_tracks(*d.tracks_file());
+  if (d.tracks_file()) s.ground_truth = d.read_ground_truth();
   return s;
 }
 
@@ -153,7 +154,7 @@ tracker::SurfelArrays from_cloud(const io::PointCloud& c) {
 TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress,
-                         const FrameHook& hook) {
+                         const FrameHook& hook, const TrackingControl& control) {
   const auto& c = src.camera;
   tracker::Tracker tr(context, intrinsics_of(c), params);
   TrackingRun run;
@@ -165,6 +166,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   if (gt) {
     offset.assign(gt->point_count, glm::vec2(0));
     pred.point_count = still.point_count = gt->point_count;
+    pred.point_ids = still.point_ids = gt->point_ids;
     bound.assign(gt->point_count, -1);
     first_seen.assign(gt->point_count, glm::vec2(0));
     seen.assign(gt->point_count, false);
@@ -173,8 +175,8 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   for (std::size_t k = 0; k < src.classes.size(); ++k)
     tool[k] = src.classes.classes[k].role == io::ClassRole::tool;
 
-  for (std::size_t i = 0; i < src.count; ++i) {
-    const io::Frame f = src.load(i);
+  // One frame: track it, bind and predict the ground truth, call the hook.
+  const auto track_frame = [&](const io::Frame& f, std::size_t i) {
     if (gt && src.synth_tracks) {  // synthetic ground truth arrives with its frame
       const auto& t = (*src.synth_tracks)[i];
       for (std::size_t p = 0; p < gt->point_count; ++p) gt->at(i, p) = t[p];
@@ -192,6 +194,8 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
         !f.probabilities.empty() ? f.probabilities.size() / pixels : src.classes.size());
     run.frames.push_back(
         tr.track({depth, f.rgb.pixels, excluded, f.labels, f.probabilities, classes}));
+    run.frame_ids.push_back(src.frame_id(i));
+    run.unreadable.emplace_back();
 
     if (gt) {
       const std::int64_t id = src.frame_id(i);
@@ -233,11 +237,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
           } else if (bound[p] >= 0 && pred.frame_ids.size() > 1) {  // surfel deleted: keep the last
             e = pred.at(pred.frame_ids.size() - 2, p);
             e.visible = false;
-          } else {  // never bound: stays where the ground truth first saw it (scored like that)
-            e.x = first_seen[p].x;
-            e.y = first_seen[p].y;
-            e.visible = false;
-          }
+          }  // never bound: missing (invisible at (0, 0)), no prediction to score
           s.x = first_seen[p].x;
           s.y = first_seen[p].y;
           s.visible = seen[p];
@@ -262,9 +262,52 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
       }
       hook(h);
     }
+  };
+
+  run.frames_total = src.count;
+  for (std::size_t i = 0; i < src.count; ++i) {
+    std::optional<io::Frame> f;
+    try {
+      f = src.load(i);
+    } catch (const std::exception& e) {
+      // One unreadable frame must not cost a long recording: report it and go on (or stop).
+      run.frames.emplace_back();
+      run.frame_ids.push_back(src.frame_id(i));
+      run.unreadable.emplace_back(e.what());
+      if (control.strict) {  // the caller's error line says it
+        run.end = RunEnd::partial;
+        run.end_reason = e.what();
+        break;
+      }
+      std::fprintf(stderr, "semsuper: frame %lld unreadable, skipped: %s\n",
+                   static_cast<long long>(src.frame_id(i)), e.what());
+    }
+    if (f) {
+      try {
+        track_frame(*f, i);
+      } catch (const std::exception& e) {  // the frames done are kept, the run ends
+        run.end = RunEnd::failed;
+        run.end_reason = e.what();
+        run.frames.resize(run.frame_ids.size());
+        for (auto* t : {&pred, &still}) {  // drop a frame's predictions left half written
+          const std::size_t n = t->point_count ? t->entries.size() / t->point_count : 0;
+          t->frame_ids.resize(std::min(t->frame_ids.size(), n));
+          t->entries.resize(t->frame_ids.size() * t->point_count);
+        }
+        break;
+      }
+    }
     if (progress) progress(i + 1, src.count);
+    if (control.stop && control.stop()) {
+      run.end = RunEnd::interrupted;
+      break;
+    }
   }
-  run.final_surfels = tr.snapshot();
+  try {
+    run.final_surfels = tr.snapshot();
+  } catch (const std::exception&) {
+    if (run.end != RunEnd::failed) throw;  // after a failure the model may be gone with it
+  }
   if (gt) {
     run.error = reprojection_error(*gt, pred);
     run.no_motion_error = reprojection_error(*gt, still);
@@ -283,16 +326,52 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   }
   std::map<std::string, std::vector<double>> wall, gpu;
   std::vector<double> total;
-  for (std::size_t i = 1; i < run.frames.size();
-       ++i) {  // frame 0 initialises: not a tracking frame
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    // Initialising frames are not tracking frames; unreadable ones were not timed.
+    if (!run.unreadable[i].empty() || run.frames[i].status == tracker::FrameStatus::initialised)
+      continue;
     for (const auto& [k, v] : run.frames[i].wall_ms) wall[k].push_back(v);
     for (const auto& [k, v] : run.frames[i].gpu_ms) gpu[k].push_back(v);
     total.push_back(run.frames[i].wall_ms.at("total"));
   }
   for (auto& [k, v] : wall) run.median_wall_ms[k] = median(v);
   for (auto& [k, v] : gpu) run.median_gpu_ms[k] = median(v);
-  run.median_frame_ms = median(total);
+  // No tracked frame has no time per frame (NaN, written as null), not 0 ms.
+  run.median_frame_ms = total.empty() ? std::nan("") : median(total);
   return run;
+}
+
+const char* run_end_name(RunEnd end) {
+  switch (end) {
+    case RunEnd::complete:
+      return "complete";
+    case RunEnd::partial:
+      return "partial";
+    case RunEnd::interrupted:
+      return "interrupted";
+    case RunEnd::failed:
+      return "failed";
+  }
+  return "?";
+}
+
+void throw_if_failed(const TrackingRun& run) {
+  if (run.end != RunEnd::complete)
+    throw std::runtime_error(std::string("tracking ") + run_end_name(run.end) + ": " +
+                             run.end_reason);
+}
+
+std::string frame_status(const TrackingRun& run, std::size_t i) {
+  if (!run.unreadable[i].empty()) return "unreadable";
+  const auto& f = run.frames[i];
+  if (f.status == tracker::FrameStatus::initialised && f.surfels == 0) return "empty_model";
+  return tracker::status_name(f.status);
+}
+
+bool tracked_anything(const TrackingRun& run) {
+  for (std::size_t i = 0; i < run.frames.size(); ++i)
+    if (frame_status(run, i) == "tracked") return true;
+  return run.frames_total == 1 && run.frames.size() == 1 && frame_status(run, 0) == "initialised";
 }
 
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
@@ -314,6 +393,15 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   }
   j.end_object();
   j.key("device").value(context.info().name);
+  // How the run ended: the outputs of a partial, interrupted or failed run cover frames_done.
+  j.key("run").begin_object().key("status").value(run_end_name(run.end));
+  j.key("frames_done").value(static_cast<std::uint64_t>(run.frames.size()));
+  j.key("frames_total").value(static_cast<std::uint64_t>(run.frames_total));
+  std::uint64_t unreadable = 0;
+  for (const auto& u : run.unreadable) unreadable += !u.empty();
+  j.key("unreadable_frames").value(unreadable);
+  if (!run.end_reason.empty()) j.key("reason").value(run.end_reason);
+  j.end_object();
   j.key("frames").value(static_cast<std::uint64_t>(run.frames.size()));
   j.key("median_frame_ms").value(run.median_frame_ms);
   j.key("median_wall_ms").begin_object();
@@ -358,10 +446,12 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   for (std::size_t i = 0; i < run.frames.size(); ++i) {
     const auto& f = run.frames[i];
     j.begin_object();
-    j.key("frame")
-        .value(static_cast<std::uint64_t>(i))
-        .key("status")
-        .value(tracker::status_name(f.status));
+    j.key("frame").value(static_cast<std::uint64_t>(i)).key("id").value(run.frame_ids[i]);
+    j.key("status").value(frame_status(run, i));
+    if (!run.unreadable[i].empty()) {  // nothing else is known about the frame
+      j.key("reason").value(run.unreadable[i]).end_object();
+      continue;
+    }
     j.key("lm_iterations")
         .value(f.lm_iterations)
         .key("evaluations")
@@ -455,36 +545,61 @@ std::string method_from(const cli::Args& args) {
 
 tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   tracker::TrackerParams p;
-  const std::string method = method_from(args);
+  const auto file = args.get("config");
+  const auto entries = file ? read_config(*file) : std::vector<ConfigEntry>{};
+  const auto line_of = [](const ConfigEntry& e) {
+    return e.line ? "line " + std::to_string(e.line) + ": " : std::string();
+  };
+  // The method comes from --method, else the file: an unknown one is blamed where it was given.
+  const ConfigEntry* file_method = nullptr;
+  for (const auto& e : entries)
+    if (e.key == "method") file_method = &e;
   try {
-    p = tracker::method_preset(method);
+    p = tracker::method_preset(method_from(args));
   } catch (const std::invalid_argument& e) {
+    if (!args.get("method") && file_method)
+      throw io::IoError(*file, line_of(*file_method) + "method: " + e.what());
     throw cli::UsageError(std::string("--method: ") + e.what());
   }
+  // Value checks span parameters (TrackerParams::validate), so each step is checked after it is
+  // applied: when the end result is invalid, the step that made it so is named (file, line, key;
+  // or the option).
+  struct Step {
+    std::string file;   ///< empty: the command line
+    std::string where;  ///< "line 3: solver.arap_weight = -5", "--set solver.arap_weight=-5"
+  };
+  std::optional<Step> culprit;
+  bool valid = p.validate().empty();
+  const auto checked = [&](Step step) {
+    const bool now = p.validate().empty();
+    if (valid && !now) culprit = std::move(step);
+    valid = now;
+  };
   // Then the configuration file, then --set, then the named options: the command line wins.
-  if (const auto file = args.get("config")) {
-    for (const auto& e : read_config(*file)) {
-      if (e.key == "method") continue;
-      try {
-        tracker::set_param(p, e.key, e.value);
-      } catch (const std::invalid_argument& err) {
-        throw io::IoError(
-            *file, (e.line ? "line " + std::to_string(e.line) + ": " : std::string()) + err.what());
-      }
+  for (const auto& e : entries) {
+    if (e.key == "method") continue;
+    try {
+      tracker::set_param(p, e.key, e.value);
+    } catch (const std::invalid_argument& err) {
+      throw io::IoError(*file, line_of(e) + err.what());
     }
+    checked({*file, line_of(e) + e.key + " = " + e.value});
   }
   if (const auto sets = args.get("set")) {
     std::stringstream list(*sets);
     for (std::string kv; std::getline(list, kv, ',');) {
       const auto eq = kv.find('=');
       if (eq == std::string::npos) throw cli::UsageError("--set: '" + kv + "' is not KEY=VALUE");
+      if (eq == 0) throw cli::UsageError("--set: '" + kv + "' has no key before '='");
       try {
         tracker::set_param(p, kv.substr(0, eq), kv.substr(eq + 1));
       } catch (const std::invalid_argument& err) {
         throw cli::UsageError(std::string("--set: ") + err.what());
       }
+      checked({"", "--set " + kv});
     }
   }
+  const auto before_options = p;
   // Term switches override the preset, so each row of the paper's ablation runs by name.
   auto on_off = [&](const char* name, bool fallback) {
     const auto v = args.get(name);
@@ -543,7 +658,20 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   p.bilateral_radius_px = static_cast<int>(args.get_int("bilateral-px", p.bilateral_radius_px));
   if (p.bilateral_radius_px < 0 || p.bilateral_radius_px > 8)
     throw cli::UsageError("--bilateral-px must be in 0..8");
-  if (const auto problem = p.validate(); !problem.empty()) throw cli::UsageError(problem);
+  if (valid && !p.validate().empty()) {  // the named options: name the parameters they changed
+    std::string changed;
+    for (const auto& e : tracker::param_entries()) {
+      const auto v = tracker::get_param(p, e.key);
+      if (v != tracker::get_param(before_options, e.key))
+        changed += (changed.empty() ? "" : ", ") + e.key + " = " + v;
+    }
+    culprit = Step{"", changed + " (from the command-line options)"};
+  }
+  if (const auto problem = p.validate(); !problem.empty()) {
+    const std::string where = culprit ? culprit->where + ": " : std::string();
+    if (culprit && !culprit->file.empty()) throw io::IoError(culprit->file, where + problem);
+    throw cli::UsageError(where + problem);
+  }
   return p;
 }
 
