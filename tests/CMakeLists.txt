@@ -19,7 +19,8 @@ add_executable(semsuper_unit_tests
   unit/test_eval.cpp
   unit/test_params.cpp
   unit/test_render_loss_reference.cpp
-  unit/test_solver.cpp)
+  unit/test_solver.cpp
+  unit/test_optical_flow.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
 target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::synth semsuper::stereo semsuper::eval
@@ -39,6 +40,7 @@ add_executable(semsuper_gpu_tests
   gpu/test_fusion_merge.cpp
   gpu/test_nearest_boundary.cpp
   gpu/test_morph_terms.cpp
+  gpu/test_flow_terms.cpp
   gpu/test_splat_renderer.cpp
   gpu/test_render_loss.cpp
   gpu/test_tracker_end_to_end.cpp

@@ -6,10 +6,10 @@
 // consistent, neither pixel excluded, depth present). A surfel whose nearest pixel q0 is valid
 // and whose depth is within max_depth_gap_rel of the previous depth there (visible, not
 // occluded) gets the target t = u0 + flow(q0); the residual is the offset pi(p~) - t of the
-// warped surfel in pixels converted to metres at its depth, r_u = sw (z / f_x)(u - t_u) (as the
-// morph term; the factor z / f held fixed), with sw = sqrt(weight) times the square root of the
-// Huber IRLS weight min(1, huber_px / |u - t|). Its derivative with respect to p~ is
-// sw (1, 0, -x/z). Sample k writes rows 2k and 2k + 1 (icp_terms' layout); samples without a
+// warped surfel in pixels converted to metres at its depth, r_u = sw (z / f_x)(u - t_u), with
+// sw = sqrt(weight) times the square root of the Huber IRLS weight min(1, huber_px / |u - t|).
+// With u = f_x x / z + c_x this is r_u = sw (x + z (c_x - t_u) / f_x): linear in the warped
+// point p~ = (x, y, z), so its derivative sw (1, 0, (c_x - t_u) / f_x) is exact (sw held). Sample k writes rows 2k and 2k + 1 (icp_terms' layout); samples without a
 // target write two invalid rows (flag 0; the rest is not read). CPU reference: flow_terms_reference (tracker/src/
 // flow_terms_reference.cpp).
 #extension GL_GOOGLE_include_directive : require
@@ -62,14 +62,15 @@ void main() {
             const vec3 pw = quat_rotate(p.global.q, y) + p.global.t.xyz;
             if (pw.z > 1e-4) {
               const vec2 uv = vec2(K.x * pw.x / pw.z + K.z, K.y * pw.y / pw.z + K.w);
-              const vec2 e = uv - (u0 + f.xy);
+              const vec2 t = u0 + f.xy;
+              const vec2 e = uv - t;
               const float len = length(e);
               const float huber = len > p.huber_px ? sqrt(p.huber_px / len) : 1.0;
               const float sw = p.sqrt_weight * huber;
               const float ru = sw * pw.z / K.x * e.x;
               const float rv = sw * pw.z / K.y * e.y;
-              write_row(base, ru, sw * vec3(1.0, 0.0, -pw.x / pw.z), p.global.q, x, y, ids, w);
-              write_row(base + ROW, rv, sw * vec3(0.0, 1.0, -pw.y / pw.z), p.global.q, x, y, ids, w);
+              write_row(base, ru, sw * vec3(1.0, 0.0, (K.z - t.x) / K.x), p.global.q, x, y, ids, w);
+              write_row(base + ROW, rv, sw * vec3(0.0, 1.0, (K.w - t.y) / K.y), p.global.q, x, y, ids, w);
               acc[0] = ru * ru + rv * rv;
               acc[1] = 1.0;
               wrote = true;

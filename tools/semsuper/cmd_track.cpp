@@ -291,6 +291,10 @@ std::vector<AblationRow> ablation_rows() {
   no_jsd.semantic.icp = tracker::SemanticIcp::none;
   rows.push_back({"Semantic-SuPer without JSD-ICP", true, false, no_jsd});
   rows.push_back({"Semantic-SuPer", true, false, method_preset("semantic-super")});
+  // Beyond the paper: the optical-flow correspondence term (FlowParams).
+  auto with_flow = method_preset("semantic-super");
+  with_flow.flow.weight = tracker::kPresetFlowWeight;
+  rows.push_back({"Semantic-SuPer + flow", true, false, with_flow});
   // Paper Table II: the render loss on top.
   auto super_render = method_preset("super");
   super_render.render.weight = tracker::kPresetRenderWeight;

@@ -523,6 +523,11 @@ std::vector<cli::Option> tracker_options() {
        "model (paper eq. 5)",
        "off"},
       {"render-weight", "W", "render-loss weight (with --render-loss on)", "0.3"},
+      {"flow", "on|off",
+       "optical-flow correspondence term (beyond the paper, like Python-SuPer's latest code): "
+       "dense flow from the previous frame moves each surfel's target; flow.* parameters",
+       "off"},
+      {"flow-weight", "W", "flow-term weight (with --flow on)", "1"},
       {"iterations", "N", "LM iterations per frame", "10"},
       {"max-correspondences", "N", "ICP rows per iteration (surfels are strided)", "30000"},
       {"arap", "W", "ARAP weight (0: off)", "10"},
@@ -637,6 +642,11 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
         "render-weight", p.render.weight > 0 ? p.render.weight : tracker::kPresetRenderWeight);
   else
     p.render.weight = 0.0;
+  if (on_off("flow", p.flow.weight > 0 || args.get("flow-weight")))
+    p.flow.weight = args.get_double("flow-weight",
+                                    p.flow.weight > 0 ? p.flow.weight : tracker::kPresetFlowWeight);
+  else
+    p.flow.weight = 0.0;
   p.solver.max_iterations =
       static_cast<std::uint32_t>(args.get_int("iterations", p.solver.max_iterations));
   p.solver.max_correspondences =

@@ -31,15 +31,18 @@ TermRows flow_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
                 surfels.weights[i], pw, nw, &y);
     if (pw.z <= 1e-4f) continue;
     const glm::vec2 uv(cam.fx * pw.x / pw.z + cam.cx, cam.fy * pw.y / pw.z + cam.cy);
-    const glm::vec2 e = uv - (u0 + glm::vec2(f.x, f.y));
+    const glm::vec2 t = u0 + glm::vec2(f.x, f.y);
+    const glm::vec2 e = uv - t;
     const float len = glm::length(e);
     const float sw = s.sqrt_weight * (len > s.huber_px ? std::sqrt(s.huber_px / len) : 1.0f);
     const float ru = sw * pw.z / cam.fx * e.x, rv = sw * pw.z / cam.fy * e.y;
     float* row = &out.rows[std::size_t{2} * k * kIcpRowFloats];
-    write_jacobian_row(row, ru, sw * glm::vec3(1.0f, 0.0f, -pw.x / pw.z), global, nodes,
+    // r_u = sw (x + z (c_x - t_u) / f_x) is linear in the warped point: the derivative is exact.
+    write_jacobian_row(row, ru, sw * glm::vec3(1.0f, 0.0f, (cam.cx - t.x) / cam.fx), global, nodes,
                        surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
-    write_jacobian_row(row + kIcpRowFloats, rv, sw * glm::vec3(0.0f, 1.0f, -pw.y / pw.z), global,
-                       nodes, surfels.positions[i], y, surfels.node_ids[i], surfels.weights[i]);
+    write_jacobian_row(row + kIcpRowFloats, rv, sw * glm::vec3(0.0f, 1.0f, (cam.cy - t.y) / cam.fy),
+                       global, nodes, surfels.positions[i], y, surfels.node_ids[i],
+                       surfels.weights[i]);
     out.cost += static_cast<double>(ru) * ru + static_cast<double>(rv) * rv;
     ++out.count;
   }

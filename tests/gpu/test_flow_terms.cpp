@@ -1,0 +1,215 @@
+// The optical-flow term: flow_terms against its CPU reference and its Jacobian against central
+// differences; the tracker follows a texture sliding along a plane (invisible to point-to-plane
+// ICP) with the term and not without it; a blank frame is reported and tracking goes on.
+#include <catch2/catch.hpp>
+#include <glm/geometric.hpp>
+
+#include <bit>
+#include <cmath>
+#include <random>
+
+#include "gpu_test_support.h"
+#include "semsuper/engine/buffer.h"
+#include "semsuper/engine/image.h"
+#include "semsuper/engine/recorder.h"
+#include "semsuper/tracker/flow_terms.h"
+#include "semsuper/tracker/fusion_index_map.h"
+#include "semsuper/tracker/tracker.h"
+#include "surfel_scene.h"
+
+using namespace semsuper;
+using namespace semsuper::tracker;
+using namespace semsuper::test;
+
+namespace {
+
+// A flow map for a scene: every pixel a surfel projects to gets that surfel's depth and a smooth
+// flow; every 7th pixel is invalid and every 11th has a depth that hides the surfel (occluded).
+std::vector<glm::vec4> flow_map_of(const Scene& s) {
+  const auto index = fusion_index_map_reference(s.cam, s.surfels.positions);
+  std::vector<glm::vec4> map(index.size(), glm::vec4(0.0f));
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    if (index[i] == kNoSurfel) continue;
+    const float x = static_cast<float>(i % s.cam.width), y = static_cast<float>(i / s.cam.width);
+    const float z = s.surfels.positions[index[i]].z;
+    map[i] = glm::vec4(1.5f + 0.01f * x, -0.8f + 0.02f * y, i % 11 == 0 ? 1.2f * z : z,
+                       i % 7 == 0 ? 0.0f : 1.0f);
+  }
+  return map;
+}
+
+}  // namespace
+
+TEST_CASE("flow_terms (and flow_terms_many) match the reference", "[kernel][flow]") {
+  auto& ctx = test::gpu();
+  for (const bool many : {false, true}) {
+    CAPTURE(many);
+    const Scene s = many ? test::with_node_copies(make_scene(160, 8)) : make_scene(160, 8);
+    REQUIRE((!many || s.nodes.size() > 1024));
+    Device d(ctx, s);
+    const auto map = flow_map_of(s);
+    engine::Image mi(ctx, s.cam.width, s.cam.height, engine::ImageFormat::rgba32f);
+    mi.upload<glm::vec4>(map);
+    const FlowTermsKernel k(ctx);
+    const FlowSettings st{1.3f, 2.0f, 0.02f};
+    for (std::uint32_t stride : {1u, 5u}) {
+      CAPTURE(stride);
+      const auto n =
+          FlowTermsKernel::sample_count(static_cast<std::uint32_t>(s.surfels.size()), stride);
+      engine::TypedBuffer<float> rows(ctx, std::size_t{2} * n * kIcpRowFloats),
+          partials(ctx, 2 * k.group_count(n));
+      engine::Recorder rec(ctx);
+      rec.begin();
+      k.record(rec, s.cam, d.view(), d.tables(kGlobal), mi, stride, st, rows.buffer(),
+               partials.buffer());
+      rec.submit_and_wait();
+      const auto ref = flow_terms_reference(s.cam, kGlobal, s.nodes, s.surfels, map, stride, st);
+      const std::size_t valid = compare_rows(rows.download(), ref.rows, 2 * n, 5e-5f);
+      CHECK(valid > n / 2);  // most surfels have a target; the invalid and occluded pixels not
+      CHECK(valid < 2 * n * 95 / 100);
+      const auto part = partials.download();
+      double cost = 0, count = 0;
+      for (std::size_t g = 0; g < part.size() / 2; ++g) {
+        cost += part[2 * g];
+        count += part[2 * g + 1];
+      }
+      CHECK(std::abs(count - ref.count) <= 2);
+      CHECK(cost == Approx(ref.cost).epsilon(1e-3));
+    }
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("flow_terms: the Jacobian equals central differences of the residual", "[flow]") {
+  const Scene s = make_scene(64, 9);
+  const auto map = flow_map_of(s);
+  FlowSettings st;
+  st.huber_px = 1e6f;  // no IRLS weight change under the perturbation
+  const std::uint32_t stride = 97;
+  const auto at = [&](const Rigid& g, const std::vector<GpuNode>& nodes) {
+    return flow_terms_reference(s.cam, g, nodes, s.surfels, map, stride, st).rows;
+  };
+  const auto base = at(kGlobal, s.nodes);
+  const float eps = 2e-5f;
+  std::size_t checked = 0;
+  double worst = 0;
+  for (int c = 0; c < 3; ++c) {  // T_g translation: row[12 + c]
+    Rigid plus = kGlobal, minus = kGlobal;
+    plus.t[c] += eps;
+    minus.t[c] -= eps;
+    const auto rp = at(plus, s.nodes), rm = at(minus, s.nodes);
+    for (std::size_t r = 0; r * kIcpRowFloats < base.size(); ++r) {
+      const float* b = &base[r * kIcpRowFloats];
+      if (b[1] == 0.0f || rp[r * kIcpRowFloats + 1] == 0.0f || rm[r * kIcpRowFloats + 1] == 0.0f)
+        continue;
+      const double fd = (rp[r * kIcpRowFloats] - rm[r * kIcpRowFloats]) / (2.0 * eps);
+      worst = std::max(worst, std::abs(fd - b[12 + c]) / (std::abs(b[12 + c]) + 0.05));
+      ++checked;
+    }
+  }
+  // One node's translation b_j: row[20 + 8 k + c] of the rows naming it in slot k.
+  const std::uint32_t j = s.surfels.node_ids[0][0];
+  for (int c = 0; c < 3; ++c) {
+    auto plus = s.nodes, minus = s.nodes;
+    plus[j].b[c] += eps;
+    minus[j].b[c] -= eps;
+    const auto rp = at(kGlobal, plus), rm = at(kGlobal, minus);
+    for (std::size_t r = 0; r * kIcpRowFloats < base.size(); ++r) {
+      const float* b = &base[r * kIcpRowFloats];
+      if (b[1] == 0.0f || rp[r * kIcpRowFloats + 1] == 0.0f) continue;
+      for (int k = 0; k < 4; ++k) {
+        if (std::bit_cast<std::uint32_t>(b[4 + k]) != j) continue;
+        const double fd = (rp[r * kIcpRowFloats] - rm[r * kIcpRowFloats]) / (2.0 * eps);
+        worst = std::max(worst,
+                         std::abs(fd - b[20 + 8 * k + c]) / (std::abs(b[20 + 8 * k + c]) + 0.05));
+        ++checked;
+      }
+    }
+  }
+  CHECK(checked > 30);
+  CHECK(worst < 1e-2);  // float central differences of a function linear in the warped point
+}
+
+namespace {
+
+// A fronto-parallel textured plane 10 cm away whose texture slides by `shift_px` along x: depth
+// and normals are the same in every frame, so point-to-plane ICP sees no motion at all.
+constexpr std::uint32_t kW = 160, kH = 120;
+const CameraIntrinsics kCam{150.0f, 150.0f, 79.5f, 59.5f, kW, kH};
+
+struct PlaneFrame {
+  std::vector<float> depth, rgb;
+};
+PlaneFrame sliding_plane(float shift_px, bool blank = false) {
+  PlaneFrame f;
+  const std::size_t n = std::size_t{kW} * kH;
+  f.depth.assign(n, 0.1f);
+  f.rgb.resize(3 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float x = static_cast<float>(i % kW) - shift_px, y = static_cast<float>(i / kW);
+    const float t = blank ? 0.5f
+                          : 0.5f + 0.18f * std::sin(0.37f * x + 0.11f * y) +
+                                0.15f * std::cos(0.23f * y - 0.29f * x) +
+                                0.1f * std::sin(0.71f * x) * std::cos(0.53f * y);
+    for (int c = 0; c < 3; ++c) f.rgb[3 * i + c] = t;
+  }
+  return f;
+}
+
+// Tracks frames sliding 4 px each; returns the bound points' mean error in pixels after each.
+std::vector<double> follow(const TrackerParams& params, int frames, int blank_frame = -1,
+                           std::vector<FrameResult>* results = nullptr) {
+  auto& ctx = test::gpu();
+  Tracker tr(ctx, kCam, params);
+  std::vector<glm::vec2> px;
+  for (float y = 40; y <= 80; y += 20)
+    for (float x = 50; x <= 110; x += 20) px.emplace_back(x, y);
+  std::vector<std::int64_t> ids;
+  std::vector<double> errors;
+  for (int k = 0; k < frames; ++k) {
+    const auto f = sliding_plane(4.0f * static_cast<float>(k), k == blank_frame);
+    const auto r = tr.track({f.depth, f.rgb, {}, {}, {}, 0});
+    if (results) results->push_back(r);
+    if (k == 0) {
+      ids = tr.bind(px, 0.005f);
+      continue;
+    }
+    const auto at = tr.project(ids);
+    double e = 0;
+    for (std::size_t p = 0; p < px.size(); ++p)
+      e += glm::length(*at[p] - (px[p] + glm::vec2(4.0f * static_cast<float>(k), 0.0f)));
+    errors.push_back(e / static_cast<double>(px.size()));
+  }
+  return errors;
+}
+
+}  // namespace
+
+TEST_CASE("tracker: the flow term follows a texture sliding along a plane, ICP alone does not",
+          "[tracker][flow]") {
+  auto params = method_preset("super");
+  params.fuse = false;  // the slid texture would otherwise be fused onto the still surfels
+  const auto without = follow(params, 3);
+  params.flow.weight = kPresetFlowWeight;
+  const auto with = follow(params, 3);
+  INFO("error without flow " << without.back() << " px, with " << with.back() << " px");
+  CHECK(without.back() > 6.0);  // 8 px of motion, unseen
+  CHECK(with[0] < 0.5);
+  CHECK(with.back() < 0.5);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: a blank frame gives no flow, is reported, and tracking goes on",
+          "[tracker][flow]") {
+  auto params = method_preset("super");
+  params.fuse = false;
+  params.flow.weight = kPresetFlowWeight;
+  std::vector<FrameResult> results;
+  follow(params, 3, 1, &results);
+  REQUIRE(results.size() == 3);
+  CHECK(results[1].flow_problem.find("blank") != std::string::npos);
+  CHECK(results[1].status == FrameStatus::tracked);
+  CHECK(results[1].flow_residuals == 0);
+  CHECK(results[2].flow_problem.find("blank") != std::string::npos);  // from the blank one
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
