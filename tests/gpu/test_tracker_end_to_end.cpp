@@ -172,3 +172,27 @@ TEST_CASE("tracker: the graph grows over tissue first seen after frame 0", "[tra
   CHECK(grown.error < full.error + 0.25);  // the grown part tracks like the rest
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
+
+TEST_CASE("tracker: a scene at 1 m tracks with the default parameters (scene scale)",
+          "[tracker][e2e]") {
+  // The same images with every depth 10x: a scene about 1 m away, the same pixel motion.
+  auto p = synth::preset("tiny");
+  p.frames = 8;
+  const auto params = tracker::method_preset("semantic-super");
+  const auto near = run(p, std::nullopt, params);
+  const DepthEdit far = [](std::uint32_t, std::vector<float>& d) {
+    for (auto& z : d) z *= 10.0f;
+  };
+  const auto at_1m = run(p, std::nullopt, params, far);
+  auto literal = params;
+  literal.scene_scale = 1.0f;  // the lengths as written: tuned for 5-20 cm
+  const auto unscaled = run(p, std::nullopt, literal, far);
+  INFO("near " << near.error << " px, at 1 m " << at_1m.error << " px, at 1 m unscaled "
+               << unscaled.error << " px, no motion " << near.no_motion << " px");
+  for (std::size_t k = 1; k < at_1m.frames.size(); ++k)
+    CHECK(at_1m.frames[k].status == tracker::FrameStatus::tracked);
+  CHECK(at_1m.error < 0.6 * at_1m.no_motion);
+  CHECK(at_1m.error < near.error * 1.3 + 0.1);
+  CHECK(unscaled.error > at_1m.error + 0.2);  // without the scale the tracker barely moves
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}

@@ -218,14 +218,15 @@ int run_track(const cli::Args& args) {
   io::write_camera_json(dir / "camera.json", source.camera);
   io::write_class_table(dir / "classes.json", source.classes);
   // The effective configuration: `--config DIR/config.json` repeats the run.
-  io::write_text_file(dir / "config.json", tracker::params_json(params, method_from(args)));
+  io::write_text_file(dir / "config.json",
+                      tracker::params_json(run.params_used, method_from(args)));
   if (run.predicted) {
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     written.push_back("tracks.json");
   }
   io::write_ply(dir / "surfels.ply",
                 to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
-  write_run_summary(dir / "summary.json", run, method_from(args), context, params);
+  write_run_summary(dir / "summary.json", run, method_from(args), context, run.params_used);
   written.insert(written.end(),
                  {"surfels.ply", "summary.json", "config.json", "camera.json", "classes.json"});
   print_run(run);
@@ -278,28 +279,32 @@ struct AblationRow {
 
 std::vector<AblationRow> ablation_rows() {
   using tracker::method_preset;
+  // The paper's rows: its methods as published, without the flow term semantic-super adds.
+  auto paper = [](const char* name) {
+    auto p = method_preset(name);
+    p.flow.weight = 0;
+    return p;
+  };
   std::vector<AblationRow> rows;
   rows.push_back({"SuPer", false, false, method_preset("super")});
   auto super_morph = method_preset("super");
   super_morph.semantic.morph_weight = tracker::kPresetMorphWeight;
   rows.push_back({"SuPer + morph", true, false, super_morph});
   rows.push_back({"NoSoftLabel-Semantic-SuPer", true, false, method_preset("nosoftlabel")});
-  auto no_morph = method_preset("semantic-super");
+  auto no_morph = paper("semantic-super");
   no_morph.semantic.morph_weight = 0;
   rows.push_back({"Semantic-SuPer", false, false, no_morph});
-  auto no_jsd = method_preset("semantic-super");
+  auto no_jsd = paper("semantic-super");
   no_jsd.semantic.icp = tracker::SemanticIcp::none;
   rows.push_back({"Semantic-SuPer without JSD-ICP", true, false, no_jsd});
-  rows.push_back({"Semantic-SuPer", true, false, method_preset("semantic-super")});
-  // Beyond the paper: the optical-flow correspondence term (FlowParams).
-  auto with_flow = method_preset("semantic-super");
-  with_flow.flow.weight = tracker::kPresetFlowWeight;
-  rows.push_back({"Semantic-SuPer + flow", true, false, with_flow});
+  rows.push_back({"Semantic-SuPer", true, false, paper("semantic-super")});
+  // Beyond the paper: the optical-flow correspondence term (FlowParams), the preset's default.
+  rows.push_back({"Semantic-SuPer + flow", true, false, method_preset("semantic-super")});
   // Paper Table II: the render loss on top.
   auto super_render = method_preset("super");
   super_render.render.weight = tracker::kPresetRenderWeight;
   rows.push_back({"SuPer + render", false, true, super_render});
-  auto full = method_preset("semantic-super");
+  auto full = paper("semantic-super");
   full.render.weight = tracker::kPresetRenderWeight;
   rows.push_back({"Semantic-SuPer", true, true, full});
   return rows;
@@ -434,7 +439,7 @@ int run_bench(const cli::Args& args) {
   });
   throw_if_failed(run);
   const std::string out = args.get_or("out", "bench.json");
-  write_run_summary(out, run, method_from(args), context, params);
+  write_run_summary(out, run, method_from(args), context, run.params_used);
   print_run(run);
   double iterations = 0;
   for (std::size_t i = 1; i < run.frames.size(); ++i) iterations += run.frames[i].lm_iterations;

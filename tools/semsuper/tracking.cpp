@@ -216,7 +216,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
           }
         }
         if (!px.empty()) {
-          const auto ids = tr.bind(px, 0.01f);
+          const auto ids = tr.bind(px, 0.01f * tr.params().scene_scale);  // 1 cm at 5-20 cm
           // A track is the bound surfel's projection plus the sub-pixel offset it had when bound:
           // surfels sit on pixel centres, ground-truth points do not.
           const auto at_bind = tr.project(ids);
@@ -303,6 +303,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
       break;
     }
   }
+  run.params_used = tr.params();
   try {
     run.final_surfels = tr.snapshot();
   } catch (const std::exception&) {
@@ -498,7 +499,8 @@ std::vector<cli::Option> tracker_options() {
       {"help-params", "", "list every tracker parameter with its value for --method, and exit", ""},
       {"method", "NAME",
        "super (SuPer: ICP + graph terms), nosoftlabel (hard semantic skinning, same-label ICP, "
-       "morph) or semantic-super (soft semantic skinning, JSD-weighted ICP, morph)",
+       "morph) or semantic-super (soft semantic skinning, JSD-weighted ICP, morph, and beyond "
+       "the paper the optical-flow term; --flow off for the paper's)",
        "semantic-super"},
       {"icp", "on|off", "point-to-plane ICP term (off: the graph terms alone)", "on"},
       {"jsd", "on|off", "weight ICP pairs by exp(-kappa JSD) of their scores (method's)", ""},
@@ -525,9 +527,10 @@ std::vector<cli::Option> tracker_options() {
       {"render-weight", "W", "render-loss weight (with --render-loss on)", "0.3"},
       {"flow", "on|off",
        "optical-flow correspondence term (beyond the paper, like Python-SuPer's latest code): "
-       "dense flow from the previous frame moves each surfel's target; flow.* parameters",
-       "off"},
-      {"flow-weight", "W", "flow-term weight (with --flow on)", "1"},
+       "dense flow from the previous frame moves each surfel's target; flow.* parameters; "
+       "--flow off gives the paper's method",
+       "method's: on for semantic-super"},
+      {"flow-weight", "W", "flow-term weight (with --flow on)", "0.3"},
       {"iterations", "N", "LM iterations per frame", "10"},
       {"max-correspondences", "N", "ICP rows per iteration (surfels are strided)", "30000"},
       {"arap", "W", "ARAP weight (0: off)", "10"},

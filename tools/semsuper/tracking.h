@@ -77,6 +77,8 @@ struct TrackingRun {
   std::map<std::string, double> median_wall_ms, median_gpu_ms;
   double median_frame_ms = 0;
   tracker::SurfelArrays final_surfels;
+  /// The parameters the tracker used (scene_scale resolved, lengths scaled).
+  tracker::TrackerParams params_used;
 };
 
 /// What a per-frame hook sees after a frame is tracked (e.g. `track --render`).

@@ -136,6 +136,9 @@ const std::vector<Entry>& table() {
   using R = RenderParams;
   using W = FlowParams;
   static const std::vector<Entry> t = {
+      number("scene_scale", &P::scene_scale,
+             "lengths (*_m) are for tissue at 5-20 cm, times this (0: auto from the first "
+             "frame's median depth; 1: as written)"),
       number("min_depth_m", &P::min_depth_m, "depths below are missing"),
       number("max_depth_m", &P::max_depth_m, "depths above are missing"),
       integer("border_px", &P::border_px, "image border band treated as invalid"),

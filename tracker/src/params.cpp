@@ -30,6 +30,8 @@ std::string TrackerParams::validate() const {
   if (!positive(render.depth_window_m)) return "render.depth_window_m must be positive";
   if (!positive(render.curvature)) return "render.curvature must be positive";
   if (render.max_rows < 100) return "render.max_rows must be at least 100";
+  if (!(std::isfinite(scene_scale) && scene_scale >= 0))
+    return "scene_scale must be >= 0 (0: auto)";
   if (!(std::isfinite(flow.weight) && flow.weight >= 0)) return "flow.weight must be >= 0";
   if (!positive(flow.consistency_px)) return "flow.consistency_px must be positive";
   if (!positive(flow.huber_px)) return "flow.huber_px must be positive";
@@ -66,6 +68,29 @@ std::string TrackerParams::validate() const {
   return {};
 }
 
+float auto_scene_scale(float z) {
+  if (!(z > 0)) return 1.0f;
+  if (z > kTunedDepthMax) return z / kTunedDepthMax;
+  if (z < kTunedDepthMin) return z / kTunedDepthMin;
+  return 1.0f;
+}
+
+TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
+  TrackerParams p = params;
+  p.scene_scale = s;
+  const double d = s;
+  p.min_depth_m *= s;
+  p.max_depth_m *= s;
+  p.max_depth_jump_m *= s;
+  p.bilateral_sigma_range_m *= s;
+  p.solver.icp_max_distance_m *= d;
+  p.fusion.merge_distance_m *= d;
+  p.graph.target_edge_length_m *= d;
+  p.semantic.morph_max_behind_m *= d;
+  p.render.depth_window_m *= s;
+  return p;
+}
+
 TrackerParams method_preset(std::string_view name) {
   TrackerParams p;
   if (name == "super") return p;
@@ -83,6 +108,9 @@ TrackerParams method_preset(std::string_view name) {
     p.semantic.graph_jsd_scale = kPresetJsdScale;
     p.semantic.morph_weight = kPresetMorphWeight;
     p.semantic.morph_soft_labels = true;
+    // Beyond the paper (its reference code's latest version): the flow term, on by measurement
+    // (docs/flow.md); `--flow off` gives the paper's method.
+    p.flow.weight = kPresetFlowWeight;
     return p;
   }
   throw std::invalid_argument("unknown method '" + std::string(name) +

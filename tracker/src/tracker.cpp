@@ -299,8 +299,28 @@ Tracker::Tracker(engine::Context& context, const CameraIntrinsics& camera,
   if (const auto p = camera.validate(); !p.empty()) throw std::invalid_argument("camera: " + p);
   if (const auto p = params.validate(); !p.empty())
     throw std::invalid_argument("tracker parameters: " + p);
-  impl_ = std::make_unique<Impl>(context, camera, params);
+  const bool scaled = params.scene_scale > 0 && params.scene_scale != 1.0f;
+  impl_ = std::make_unique<Impl>(context, camera,
+                                 scaled ? scaled_to_scene(params, params.scene_scale) : params);
 }
+
+const TrackerParams& Tracker::params() const {
+  return impl_->params;
+}
+
+namespace {
+// The median of a frame's positive depths (0 when there are none).
+float median_depth(std::span<const float> depth) {
+  std::vector<float> v;
+  v.reserve(depth.size());
+  for (float z : depth)
+    if (z > 0 && std::isfinite(z)) v.push_back(z);
+  if (v.empty()) return 0.0f;
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+}  // namespace
 
 Tracker::~Tracker() = default;
 
@@ -315,6 +335,17 @@ SurfelArrays Tracker::snapshot() const {
 }
 
 FrameResult Tracker::track(const FrameInput& in) {
+  // scene_scale auto: fixed by the first frame with depth, before anything is built on it.
+  if (impl_->params.scene_scale == 0.0f && impl_->frame == 0 &&
+      in.depth_m.size() == impl_->pixels) {
+    if (const float z = median_depth(in.depth_m); z > 0) {
+      const float s = auto_scene_scale(z);
+      if (s == 1.0f)
+        impl_->params.scene_scale = 1.0f;
+      else
+        impl_ = std::make_unique<Impl>(impl_->ctx, impl_->cam, scaled_to_scene(impl_->params, s));
+    }
+  }
   Impl& m = *impl_;
   FrameResult r;
   const auto t_total = Clock::now();

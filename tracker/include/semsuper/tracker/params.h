@@ -111,7 +111,7 @@ struct RenderParams {
 /// dense flow from the previous frame's image to this one moves each surfel's previous
 /// projection to a 2-D target, and a robust residual (pixels x z / f, metres like the morph
 /// term) pulls the surfel's projection there. It sees the tangential motion that point-to-plane
-/// ICP cannot. Off by default (weight 0); `--flow on` sets kPresetFlowWeight.
+/// ICP cannot. On in the semantic-super preset (kPresetFlowWeight), off in the paper's others.
 struct FlowParams {
   double weight = 0.0;  ///< 0: off
   enum class Method { dis, farneback } method = Method::dis;
@@ -123,10 +123,19 @@ struct FlowParams {
   /// A surfel is visible in the previous frame when its depth is within this fraction of the
   /// previous depth at its previous pixel (scale-free: relative).
   float max_depth_gap_rel = 0.02f;
-  std::uint32_t max_samples = 20000;  ///< surfels (strided) that give rows
+  std::uint32_t max_samples = 8000;  ///< surfels (strided) that give 2 rows each
 };
 
+/// Every length parameter (the *_m ones: depth range, ICP / merge / depth-jump thresholds, ED
+/// edge length, morph and render depth windows) is given for tissue 5-20 cm away, where the
+/// defaults were tuned, and multiplied by the scene scale s at the first frame with depth:
+/// scene_scale 0 (auto) takes s = 1 for a median depth z in [0.05, 0.2] m, z / 0.2 beyond and
+/// z / 0.05 below (continuous, so endoscopic scenes keep today's values and a room at 1.5 m gets
+/// 7.5x); a number > 0 is s itself (1: the lengths as written). Tracker::params() has the result.
+
 struct TrackerParams {
+  /// 0: auto from the first frame's median depth; else the factor for every length (see above).
+  float scene_scale = 0.0f;
   float min_depth_m = 0.01f;
   float max_depth_m = 1.0f;
   std::uint32_t border_px = 4;      ///< image border band treated as invalid
@@ -153,6 +162,12 @@ struct TrackerParams {
   std::string validate() const;
 };
 
+inline constexpr float kTunedDepthMin = 0.05f, kTunedDepthMax = 0.2f;
+/// The scale auto picks for a median depth.
+float auto_scene_scale(float median_depth_m);
+/// `params` with every length multiplied by s (scene_scale set to s).
+TrackerParams scaled_to_scene(const TrackerParams& params, float s);
+
 /// The paper's methods by name (Tables I-II): "super" (SuPer: ICP rho = 1, distance skinning,
 /// no morph), "nosoftlabel" (hard semantic skinning and graph, ICP only between pairs of one
 /// label, morph), "semantic-super" (soft semantic skinning, JSD-weighted ICP, morph). Throws
@@ -170,8 +185,9 @@ inline constexpr double kPresetJsdScale = 10.0;
 /// Render-loss weight of `--render-loss on` (tuned on tiny: 0.03 -> 1.07 px, 0.1 -> 0.99,
 /// 0.3 -> 0.98, 1 -> 1.14; README "Render loss").
 inline constexpr double kPresetRenderWeight = 0.3;
-/// Flow-term weight of `--flow on` (docs: "Flow term").
-inline constexpr double kPresetFlowWeight = 1.0;
+/// Flow-term weight of semantic-super and `--flow on` (lab, noisy, 40 frames: 0 -> 2.47 px,
+/// 0.1 -> 1.64, 0.3 -> 1.39, 1 -> 1.45, 3 -> 1.72; docs/flow.md).
+inline constexpr double kPresetFlowWeight = 0.3;
 
 }  // namespace semsuper::tracker
 

@@ -80,6 +80,9 @@ class Tracker {
   /// Surfels as they are now (downloaded).
   SurfelArrays snapshot() const;
   const EdGraph& graph() const;
+  /// The parameters in use: scene_scale resolved (after the first frame with depth, when it
+  /// was auto) and every length scaled by it.
+  const TrackerParams& params() const;
   std::size_t frame_count() const;
 
   /// Binds pixels of the last frame to the nearest surfel in 3-D (via the frame's depth at the
