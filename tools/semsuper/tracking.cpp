@@ -463,6 +463,9 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
         .value(f.cost_after);
     j.key("icp_cost").value(f.icp_cost).key("morph_cost").value(f.morph_cost);
     j.key("render_cost").value(f.render_cost).key("regulariser_cost").value(f.regulariser_cost);
+    j.key("flow_cost").value(f.flow_cost).key("flow_residuals").value(f.flow_residuals);
+    j.key("flow_pixels").value(f.flow_pixels);
+    if (!f.flow_problem.empty()) j.key("flow_problem").value(f.flow_problem);
     j.key("correspondences")
         .value(f.correspondences)
         .key("surfels")
