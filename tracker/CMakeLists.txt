@@ -30,6 +30,7 @@ add_library(semsuper_tracker STATIC
   src/splat_renderer_reference.cpp
   src/render_loss.cpp
   src/render_loss_reference.cpp
+  src/terms/energy_term.cpp
   src/terms/icp_term.cpp
   src/terms/morph_term.cpp
   src/terms/render_term.cpp

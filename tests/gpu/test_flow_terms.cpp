@@ -201,15 +201,37 @@ TEST_CASE("tracker: the flow term follows a texture sliding along a plane, ICP a
 
 TEST_CASE("tracker: a blank frame gives no flow, is reported, and tracking goes on",
           "[tracker][flow]") {
+  for (const auto source : {FlowParams::Source::model, FlowParams::Source::frame}) {
+    const bool model = source == FlowParams::Source::model;
+    CAPTURE(model);
+    auto params = method_preset("super");
+    params.fuse = false;
+    params.flow.weight = kPresetFlowWeight;
+    params.flow.source = source;
+    std::vector<FrameResult> results;
+    follow(params, 3, 1, &results);
+    REQUIRE(results.size() == 3);
+    CHECK(results[1].flow_problem.find("blank") != std::string::npos);
+    CHECK(results[1].status == FrameStatus::tracked);
+    CHECK(results[1].flow_residuals == 0);
+    if (model) {  // the rendered model is the reference, not the blank frame: flow again
+      CHECK(results[2].flow_problem.empty());
+      CHECK(results[2].flow_residuals > 100);
+    } else {
+      CHECK(results[2].flow_problem.find("blank") != std::string::npos);  // from the blank one
+    }
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE(
+    "tracker: flow from the previous frame (flow.source frame) follows the sliding texture too",
+    "[tracker][flow]") {
   auto params = method_preset("super");
   params.fuse = false;
   params.flow.weight = kPresetFlowWeight;
-  std::vector<FrameResult> results;
-  follow(params, 3, 1, &results);
-  REQUIRE(results.size() == 3);
-  CHECK(results[1].flow_problem.find("blank") != std::string::npos);
-  CHECK(results[1].status == FrameStatus::tracked);
-  CHECK(results[1].flow_residuals == 0);
-  CHECK(results[2].flow_problem.find("blank") != std::string::npos);  // from the blank one
+  params.flow.source = FlowParams::Source::frame;
+  const auto frame = follow(params, 3);
+  CHECK(frame.back() < 0.5);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

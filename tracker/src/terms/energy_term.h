@@ -56,6 +56,10 @@ std::unique_ptr<EnergyTerm> make_flow_term(engine::Context& context, const Track
 std::unique_ptr<EnergyTerm> make_render_term(engine::Context& context, const TrackerParams& params,
                                              const WarpSurfelsKernel& warp);
 
+/// A term's cost and count from its kernel's per-workgroup partials (cost, count per group),
+/// summed in double in group order (deterministic).
+TermEvaluation from_partials(const engine::TypedBuffer<float>& partials, std::uint32_t groups);
+
 /// Grows a device buffer to at least `count` elements (by 1.5x, so buffers settle quickly).
 template <class T>
 void ensure(engine::Context& c, engine::TypedBuffer<T>& b, std::size_t count) {

@@ -6,7 +6,7 @@
 #include "energy_term.h"
 #include "semsuper/tracker/flow_terms.h"
 #include "semsuper/tracker/optical_flow.h"
-#include "semsuper/tracker/partial_sums.h"
+#include "semsuper/tracker/splat_renderer.h"
 
 namespace semsuper::tracker {
 
@@ -32,6 +32,8 @@ class FlowTerm final : public EnergyTerm {
     std::vector<float> grey(pixels);
     for (std::size_t i = 0; i < pixels; ++i)
       grey[i] = (in.rgb[3 * i] + in.rgb[3 * i + 1] + in.rgb[3 * i + 2]) / 3.0f;
+    if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0)
+      render_model(f);  // the reference image: the model as it was left by the last commit
     if (!prev_grey_.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
       const FlowMap map = compute_flow_map(prev_grey_, grey, f.camera.width, f.camera.height,
@@ -53,6 +55,34 @@ class FlowTerm final : public EnergyTerm {
     prev_excluded_.assign(in.excluded.begin(), in.excluded.end());
   }
 
+  // flow.source model: the "previous image" is the model splat-rendered from the tracking
+  // camera (its own submission: the preprocessing is still being recorded), with the rendered
+  // depth, and pixels no surfel covers excluded.
+  void render_model(const TermFrame& f) {
+    const std::uint32_t w = f.camera.width, h = f.camera.height;
+    if (!renderer_) {
+      renderer_ = std::make_unique<SplatRenderer>(ctx_, w, h);
+      own_ = std::make_unique<engine::Recorder>(ctx_);
+    }
+    own_->begin();
+    renderer_->record(*own_, RenderView{f.camera}, SplatSettings{}, f.surfels.count,
+                      *f.surfels.positions, *f.surfels.normals, *f.surfels.colours, nullptr, 0,
+                      Palette{});
+    own_->submit_and_wait();
+    const SplatImages img = renderer_->download();
+    const std::size_t n = std::size_t{w} * h;
+    prev_grey_.assign(n, 0.5f);
+    prev_depth_.assign(n, 0.0f);
+    prev_excluded_.assign(n, 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (img.colour[i].a < 0.5f) continue;
+      const glm::vec4& c = img.colour[i];
+      prev_grey_[i] = (c.r + c.g + c.b) / 3.0f;
+      prev_depth_[i] = img.depth[i];
+      prev_excluded_[i] = 0;
+    }
+  }
+
   void record(engine::Recorder& rec, const TermFrame& f, const NodeTables& nodes) override {
     const std::uint32_t stride = f.stride_for(params_.max_samples);
     const std::uint32_t samples = FlowTermsKernel::sample_count(f.surfels.count, stride);
@@ -67,11 +97,7 @@ class FlowTerm final : public EnergyTerm {
   }
 
   TermEvaluation collect() override {
-    TermEvaluation e;
-    const auto part = partials_.download();  // cost, count per workgroup
-    const auto sums = sum_rows(std::span<const float>(part).first(std::size_t{2} * groups_), 2);
-    e.cost = sums[0];
-    e.count = static_cast<std::uint32_t>(sums[1]);
+    TermEvaluation e = from_partials(partials_, groups_);
     e.rows = rows_.download();
     e.rows.resize(std::size_t{row_count_} * kIcpRowFloats);
     e.row_count = row_count_;
@@ -84,6 +110,8 @@ class FlowTerm final : public EnergyTerm {
   FlowParams params_;
   FlowSettings settings_;
   std::unique_ptr<engine::Image> map_;
+  std::unique_ptr<SplatRenderer> renderer_;  // flow.source model
+  std::unique_ptr<engine::Recorder> own_;
   bool has_map_ = false;
   std::vector<float> prev_grey_, prev_depth_;
   std::vector<std::uint8_t> prev_excluded_;

@@ -3,7 +3,6 @@
 
 #include "energy_term.h"
 #include "semsuper/tracker/icp_terms.h"
-#include "semsuper/tracker/partial_sums.h"
 
 namespace semsuper::tracker {
 
@@ -40,11 +39,7 @@ class IcpTerm final : public EnergyTerm {
   }
 
   TermEvaluation collect() override {
-    TermEvaluation e;
-    const auto part = partials_.download();  // cost, count per workgroup
-    const auto sums = sum_rows(std::span<const float>(part).first(std::size_t{2} * groups_), 2);
-    e.cost = sums[0];
-    e.count = static_cast<std::uint32_t>(sums[1]);
+    TermEvaluation e = from_partials(partials_, groups_);
     e.rows = rows_.download();
     e.row_count = row_count_;
     return e;

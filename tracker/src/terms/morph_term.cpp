@@ -5,7 +5,6 @@
 #include "energy_term.h"
 #include "semsuper/tracker/morph_terms.h"
 #include "semsuper/tracker/nearest_boundary.h"
-#include "semsuper/tracker/partial_sums.h"
 
 namespace semsuper::tracker {
 
@@ -54,11 +53,7 @@ class MorphTerm final : public EnergyTerm {
   }
 
   TermEvaluation collect() override {
-    TermEvaluation e;
-    const auto part = partials_.download();  // cost, count per workgroup
-    const auto sums = sum_rows(std::span<const float>(part).first(std::size_t{2} * groups_), 2);
-    e.cost = sums[0];
-    e.count = static_cast<std::uint32_t>(sums[1]);
+    TermEvaluation e = from_partials(partials_, groups_);
     // Only the pairs written, sorted by sample: deterministic whatever the atomic order.
     const std::uint32_t pairs = row_pairs_.download()[0];
     std::vector<float> written(std::size_t{2} * pairs * kIcpRowFloats);

@@ -116,6 +116,10 @@ struct FlowParams {
   double weight = 0.0;  ///< 0: off
   enum class Method { dis, farneback } method = Method::dis;
   enum class Preset { ultrafast, fast, medium } preset = Preset::fast;  ///< DIS only
+  /// Flow from the model splat-rendered in its last pose (its fused colours; a drifted model
+  /// is pulled back), or from the previous frame's image (errors add up over frames). Whole
+  /// presets, noisy: lab 1.73 (model) / 2.73 (frame) px, large-deformation 4.32 / 3.66.
+  enum class Source { model, frame } source = Source::model;
   /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
   float consistency_px = 1.0f;
   /// Residuals beyond this many pixels are down-weighted (Huber, by IRLS weights).
