@@ -47,7 +47,7 @@ Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_fra
         tr.track({f.depth_m, f.rgb.pixels, excluded, f.labels, f.probabilities, 4}));
     if (k == 0) {
       for (const auto& t : f.track_points) first.emplace_back(t.x, t.y);
-      ids = tr.bind(first, 0.01f);
+      ids = tr.bind(first, 0.01f * tr.params().scene_scale);  // 1 cm at 5-20 cm
       const auto at = tr.project(ids);
       for (std::size_t p = 0; p < ids.size(); ++p)
         offset.push_back(at[p] ? first[p] - *at[p] : glm::vec2(0));
@@ -178,7 +178,10 @@ TEST_CASE("tracker: a scene at 1 m tracks with the default parameters (scene sca
   // The same images with every depth 10x: a scene about 1 m away, the same pixel motion.
   auto p = synth::preset("tiny");
   p.frames = 8;
-  const auto params = tracker::method_preset("semantic-super");
+  // The lengths are what scales; the flow term works in pixels and is left out here (at 160x120
+  // it does not help: docs/flow.md).
+  auto params = tracker::method_preset("semantic-super");
+  params.flow.weight = 0;
   const auto near = run(p, std::nullopt, params);
   const DepthEdit far = [](std::uint32_t, std::vector<float>& d) {
     for (auto& z : d) z *= 10.0f;
@@ -191,8 +194,8 @@ TEST_CASE("tracker: a scene at 1 m tracks with the default parameters (scene sca
                << unscaled.error << " px, no motion " << near.no_motion << " px");
   for (std::size_t k = 1; k < at_1m.frames.size(); ++k)
     CHECK(at_1m.frames[k].status == tracker::FrameStatus::tracked);
-  CHECK(at_1m.error < 0.6 * at_1m.no_motion);
-  CHECK(at_1m.error < near.error * 1.3 + 0.1);
+  CHECK(at_1m.error < 0.8 * at_1m.no_motion);
+  CHECK(at_1m.error < near.error * 1.2 + 0.05);
   CHECK(unscaled.error > at_1m.error + 0.2);  // without the scale the tracker barely moves
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

@@ -69,10 +69,11 @@ std::string TrackerParams::validate() const {
 }
 
 float auto_scene_scale(float z) {
-  if (!(z > 0)) return 1.0f;
-  if (z > kTunedDepthMax) return z / kTunedDepthMax;
-  if (z < kTunedDepthMin) return z / kTunedDepthMin;
-  return 1.0f;
+  // Outside the tuned range the scene is treated as the tuned scene (10 cm) scaled: the
+  // clamped law z / 0.2 was measured too (tiny at 10x depth: 0.65 px against 0.49 with this
+  // one and 0.52 at its own scale; docs/flow.md).
+  if (!(z > 0) || (z >= kTunedDepthMin && z <= kTunedDepthMax)) return 1.0f;
+  return z / kReferenceDepth;
 }
 
 TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
@@ -88,6 +89,9 @@ TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
   p.graph.target_edge_length_m *= d;
   p.semantic.morph_max_behind_m *= d;
   p.render.depth_window_m *= s;
+  // Every residual is in metres (ICP, morph, flow, ARAP, face) but the quaternion
+  // normalisation's, which has no unit: its weight follows the others' s^2.
+  p.solver.rot_weight *= d * d;
   return p;
 }
 

@@ -133,9 +133,9 @@ struct FlowParams {
 /// Every length parameter (the *_m ones: depth range, ICP / merge / depth-jump thresholds, ED
 /// edge length, morph and render depth windows) is given for tissue 5-20 cm away, where the
 /// defaults were tuned, and multiplied by the scene scale s at the first frame with depth:
-/// scene_scale 0 (auto) takes s = 1 for a median depth z in [0.05, 0.2] m, z / 0.2 beyond and
-/// z / 0.05 below (continuous, so endoscopic scenes keep today's values and a room at 1.5 m gets
-/// 7.5x); a number > 0 is s itself (1: the lengths as written). Tracker::params() has the result.
+/// scene_scale 0 (auto) takes s = 1 for a median depth z in [0.05, 0.2] m (endoscopic scenes keep
+/// the tuned values) and s = z / 0.1 outside (the tuned 10 cm scene scaled: a room at 1.5 m gets
+/// 15x); a number > 0 is s itself (1: the lengths as written). Tracker::params() has the result.
 
 struct TrackerParams {
   /// 0: auto from the first frame's median depth; else the factor for every length (see above).
@@ -166,7 +166,7 @@ struct TrackerParams {
   std::string validate() const;
 };
 
-inline constexpr float kTunedDepthMin = 0.05f, kTunedDepthMax = 0.2f;
+inline constexpr float kTunedDepthMin = 0.05f, kTunedDepthMax = 0.2f, kReferenceDepth = 0.1f;
 /// The scale auto picks for a median depth.
 float auto_scene_scale(float median_depth_m);
 /// `params` with every length multiplied by s (scene_scale set to s).
