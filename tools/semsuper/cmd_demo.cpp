@@ -284,7 +284,7 @@ int run_demo(const cli::Args& args) {
     throw_if_failed(run);
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     write_run_summary(dir / "summary.json", run, method, context, run.params_used);
-    io::write_text_file(dir / "config.json", tracker::params_json(run.params_used, method));
+    io::write_text_file(dir / "config.json", tracker::params_json(run.repeatable(), method));
     io::write_camera_json(dir / "camera.json", source.camera);
     io::write_class_table(dir / "classes.json", source.classes);
     io::write_ply(dir / "surfels.ply",

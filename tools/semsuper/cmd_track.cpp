@@ -219,7 +219,7 @@ int run_track(const cli::Args& args) {
   io::write_class_table(dir / "classes.json", source.classes);
   // The effective configuration: `--config DIR/config.json` repeats the run.
   io::write_text_file(dir / "config.json",
-                      tracker::params_json(run.params_used, method_from(args)));
+                      tracker::params_json(run.repeatable(), method_from(args)));
   if (run.predicted) {
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     written.push_back("tracks.json");

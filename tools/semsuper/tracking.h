@@ -79,6 +79,12 @@ struct TrackingRun {
   tracker::SurfelArrays final_surfels;
   /// The parameters the tracker used (scene_scale resolved, lengths scaled).
   tracker::TrackerParams params_used;
+  /// params_used as a configuration that repeats the run: the lengths as used, scene_scale 1.
+  tracker::TrackerParams repeatable() const {
+    auto p = params_used;
+    p.scene_scale = 1.0f;
+    return p;
+  }
 };
 
 /// What a per-frame hook sees after a frame is tracked (e.g. `track --render`).

@@ -1,5 +1,6 @@
-// The optical-flow correspondence term (FlowParams): per frame the dense flow from the previous
-// frame's image (optical_flow.h, on the host), per evaluation flow_terms.
+// The optical-flow correspondence term (FlowParams): per frame the dense flow (optical_flow.h, on
+// the host) to this frame from the model rendered in its last pose (flow.source model) or from
+// the previous frame's image (frame); per evaluation flow_terms.
 #include <chrono>
 #include <cmath>
 
@@ -23,7 +24,8 @@ class FlowTerm final : public EnergyTerm {
   const char* name() const override { return "flow_terms"; }
   bool active(const TermFrame&) const override { return params_.weight > 0 && has_map_; }
 
-  // The flow from the previous frame to this one; this frame becomes the previous one.
+  // The flow from the reference image (the rendered model, or the previous frame) to this one;
+  // this frame becomes the previous one.
   void prepare(engine::Recorder&, const TermFrame& f, FrameResult& r) override {
     has_map_ = false;
     if (params_.weight <= 0) return;
