@@ -14,6 +14,7 @@
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/flow_terms.h"
 #include "semsuper/tracker/fusion_index_map.h"
+#include "semsuper/tracker/partial_sums.h"
 #include "semsuper/tracker/tracker.h"
 #include "surfel_scene.h"
 
@@ -68,11 +69,8 @@ TEST_CASE("flow_terms (and flow_terms_many) match the reference", "[kernel][flow
       CHECK(valid > n / 2);  // most surfels have a target; the invalid and occluded pixels not
       CHECK(valid < 2 * n * 95 / 100);
       const auto part = partials.download();
-      double cost = 0, count = 0;
-      for (std::size_t g = 0; g < part.size() / 2; ++g) {
-        cost += part[2 * g];
-        count += part[2 * g + 1];
-      }
+      const auto sums = sum_rows(part, 2);  // cost, count per workgroup
+      const double cost = sums[0], count = sums[1];
       CHECK(std::abs(count - ref.count) <= 2);
       CHECK(cost == Approx(ref.cost).epsilon(1e-3));
     }

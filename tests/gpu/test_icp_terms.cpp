@@ -12,6 +12,7 @@
 #include "semsuper/engine/image.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/icp_terms.h"
+#include "semsuper/tracker/partial_sums.h"
 #include "semsuper/tracker/warp_surfels.h"
 #include "surfel_scene.h"
 
@@ -65,11 +66,8 @@ TEST_CASE("icp_terms matches its reference: rows, cost and count", "[kernel][tra
     CHECK(valid_mismatch <= rows_n / 1000 + 1);
     CHECK(worst < 5e-5f);  // relative: float sums over 4 nodes in another order
     const auto part = partials.download();
-    double cost = 0, count = 0;
-    for (std::size_t g = 0; g < part.size() / 2; ++g) {
-      cost += part[2 * g];
-      count += part[2 * g + 1];
-    }
+    const auto sums = sum_rows(part, 2);  // cost, count per workgroup
+    const double cost = sums[0], count = sums[1];
     CHECK(std::abs(count - ref.count) <= static_cast<double>(valid_mismatch));
     CHECK(cost == Approx(ref.cost).epsilon(1e-3));
   }

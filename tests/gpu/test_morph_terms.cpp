@@ -12,6 +12,7 @@
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/morph_terms.h"
 #include "semsuper/tracker/nearest_boundary.h"
+#include "semsuper/tracker/partial_sums.h"
 #include "surfel_scene.h"
 
 using namespace semsuper;
@@ -81,11 +82,8 @@ TEST_CASE("morph_terms (and morph_terms_many for graphs over 1024 nodes) match t
           compare_rows(matched_gpu, matched_ref, matched_gpu.size() / kIcpRowFloats, 1e-4f);
       CHECK(valid > 2 * 50);  // the perturbed graph puts surfels outside their regions
       const auto part = partials.download();
-      double cost = 0, count = 0;
-      for (std::size_t g = 0; g < part.size() / 2; ++g) {
-        cost += part[2 * g];
-        count += part[2 * g + 1];
-      }
+      const auto sums = sum_rows(part, 2);  // cost, count per workgroup
+      const double cost = sums[0], count = sums[1];
       CHECK(std::abs(count - ref.count) <= 2);
       CHECK(cost == Approx(ref.cost).epsilon(1e-2));
     }

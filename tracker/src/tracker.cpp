@@ -49,11 +49,6 @@ double ms_since(Clock::time_point t) {
 enum TermIndex : std::size_t { kIcpTerm = 0, kMorphTerm = 1, kRenderTerm = 2, kFlowTerm = 3 };
 }  // namespace
 
-std::uint32_t TermFrame::stride_for(std::uint32_t max_samples) const {
-  return static_cast<std::uint32_t>(
-      std::max<std::size_t>(1, (std::size_t{surfels.count} + max_samples - 1) / max_samples));
-}
-
 // A frame reads one way: ingest -> preprocess -> solve -> commit -> fuse, each stage taking the
 // previous one's output; the model (SurfelModel) is the only state carried between frames.
 struct Tracker::Impl {

@@ -34,8 +34,12 @@ class FlowTerm final : public EnergyTerm {
     std::vector<float> grey(pixels);
     for (std::size_t i = 0; i < pixels; ++i)
       grey[i] = (in.rgb[3 * i] + in.rgb[3 * i + 1] + in.rgb[3 * i + 2]) / 3.0f;
-    if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0)
+    if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0) {
+      const auto t0 = std::chrono::steady_clock::now();
       render_model(f);  // the reference image: the model as it was left by the last commit
+      r.wall_ms["flow_render"] =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
     if (!prev_grey_.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
       const FlowMap map = compute_flow_map(prev_grey_, grey, f.camera.width, f.camera.height,
@@ -67,6 +71,8 @@ class FlowTerm final : public EnergyTerm {
       own_ = std::make_unique<engine::Recorder>(ctx_);
     }
     own_->begin();
+    // The renderer's default discs: 2 px ones cost less (115 -> 70 ms) but tracked the whole of
+    // lab worse (1.73 -> 1.85 px; docs/flow.md).
     renderer_->record(*own_, RenderView{f.camera}, SplatSettings{}, f.surfels.count,
                       *f.surfels.positions, *f.surfels.normals, *f.surfels.colours, nullptr, 0,
                       Palette{});
