@@ -56,3 +56,81 @@ TEST_CASE("optical flow: a blank image is reported, not trusted", "[flow]") {
   CHECK(m.problem.find("blank") != std::string::npos);
   CHECK(m.valid == 0);
 }
+
+namespace {
+// A static textured sheet (class 2) under a band (class 1, x in [100, 150)) whose own texture
+// slides `slide_px` down along it: the band's edges do not move, only what is inside it.
+float noise(float x, float y, std::uint32_t seed) {
+  auto hash = [&](int i, int j) {
+    std::uint32_t h = static_cast<std::uint32_t>(i) * 0x8da6b343u ^
+                      static_cast<std::uint32_t>(j) * 0xd8163841u ^ seed * 0xcb1ab31fu;
+    h ^= h >> 13;
+    h *= 0x5bd1e995u;
+    return static_cast<float>((h ^ (h >> 15)) & 0xffffu) / 65535.0f;
+  };
+  const int i = static_cast<int>(std::floor(x)), j = static_cast<int>(std::floor(y));
+  const float tx = x - static_cast<float>(i), ty = y - static_cast<float>(j);
+  const float a = hash(i, j) + (hash(i + 1, j) - hash(i, j)) * tx;
+  const float b = hash(i, j + 1) + (hash(i + 1, j + 1) - hash(i, j + 1)) * tx;
+  return a + (b - a) * ty;
+}
+constexpr std::uint32_t kBandW = 320, kBandH = 240;
+std::vector<float> band_scene(float slide_px, std::vector<std::uint8_t>* labels) {
+  std::vector<float> g(std::size_t{kBandW} * kBandH);
+  if (labels) labels->assign(g.size(), 2);
+  for (std::uint32_t y = 0; y < kBandH; ++y)
+    for (std::uint32_t x = 0; x < kBandW; ++x) {
+      const float fx = static_cast<float>(x), fy = static_cast<float>(y);
+      const bool band = x >= 100 && x < 150;
+      const float v = band ? 0.6f * noise(fx / 9, (fy - slide_px) / 9, 3) +
+                                 0.3f * noise(fx / 3, (fy - slide_px) / 3, 4)
+                           : 0.2f + 0.5f * noise(fx / 7, fy / 7, 1) + 0.2f * noise(fx / 2, fy / 2, 2);
+      g[std::size_t{y} * kBandW + x] = v;
+      if (labels && band) (*labels)[std::size_t{y} * kBandW + x] = 1;
+    }
+  return g;
+}
+// Mean flow error inside the band (true flow (0, slide)) and on the sheet (0, 0), over pixels
+// with a consistent flow, away from the borders and the band's edges.
+std::pair<double, double> band_errors(const FlowMap& m, float slide_px) {
+  double band = 0, sheet = 0;
+  std::size_t nb = 0, ns = 0;
+  for (std::uint32_t y = 20; y + 20 + static_cast<std::uint32_t>(slide_px) < kBandH; ++y)
+    for (std::uint32_t x = 20; x + 20 < kBandW; ++x) {
+      const auto& t = m.texels[std::size_t{y} * kBandW + x];
+      if (t.w < 0.5f) continue;
+      if (x >= 108 && x < 142) {
+        band += std::hypot(t.x, t.y - slide_px);
+        ++nb;
+      } else if (x < 90 || x >= 160) {
+        sheet += std::hypot(t.x, t.y);
+        ++ns;
+      }
+    }
+  return {nb ? band / static_cast<double>(nb) : 1e9, ns ? sheet / static_cast<double>(ns) : 1e9};
+}
+}  // namespace
+
+TEST_CASE("optical flow: a band sliding 40 px along itself is found only with the class shift",
+          "[flow]") {
+  std::vector<std::uint8_t> la, lb;
+  const auto a = band_scene(0, &la), b = band_scene(40, &lb);
+  const std::vector<float> depth(a.size(), 1.0f);
+  FlowParams off;
+  off.class_shift_px = 0;
+  const auto plain = compute_flow_map(a, b, kBandW, kBandH, depth, {}, {}, off, la, lb);
+  CHECK(plain.shifts.empty());
+  const auto [plain_band, plain_sheet] = band_errors(plain, 40);
+  CHECK(plain_band > 10.0);  // coarse-to-fine flow does not see it
+
+  const auto seeded = compute_flow_map(a, b, kBandW, kBandH, depth, {}, {}, FlowParams{}, la, lb);
+  REQUIRE(seeded.shifts.size() == 1);  // the band; the sheet did not move
+  CHECK(seeded.shifts[0].label == 1);
+  CHECK(std::abs(seeded.shifts[0].dx) < 2.0f);
+  CHECK(std::abs(seeded.shifts[0].dy - 40.0f) < 2.0f);
+  const auto [band, sheet] = band_errors(seeded, 40);
+  CHECK(band < 1.0);
+  CHECK(sheet < 0.5);
+  INFO("plain: band " << plain_band << " sheet " << plain_sheet);
+  CHECK(sheet <= plain_sheet + 0.2);
+}

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <glm/geometric.hpp>
 
+#include <bit>
 #include <cmath>
 #include <random>
 
@@ -166,5 +167,79 @@ TEST_CASE("normal equations: the damped solve and its predicted decrease on a li
       gi += J[k][static_cast<std::size_t>(i)] * r;
     }
     CHECK(std::abs(gi) < 1e-4 * g0);
+  }
+}
+
+TEST_CASE("normal equations: a fixed block gets no step, the others solve without it",
+          "[solver]") {
+  // Two blocks coupled by random rows; with block 0 fixed the step of block 1 is the
+  // least-squares solution of the rows with block 0 held at 0.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  const std::uint32_t blocks[2] = {0, 1};
+  std::vector<std::vector<double>> J(40, std::vector<double>(2 * kBlock));
+  std::vector<double> y(40);
+  for (auto& row : J)
+    for (auto& v : row) v = n(rng);
+  for (auto& v : y) v = n(rng);
+  tracker::NormalEquations ne(2);
+  ne.fix_block(0);
+  for (std::size_t k = 0; k < J.size(); ++k) ne.add_residual(-y[k], blocks, J[k]);
+  std::vector<double> delta;
+  REQUIRE(ne.solve(1e-12, delta));
+  for (int i = 0; i < kBlock; ++i) CHECK(delta[static_cast<std::size_t>(i)] == 0.0);
+  for (int i = kBlock; i < 2 * kBlock; ++i) {  // block 1's gradient vanishes at the step
+    double gi = 0;
+    for (std::size_t k = 0; k < J.size(); ++k) {
+      double r = -y[k];
+      for (int c = kBlock; c < 2 * kBlock; ++c)
+        r += J[k][static_cast<std::size_t>(c)] * delta[static_cast<std::size_t>(c)];
+      gi += J[k][static_cast<std::size_t>(i)] * r;
+    }
+    CHECK(std::abs(gi) < 1e-3);
+  }
+}
+
+TEST_CASE("solver: the Gauss-Newton schedule takes its steps with one evaluation each",
+          "[solver]") {
+  // One data row per node pulls its translation to a target (r = b_x - target, the rows'
+  // layout of icp_terms), against the regularisers: both schedules bring the cost down, the
+  // Gauss-Newton one with exactly 1 + gn_iterations evaluations.
+  const auto g = small_graph();
+  for (const auto optimiser :
+       {tracker::SolverParams::Optimiser::lm, tracker::SolverParams::Optimiser::gauss_newton}) {
+    tracker::SolverParams sp;
+    sp.optimiser = optimiser;
+    sp.min_correspondences = 0;
+    sp.gn_iterations = 4;
+    std::uint32_t evaluations = 0;
+    auto evaluate = [&](const tracker::DeformationParams& x) {
+      ++evaluations;
+      tracker::TermEvaluation t;
+      t.row_count = static_cast<std::uint32_t>(g.size());
+      t.rows.assign(std::size_t{t.row_count} * tracker::kIcpRowFloats, 0.0f);
+      for (std::uint32_t j = 0; j < g.size(); ++j) {
+        float* r = &t.rows[std::size_t{j} * tracker::kIcpRowFloats];
+        const double target = 0.002 * (1.0 + j % 2);
+        const double res = x.x[(1 + j) * kBlock + 4] - target;
+        r[0] = static_cast<float>(res);
+        r[1] = 1.0f;
+        for (int k = 0; k < 4; ++k) r[4 + k] = std::bit_cast<float>(j);
+        r[16 + 4] = 1.0f;  // d r / d b_x of the row's first node
+        t.cost += res * res;
+      }
+      t.count = t.row_count;
+      tracker::Evaluation e;
+      e.terms.push_back(std::move(t));
+      e.regulariser_cost = tracker::regulariser_cost(g, x, sp);
+      return e;
+    };
+    const auto outcome = tracker::solve_deformation(g, sp, evaluate);
+    INFO("optimiser " << static_cast<int>(optimiser));
+    CHECK(outcome.at_solution.total() < 0.5 * outcome.cost_before);
+    if (optimiser == tracker::SolverParams::Optimiser::gauss_newton) {
+      CHECK(evaluations == 1 + sp.gn_iterations);
+      CHECK(outcome.iterations == sp.gn_iterations);
+    }
   }
 }

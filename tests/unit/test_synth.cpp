@@ -2,6 +2,7 @@
 // agrees with an independent computation from the files it wrote.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -153,4 +154,53 @@ TEST_CASE("synth: the scene deforms and the clean variant follows the ground-tru
   auto bad = p;
   bad.width = 3;
   CHECK_THROWS_AS(synth::SceneGenerator(bad), std::invalid_argument);
+}
+
+TEST_CASE("synth: the room preset is a room-scale scene with motion depth cannot see", "[synth]") {
+  // Half size to keep the test short: every pixel figure is half the 640x480 one.
+  auto params = synth::preset("room", true);
+  params.width = 320;
+  params.height = 240;
+  const synth::SceneGenerator gen(params);
+  CHECK(gen.camera().fx == Approx(517.0 / 2));
+  const auto f0 = gen.render(0), f10 = gen.render(10), f11 = gen.render(11), f35 = gen.render(35);
+  std::vector<float> tissue;
+  for (std::size_t i = 0; i < f0.labels.size(); ++i)
+    if (f0.labels[i] == synth::kUpperTissue || f0.labels[i] == synth::kLowerTissue)
+      tissue.push_back(f0.clean_depth_m[i]);
+  REQUIRE(tissue.size() > f0.labels.size() / 2);
+  std::sort(tissue.begin(), tissue.end());
+  CHECK(tissue[tissue.size() / 20] > 0.6f);        // 0.6-1.5 m away
+  CHECK(tissue[tissue.size() * 19 / 20] < 1.5f);
+  // The band slides along itself: some points jump >= 60 px (at 640) between frames 10 and
+  // 11 and move ~100 px by frame 35, while the sheet under it stays within a few pixels.
+  float jump = 0, far = 0, sheet = 0;
+  for (std::size_t k = 0; k < f0.track_points.size(); ++k) {
+    const auto &a = f10.track_points[k], &b = f11.track_points[k], &c = f35.track_points[k];
+    const auto& o = f0.track_points[k];
+    const float step = std::hypot(b.x - a.x, b.y - a.y), total = std::hypot(c.x - o.x, c.y - o.y);
+    if (step > 10) {
+      jump = std::max(jump, step);
+      far = std::max(far, total);
+    } else {
+      sheet = std::max(sheet, step);
+    }
+  }
+  CHECK(2 * jump >= 60.0f);
+  CHECK(2 * far >= 95.0f);
+  CHECK(2 * far <= 110.0f);
+  CHECK(2 * sheet < 8.0f);
+  // Depth noise of a structured-light sensor at 1.2 m: millimetres, not the endoscope's 0.4.
+  double sq = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < f0.depth_m.size(); ++i)
+    if (f0.depth_m[i] > 0 && f0.clean_depth_m[i] > 0 &&
+        std::abs(f0.depth_m[i] - f0.clean_depth_m[i]) < 0.05f) {
+      const double d = f0.depth_m[i] - f0.clean_depth_m[i];
+      sq += d * d;
+      ++n;
+    }
+  REQUIRE(n > 1000);
+  CHECK(std::sqrt(sq / static_cast<double>(n)) > 0.002);
+  CHECK(std::sqrt(sq / static_cast<double>(n)) < 0.008);
 }

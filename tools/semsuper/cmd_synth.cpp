@@ -32,6 +32,9 @@ int run_synth(const cli::Args& args) {
       static_cast<float>(args.get_double("push-mm", p.push_amplitude_m * 1000) / 1000);
   p.tug_amplitude_m =
       static_cast<float>(args.get_double("tug-mm", p.tug_amplitude_m * 1000) / 1000);
+  p.slide_amplitude_m =
+      static_cast<float>(args.get_double("slide-mm", p.slide_amplitude_m * 1000) / 1000);
+  p.slide_jerk = static_cast<float>(args.get_double("slide-jerk", p.slide_jerk));
   p.depth_noise_m =
       static_cast<float>(args.get_double("depth-noise-mm", p.depth_noise_m * 1000) / 1000);
   p.stereo_baseline_m =
@@ -59,7 +62,7 @@ Command synth_command() {
   cli::CommandSpec spec{
       "synth",
       "write a synthetic deforming surgical scene with exact ground truth",
-      "semsuper synth --out DIR [--preset tiny|lab|large-deformation] [options]",
+      "semsuper synth --out DIR [--preset tiny|lab|large-deformation|room] [options]",
       "A lower tissue sheet pushed up and down from below, a thinner upper band lying across it, "
       "a grasper that grasps and tugs the band; rendered by semsuper's own CPU renderer. Writes "
       "the native dataset layout: rgb/ (PNG), depth/ (EXR, metres, with noise growing with "
@@ -67,9 +70,12 @@ Command synth_command() {
       "ground_truth/ (clean depth and labels), tracks.json (about 60 surface points: 2-D, "
       "visibility, 3-D, distance to the nearest class boundary) and synth.json.\n\nPresets: "
       "tiny 160x120 x 20 frames (tests); lab 640x480 x 150 (like the paper's trials); "
-      "large-deformation 640x480 x 100, faster and larger push and tug.",
+      "large-deformation 640x480 x 100, faster and larger push and tug; room 640x480 x 60, the "
+      "same scene ten times larger at 0.9-1.4 m seen with a Kinect-like camera (fx 517, "
+      "noise 4 mm at 1.2 m), the band sliding along itself up to ~100 px (60 px in one frame) "
+      "for motion depth cannot see.",
       {{"out", "DIR", "output folder (created; must be empty unless --overwrite)", ""},
-       {"preset", "NAME", "tiny, lab or large-deformation", "tiny"},
+       {"preset", "NAME", "tiny, lab, large-deformation or room", "tiny"},
        {"segmentation", "clean|noisy", "noisy: boundary jitter, misclassified blobs, flicker",
         "clean"},
        {"seed", "N", "random seed (the output is a pure function of preset, options and seed)",
@@ -79,6 +85,10 @@ Command synth_command() {
        {"height", "H", "image height", "from the preset"},
        {"push-mm", "MM", "peak push of the lower sheet", "from the preset"},
        {"tug-mm", "MM", "peak tug of the grasper", "from the preset"},
+       {"slide-mm", "MM", "peak slide of the band along itself (before the room's 10x)",
+        "from the preset"},
+       {"slide-jerk", "F",
+        "share of the slide in one frame (10 to 11); 0: smooth from frame 10 to 35", "0.6"},
        {"depth-noise-mm", "MM", "depth noise std at 10 cm (grows with depth squared)", "0.3"},
        {"camera-motion", "", "add a slow camera drift", ""},
        {"stereo-baseline-mm", "MM",

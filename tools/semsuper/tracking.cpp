@@ -465,6 +465,10 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
     j.key("render_cost").value(f.render_cost).key("regulariser_cost").value(f.regulariser_cost);
     j.key("flow_cost").value(f.flow_cost).key("flow_residuals").value(f.flow_residuals);
     j.key("flow_pixels").value(f.flow_pixels);
+    j.key("flow_class_shift_px").value(static_cast<double>(f.flow_class_shift_px));
+    std::uint64_t cg = 0;
+    for (const auto& t : f.trace) cg += t.cg_iterations;
+    j.key("solves").value(static_cast<std::uint64_t>(f.trace.size())).key("cg_iterations").value(cg);
     if (!f.flow_problem.empty()) j.key("flow_problem").value(f.flow_problem);
     j.key("correspondences")
         .value(f.correspondences)

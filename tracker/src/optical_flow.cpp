@@ -1,10 +1,12 @@
 #include "semsuper/tracker/optical_flow.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace semsuper::tracker {
 
@@ -24,10 +26,11 @@ bool blank(const cv::Mat& m) {
   return stddev[0] < 1.0;
 }
 
-cv::Mat flow_of(const cv::Mat& a, const cv::Mat& b, const FlowParams& p) {
-  cv::Mat flow;
+// `flow` non-empty: the initial flow (DIS refines it; Farneback starts from it).
+cv::Mat flow_of(const cv::Mat& a, const cv::Mat& b, const FlowParams& p, cv::Mat flow = {}) {
   if (p.method == FlowParams::Method::farneback) {
-    cv::calcOpticalFlowFarneback(a, b, flow, 0.5, 4, 15, 3, 5, 1.1, 0);
+    cv::calcOpticalFlowFarneback(a, b, flow, 0.5, 4, 15, 3, 5, 1.1,
+                                 flow.empty() ? 0 : cv::OPTFLOW_USE_INITIAL_FLOW);
   } else {
     const int preset =
         p.preset == FlowParams::Preset::ultrafast
@@ -40,12 +43,118 @@ cv::Mat flow_of(const cv::Mat& a, const cv::Mat& b, const FlowParams& p) {
   return flow;
 }
 
+constexpr int kShiftDownsample = 4;
+
+// Per class, the shift of its region from `a` to `b` by phase correlation of the class's
+// mean-subtracted pixels at 1/4 resolution (classes by `la` / `lb`, 255 = none). Coarse-to-fine
+// flow misses a region that jumps farther than its own structures between frames (a band
+// sliding 60 px along itself: DIS and Farneback both return ~0 there); one global shift per
+// class does not, and seeds the dense flow.
+std::vector<ClassShift> class_shifts(const cv::Mat& a, const cv::Mat& b,
+                                     std::span<const std::uint8_t> la,
+                                     std::span<const std::uint8_t> lb, float min_px) {
+  std::vector<ClassShift> out;
+  const int w = a.cols, h = a.rows;
+  const cv::Size small(std::max(8, w / kShiftDownsample), std::max(8, h / kShiftDownsample));
+  cv::Mat a4, b4;
+  cv::resize(a, a4, small, 0, 0, cv::INTER_AREA);
+  cv::resize(b, b4, small, 0, 0, cv::INTER_AREA);
+  a4.convertTo(a4, CV_32F);
+  b4.convertTo(b4, CV_32F);
+  const cv::Mat label_a(h, w, CV_8UC1, const_cast<std::uint8_t*>(la.data()));
+  const cv::Mat label_b(h, w, CV_8UC1, const_cast<std::uint8_t*>(lb.data()));
+  cv::Mat la4, lb4;
+  cv::resize(label_a, la4, small, 0, 0, cv::INTER_NEAREST);
+  cv::resize(label_b, lb4, small, 0, 0, cv::INTER_NEAREST);
+  cv::Mat window;
+  cv::createHanningWindow(window, small, CV_32F);
+  const int min_pixels = small.area() / 50;
+  for (int c = 0; c < 255; ++c) {
+    const cv::Mat ma = la4 == c, mb = lb4 == c;
+    if (cv::countNonZero(ma) < min_pixels || cv::countNonZero(mb) < min_pixels) continue;
+    cv::Mat ga(small, CV_32F, cv::Scalar(0)), gb(small, CV_32F, cv::Scalar(0));
+    cv::subtract(a4, cv::mean(a4, ma), ga, ma);
+    cv::subtract(b4, cv::mean(b4, mb), gb, mb);
+    double response = 0;
+    const cv::Point2d d = cv::phaseCorrelate(ga, gb, window, &response);
+    const ClassShift shift{static_cast<std::uint8_t>(c),
+                           static_cast<float>(d.x * w / small.width),
+                           static_cast<float>(d.y * h / small.height),
+                           static_cast<float>(response)};
+    if (std::hypot(shift.dx, shift.dy) < min_px) continue;
+    // Kept when the class's pixels match better shifted than in place (a region that changed
+    // shape, such as the background behind a moving tool, gives a spurious peak).
+    auto mismatch = [&](double sx, double sy) {
+      double sum = 0;
+      int n = 0;
+      for (int y = 0; y < small.height; ++y)
+        for (int x = 0; x < small.width; ++x) {
+          if (!ma.at<std::uint8_t>(y, x)) continue;
+          const int qx = static_cast<int>(std::lround(x + sx)),
+                    qy = static_cast<int>(std::lround(y + sy));
+          if (qx < 0 || qy < 0 || qx >= small.width || qy >= small.height) continue;
+          sum += std::abs(a4.at<float>(y, x) - b4.at<float>(qy, qx));
+          ++n;
+        }
+      return n > min_pixels ? sum / n : std::numeric_limits<double>::infinity();
+    };
+    if (mismatch(d.x, d.y) < 0.8 * mismatch(0, 0)) out.push_back(shift);
+  }
+  return out;
+}
+
+// The flow with its candidates: per pixel the one whose warped `b` matches `a` best (absolute
+// difference over a 9x9 window): plain flow, flow seeded by the class shifts, the class shift.
+cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uint8_t> la,
+                    const std::vector<ClassShift>& shifts, float sign, const FlowParams& p) {
+  const cv::Mat plain = flow_of(a, b, p);
+  cv::Mat shift(a.size(), CV_32FC2, cv::Scalar(0, 0));
+  for (int y = 0; y < a.rows; ++y)
+    for (int x = 0; x < a.cols; ++x) {
+      const std::uint8_t c = la[static_cast<std::size_t>(y) * a.cols + x];
+      for (const auto& s : shifts)
+        if (s.label == c) shift.at<cv::Vec2f>(y, x) = cv::Vec2f(sign * s.dx, sign * s.dy);
+    }
+  const cv::Mat seeded = flow_of(a, b, p, shift.clone());
+  cv::Mat af;
+  a.convertTo(af, CV_32F);
+  auto cost = [&](const cv::Mat& f) {
+    cv::Mat map(f.size(), CV_32FC2);
+    for (int y = 0; y < f.rows; ++y)
+      for (int x = 0; x < f.cols; ++x) {
+        const cv::Vec2f v = f.at<cv::Vec2f>(y, x);
+        map.at<cv::Vec2f>(y, x) =
+            cv::Vec2f(static_cast<float>(x) + v[0], static_cast<float>(y) + v[1]);
+      }
+    cv::Mat warped, d;
+    cv::remap(b, warped, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    warped.convertTo(warped, CV_32F);
+    cv::absdiff(af, warped, d);
+    cv::boxFilter(d, d, -1, cv::Size(9, 9));
+    return d;
+  };
+  const cv::Mat candidates[3] = {plain, seeded, shift};
+  cv::Mat costs[3];
+  for (int k = 0; k < 3; ++k) costs[k] = cost(candidates[k]);
+  cv::Mat out = plain.clone();
+  for (int y = 0; y < a.rows; ++y)
+    for (int x = 0; x < a.cols; ++x) {
+      int best = 0;
+      for (int k = 1; k < 3; ++k)
+        if (costs[k].at<float>(y, x) < costs[best].at<float>(y, x)) best = k;
+      out.at<cv::Vec2f>(y, x) = candidates[best].at<cv::Vec2f>(y, x);
+    }
+  return out;
+}
+
 }  // namespace
 
 FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur, std::uint32_t w,
                          std::uint32_t h, std::span<const float> prev_depth_m,
                          std::span<const std::uint8_t> prev_excluded,
-                         std::span<const std::uint8_t> cur_excluded, const FlowParams& params) {
+                         std::span<const std::uint8_t> cur_excluded, const FlowParams& params,
+                         std::span<const std::uint8_t> prev_labels,
+                         std::span<const std::uint8_t> cur_labels) {
   FlowMap out;
   const std::size_t n = std::size_t{w} * h;
   out.texels.assign(n, glm::vec4(0.0f));
@@ -55,7 +164,17 @@ FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur
         blank(b) ? "blank image: no optical flow" : "blank previous image: no optical flow";
     return out;
   }
-  const cv::Mat fwd = flow_of(a, b, params), bwd = flow_of(b, a, params);
+  const bool labelled = params.class_shift_px > 0 && prev_labels.size() == n &&
+                        cur_labels.size() == n;
+  if (labelled) out.shifts = class_shifts(a, b, prev_labels, cur_labels, params.class_shift_px);
+  cv::Mat fwd, bwd;
+  if (out.shifts.empty()) {
+    fwd = flow_of(a, b, params);
+    bwd = flow_of(b, a, params);
+  } else {
+    fwd = seeded_flow(a, b, prev_labels, out.shifts, 1.0f, params);
+    bwd = seeded_flow(b, a, cur_labels, out.shifts, -1.0f, params);
+  }
   const float t2 = params.consistency_px * params.consistency_px;
   for (std::uint32_t y = 0; y < h; ++y)
     for (std::uint32_t x = 0; x < w; ++x) {

@@ -15,6 +15,14 @@ std::string TrackerParams::validate() const {
   if (normal_radius_px < 1 || normal_radius_px > 16) return "normal_radius_px must be in 1..16";
   if (solver.max_iterations < 1 || solver.max_iterations > 1000)
     return "solver.max_iterations must be in 1..1000";
+  if (!(solver.cg_tolerance > 0 && solver.cg_tolerance < 1))
+    return "solver.cg_tolerance must be in (0, 1)";
+  if (solver.cg_max_iterations < 1 || solver.cg_max_iterations > 100000)
+    return "solver.cg_max_iterations must be in 1..100000";
+  if (solver.gn_iterations < 1 || solver.gn_iterations > 1000)
+    return "solver.gn_iterations must be in 1..1000";
+  if (!(solver.gn_max_growth >= 0 && std::isfinite(solver.gn_max_growth)))
+    return "solver.gn_max_growth must be finite and >= 0";
   if (!positive(solver.damping_factor) || solver.damping_factor <= 1)
     return "solver.damping_factor must be > 1";
   if (!positive(solver.initial_damping)) return "solver.initial_damping must be positive";
@@ -92,6 +100,10 @@ TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
   // Every residual is in metres (ICP, morph, flow, ARAP, face) but the quaternion
   // normalisation's, which has no unit: its weight follows the others' s^2.
   p.solver.rot_weight *= d * d;
+  // Depth noise grows with z^2 (stereo, structured light, the synthetic sensor), a pixel's
+  // footprint with z: against ICP, a flow target is worth s times more at s times the depth
+  // (room, smooth slide: weight 0.3 -> 17.3 px, 1 -> 2.5, 3 -> 2.6; docs/flow.md).
+  p.flow.weight *= d;
   return p;
 }
 

@@ -131,14 +131,24 @@ struct NormalEquations::Assembled {
 
 NormalEquations::NormalEquations(std::size_t blocks)
     : blocks_(blocks), g_(blocks * kBlock, 0.0), a_(std::make_unique<Assembled>()) {
-  index_.reserve(blocks * 32);
+  if (blocks <= kDenseIndexBlocks)
+    dense_.assign(blocks * blocks, -1);
+  else
+    index_.reserve(blocks * 32);
 }
 NormalEquations::~NormalEquations() = default;
 NormalEquations::NormalEquations(NormalEquations&&) noexcept = default;
 NormalEquations& NormalEquations::operator=(NormalEquations&&) noexcept = default;
 
+void NormalEquations::fix_block(std::uint32_t b) {
+  if (std::find(fixed_.begin(), fixed_.end(), b) == fixed_.end()) fixed_.push_back(b);
+  assembled_ = false;
+}
+
 void NormalEquations::clear() {
   assembled_ = false;
+  for (const auto& [a, b] : keys_)
+    if (!dense_.empty()) dense_[std::size_t{a} * blocks_ + b] = -1;
   index_.clear();
   data_.clear();
   keys_.clear();
@@ -146,6 +156,15 @@ void NormalEquations::clear() {
 }
 
 double* NormalEquations::block(std::uint32_t a, std::uint32_t b) {
+  if (!dense_.empty()) {  // a table of every pair: no hashing on the hot path
+    std::int32_t& slot = dense_[std::size_t{a} * blocks_ + b];
+    if (slot < 0) {
+      slot = static_cast<std::int32_t>(keys_.size());
+      keys_.emplace_back(a, b);
+      data_.resize(data_.size() + kBlock * kBlock, 0.0);
+    }
+    return &data_[static_cast<std::size_t>(slot) * kBlock * kBlock];
+  }
   const std::uint64_t key = (static_cast<std::uint64_t>(a) << 32) | b;
   auto [it, inserted] = index_.try_emplace(key, keys_.size());
   if (inserted) {
@@ -227,8 +246,12 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     std::vector<Eigen::Triplet<double>> triplets;
     triplets.reserve(data_.size() / 2 + static_cast<std::size_t>(n));
     diag_.assign(static_cast<std::size_t>(n), 0.0);
+    auto fixed = [&](std::uint32_t b) {
+      return std::find(fixed_.begin(), fixed_.end(), b) != fixed_.end();
+    };
     for (std::size_t k = 0; k < keys_.size(); ++k) {
       const auto [a, b] = keys_[k];
+      if (fixed(a) || fixed(b)) continue;
       const double* B = &data_[k * kBlock * kBlock];
       for (int r = 0; r < kBlock; ++r)
         for (int c = 0; c < kBlock; ++c) {
@@ -241,6 +264,8 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
             triplets.emplace_back(row, col, B[r * kBlock + c]);
         }
     }
+    for (const std::uint32_t b : fixed_)
+      for (int c = 0; c < kBlock; ++c) diag_[b * kBlock + c] = 1.0;
     for (Eigen::Index i = 0; i < n; ++i) triplets.emplace_back(i, i, 0.0);
     a_->a.resize(n, n);
     a_->a.setFromTriplets(triplets.begin(), triplets.end());
@@ -258,13 +283,15 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   }
   Eigen::VectorXd rhs(n);
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = -g_[static_cast<std::size_t>(i)];
+  for (const std::uint32_t b : fixed_)
+    for (int c = 0; c < kBlock; ++c) rhs[b * kBlock + c] = 0.0;
   // Conjugate gradients with a Jacobi preconditioner (block-Jacobi and incomplete Cholesky
   // were slower here: issue 4's closing notes).
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Upper,
                            Eigen::DiagonalPreconditioner<double>>
       cg;
-  cg.setTolerance(1e-5);  // LM needs a descent step, not an exact one
-  cg.setMaxIterations(200);
+  cg.setTolerance(cg_tolerance_);
+  cg.setMaxIterations(static_cast<Eigen::Index>(cg_max_iterations_));
   cg.compute(A);
   if (cg.info() != Eigen::Success) return false;
   const Eigen::VectorXd x = cg.solve(rhs);
@@ -330,6 +357,8 @@ SolveOutcome solve_deformation(
     return out;
   }
   NormalEquations ne(graph.size() + 1);
+  if (!sp.global_transform) ne.fix_block(0);
+  ne.set_cg(sp.cg_tolerance, sp.cg_max_iterations);
   double mu = sp.initial_damping, nu = 2.0;
   const bool gain = sp.damping == SolverParams::Damping::gain;
   auto reject = [&] {
@@ -338,7 +367,10 @@ SolveOutcome solve_deformation(
   };
   std::vector<double> delta;
   Adam adam(x.x.size());
-  for (std::uint32_t it = 0; it < sp.max_iterations; ++it) {
+  const std::uint32_t iterations = sp.optimiser == SolverParams::Optimiser::gauss_newton
+                                       ? sp.gn_iterations
+                                       : sp.max_iterations;
+  for (std::uint32_t it = 0; it < iterations; ++it) {
     const auto t0 = Clock::now();
     ne.clear();
     for (const auto& term : cur.terms)
@@ -348,11 +380,39 @@ SolveOutcome solve_deformation(
     ++out.iterations;
     if (sp.optimiser == SolverParams::Optimiser::adam) {
       DeformationParams trial = x;
-      adam.step(trial.x, ne.gradient(), sp.adam_learning_rate);
+      std::vector<double> grad = ne.gradient();
+      if (!sp.global_transform) std::fill(grad.begin(), grad.begin() + kBlock, 0.0);
+      adam.step(trial.x, grad, sp.adam_learning_rate);
       Evaluation next = evaluate(trial);
       out.trials.push_back({it, 0.0, cur.total(), next.total(), 0.0, next.correspondences(), 0,
                             trial.finite() && std::isfinite(next.total())});
       if (!trial.finite() || !std::isfinite(next.total())) break;
+      x = trial;
+      cur = std::move(next);
+      continue;
+    }
+    if (sp.optimiser == SolverParams::Optimiser::gauss_newton) {
+      if (it >= sp.gn_iterations) break;
+      const auto t1 = Clock::now();
+      const bool ok = ne.solve(mu, delta);
+      out.solve_ms += ms_since(t1);
+      DeformationParams trial = x;
+      if (ok)
+        for (std::size_t i = 0; i < delta.size(); ++i) trial.x[i] += delta[i];
+      if (!ok || !trial.finite()) {
+        mu *= 10;
+        continue;
+      }
+      Evaluation next = evaluate(trial);
+      const bool keep = std::isfinite(next.total()) &&
+                        next.total() <= (1 + sp.gn_max_growth) * cur.total() &&
+                        next.correspondences() >= sp.min_correspondences;
+      out.trials.push_back({it, mu, cur.total(), next.total(), ne.predicted_decrease(mu, delta),
+                            next.correspondences(), ne.last_iterations(), keep});
+      if (!keep) {
+        mu *= 10;
+        continue;
+      }
       x = trial;
       cur = std::move(next);
       continue;

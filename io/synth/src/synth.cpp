@@ -40,6 +40,12 @@ std::string SynthParams::validate() const {
   if (!(tug_amplitude_m >= 0 && tug_amplitude_m <= 0.03f))
     return "tug amplitude must be in [0, 0.03] m";
   if (!(period_frames >= 2)) return "period must be at least 2 frames";
+  if (!(slide_amplitude_m >= 0 && slide_amplitude_m <= 0.05f))
+    return "slide amplitude must be in [0, 0.05] m";
+  if (!(slide_jerk >= 0 && slide_jerk <= 1)) return "slide jerk must be in [0, 1]";
+  if (!(world_scale >= 0.1f && world_scale <= 100)) return "world scale must be in [0.1, 100]";
+  if (!(focal_px_at_640 == 0 || (focal_px_at_640 >= 50 && focal_px_at_640 <= 5000)))
+    return "focal length must be 0 (default) or in [50, 5000] px";
   if (!(depth_noise_m >= 0 && depth_noise_m < 0.01f)) return "depth noise must be in [0, 0.01) m";
   if (!(hole_fraction >= 0 && hole_fraction < 0.5f)) return "hole fraction must be in [0, 0.5)";
   if (track_count < 1 || track_count > 1000) return "track count must be in 1..1000";
@@ -72,16 +78,29 @@ SynthParams preset(const std::string& name, bool noisy) {
     p.push_amplitude_m = 0.012f;
     p.tug_amplitude_m = 0.018f;
     p.period_frames = 40;
+  } else if (name == "room") {
+    // A Kinect-like view of the same layered scene at ten times its size (a cloth over a
+    // cushion): 0.9-1.4 m away, noise of a structured-light sensor, and the band sliding.
+    p.width = 640;
+    p.height = 480;
+    p.frames = 60;
+    p.push_amplitude_m = 0.006f;
+    p.tug_amplitude_m = 0.006f;
+    p.period_frames = 40;
+    p.slide_amplitude_m = 0.022f;
+    p.world_scale = 10.0f;
+    p.focal_px_at_640 = 517.0f;
+    p.cloth_texture = true;
   } else {
     throw std::invalid_argument("unknown synth preset '" + name +
-                                "' (tiny, lab, large-deformation)");
+                                "' (tiny, lab, large-deformation, room)");
   }
   p.segmentation.enabled = noisy;
   return p;
 }
 
 std::vector<std::string> preset_names() {
-  return {"tiny", "lab", "large-deformation"};
+  return {"tiny", "lab", "large-deformation", "room"};
 }
 
 // --- Procedural noise -----------------------------------------------------------------------
@@ -133,8 +152,9 @@ constexpr float kBandHalfWidth = 0.014f;  // upper band: w in [-W, W]
 constexpr float kBandHalfLength = 0.075f;
 
 struct Motion {
-  float push = 0;  // 0..1
-  float tug = 0;   // 0..1
+  float push = 0;   // 0..1
+  float tug = 0;    // 0..1
+  float slide = 0;  // 0..1
   glm::mat3 R_cam{1.0f};
   vec3 c_cam{0.0f};
 };
@@ -158,6 +178,18 @@ struct SceneGenerator::Impl {
     Motion m;
     m.push = 0.5f - 0.5f * std::cos(2 * kPi * t / p.period_frames);
     m.tug = 0.5f - 0.5f * std::cos(2 * kPi * t / p.period_frames - kPi / 3);
+    if (p.slide_amplitude_m > 0) {
+      // Held, a jerk between frames 10 and 11 (a grasper yanking), on to the peak by frame 35,
+      // back to rest by the last frame.
+      const float end = std::max(36.0f, static_cast<float>(p.frames) - 1);
+      const float jerk = p.slide_jerk;
+      if (t <= 11)
+        m.slide = jerk * smoothstep(10, 11, t) + (1 - jerk) * smoothstep(10, 35, t);
+      else if (t <= 35)
+        m.slide = jerk + (1 - jerk) * smoothstep(jerk > 0 ? 11.0f : 10.0f, 35, t);
+      else
+        m.slide = 1 - smoothstep(35, end, t);
+    }
     if (p.camera_motion) {
       const float a = 2 * kPi * t / (3 * p.period_frames);
       m.c_cam =
@@ -194,7 +226,8 @@ struct SceneGenerator::Impl {
     return 0.0006f + 0.0034f * std::sqrt(1 - q * q);
   }
   vec3 upper(vec2 sw, const Motion& m) const {
-    const vec2 xy0 = band_rest_xy(sw);
+    // Sliding along its length, the band drapes over the sheet where it is now.
+    const vec2 xy0 = band_rest_xy(sw) + p.slide_amplitude_m * m.slide * band_dir;
     vec3 pos(xy0.x, xy0.y, lower_rest_z(xy0) - band_thickness(sw.y) + push_z(xy0, m));
     const vec2 d = sw - grasp_material;
     const float fall = std::exp(-glm::dot(d, d) / (2 * 0.018f * 0.018f));
@@ -204,7 +237,10 @@ struct SceneGenerator::Impl {
     pos.z = std::min(pos.z, lower_z_at(vec2(pos), m) - 0.0004f);
     return pos;
   }
-  vec3 to_camera(vec3 w, const Motion& m) const { return glm::transpose(m.R_cam) * (w - m.c_cam); }
+  // World lengths are those of the endoscopic scene; the camera sees them `world_scale` larger.
+  vec3 to_camera(vec3 w, const Motion& m) const {
+    return p.world_scale * (glm::transpose(m.R_cam) * (w - m.c_cam));
+  }
   vec3 material_to_camera(std::uint8_t layer, vec2 mat, const Motion& m) const {
     return to_camera(layer == kUpperTissue ? upper(mat, m) : lower(mat, m), m);
   }
@@ -225,7 +261,8 @@ struct SceneGenerator::Impl {
 
   void raster(Buffers& b, const Vertex& v0, const Vertex& v1, const Vertex& v2,
               std::uint8_t cls) const {
-    if (v0.p.z < 0.01f || v1.p.z < 0.01f || v2.p.z < 0.01f) return;
+    const float near = 0.01f * p.world_scale;
+    if (v0.p.z < near || v1.p.z < near || v2.p.z < near) return;
     auto proj = [&](const vec3& q) { return vec2(fx * q.x / q.z + cx, fy * q.y / q.z + cy); };
     const vec2 a = proj(v0.p), bb = proj(v1.p), c = proj(v2.p);
     const float area = (bb.x - a.x) * (c.y - a.y) - (bb.y - a.y) * (c.x - a.x);
@@ -355,14 +392,15 @@ struct SceneGenerator::Impl {
     if (specular) specular->assign(n, false);
     for (std::size_t i = 0; i < n; ++i) {
       const vec3 q = b.position[i];
-      const float z = std::max(b.z[i], 0.01f);
+      const float z = std::max(b.z[i], 0.01f * p.world_scale);
       const vec3 l = glm::normalize(-q);
       const float ndl = std::max(0.0f, glm::dot(b.normal[i], l));
       const vec3 a = albedo(b.cls[i], b.material[i], q);
       const float shininess = b.cls[i] == kTool ? 20.0f : 300.0f;
       const float spec = (b.cls[i] == kBackground ? 0.0f : 0.55f) * std::pow(ndl, shininess);
       if (specular) (*specular)[i] = b.cls[i] != kTool && spec > 0.45f;
-      const float falloff = std::min(1.6f, (0.11f / z) * (0.11f / z));
+      const float near = 0.11f * p.world_scale;
+      const float falloff = std::min(1.6f, (near / z) * (near / z));
       for (int c = 0; c < 3; ++c)
         img.pixels[i * 3 + c] = std::clamp(
             (a[c] * (0.2f + 0.8f * ndl) + spec) * falloff + 0.01f * gauss(rng), 0.0f, 1.0f);
@@ -373,7 +411,14 @@ struct SceneGenerator::Impl {
   vec3 albedo(std::uint8_t cls, vec2 mat, vec3 camera_point) const {
     const std::uint32_t s = p.seed * 7919u;
     switch (cls) {
-      case kUpperTissue: {  // pale, fibrous
+      case kUpperTissue: {  // pale, fibrous; or a printed cloth
+        if (p.cloth_texture) {
+          const float big = fbm(mat.x * 70, mat.y * 70, s + 6);
+          const float fine = fbm(mat.x * 400, mat.y * 400, s + 7);
+          const float ink = smoothstep(0.55f, 0.62f, big);
+          const vec3 base = vec3(0.88f, 0.78f, 0.52f) * (0.75f + 0.45f * fine);
+          return base + (vec3(0.15f, 0.25f, 0.55f) - base) * ink;
+        }
         const float fibres = 0.5f + 0.5f * std::sin(2 * kPi * mat.x / 0.0016f +
                                                     3 * fbm(mat.x * 150, mat.y * 150, s + 1));
         const float blotch = 0.88f + 0.24f * fbm(mat.x * 60, mat.y * 60, s + 2);
@@ -389,7 +434,8 @@ struct SceneGenerator::Impl {
         return vec3(0.62f, 0.63f, 0.66f);
       default:
         return vec3(0.30f, 0.36f, 0.34f) *
-               (0.9f + 0.2f * fbm(camera_point.x * 50, camera_point.y * 50, s + 5));
+               (0.9f + 0.2f * fbm(camera_point.x * 50 / p.world_scale,
+                                  camera_point.y * 50 / p.world_scale, s + 5));
     }
   }
 };
@@ -399,7 +445,8 @@ SceneGenerator::SceneGenerator(const SynthParams& params) : params_(params) {
     throw std::invalid_argument("synth: " + problem);
   auto impl = std::make_shared<Impl>();
   impl->p = params;
-  impl->fx = impl->fy = 768.98551924f * static_cast<float>(params.width) / 640.0f;
+  const float focal = params.focal_px_at_640 > 0 ? params.focal_px_at_640 : 768.98551924f;
+  impl->fx = impl->fy = focal * static_cast<float>(params.width) / 640.0f;
   impl->cx = 0.5f * static_cast<float>(params.width);
   impl->cy = 0.5f * static_cast<float>(params.height);
   const float theta = 70.0f * kPi / 180.0f;
@@ -423,7 +470,7 @@ SceneGenerator::SceneGenerator(const SynthParams& params) : params_(params) {
       return false;
     const std::size_t i = static_cast<std::size_t>(std::lround(y)) * params.width +
                           static_cast<std::size_t>(std::lround(x));
-    return buffers.cls[i] == layer && std::abs(buffers.z[i] - q.z) < 0.0015f;
+    return buffers.cls[i] == layer && std::abs(buffers.z[i] - q.z) < 0.0015f * params.world_scale;
   };
   const std::uint32_t want = params.track_count;
   // Categories: upper near its edges, upper interior, lower just outside the band, lower near
@@ -522,7 +569,7 @@ SynthFrame SceneGenerator::render(std::uint32_t frame) const {
   f.rgb = s.shade(b, rng, gauss, &specular);
   if (p.stereo_baseline_m > 0) {  // the right camera of a rectified pair, same intrinsics
     Motion right = m;
-    right.c_cam += m.R_cam * vec3(p.stereo_baseline_m, 0, 0);
+    right.c_cam += m.R_cam * vec3(p.stereo_baseline_m / p.world_scale, 0, 0);
     std::mt19937 right_rng(p.seed * 1000033u + frame * 7907u + 3u);
     std::normal_distribution<float> right_gauss(0.0f, 1.0f);
     f.right = s.shade(s.rasterise(right), right_rng, right_gauss, nullptr);
@@ -533,7 +580,8 @@ SynthFrame SceneGenerator::render(std::uint32_t frame) const {
   f.depth_m = f.clean_depth_m;
   for (std::size_t i = 0; i < n; ++i) {
     const float z = f.clean_depth_m[i];
-    if (z > 0) f.depth_m[i] = z + p.depth_noise_m * (z / 0.1f) * (z / 0.1f) * gauss(rng);
+    const float zs = z / (0.1f * p.world_scale);  // the noise law scales with the scene
+    if (z > 0) f.depth_m[i] = z + p.world_scale * p.depth_noise_m * zs * zs * gauss(rng);
   }
   if (p.flying_pixels)
     for (int y = 1; y + 1 < H; ++y)
@@ -543,7 +591,7 @@ SynthFrame SceneGenerator::render(std::uint32_t frame) const {
         float other = z;
         for (const std::size_t j : {i - 1, i + 1, i - p.width, i + p.width})
           if (std::abs(f.clean_depth_m[j] - z) > std::abs(other - z)) other = f.clean_depth_m[j];
-        if (std::abs(other - z) > 0.004f && u01(rng) < 0.4f)
+        if (std::abs(other - z) > 0.004f * p.world_scale && u01(rng) < 0.4f)
           f.depth_m[i] = z + (other - z) * (0.2f + 0.6f * u01(rng));
       }
   for (std::size_t i = 0; i < n; ++i)
@@ -645,7 +693,7 @@ SynthFrame SceneGenerator::render(std::uint32_t frame) const {
     const long px = std::lround(tp.x), py = std::lround(tp.y);
     if (px >= 0 && py >= 0 && px < W && py < H) {
       const std::size_t i = static_cast<std::size_t>(py) * p.width + static_cast<std::size_t>(px);
-      tp.visible = b.cls[i] == t.layer && std::abs(b.z[i] - q.z) < 0.0015f;
+      tp.visible = b.cls[i] == t.layer && std::abs(b.z[i] - q.z) < 0.0015f * p.world_scale;
     }
     f.track_points.push_back(tp);
   }
@@ -714,6 +762,10 @@ void write_dataset(const SynthParams& params, const std::filesystem::path& out,
   j.key("push_amplitude_m").value(static_cast<double>(params.push_amplitude_m));
   j.key("tug_amplitude_m").value(static_cast<double>(params.tug_amplitude_m));
   j.key("period_frames").value(static_cast<double>(params.period_frames));
+  j.key("slide_amplitude_m").value(static_cast<double>(params.slide_amplitude_m));
+  j.key("slide_jerk").value(static_cast<double>(params.slide_jerk));
+  j.key("world_scale").value(static_cast<double>(params.world_scale));
+  j.key("cloth_texture").value(params.cloth_texture);
   j.key("camera_motion").value(params.camera_motion);
   j.key("depth_noise_m_at_10cm").value(static_cast<double>(params.depth_noise_m));
   j.key("hole_fraction").value(static_cast<double>(params.hole_fraction));

@@ -1,6 +1,7 @@
 // The optical-flow correspondence term (FlowParams): per frame the dense flow (optical_flow.h, on
 // the host) to this frame from the model rendered in its last pose (flow.source model) or from
 // the previous frame's image (frame); per evaluation flow_terms.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -34,6 +35,7 @@ class FlowTerm final : public EnergyTerm {
     std::vector<float> grey(pixels);
     for (std::size_t i = 0; i < pixels; ++i)
       grey[i] = (in.rgb[3 * i] + in.rgb[3 * i + 1] + in.rgb[3 * i + 2]) / 3.0f;
+    std::vector<std::uint8_t> labels = labels_of(in, pixels);
     if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0) {
       const auto t0 = std::chrono::steady_clock::now();
       render_model(f);  // the reference image: the model as it was left by the last commit
@@ -43,11 +45,14 @@ class FlowTerm final : public EnergyTerm {
     if (!prev_grey_.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
       const FlowMap map = compute_flow_map(prev_grey_, grey, f.camera.width, f.camera.height,
-                                           prev_depth_, prev_excluded_, in.excluded, params_);
+                                           prev_depth_, prev_excluded_, in.excluded, params_,
+                                           prev_labels_, labels);
       r.wall_ms["flow"] =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       r.flow_pixels = static_cast<std::uint32_t>(map.valid);
       r.flow_problem = map.problem;
+      for (const auto& shift : map.shifts)
+        r.flow_class_shift_px = std::max(r.flow_class_shift_px, std::hypot(shift.dx, shift.dy));
       if (map.problem.empty() && map.valid > 0) {
         if (!map_)
           map_ = std::make_unique<engine::Image>(ctx_, f.camera.width, f.camera.height,
@@ -59,6 +64,24 @@ class FlowTerm final : public EnergyTerm {
     prev_grey_ = std::move(grey);
     prev_depth_.assign(in.depth_m.begin(), in.depth_m.end());
     prev_excluded_.assign(in.excluded.begin(), in.excluded.end());
+    prev_labels_ = std::move(labels);
+  }
+
+  // The frame's classes: its labels, or the most probable class per pixel; empty without either.
+  static std::vector<std::uint8_t> labels_of(const FrameInput& in, std::size_t pixels) {
+    if (in.labels.size() == pixels) return {in.labels.begin(), in.labels.end()};
+    const std::uint32_t classes = in.class_count;
+    if (classes == 0 || in.probabilities.size() != classes * pixels) return {};
+    std::vector<std::uint8_t> out(pixels, 0);
+    for (std::size_t i = 0; i < pixels; ++i) {
+      float best = in.probabilities[i];
+      for (std::uint32_t c = 1; c < classes; ++c)
+        if (in.probabilities[c * pixels + i] > best) {
+          best = in.probabilities[c * pixels + i];
+          out[i] = static_cast<std::uint8_t>(c);
+        }
+    }
+    return out;
   }
 
   // flow.source model: the "previous image" is the model splat-rendered from the tracking
@@ -74,16 +97,19 @@ class FlowTerm final : public EnergyTerm {
     // The renderer's default discs: 2 px ones cost less (115 -> 70 ms) but tracked the whole of
     // lab worse (1.73 -> 1.85 px; docs/flow.md).
     renderer_->record(*own_, RenderView{f.camera}, SplatSettings{}, f.surfels.count,
-                      *f.surfels.positions, *f.surfels.normals, *f.surfels.colours, nullptr, 0,
-                      Palette{});
+                      *f.surfels.positions, *f.surfels.normals, *f.surfels.colours,
+                      f.surfels.class_groups > 0 ? f.surfels.scores : nullptr,
+                      f.surfels.class_groups, Palette{});
     own_->submit_and_wait();
     const SplatImages img = renderer_->download();
     const std::size_t n = std::size_t{w} * h;
     prev_grey_.assign(n, 0.5f);
     prev_depth_.assign(n, 0.0f);
     prev_excluded_.assign(n, 1);
+    prev_labels_.assign(n, 255);
     for (std::size_t i = 0; i < n; ++i) {
       if (img.colour[i].a < 0.5f) continue;
+      prev_labels_[i] = static_cast<std::uint8_t>(std::min(img.attributes[i].x, 255.0f));
       const glm::vec4& c = img.colour[i];
       prev_grey_[i] = (c.r + c.g + c.b) / 3.0f;
       prev_depth_[i] = img.depth[i];
@@ -122,7 +148,7 @@ class FlowTerm final : public EnergyTerm {
   std::unique_ptr<engine::Recorder> own_;
   bool has_map_ = false;
   std::vector<float> prev_grey_, prev_depth_;
-  std::vector<std::uint8_t> prev_excluded_;
+  std::vector<std::uint8_t> prev_excluded_, prev_labels_;
   engine::TypedBuffer<float> rows_, partials_;
   std::uint32_t row_count_ = 0, groups_ = 0;
 };

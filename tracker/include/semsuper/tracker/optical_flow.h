@@ -12,20 +12,32 @@
 
 namespace semsuper::tracker {
 
+/// A class region's shift between the two images (phase correlation), when it seeded the flow.
+struct ClassShift {
+  std::uint8_t label = 0;
+  float dx = 0, dy = 0;  ///< pixels
+  float response = 0;    ///< phase-correlation peak (0-1)
+};
+
 struct FlowMap {
   /// Per pixel of the first frame: flow x, flow y (pixels), the first frame's depth (m), valid
   /// (1: consistent, both pixels tissue, depth present; else 0).
   std::vector<glm::vec4> texels;
   std::size_t valid = 0;  ///< pixels with w = 1
   std::string problem;    ///< why there is no flow (e.g. a blank image); empty when computed
+  std::vector<ClassShift> shifts;  ///< classes that moved flow.class_shift_px or more
 };
 
 /// Flow from `prev` to `cur` (grey 0-1, width * height). `excluded`: 1 = not tissue (tool,
-/// mask), may be empty. Pixels without depth in `prev_depth_m` are invalid.
+/// mask), may be empty. Pixels without depth in `prev_depth_m` are invalid. With class labels
+/// of both images (255: none) and `params.class_shift_px` > 0, a class whose region moved that
+/// far seeds the flow with its shift (flow.class_shift_px).
 FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur,
                          std::uint32_t width, std::uint32_t height,
                          std::span<const float> prev_depth_m,
                          std::span<const std::uint8_t> prev_excluded,
-                         std::span<const std::uint8_t> cur_excluded, const FlowParams& params);
+                         std::span<const std::uint8_t> cur_excluded, const FlowParams& params,
+                         std::span<const std::uint8_t> prev_labels = {},
+                         std::span<const std::uint8_t> cur_labels = {});
 
 }  // namespace semsuper::tracker

@@ -27,7 +27,21 @@ struct SolverParams {
   double rot_weight = 1.0;                   ///< (1 - q.q) per node
   double icp_max_distance_m = 0.0025;        ///< reject correspondences farther than this
   double icp_max_normal_angle_rad = 0.7854;  ///< reject when the normals differ by more (45 deg)
-  enum class Optimiser { lm, adam } optimiser = Optimiser::lm;
+  /// Solve for the global rigid transform T_g beside the nodes. The nodes alone can express
+  /// any rigid motion (ARAP does not see one), so T_g makes the normal equations singular but
+  /// for the damping.
+  bool global_transform = true;
+  /// lm: Levenberg-Marquardt, every trial re-evaluated and accepted when the cost falls (the
+  /// re-associated pairs make that test noisy); gauss_newton: a fixed number of damped steps
+  /// (SurfelWarp, DynamicFusion), one evaluation each, a step undone only when the cost grows
+  /// by more than gn_max_growth.
+  enum class Optimiser { lm, adam, gauss_newton } optimiser = Optimiser::lm;
+  std::uint32_t gn_iterations = 5;
+  /// The step's linear solve (conjugate gradients, Jacobi preconditioner): relative residual
+  /// tolerance and iteration cap. A damped step needs descent, not exactness.
+  double cg_tolerance = 1e-5;
+  std::uint32_t cg_max_iterations = 200;
+  double gn_max_growth = 0.5;  ///< relative
   double adam_learning_rate = 2e-4;  ///< adam mode (the paper used SGD on autograd)
 };
 
@@ -128,6 +142,9 @@ struct FlowParams {
   /// previous depth at its previous pixel (scale-free: relative).
   float max_depth_gap_rel = 0.02f;
   std::uint32_t max_samples = 8000;  ///< surfels (strided) that give 2 rows each
+  /// A class region that moved at least this far (pixels; phase correlation at 1/4 resolution)
+  /// seeds the flow with its shift, where that matches the images better; 0: off.
+  float class_shift_px = 4.0f;
 };
 
 /// Every length parameter (the *_m ones: depth range, ICP / merge / depth-jump thresholds, ED
@@ -169,7 +186,8 @@ struct TrackerParams {
 inline constexpr float kTunedDepthMin = 0.05f, kTunedDepthMax = 0.2f, kReferenceDepth = 0.1f;
 /// The scale auto picks for a median depth.
 float auto_scene_scale(float median_depth_m);
-/// `params` with every length multiplied by s (scene_scale set to s).
+/// `params` with every length multiplied by s, the rotation weight by s^2 and the flow weight by s
+/// (scene_scale set to s).
 TrackerParams scaled_to_scene(const TrackerParams& params, float s);
 
 /// The paper's methods by name (Tables I-II): "super" (SuPer: ICP rho = 1, distance skinning,

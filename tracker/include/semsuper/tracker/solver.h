@@ -45,6 +45,12 @@ class NormalEquations {
   /// Solves (A + mu diag(A)) delta = -g. Returns false when the solve fails. The matrix is
   /// assembled once after the last add; retries with another mu only change its diagonal.
   bool solve(double mu, std::vector<double>& delta);
+  /// Keeps block `b` where it is: solve() gives it a zero step and decouples it.
+  void fix_block(std::uint32_t b);
+  void set_cg(double tolerance, std::uint32_t max_iterations) {
+    cg_tolerance_ = tolerance;
+    cg_max_iterations_ = max_iterations;
+  }
   /// The decrease of the cost sum r^2 that the linear model predicts for a step `delta` solved
   /// at damping `mu`: -2 g.delta - delta.A.delta = -g.delta + mu delta.D.delta (>= 0).
   double predicted_decrease(double mu, std::span<const double> delta) const;
@@ -60,16 +66,23 @@ class NormalEquations {
  private:
   double* block(std::uint32_t a, std::uint32_t b);  // a <= b
   std::size_t blocks_;
+  // Where block (a, b) is stored: a blocks x blocks table up to kDenseIndexBlocks (16 MB), a
+  // hash map beyond.
+  static constexpr std::size_t kDenseIndexBlocks = 2048;
+  std::vector<std::int32_t> dense_;
   std::unordered_map<std::uint64_t, std::size_t> index_;
   std::vector<double> data_;  // 49 per stored block, row-major
   std::vector<std::pair<std::uint32_t, std::uint32_t>> keys_;
   std::vector<double> g_;
+  std::vector<std::uint32_t> fixed_;
   // Assembled by solve(): A's upper triangle with its undamped diagonal kept aside.
   struct Assembled;  // Eigen's sparse matrix, kept out of this header
   std::unique_ptr<Assembled> a_;
   bool assembled_ = false;
   std::vector<double> diag_;
   std::uint32_t last_iterations_ = 0;
+  double cg_tolerance_ = 1e-5;
+  std::uint32_t cg_max_iterations_ = 200;
 };
 
 /// Cost of the regularisers alone at `params` (for accept / reject).

@@ -59,6 +59,7 @@ struct FrameResult {
   double flow_cost = 0;                   ///< flow term at the solution (0 when off)
   std::uint32_t flow_residuals = 0;       ///< surfels with a flow target (last evaluation)
   std::uint32_t flow_pixels = 0;          ///< pixels with a consistent flow this frame
+  float flow_class_shift_px = 0;          ///< largest class shift that seeded the flow (0: none)
   std::string flow_problem;               ///< why this frame had no flow (empty: it had)
   std::map<std::string, double> wall_ms;  ///< host wall clock per stage
   std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)

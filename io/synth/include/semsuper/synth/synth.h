@@ -38,6 +38,19 @@ struct SynthParams {
   float push_amplitude_m = 0.004f;  ///< lower sheet pushed towards the camera, peak
   float tug_amplitude_m = 0.004f;   ///< grasper's pull on the upper band, peak
   float period_frames = 20.0f;      ///< one push / tug cycle
+  /// > 0: the upper band also slides along its length (tangential motion, invisible to depth),
+  /// peak, before `world_scale`: `slide_jerk` of it between frames 10 and 11 (a grasper
+  /// yanking), the rest by frame 35, back to rest by the end.
+  float slide_amplitude_m = 0.0f;
+  float slide_jerk = 0.6f;  ///< 0: a smooth slide from frame 10 to 35
+  /// Every length of the scene (geometry, motion, depth noise and its thresholds) multiplied:
+  /// 1 is the endoscopic scene (tissue at 12 cm), 10 a room-scale one (1.2 m).
+  float world_scale = 1.0f;
+  /// The upper band's texture: false, pale fibres (periodic along its length, like muscle);
+  /// true, a printed cloth (contrasting multi-scale blotches, no period).
+  bool cloth_texture = false;
+  /// Focal length in pixels at 640 px width (scaled with the width); 0: the endoscope's 769.
+  float focal_px_at_640 = 0.0f;
   bool camera_motion = false;       ///< slow camera drift (a few mm, a degree)
   float depth_noise_m = 0.0003f;    ///< std of depth noise at 10 cm, grows with depth squared
   float hole_fraction = 0.01f;      ///< missing depth (specular highlights)
@@ -53,7 +66,9 @@ struct SynthParams {
 };
 
 /// Presets: "tiny" (160x120, 20 frames), "lab" (640x480, 150 frames), "large-deformation"
-/// (640x480, 100 frames, faster and larger push and tug). `noisy` switches on segmentation noise.
+/// (640x480, 100 frames, faster and larger push and tug), "room" (640x480, 60 frames, the scene
+/// 10x larger at 0.9-1.4 m, fx 517 like a Kinect, the band sliding up to ~100 px, 60 px in one
+/// frame). `noisy` switches on segmentation noise.
 SynthParams preset(const std::string& name, bool noisy_segmentation = false);
 std::vector<std::string> preset_names();
 
