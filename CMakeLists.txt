@@ -23,6 +23,10 @@ find_package(glm REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 include(SemsuperOpenImageIO)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d video videoio)
+# File formats and the command line: JSON (header-only), YAML, CLI11 (header-only).
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
 
 # Warnings for our own targets only.
 add_library(semsuper_warnings INTERFACE)

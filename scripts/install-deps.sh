@@ -16,8 +16,12 @@ PACKAGES=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools spirv-tools
   # libraries
   libglm-dev libeigen3-dev libopencv-dev libopenimageio-dev
+  # file formats and the command line: JSON, YAML, CLI11
+  nlohmann-json3-dev libyaml-cpp-dev libcli11-dev
   # tests (opencv-doc ships the Middlebury Aloe stereo pair with its ground truth)
   catch2 opencv-doc
+  # tests and docs/many-recordings.md: GNU parallel runs many recordings on one machine
+  parallel
   # formatting (STYLE.md: clang-format-14)
   clang-format
 )

@@ -1,52 +1,17 @@
 #include "semsuper/io/camera_file.h"
 
 #include <cmath>
-#include <map>
-#include <sstream>
+#include <optional>
 
 #include "semsuper/io/error.h"
 #include "semsuper/io/image_io.h"
 #include "semsuper/io/json.h"
 #include "semsuper/io/json_writer.h"
+#include "semsuper/io/yaml.h"
 
 namespace semsuper::io {
 
 namespace {
-
-std::string trim(std::string s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-// Flat YAML: `key: value` per line; '#' starts a comment; quotes around values are removed.
-// A leading "%YAML:1.0" (OpenCV) and "---" are accepted.
-std::map<std::string, std::string> read_flat_yaml(const std::filesystem::path& file) {
-  std::istringstream in(read_file(file));
-  std::map<std::string, std::string> values;
-  std::string raw;
-  int line_no = 0;
-  while (std::getline(in, raw)) {
-    ++line_no;
-    std::string line = raw;
-    if (const auto hash = line.find('#'); hash != std::string::npos) line = line.substr(0, hash);
-    line = trim(line);
-    if (line.empty() || line == "---" || line.rfind("%YAML", 0) == 0) continue;
-    const auto colon = line.find(':');
-    if (colon == std::string::npos)
-      throw IoError(file, "line " + std::to_string(line_no) + ": expected 'key: value'");
-    std::string key = trim(line.substr(0, colon)), value = trim(line.substr(colon + 1));
-    if (value.size() >= 2 && (value.front() == '"' || value.front() == '\'') &&
-        value.back() == value.front())
-      value = value.substr(1, value.size() - 2);
-    if (key.empty() || value.empty())
-      throw IoError(file, "line " + std::to_string(line_no) + ": '" + key +
-                              "' has no value (nested YAML is not supported in camera files)");
-    values[key] = value;
-  }
-  return values;
-}
 
 double number_of(const std::filesystem::path& file, const std::string& key, const std::string& v) {
   try {
@@ -102,11 +67,19 @@ CameraInfo read_camera_file(const std::filesystem::path& file) {
       throw IoError(file, e.what());
     }
   } else if (ext == ".yaml" || ext == ".yml") {
-    const auto v = read_flat_yaml(file);
+    const YAML::Node root = read_yaml(file);
+    if (!root.IsMap()) throw IoError(file, "must hold a YAML mapping of keys to values");
+    // The scalar text of `key`, or nullopt when it is absent.
+    const auto text_of = [&](const char* key) -> std::optional<std::string> {
+      const YAML::Node n = root[key];
+      if (!n.IsDefined()) return std::nullopt;
+      if (!n.IsScalar()) throw IoError(file, yaml_line(n) + "'" + key + "' must be a single value");
+      return n.Scalar();
+    };
     auto get = [&](const char* key) -> double {
-      const auto it = v.find(key);
-      if (it == v.end()) throw IoError(file, std::string("missing key '") + key + "'");
-      return number_of(file, key, it->second);
+      const auto t = text_of(key);
+      if (!t) throw IoError(file, std::string("missing key '") + key + "'");
+      return number_of(file, key, *t);
     };
     c.fx = get("fx");
     c.fy = get("fy");
@@ -117,9 +90,9 @@ CameraInfo read_camera_file(const std::filesystem::path& file) {
       throw IoError(file, "width and height must be integers in 1..16384");
     c.width = static_cast<std::uint32_t>(w);
     c.height = static_cast<std::uint32_t>(h);
-    if (v.count("depth_scale_m")) c.depth_scale_m = get("depth_scale_m");
-    if (v.count("depth_unit")) c.depth_scale_m = unit_scale(v.at("depth_unit"));
-    if (v.count("baseline_m")) c.baseline_m = get("baseline_m");
+    if (text_of("depth_scale_m")) c.depth_scale_m = get("depth_scale_m");
+    if (const auto unit = text_of("depth_unit")) c.depth_scale_m = unit_scale(*unit);
+    if (text_of("baseline_m")) c.baseline_m = get("baseline_m");
   } else {
     throw IoError(file, "camera files are .json, .yaml or .yml");
   }

@@ -1,9 +1,11 @@
 #include "semsuper/io/json.h"
 
+#include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
+
+#include <nlohmann/json.hpp>
 
 #include "semsuper/io/error.h"
 
@@ -11,230 +13,90 @@ namespace semsuper::io {
 
 namespace {
 
-class Parser {
+// Builds a JsonValue from nlohmann's SAX events, so values keep their file order and the
+// nesting is bounded (JsonValue's destructor recurses).
+class Builder final : public nlohmann::json_sax<nlohmann::json> {
  public:
-  Parser(std::string_view text, const std::filesystem::path& source) : s_(text), source_(source) {}
+  static constexpr std::size_t kMaxDepth = 200;
 
-  JsonValue document() {
-    skip_space();
-    JsonValue v = value(0);
-    skip_space();
-    if (pos_ != s_.size()) error("unexpected characters after the JSON value");
-    return v;
+  explicit Builder(std::string_view text) : text_(text) {}
+
+  JsonValue take() { return std::move(root_); }
+  const std::string& error() const { return error_; }
+
+  bool null() override { return add(JsonValue()); }
+  bool boolean(bool b) override { return add(JsonValue(b)); }
+  bool number_integer(number_integer_t v) override { return add(JsonValue(double(v))); }
+  bool number_unsigned(number_unsigned_t v) override { return add(JsonValue(double(v))); }
+  bool number_float(number_float_t v, const string_t&) override { return add(JsonValue(v)); }
+  bool string(string_t& s) override { return add(JsonValue(std::move(s))); }
+  bool binary(binary_t&) override { return fail("binary values are not JSON"); }
+  bool start_object(std::size_t) override { return open(true); }
+  bool key(string_t& k) override {
+    stack_.back().key = std::move(k);
+    return true;
+  }
+  bool end_object() override { return close(); }
+  bool start_array(std::size_t) override { return open(false); }
+  bool end_array() override { return close(); }
+  bool parse_error(std::size_t position, const std::string&,
+                   const nlohmann::detail::exception& e) override {
+    // nlohmann's message: "[json.exception.parse_error.101] parse error at line 1, column 4:
+    // syntax error ..."; the position is recomputed here, from the byte offset, for every kind.
+    std::string what = e.what();
+    if (const auto b = what.find("] "); b != std::string::npos) what = what.substr(b + 2);
+    if (what.rfind("parse error", 0) == 0)
+      if (const auto c = what.find(": "); c != std::string::npos) what = what.substr(c + 2);
+    const std::size_t at = std::min(position > 0 ? position - 1 : 0, text_.size());
+    std::size_t line = 1, column = 1;
+    for (std::size_t i = 0; i < at; ++i) {
+      if (text_[i] == '\n') {
+        ++line;
+        column = 1;
+      } else {
+        ++column;
+      }
+    }
+    return fail("line " + std::to_string(line) + ", column " + std::to_string(column) + ": " +
+                what);
   }
 
  private:
-  [[noreturn]] void error(const std::string& what) const {
-    std::size_t line = 1, col = 1;
-    for (std::size_t i = 0; i < pos_ && i < s_.size(); ++i) {
-      if (s_[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
-    throw IoError(source_,
-                  "line " + std::to_string(line) + ", column " + std::to_string(col) + ": " + what);
-  }
+  struct Open {
+    bool object = false;
+    std::string key;
+    JsonValue::Array items;
+    JsonValue::Object members;
+  };
 
-  void skip_space() {
-    while (pos_ < s_.size() &&
-           (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n' || s_[pos_] == '\r'))
-      ++pos_;
+  bool fail(std::string why) {
+    error_ = std::move(why);
+    return false;
   }
-
-  bool consume(std::string_view word) {
-    if (s_.substr(pos_, word.size()) != word) return false;
-    pos_ += word.size();
+  bool add(JsonValue v) {
+    if (stack_.empty())
+      root_ = std::move(v);
+    else if (stack_.back().object)
+      stack_.back().members.emplace_back(std::move(stack_.back().key), std::move(v));
+    else
+      stack_.back().items.push_back(std::move(v));
     return true;
   }
-
-  JsonValue value(int depth) {
-    if (depth > 200) error("nesting deeper than 200 levels");
-    if (pos_ >= s_.size()) error("unexpected end of input");
-    const char c = s_[pos_];
-    if (c == '{') return object(depth);
-    if (c == '[') return array(depth);
-    if (c == '"') return JsonValue(string());
-    if (consume("true")) return JsonValue(true);
-    if (consume("false")) return JsonValue(false);
-    if (consume("null")) return JsonValue();
-    if (c == '-' || (c >= '0' && c <= '9')) return JsonValue(number());
-    error(std::string("unexpected character '") + c + "'");
+  bool open(bool object) {
+    if (stack_.size() >= kMaxDepth) return fail("nesting deeper than 200 levels");
+    stack_.push_back({object, {}, {}, {}});
+    return true;
+  }
+  bool close() {
+    Open top = std::move(stack_.back());
+    stack_.pop_back();
+    return add(top.object ? JsonValue(std::move(top.members)) : JsonValue(std::move(top.items)));
   }
 
-  JsonValue object(int depth) {
-    ++pos_;  // {
-    JsonValue::Object members;
-    skip_space();
-    if (pos_ < s_.size() && s_[pos_] == '}') {
-      ++pos_;
-      return JsonValue(std::move(members));
-    }
-    for (;;) {
-      skip_space();
-      if (pos_ >= s_.size() || s_[pos_] != '"') error("expected a string key");
-      std::string key = string();
-      skip_space();
-      if (pos_ >= s_.size() || s_[pos_] != ':') error("expected ':' after key \"" + key + "\"");
-      ++pos_;
-      skip_space();
-      members.emplace_back(std::move(key), value(depth + 1));
-      skip_space();
-      if (pos_ < s_.size() && s_[pos_] == ',') {
-        ++pos_;
-        continue;
-      }
-      if (pos_ < s_.size() && s_[pos_] == '}') {
-        ++pos_;
-        return JsonValue(std::move(members));
-      }
-      error("expected ',' or '}' in object");
-    }
-  }
-
-  JsonValue array(int depth) {
-    ++pos_;  // [
-    JsonValue::Array items;
-    skip_space();
-    if (pos_ < s_.size() && s_[pos_] == ']') {
-      ++pos_;
-      return JsonValue(std::move(items));
-    }
-    for (;;) {
-      skip_space();
-      items.push_back(value(depth + 1));
-      skip_space();
-      if (pos_ < s_.size() && s_[pos_] == ',') {
-        ++pos_;
-        continue;
-      }
-      if (pos_ < s_.size() && s_[pos_] == ']') {
-        ++pos_;
-        return JsonValue(std::move(items));
-      }
-      error("expected ',' or ']' in array");
-    }
-  }
-
-  static void append_utf8(std::string& out, std::uint32_t cp) {
-    if (cp < 0x80) {
-      out += static_cast<char>(cp);
-    } else if (cp < 0x800) {
-      out += static_cast<char>(0xC0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xE0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else {
-      out += static_cast<char>(0xF0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    }
-  }
-
-  std::uint32_t hex4() {
-    if (pos_ + 4 > s_.size()) error("truncated \\u escape");
-    std::uint32_t v = 0;
-    for (int i = 0; i < 4; ++i) {
-      const char h = s_[pos_++];
-      v <<= 4;
-      if (h >= '0' && h <= '9')
-        v |= static_cast<std::uint32_t>(h - '0');
-      else if (h >= 'a' && h <= 'f')
-        v |= static_cast<std::uint32_t>(h - 'a' + 10);
-      else if (h >= 'A' && h <= 'F')
-        v |= static_cast<std::uint32_t>(h - 'A' + 10);
-      else
-        error("bad hex digit in \\u escape");
-    }
-    return v;
-  }
-
-  std::string string() {
-    ++pos_;  // "
-    std::string out;
-    for (;;) {
-      if (pos_ >= s_.size()) error("unterminated string");
-      const char c = s_[pos_++];
-      if (c == '"') return out;
-      if (static_cast<unsigned char>(c) < 0x20) error("control character in string");
-      if (c != '\\') {
-        out += c;
-        continue;
-      }
-      if (pos_ >= s_.size()) error("unterminated escape");
-      const char e = s_[pos_++];
-      switch (e) {
-        case '"':
-          out += '"';
-          break;
-        case '\\':
-          out += '\\';
-          break;
-        case '/':
-          out += '/';
-          break;
-        case 'b':
-          out += '\b';
-          break;
-        case 'f':
-          out += '\f';
-          break;
-        case 'n':
-          out += '\n';
-          break;
-        case 'r':
-          out += '\r';
-          break;
-        case 't':
-          out += '\t';
-          break;
-        case 'u': {
-          std::uint32_t cp = hex4();
-          if (cp >= 0xD800 && cp < 0xDC00) {  // surrogate pair
-            if (!consume("\\u")) error("unpaired surrogate in \\u escape");
-            const std::uint32_t lo = hex4();
-            if (lo < 0xDC00 || lo >= 0xE000) error("bad low surrogate in \\u escape");
-            cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
-          }
-          append_utf8(out, cp);
-          break;
-        }
-        default:
-          error(std::string("unknown escape \\") + e);
-      }
-    }
-  }
-
-  double number() {
-    const std::size_t start = pos_;
-    if (s_[pos_] == '-') ++pos_;
-    auto digits = [&] {
-      const std::size_t d0 = pos_;
-      while (pos_ < s_.size() && s_[pos_] >= '0' && s_[pos_] <= '9') ++pos_;
-      return pos_ > d0;
-    };
-    if (!digits()) error("bad number");
-    if (pos_ < s_.size() && s_[pos_] == '.') {
-      ++pos_;
-      if (!digits()) error("bad number: digits expected after '.'");
-    }
-    if (pos_ < s_.size() && (s_[pos_] == 'e' || s_[pos_] == 'E')) {
-      ++pos_;
-      if (pos_ < s_.size() && (s_[pos_] == '+' || s_[pos_] == '-')) ++pos_;
-      if (!digits()) error("bad number: digits expected in exponent");
-    }
-    const std::string text(s_.substr(start, pos_ - start));
-    return std::strtod(text.c_str(), nullptr);  // overflow gives inf, caught by users' checks
-  }
-
-  std::string_view s_;
-  const std::filesystem::path& source_;
-  std::size_t pos_ = 0;
+  std::string_view text_;
+  std::vector<Open> stack_;
+  JsonValue root_;
+  std::string error_;
 };
 
 [[noreturn]] void type_error(std::string_view what, const char* expected, const char* got) {
@@ -309,7 +171,10 @@ const JsonValue& JsonValue::at(std::string_view key) const {
 }
 
 JsonValue parse_json(std::string_view text, const std::filesystem::path& source) {
-  return Parser(text, source).document();
+  Builder builder(text);
+  if (!nlohmann::json::sax_parse(text, &builder))
+    throw IoError(source, builder.error().empty() ? "not valid JSON" : builder.error());
+  return builder.take();
 }
 
 std::string read_file(const std::filesystem::path& file) {

@@ -1,159 +1,123 @@
 #include "semsuper/io/json_writer.h"
 
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
+
+#include <nlohmann/json.hpp>
 
 namespace semsuper::io {
 
-std::string json_quote(std::string_view s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += ch;
-        }
-    }
-  }
-  return out + "\"";
-}
+using Json = nlohmann::ordered_json;
 
-void JsonWriter::newline() {
-  out_ += '\n';
-  out_.append(2 * kinds_.size(), ' ');
-}
+struct JsonWriter::Tree {
+  Json root;
+  std::vector<Json*> open;  // the containers begun and not yet ended, outermost first
+  bool has_root = false;
+};
 
-void JsonWriter::before_value() {
-  if (after_key_) {
-    after_key_ = false;
-    return;
+JsonWriter::JsonWriter() : tree_(std::make_unique<Tree>()) {}
+JsonWriter::~JsonWriter() = default;
+JsonWriter::JsonWriter(JsonWriter&&) noexcept = default;
+JsonWriter& JsonWriter::operator=(JsonWriter&&) noexcept = default;
+
+namespace {
+void add(JsonWriter::Tree& t, std::optional<std::string>& key, Json v, bool container) {
+  Json* slot = nullptr;
+  if (t.open.empty()) {
+    if (t.has_root) throw std::logic_error("JsonWriter: more than one top-level value");
+    t.root = std::move(v);
+    t.has_root = true;
+    slot = &t.root;
+  } else if (t.open.back()->is_object()) {
+    if (!key) throw std::logic_error("JsonWriter: value in an object needs a key");
+    slot = &((*t.open.back())[*key] = std::move(v));
+    key.reset();
+  } else {
+    t.open.back()->push_back(std::move(v));
+    slot = &t.open.back()->back();
   }
-  if (!kinds_.empty()) {
-    if (kinds_.back() == '{') throw std::logic_error("JsonWriter: value in an object needs a key");
-    if (!first_.back()) out_ += ',';
-    first_.back() = false;
-    newline();
-  } else if (!out_.empty()) {
-    throw std::logic_error("JsonWriter: more than one top-level value");
-  }
+  if (container) t.open.push_back(slot);
 }
+}  // namespace
 
 JsonWriter& JsonWriter::begin_object() {
-  before_value();
-  out_ += '{';
-  kinds_.push_back('{');
-  first_.push_back(true);
+  add(*tree_, key_, Json::object(), true);
   return *this;
 }
 
 JsonWriter& JsonWriter::begin_array() {
-  before_value();
-  out_ += '[';
-  kinds_.push_back('[');
-  first_.push_back(true);
+  add(*tree_, key_, Json::array(), true);
   return *this;
 }
 
 JsonWriter& JsonWriter::end_object() {
-  if (kinds_.empty() || kinds_.back() != '{' || after_key_)
+  if (tree_->open.empty() || !tree_->open.back()->is_object() || key_)
     throw std::logic_error("JsonWriter: end_object without an open object");
-  const bool empty = first_.back();
-  kinds_.pop_back();
-  first_.pop_back();
-  if (!empty) newline();
-  out_ += '}';
+  tree_->open.pop_back();
   return *this;
 }
 
 JsonWriter& JsonWriter::end_array() {
-  if (kinds_.empty() || kinds_.back() != '[')
+  if (tree_->open.empty() || !tree_->open.back()->is_array())
     throw std::logic_error("JsonWriter: end_array without an open array");
-  const bool empty = first_.back();
-  kinds_.pop_back();
-  first_.pop_back();
-  if (!empty) newline();
-  out_ += ']';
+  tree_->open.pop_back();
   return *this;
 }
 
 JsonWriter& JsonWriter::key(std::string_view name) {
-  if (kinds_.empty() || kinds_.back() != '{' || after_key_)
+  if (tree_->open.empty() || !tree_->open.back()->is_object() || key_)
     throw std::logic_error("JsonWriter: key outside an object");
-  if (!first_.back()) out_ += ',';
-  first_.back() = false;
-  newline();
-  out_ += json_quote(name);
-  out_ += ": ";
-  after_key_ = true;
+  key_ = std::string(name);
   return *this;
 }
 
 JsonWriter& JsonWriter::value(std::string_view s) {
-  before_value();
-  out_ += json_quote(s);
+  add(*tree_, key_, Json(std::string(s)), false);
   return *this;
 }
 
 JsonWriter& JsonWriter::value(double v) {
-  before_value();
-  if (!std::isfinite(v)) {
-    out_ += "null";
-  } else {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", v);
-    out_ += buf;
-  }
+  // Integral values are written without a fraction ("5000", not "5000.0"); NaN and infinities
+  // as null (JSON has neither).
+  if (!std::isfinite(v))
+    add(*tree_, key_, Json(), false);
+  else if (v == std::floor(v) && std::abs(v) < 9.007199254740992e15)
+    add(*tree_, key_, Json(static_cast<std::int64_t>(v)), false);
+  else
+    add(*tree_, key_, Json(v), false);
   return *this;
 }
 
 JsonWriter& JsonWriter::value(std::int64_t v) {
-  before_value();
-  out_ += std::to_string(v);
+  add(*tree_, key_, Json(v), false);
   return *this;
 }
 
 JsonWriter& JsonWriter::value(std::uint64_t v) {
-  before_value();
-  out_ += std::to_string(v);
+  add(*tree_, key_, Json(v), false);
   return *this;
 }
 
 JsonWriter& JsonWriter::value(bool v) {
-  before_value();
-  out_ += v ? "true" : "false";
+  add(*tree_, key_, Json(v), false);
   return *this;
 }
 
 JsonWriter& JsonWriter::null() {
-  before_value();
-  out_ += "null";
+  add(*tree_, key_, Json(), false);
   return *this;
 }
 
 const std::string& JsonWriter::str() const {
-  if (!kinds_.empty() || after_key_) throw std::logic_error("JsonWriter: document not finished");
+  if (!tree_->open.empty() || key_) throw std::logic_error("JsonWriter: document not finished");
+  if (!tree_->has_root) return out_;  // nothing written: ""
+  // Strings that are not UTF-8 (a path in another encoding) get U+FFFD rather than an error.
+  out_ = tree_->root.dump(2, ' ', false, Json::error_handler_t::replace);
   return out_;
+}
+
+std::string json_quote(std::string_view s) {
+  return Json(std::string(s)).dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 
 }  // namespace semsuper::io

@@ -129,6 +129,22 @@ TEST_CASE("camera files: JSON and YAML, and bad ones name the key", "[io][camera
   { std::ofstream(dir / "m.json") << R"({"fx": 1, "fy": 1, "cx": 0, "width": 4, "height": 4})"; }
   CHECK_THROWS_WITH(io::read_camera_file(dir / "m.json"),
                     Catch::Contains("m.json") && Catch::Contains("'cy'"));
+  // Any YAML (yaml-cpp): flow style, quotes, comments.
+  {
+    std::ofstream(dir / "f.yml")
+        << "# flow style\n{fx: 768.9, fy: '768.9', cx: \"292.9\", cy: 291.6,"
+           " width: 640, height: 480}  # done\n";
+  }
+  const auto f = io::read_camera_file(dir / "f.yml");
+  CHECK(f.fy == 768.9);
+  CHECK(f.cx == 292.9);
+  CHECK(f.height == 480);
+  { std::ofstream(dir / "l.yaml") << "fx: [1, 2]\nfy: 1\ncx: 0\ncy: 0\nwidth: 4\nheight: 4\n"; }
+  CHECK_THROWS_WITH(io::read_camera_file(dir / "l.yaml"),
+                    Catch::Contains("l.yaml: line 1: 'fx' must be a single value"));
+  { std::ofstream(dir / "u.yaml") << "fx: 1\nfy: [1\n"; }
+  CHECK_THROWS_WITH(io::read_camera_file(dir / "u.yaml"),
+                    Catch::Contains("u.yaml: line") && Catch::Contains("column"));
   { std::ofstream(dir / "n.yaml") << "fx: -3\nfy: 1\ncx: 0\ncy: 0\nwidth: 4\nheight: 4\n"; }
   CHECK_THROWS_WITH(io::read_camera_file(dir / "n.yaml"), Catch::Contains("positive"));
   {

@@ -1,7 +1,10 @@
 #include "cli.h"
 
 #include <algorithm>
+#include <cctype>
 #include <sstream>
+
+#include <CLI/CLI.hpp>
 
 namespace semsuper::cli {
 
@@ -13,39 +16,65 @@ const Option* find(const CommandSpec& spec, const std::string& name) {
 }
 }  // namespace
 
+// CLI11 parses; the messages stay one line each, naming the option.
 Args::Args(const CommandSpec& spec, const std::vector<std::string>& argv) : spec_(spec) {
-  for (std::size_t i = 0; i < argv.size(); ++i) {
-    const std::string& a = argv[i];
-    if (a == "--help" || a == "-h") {
-      help_ = true;
-      continue;
+  CLI::App app(spec.summary, spec.name);
+  app.set_help_flag();  // --help is answered by help_text
+  app.allow_extras();   // unknown options and surplus arguments: reported below, by name
+  app.add_flag("-h,--help", help_);
+  std::map<std::string, CLI::Option*> options;
+  for (const auto& o : spec.options) {
+    if (o.value_name.empty()) {
+      options[o.name] =
+          app.add_flag("--" + o.name)->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+    } else {
+      // Every occurrence is kept: --set lists add up, any other option's last value counts.
+      options[o.name] = app.add_option("--" + o.name)
+                            ->type_size(1)
+                            ->expected(1)
+                            ->allow_extra_args(false)
+                            ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
     }
-    if (a.rfind("--", 0) == 0 && a.size() > 2) {
-      std::string name = a.substr(2);
-      std::optional<std::string> inline_value;
-      if (const auto eq = name.find('='); eq != std::string::npos) {
-        inline_value = name.substr(eq + 1);
-        name = name.substr(0, eq);
-      }
-      const Option* o = find(spec, name);
-      if (!o) throw UsageError("unknown option --" + name + " for '" + spec.name + "'");
-      if (o->value_name.empty()) {
-        if (inline_value) throw UsageError("option --" + name + " takes no value");
-        values_[name] = "1";
-        continue;
-      }
-      if (!inline_value && i + 1 >= argv.size())
-        throw UsageError("option --" + name + " needs a value (" + o->value_name + ")");
-      const std::string value = inline_value ? *inline_value : argv[++i];
-      // --set KEY=V lists add up when repeated; any other option: the last value counts.
-      auto [it, fresh] = values_.try_emplace(name, value);
-      if (!fresh) it->second = name == "set" ? it->second + "," + value : value;
-      continue;
-    }
-    if (positionals_.size() >= spec.max_positionals)
-      throw UsageError("unexpected argument '" + a + "' for '" + spec.name + "'");
-    positionals_.push_back(a);
   }
+  std::vector<std::string> positionals;
+  app.add_option("positionals", positionals)->expected(0, CLI::detail::expected_max_vector_size);
+  std::vector<std::string> reversed(argv.rbegin(), argv.rend());  // CLI11 consumes from the back
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ArgumentMismatch& e) {
+    for (const auto& [name, opt] : options)
+      if (std::string(e.what()).find("--" + name) != std::string::npos)
+        throw UsageError("option --" + name + " needs a value (" + find(spec, name)->value_name +
+                         ")");
+    throw UsageError(e.what());
+  } catch (const CLI::ParseError& e) {
+    throw UsageError(e.what());
+  }
+  for (const auto& extra : app.remaining()) {
+    if (extra.rfind("--", 0) == 0 && extra.size() > 2) {
+      const std::string name = extra.substr(2, extra.find('=') - 2);
+      if (find(spec, name)) throw UsageError("option --" + name + " takes no value");
+      throw UsageError("unknown option --" + name + " for '" + spec.name + "'");
+    }
+    if (extra.rfind("-", 0) == 0 && extra.size() > 1 && !std::isdigit(extra[1]))
+      throw UsageError("unknown option " + extra + " for '" + spec.name + "'");
+    throw UsageError("unexpected argument '" + extra + "' for '" + spec.name + "'");
+  }
+  if (positionals.size() > spec.max_positionals)
+    throw UsageError("unexpected argument '" + positionals[spec.max_positionals] + "' for '" +
+                     spec.name + "'");
+  for (const auto& [name, opt] : options) {
+    if (opt->count() == 0) continue;
+    if (find(spec, name)->value_name.empty()) {
+      values_[name] = "1";
+      continue;
+    }
+    const auto& given = opt->results();
+    std::string joined;
+    for (const auto& v : given) joined += (joined.empty() ? "" : ",") + v;
+    values_[name] = name == "set" ? joined : given.back();
+  }
+  positionals_ = std::move(positionals);
 }
 
 bool Args::flag(const std::string& name) const {

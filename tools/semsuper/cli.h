@@ -1,5 +1,5 @@
-// Minimal command-line parsing for the semsuper subcommands: --name VALUE, --name=VALUE, flags,
-// positionals, generated --help text. Unknown options are errors.
+// Command-line parsing for the semsuper subcommands (by CLI11): --name VALUE, --name=VALUE,
+// flags, positionals, generated --help text. Unknown options are errors.
 #pragma once
 #include <map>
 #include <optional>

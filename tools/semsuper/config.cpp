@@ -1,11 +1,11 @@
 #include "config.h"
 
 #include <charconv>
-#include <sstream>
 
 #include "semsuper/io/error.h"
 #include "semsuper/io/image_io.h"
 #include "semsuper/io/json.h"
+#include "semsuper/io/yaml.h"
 
 namespace semsuper::tools {
 
@@ -13,10 +13,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+// A `set` list holds KEY=VALUE texts, like the --set option.
+void add_set_item(const fs::path& file, const std::string& where, const std::string& item, int line,
+                  std::vector<ConfigEntry>& out) {
+  const auto eq = item.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw io::IoError(file, where + "set: '" + item + "' is not KEY=VALUE");
+  out.push_back({item.substr(0, eq), item.substr(eq + 1), line});
 }
 
 void flatten(const fs::path& file, const io::JsonValue& v, const std::string& prefix,
@@ -27,6 +30,13 @@ void flatten(const fs::path& file, const io::JsonValue& v, const std::string& pr
     return;
   }
   if (prefix.empty()) throw io::IoError(file, "must hold a JSON object");
+  if (prefix == "set" && v.is_array()) {
+    for (const auto& item : v.as_array()) {
+      if (!item.is_string()) throw io::IoError(file, "'set' must list \"KEY=VALUE\" strings");
+      add_set_item(file, "", item.as_string(), 0, out);
+    }
+    return;
+  }
   if (v.is_array() || v.is_null())
     throw io::IoError(file, "'" + prefix + "' is " + v.type_name() +
                                 "; parameters are numbers, "
@@ -44,53 +54,38 @@ void flatten(const fs::path& file, const io::JsonValue& v, const std::string& pr
   out.push_back({prefix, text, 0});
 }
 
-// The YAML subset configuration needs: mappings by indentation, scalars, comments.
-std::vector<ConfigEntry> read_yaml(const fs::path& file) {
-  std::istringstream in(io::read_file(file));
-  std::vector<ConfigEntry> out;
-  std::vector<std::pair<std::size_t, std::string>> stack;  // (indent, dotted prefix)
-  std::string raw;
-  int line_no = 0;
-  while (std::getline(in, raw)) {
-    ++line_no;
-    auto where = [&](const std::string& why) {
-      return io::IoError(file, "line " + std::to_string(line_no) + ": " + why);
-    };
-    std::string line = raw;
-    // A '#' starts a comment unless it is inside quotes.
-    bool quoted = false;
-    for (std::size_t i = 0; i < line.size(); ++i) {
-      if (line[i] == '"' || line[i] == '\'') quoted = !quoted;
-      if (line[i] == '#' && !quoted && (i == 0 || line[i - 1] == ' ' || line[i - 1] == '\t')) {
-        line = line.substr(0, i);
-        break;
-      }
+// YAML: nested mappings give dotted keys; "<<" merges a mapping (anchors) into its parent; the
+// top-level `set` may list KEY=VALUE texts. Each entry keeps the line of its key.
+void flatten_yaml(const fs::path& file, const YAML::Node& node, const std::string& prefix, int line,
+                  std::vector<ConfigEntry>& out) {
+  const std::string where = line ? "line " + std::to_string(line) + ": " : io::yaml_line(node);
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      if (!kv.first.IsScalar() || kv.first.Scalar().empty())
+        throw io::IoError(file, io::yaml_line(kv.first) + "keys must be names");
+      const std::string& key = kv.first.Scalar();
+      const int key_line = kv.first.Mark().line + 1;
+      if (key == "<<")
+        flatten_yaml(file, kv.second, prefix, key_line, out);
+      else
+        flatten_yaml(file, kv.second, prefix.empty() ? key : prefix + "." + key, key_line, out);
     }
-    if (trim(line).empty() || trim(line) == "---" || trim(line).rfind("%YAML", 0) == 0) continue;
-    if (line.find('\t') < line.find_first_not_of(" \t"))
-      throw where("indent with spaces, not tabs");
-    const std::size_t indent = line.find_first_not_of(' ');
-    const std::string body = trim(line);
-    if (body.rfind("- ", 0) == 0 || body == "-") throw where("lists are not supported here");
-    const auto colon = body.find(':');
-    if (colon == std::string::npos) throw where("expected 'key: value'");
-    const std::string key = trim(body.substr(0, colon));
-    std::string value = trim(body.substr(colon + 1));
-    if (key.empty()) throw where("empty key");
-    while (!stack.empty() && stack.back().first >= indent) stack.pop_back();
-    const std::string full = stack.empty() ? key : stack.back().second + "." + key;
-    if (value.empty()) {  // a mapping follows
-      stack.emplace_back(indent, full);
-      continue;
-    }
-    if (value.front() == '[' || value.front() == '{')
-      throw where("'" + full + "': flow lists and maps are not supported here");
-    if (value.size() >= 2 && (value.front() == '"' || value.front() == '\'') &&
-        value.back() == value.front())
-      value = value.substr(1, value.size() - 2);
-    out.push_back({full, value, line_no});
+    return;
   }
-  return out;
+  if (prefix.empty()) throw io::IoError(file, where + "must hold a YAML mapping of parameters");
+  if (node.IsSequence() && prefix == "set") {
+    for (const auto& item : node) {
+      if (!item.IsScalar())
+        throw io::IoError(file, io::yaml_line(item) + "set: KEY=VALUE expected");
+      add_set_item(file, io::yaml_line(item), item.Scalar(), item.Mark().line + 1, out);
+    }
+    return;
+  }
+  if (node.IsSequence())
+    throw io::IoError(
+        file, where + "'" + prefix + "' is a list; parameters are numbers, booleans or names");
+  if (!node.IsScalar()) throw io::IoError(file, where + "'" + prefix + "' has no value");
+  out.push_back({prefix, node.Scalar(), line});
 }
 
 }  // namespace
@@ -104,7 +99,13 @@ std::vector<ConfigEntry> read_config(const fs::path& file) {
     flatten(file, io::read_json(file), "", out);
     return out;
   }
-  if (ext == ".yaml" || ext == ".yml") return read_yaml(file);
+  if (ext == ".yaml" || ext == ".yml") {
+    std::vector<ConfigEntry> out;
+    const YAML::Node root = io::read_yaml(file);
+    if (!root.IsMap()) throw io::IoError(file, "must hold a YAML mapping of parameters");
+    flatten_yaml(file, root, "", 0, out);
+    return out;
+  }
   throw io::IoError(file, "configuration files are .json, .yaml or .yml");
 }
 

@@ -19,8 +19,8 @@ struct CameraInfo {
 };
 
 /// Reads camera.json or camera.yaml/.yml. Keys: fx, fy, cx, cy, width, height; optional
-/// depth_scale_m (or depth_unit: "m" | "mm" | "um"), baseline_m. YAML: flat `key: value` lines,
-/// `#` comments. Throws IoError naming the file and the key.
+/// depth_scale_m (or depth_unit: "m" | "mm" | "um"), baseline_m. YAML: any YAML mapping of these
+/// keys (OpenCV's "%YAML:1.0" header accepted). Throws IoError naming the file and the key.
 CameraInfo read_camera_file(const std::filesystem::path& file);
 void write_camera_json(const std::filesystem::path& file, const CameraInfo& camera);
 

@@ -1,5 +1,5 @@
-// A small JSON reader (RFC 8259) for camera files, class tables, tracks, VIA annotations and
-// configuration. Errors name the file, line and column.
+// JSON (RFC 8259, parsed by nlohmann/json) as a value tree in file order, for camera files, class
+// tables, tracks, VIA annotations and configuration. Errors name the file, line and column.
 #pragma once
 #include <cstdint>
 #include <filesystem>

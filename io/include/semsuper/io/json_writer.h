@@ -1,6 +1,8 @@
-// A small streaming JSON writer for run summaries, timings and metrics (no dependency).
+// JSON for run summaries, timings and metrics: a streaming interface over nlohmann/json.
 #pragma once
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -12,6 +14,11 @@ namespace semsuper::io {
 /// Non-finite numbers are written as null (JSON has no NaN).
 class JsonWriter {
  public:
+  JsonWriter();
+  ~JsonWriter();
+  JsonWriter(JsonWriter&&) noexcept;
+  JsonWriter& operator=(JsonWriter&&) noexcept;
+
   JsonWriter& begin_object();
   JsonWriter& end_object();
   JsonWriter& begin_array();
@@ -26,16 +33,16 @@ class JsonWriter {
   JsonWriter& value(unsigned v) { return value(static_cast<std::uint64_t>(v)); }
   JsonWriter& value(bool v);
   JsonWriter& null();
-  /// The document; throws std::logic_error while objects or arrays are still open.
+  /// The document, indented by two spaces; throws std::logic_error while objects or arrays
+  /// are still open.
   const std::string& str() const;
 
+  struct Tree;
+
  private:
-  void before_value();
-  void newline();
-  std::string out_;
-  std::vector<bool> first_;  // per open container: nothing written yet
-  std::vector<char> kinds_;  // '{' or '['
-  bool after_key_ = false;
+  std::unique_ptr<Tree> tree_;
+  std::optional<std::string> key_;  // given, its value not yet
+  mutable std::string out_;
 };
 
 /// JSON string literal for `s`, with quotes and escapes.

@@ -1,0 +1,79 @@
+# Configuration files read by yaml-cpp and nlohmann/json: comments, quotes, flow-style lists and
+# maps, nested maps, anchors and merges read right (checked through --help-params, which needs no
+# device); errors are one line naming the file, the line and the key.
+source "$(dirname "$0")/common.sh"
+work=$(scratch)
+value() { grep -E "^  $1 = " "$work/params" | sed -E 's/^  [^ ]+ = ([^ ]+).*$/\1/'; }
+expect() {  # expect KEY VALUE
+  local got; got=$(value "$1")
+  [ "$got" = "$2" ] || { cat "$work/params"; fail "$1 = '$got', expected '$2'"; }
+}
+cat >"$work/c.yaml" <<'YAML'
+%YAML 1.2
+---
+# a configuration with the YAML a person writes
+method: "super"            # quoted
+solver:
+  arap_weight: 4
+  face_weight: '0.5'       # single quotes
+  optimiser: adam
+fusion: {max_surfels: 120000, merge_distance_m: 0.002}   # a flow-style map
+graph:
+  grow: yes
+  target_edge_length_m: 6e-3
+set: [solver.rot_weight=2, "semantic.morph_weight=0.25"]  # a flow-style list, like --set
+render: &loss              # an anchor...
+  weight: 0.2
+flow:
+  <<: *loss                # ...merged here: flow.weight
+  huber_px: 2
+render.sigma_px: 1.5
+YAML
+"$SEMSUPER" track --help-params --config "$work/c.yaml" >"$work/params" 2>"$work/err" \
+  || { cat "$work/err"; fail "--help-params --config c.yaml failed"; }
+grep -q "value for method super" "$work/params" || fail "method: not read from the quoted value"
+expect solver.arap_weight 4
+expect solver.face_weight 0.5
+expect solver.optimiser adam
+expect solver.rot_weight 2
+expect semantic.morph_weight 0.25
+expect fusion.max_surfels 120000
+expect fusion.merge_distance_m 0.002
+expect graph.grow true
+expect graph.target_edge_length_m 0.006
+expect render.weight 0.2
+expect render.sigma_px 1.5
+expect flow.weight 0.2
+expect flow.huber_px 2
+# The same as JSON (nested objects, dotted keys and a "set" list).
+cat >"$work/c.json" <<'JSON'
+{"method": "super", "solver": {"arap_weight": 4, "face_weight": 0.5, "optimiser": "adam"},
+ "fusion.max_surfels": 120000, "fusion": {"merge_distance_m": 0.002},
+ "graph": {"grow": true, "target_edge_length_m": 0.006},
+ "set": ["solver.rot_weight=2", "semantic.morph_weight=0.25"],
+ "render": {"weight": 0.2, "sigma_px": 1.5}, "flow": {"weight": 0.2, "huber_px": 2}}
+JSON
+cp "$work/params" "$work/params.yaml"
+"$SEMSUPER" track --help-params --config "$work/c.json" >"$work/params" 2>"$work/err" \
+  || { cat "$work/err"; fail "--help-params --config c.json failed"; }
+cmp -s "$work/params" "$work/params.yaml" || { diff "$work/params.yaml" "$work/params"; fail "JSON and YAML differ"; }
+# Errors: one line, the file, the line (and column) and the key.
+bad() {  # bad FILE PATTERN
+  set +e; "$SEMSUPER" track --help-params --config "$1" >/dev/null 2>"$work/err"; local rc=$?; set -e
+  [ "$rc" -eq 1 ] && [ "$(wc -l <"$work/err")" -eq 1 ] && grep -q -- "$2" "$work/err" \
+    || { cat "$work/err"; fail "$1: exit $rc, expected 1 and '$2'"; }
+}
+printf 'solver:\n  arap_weight: [1, 2]\n' >"$work/list.yaml"
+bad "$work/list.yaml" "list.yaml: line 2: 'solver.arap_weight' is a list"
+printf 'solver:\n  arap_weight: 1\n   face_weight: 2\n' >"$work/indent.yaml"
+bad "$work/indent.yaml" "indent.yaml: line 3, column"
+printf 'solver: {arap_weight: 1\n' >"$work/open.yaml"
+bad "$work/open.yaml" "open.yaml: line"
+printf '{"solver": {"arap_weight": 1,}\n}\n' >"$work/comma.json"
+bad "$work/comma.json" "comma.json: line 1, column 30: syntax error"
+printf 'set: [solver.arap_weight]\n' >"$work/set.yaml"
+bad "$work/set.yaml" "set.yaml: line 1: set: 'solver.arap_weight' is not KEY=VALUE"
+printf 'fusion:\n  max_surfel: 3\n' >"$work/typo.yaml"
+bad "$work/typo.yaml" "typo.yaml: line 2: unknown parameter 'fusion.max_surfel' (did you mean .*fusion.max_surfels"
+rm -rf "$work"
+echo "ok"
