@@ -49,7 +49,8 @@ target_include_directories(semsuper_tracker PUBLIC
 # Public headers expose engine types and glm; the shader table and Eigen are implementation details.
 target_link_libraries(semsuper_tracker
   PUBLIC semsuper::engine glm::glm
-  PRIVATE semsuper::shaders Eigen3::Eigen opencv_core opencv_video semsuper_warnings)
+  PRIVATE semsuper::shaders Eigen3::Eigen opencv_core opencv_video
+          $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> semsuper_warnings)
 
 install(TARGETS semsuper_tracker EXPORT semsuperTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

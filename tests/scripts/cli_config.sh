@@ -75,5 +75,24 @@ printf 'set: [solver.arap_weight]\n' >"$work/set.yaml"
 bad "$work/set.yaml" "set.yaml: line 1: set: 'solver.arap_weight' is not KEY=VALUE"
 printf 'fusion:\n  max_surfel: 3\n' >"$work/typo.yaml"
 bad "$work/typo.yaml" "typo.yaml: line 2: unknown parameter 'fusion.max_surfel' (did you mean .*fusion.max_surfels"
+# Every option that sets one parameter shows that parameter's default (the parameter table is the
+# one source of both): `track --help` against `track --help-params`.
+"$SEMSUPER" track --help >"$work/help"
+"$SEMSUPER" track --help-params >"$work/params"
+n=0
+while read -r option key unit shown; do
+  v=$(value "$key")
+  [ -n "$v" ] || fail "--$option: parameter $key not in --help-params"
+  case "$shown" in on) shown=true ;; off) shown=false ;; esac
+  if [ "$unit" = "mm" ]; then
+    awk -v s="$shown" -v v="$v" 'BEGIN { d = s / 1000 - v; exit !(d * d < 1e-18) }' \
+      || fail "--$option: help default $shown mm, $key = $v"
+  else
+    [ "$shown" = "$v" ] || fail "--$option: help default '$shown', $key = '$v'"
+  fi
+  n=$((n + 1))
+done < <(sed -nE 's/^  --([a-z-]+) .*\(([a-z0-9_.]+)(, here in ([a-z]+))?\) \(default: ([^)]*)\)$/\1 \2 \4 \5/p' "$work/help" \
+  | awk '{ if (NF == 3) print $1, $2, "-", $3; else print }')
+[ "$n" -ge 16 ] || { cat "$work/help"; fail "only $n parameter options found in track --help"; }
 rm -rf "$work"
 echo "ok"

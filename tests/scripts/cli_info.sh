@@ -5,12 +5,13 @@ out=$("$SEMSUPER" info)
 echo "$out"
 for k in "$SOURCE_DIR"/shaders/*.comp; do
   name=$(basename "$k" .comp)
-  echo "$out" | grep -q "$name" || fail "kernel $name not listed"
+  grep -q "$name" <<<"$out" || fail "kernel $name not listed"
 done
-echo "$out" | grep -q "max storage buffer range" || fail "limits missing"
-if [ "${CI:-}" = "true" ]; then echo "$out" | grep -q llvmpipe || fail "CI device is not llvmpipe"; fi
-"$SEMSUPER" --help | grep -q "info" || fail "--help does not list commands"
-"$SEMSUPER" info --help | grep -q -- "--device" || fail "info --help does not describe --device"
+grep -q "max storage buffer range" <<<"$out" || fail "limits missing"
+if [ "${CI:-}" = "true" ]; then grep -q llvmpipe <<<"$out" || fail "CI device is not llvmpipe"; fi
+# (grep reads a here-string: a pipe into grep -q can fail the pipeline when grep stops early)
+grep -q "info" <<<"$("$SEMSUPER" --help)" || fail "--help does not list commands"
+grep -q -- "--device" <<<"$("$SEMSUPER" info --help)" || fail "info --help does not describe --device"
 set +e; "$SEMSUPER" info --bogus 2>/dev/null; rc=$?; set -e
 [ "$rc" -eq 2 ] || fail "unknown option: exit $rc, expected 2"
 echo "ok"

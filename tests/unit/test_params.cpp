@@ -2,7 +2,10 @@
 // bad keys or values are errors that name them.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <charconv>
+#include <string>
+#include <vector>
 
 #include "semsuper/io/json.h"
 #include "semsuper/tracker/params.h"
@@ -71,4 +74,57 @@ TEST_CASE("params: set_param parses and rejects with the key named", "[params]")
   CHECK_THROWS_WITH(tracker::set_param(p, "fuse", "maybe"), Catch::Contains("not a boolean"));
   CHECK_THROWS_WITH(tracker::set_param(p, "semantic.icp", "jsdd"),
                     Catch::Contains("none, jsd or same_label"));
+}
+
+TEST_CASE("params: every option alias sets its parameter; its help default is the parameter's",
+          "[params]") {
+  // The option names the scripts and users know (README, tests/scripts): none may disappear.
+  const std::vector<std::string> known = {"iterations",
+                                          "max-correspondences",
+                                          "arap",
+                                          "face",
+                                          "rot",
+                                          "optimiser",
+                                          "edge-mm",
+                                          "bilateral-px",
+                                          "jsd-scale",
+                                          "soft-skinning",
+                                          "same-label-fusion",
+                                          "morph-soft-labels",
+                                          "morph-edge-offset",
+                                          "morph-max-offset",
+                                          "morph-dead-zone",
+                                          "morph-max-behind-mm"};
+  const auto& aliases = tracker::param_aliases();
+  for (const auto& name : known) {
+    INFO(name);
+    CHECK(std::count_if(aliases.begin(), aliases.end(),
+                        [&](const tracker::ParamAlias& a) { return a.option == name; }) == 1);
+  }
+  for (const auto& method : tracker::method_names()) {
+    const auto preset = tracker::method_preset(method);
+    for (const auto& a : aliases) {
+      INFO(method << " --" << a.option << " -> " << a.key);
+      const std::string param = tracker::get_param(preset, a.key);  // throws for unknown keys
+      const std::string shown = tracker::alias_value(a, preset);
+      if (param == "true" || param == "false") {
+        CHECK(shown == (param == "true" ? "on" : "off"));
+      } else if (a.scale == 1.0) {
+        CHECK(shown == param);
+      } else {
+        CHECK(std::stod(shown) == Approx(std::stod(param) * a.scale).epsilon(1e-7));
+      }
+      // The help default, given as the option, leaves the parameter as it was.
+      auto p = preset;
+      tracker::set_alias(p, a, shown);
+      CHECK(tracker::get_param(p, a.key) == param);
+    }
+  }
+  auto p = tracker::method_preset("super");
+  const auto edge = *std::find_if(aliases.begin(), aliases.end(), [](const tracker::ParamAlias& a) {
+    return a.option == "edge-mm";
+  });
+  tracker::set_alias(p, edge, "7.5");
+  CHECK(p.graph.target_edge_length_m == Approx(0.0075));
+  CHECK_THROWS_WITH(tracker::set_alias(p, edge, "7mm"), Catch::Contains("--edge-mm: '7mm'"));
 }

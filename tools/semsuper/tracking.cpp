@@ -1,6 +1,7 @@
 #include "tracking.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -491,8 +492,19 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   io::write_text_file(file, j.str() + "\n");
 }
 
+namespace {
+// The default of --method: what a run without options tracks with.
+constexpr const char* kDefaultMethod = "semantic-super";
+
+std::string number_text(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+}  // namespace
+
 std::vector<cli::Option> tracker_options() {
-  return {
+  std::vector<cli::Option> options = {
       {"config", "FILE",
        "tracker parameters from a JSON or YAML file (keys: --help-params; options given here "
        "win)",
@@ -504,46 +516,36 @@ std::vector<cli::Option> tracker_options() {
        "super (SuPer: ICP + graph terms), nosoftlabel (hard semantic skinning, same-label ICP, "
        "morph) or semantic-super (soft semantic skinning, JSD-weighted ICP, morph, and beyond "
        "the paper the optical-flow term; --flow off for the paper's)",
-       "semantic-super"},
+       kDefaultMethod},
+      // Composite switches: each sets several parameters, or a weight only when turned on.
       {"icp", "on|off", "point-to-plane ICP term (off: the graph terms alone)", "on"},
       {"jsd", "on|off", "weight ICP pairs by exp(-kappa JSD) of their scores (method's)", ""},
-      {"jsd-scale", "K", "kappa of the ICP pairs' JSD weighting (semantic-super: 10, the paper: 1)",
-       ""},
-      {"soft-skinning", "on|off", "skinning weights times exp(-JSD(surfel, node)) (method's)", ""},
       {"morph", "on|off", "semantic morphing loss (method's)", ""},
-      {"morph-edge-offset", "PX",
-       "morph target: this far past the boundary pixel's centre (0.5 = the region's edge)", "0.5"},
-      {"morph-max-offset", "PX",
-       "no morph term for a surfel farther than this from its class region (mislabelled)", "5"},
-      {"morph-soft-labels", "on|off",
-       "weight morph terms by s_i(y)(1 - s_o(y)) of the soft labels (method's)", ""},
-      {"same-label-fusion", "on|off",
-       "fuse a measurement only into a surfel of its label (method's)", ""},
-      {"morph-weight", "W", "morphing-loss weight (pixels converted to metres at depth)", "0.1"},
-      {"morph-dead-zone", "PX2", "ignore morph offsets under this many squared pixels", "0"},
-      {"morph-max-behind-mm", "MM",
-       "no morph term for a surfel this far behind the observed surface (occluded)", "1"},
+      {"morph-weight", "W",
+       "morphing-loss weight (pixels converted to metres at depth); turns --morph on",
+       number_text(tracker::kPresetMorphWeight)},
       {"render-loss", "on|off",
-       "the render loss: SSIM between the image and the splat-rendered "
-       "model (paper eq. 5)",
-       "off"},
-      {"render-weight", "W", "render-loss weight (with --render-loss on)", "0.3"},
+       "the render loss: SSIM between the image and the splat-rendered model (paper eq. 5)", "off"},
+      {"render-weight", "W", "render-loss weight; turns --render-loss on",
+       number_text(tracker::kPresetRenderWeight)},
       {"flow", "on|off",
        "optical-flow correspondence term (beyond the paper, like Python-SuPer's latest code): "
        "dense flow from the previous frame moves each surfel's target; flow.* parameters; "
        "--flow off gives the paper's method",
        "method's: on for semantic-super"},
-      {"flow-weight", "W", "flow-term weight (with --flow on)", "0.3"},
-      {"iterations", "N", "LM iterations per frame", "10"},
-      {"max-correspondences", "N", "ICP rows per iteration (surfels are strided)", "30000"},
-      {"arap", "W", "ARAP weight (0: off)", "10"},
-      {"face", "W", "face-area weight (0: off)", "1"},
-      {"rot", "W", "quaternion-normalisation weight (0: off)", "1"},
-      {"edge-mm", "MM", "target mean ED edge length", "5"},
-      {"optimiser", "lm|adam", "solver: Levenberg-Marquardt or Adam on the same gradients", "lm"},
-      {"bilateral-px", "R", "bilateral depth smoothing radius before normals (0: off; 2 = 5x5)",
-       "0"},
+      {"flow-weight", "W", "flow-term weight; turns --flow on",
+       number_text(tracker::kPresetFlowWeight)},
       {"no-fusion", "", "do not fuse frames into the model", ""}};
+  // One option per parameter alias: help and default from the parameter table.
+  const auto preset = tracker::method_preset(kDefaultMethod);
+  for (const auto& alias : tracker::param_aliases()) {
+    std::string help;
+    for (const auto& e : tracker::param_entries())
+      if (e.key == alias.key) help = e.help;
+    help += " (" + alias.key + (alias.unit.empty() ? "" : ", here in " + alias.unit) + ")";
+    options.push_back({alias.option, alias.value_name, help, tracker::alias_value(alias, preset)});
+  }
+  return options;
 }
 
 std::string method_from(const cli::Args& args) {
@@ -551,7 +553,7 @@ std::string method_from(const cli::Args& args) {
   if (const auto file = args.get("config"))
     for (const auto& e : read_config(*file))
       if (e.key == "method") return e.value;
-  return "semantic-super";
+  return kDefaultMethod;
 }
 
 tracker::TrackerParams tracker_params_from(const cli::Args& args) {
@@ -619,61 +621,35 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
     if (*v == "off") return false;
     throw cli::UsageError(std::string("--") + name + " must be on or off, not '" + *v + "'");
   };
-  using Icp = tracker::SemanticIcp;
-  if (args.get("jsd")) p.semantic.icp = on_off("jsd", false) ? Icp::jsd : Icp::none;
-  p.semantic.jsd_scale = args.get_double("jsd-scale", p.semantic.jsd_scale);
-  p.semantic.soft_skinning = on_off("soft-skinning", p.semantic.soft_skinning);
-  p.semantic.same_label_fusion = on_off("same-label-fusion", p.semantic.same_label_fusion);
-  p.semantic.morph_soft_labels = on_off("morph-soft-labels", p.semantic.morph_soft_labels);
-  p.semantic.morph_edge_offset_px =
-      args.get_double("morph-edge-offset", p.semantic.morph_edge_offset_px);
-  p.semantic.morph_max_offset_px =
-      args.get_double("morph-max-offset", p.semantic.morph_max_offset_px);
-  // --morph on without a weight takes the presets' weight.
-  const double morph_weight =
-      args.get_double("morph-weight", p.semantic.morph_weight > 0 ? p.semantic.morph_weight
-                                                                  : tracker::kPresetMorphWeight);
-  if (on_off("morph", p.semantic.morph_weight > 0 || args.get("morph-weight")))
-    p.semantic.morph_weight = morph_weight;
-  else
-    p.semantic.morph_weight = 0.0;
-  p.semantic.morph_dead_zone_px2 =
-      args.get_double("morph-dead-zone", p.semantic.morph_dead_zone_px2);
-  p.semantic.morph_max_behind_m =
-      args.get_double("morph-max-behind-mm", 1000.0 * p.semantic.morph_max_behind_m) / 1000.0;
-  if (!on_off("icp", true)) p.solver.icp_weight = 0.0;
-  // --render-loss on without a weight takes the preset weight (or the file's).
-  if (on_off("render-loss", p.render.weight > 0 || args.get("render-weight")))
-    p.render.weight = args.get_double(
-        "render-weight", p.render.weight > 0 ? p.render.weight : tracker::kPresetRenderWeight);
-  else
-    p.render.weight = 0.0;
-  if (on_off("flow", p.flow.weight > 0 || args.get("flow-weight")))
-    p.flow.weight = args.get_double("flow-weight",
-                                    p.flow.weight > 0 ? p.flow.weight : tracker::kPresetFlowWeight);
-  else
-    p.flow.weight = 0.0;
-  p.solver.max_iterations =
-      static_cast<std::uint32_t>(args.get_int("iterations", p.solver.max_iterations));
-  p.solver.max_correspondences =
-      static_cast<std::uint32_t>(args.get_int("max-correspondences", p.solver.max_correspondences));
-  p.solver.arap_weight = args.get_double("arap", p.solver.arap_weight);
-  p.solver.face_weight = args.get_double("face", p.solver.face_weight);
-  p.solver.rot_weight = args.get_double("rot", p.solver.rot_weight);
-  p.graph.target_edge_length_m =
-      args.get_double("edge-mm", 1000.0 * p.graph.target_edge_length_m) / 1000.0;
-  if (const auto opt = args.get("optimiser")) {
-    if (*opt == "adam")
-      p.solver.optimiser = tracker::SolverParams::Optimiser::adam;
-    else if (*opt == "lm")
-      p.solver.optimiser = tracker::SolverParams::Optimiser::lm;
-    else
-      throw cli::UsageError("--optimiser must be lm or adam");
+  // The parameter aliases (--arap, --edge-mm, ...), then the composite switches.
+  for (const auto& alias : tracker::param_aliases()) {
+    const auto v = args.get(alias.option);
+    if (!v) continue;
+    try {
+      tracker::set_alias(p, alias, *v);
+    } catch (const std::invalid_argument& err) {
+      throw cli::UsageError(err.what());
+    }
   }
-  if (args.flag("no-fusion")) p.fuse = false;
-  p.bilateral_radius_px = static_cast<int>(args.get_int("bilateral-px", p.bilateral_radius_px));
   if (p.bilateral_radius_px < 0 || p.bilateral_radius_px > 8)
     throw cli::UsageError("--bilateral-px must be in 0..8");
+  using Icp = tracker::SemanticIcp;
+  if (args.get("jsd")) p.semantic.icp = on_off("jsd", false) ? Icp::jsd : Icp::none;
+  if (!on_off("icp", true)) p.solver.icp_weight = 0.0;
+  // A term switched on without a weight takes the preset weight (or the file's); a weight given
+  // switches its term on.
+  const auto term = [&](const char* name, const char* weight_option, double& weight,
+                        double preset_weight) {
+    if (!on_off(name, weight > 0 || args.get(weight_option))) {
+      weight = 0.0;
+      return;
+    }
+    weight = args.get_double(weight_option, weight > 0 ? weight : preset_weight);
+  };
+  term("morph", "morph-weight", p.semantic.morph_weight, tracker::kPresetMorphWeight);
+  term("render-loss", "render-weight", p.render.weight, tracker::kPresetRenderWeight);
+  term("flow", "flow-weight", p.flow.weight, tracker::kPresetFlowWeight);
+  if (args.flag("no-fusion")) p.fuse = false;
   if (valid && !p.validate().empty()) {  // the named options: name the parameters they changed
     std::string changed;
     for (const auto& e : tracker::param_entries()) {

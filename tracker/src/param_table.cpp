@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "semsuper/tracker/params.h"
 
 namespace semsuper::tracker {
@@ -292,32 +294,78 @@ std::string get_param(const TrackerParams& params, std::string_view key) {
 }
 
 std::string params_json(const TrackerParams& params, std::string_view method) {
-  std::string out = "{";
-  if (!method.empty()) out += "\n  \"method\": \"" + std::string(method) + "\",";
-  std::string group;
-  bool first = true;
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  if (!method.empty()) out["method"] = std::string(method);
   for (const auto& e : table()) {
     const auto dot = e.info.key.find('.');
-    const std::string g = dot == std::string::npos ? "" : e.info.key.substr(0, dot);
-    const std::string leaf = dot == std::string::npos ? e.info.key : e.info.key.substr(dot + 1);
-    if (g != group) {
-      if (!group.empty()) out += "\n  }";
-      out += first ? "" : ",";
-      out += "\n  \"" + g + "\": {";
-      group = g;
-      first = true;
-    } else {
-      out += first ? "" : ",";
-    }
+    auto& slot = dot == std::string::npos
+                     ? out[e.info.key]
+                     : out[e.info.key.substr(0, dot)][e.info.key.substr(dot + 1)];
     const std::string v = e.get(params);
-    const bool quoted = e.info.type.find('|') != std::string::npos;
-    out += (group.empty() ? "\n  " : "\n    ") + ("\"" + leaf + "\": ") +
-           (quoted ? "\"" + v + "\"" : v);
-    first = false;
+    // Numbers and booleans as their text (the shortest that reads back exactly), names quoted.
+    slot = e.info.type.find('|') != std::string::npos ? nlohmann::ordered_json(v)
+                                                      : nlohmann::ordered_json::parse(v);
   }
-  if (!group.empty()) out += "\n  }";
-  out += "\n}\n";
-  return out;
+  return out.dump(2) + "\n";
+}
+
+const std::vector<ParamAlias>& param_aliases() {
+  // The named options of `semsuper track`, `bench` and `demo` that set one parameter each
+  // (composite switches such as --morph or --flow are the commands' own).
+  static const std::vector<ParamAlias> aliases = [] {
+    std::vector<ParamAlias> a = {
+        {"iterations", "solver.max_iterations", "N"},
+        {"max-correspondences", "solver.max_correspondences", "N"},
+        {"arap", "solver.arap_weight", "W"},
+        {"face", "solver.face_weight", "W"},
+        {"rot", "solver.rot_weight", "W"},
+        {"optimiser", "solver.optimiser", ""},
+        {"edge-mm", "graph.target_edge_length_m", "MM", 1000.0, "mm"},
+        {"bilateral-px", "bilateral_radius_px", "R"},
+        {"jsd-scale", "semantic.jsd_scale", "K"},
+        {"soft-skinning", "semantic.soft_skinning", ""},
+        {"same-label-fusion", "semantic.same_label_fusion", ""},
+        {"morph-soft-labels", "semantic.morph_soft_labels", ""},
+        {"morph-edge-offset", "semantic.morph_edge_offset_px", "PX"},
+        {"morph-max-offset", "semantic.morph_max_offset_px", "PX"},
+        {"morph-dead-zone", "semantic.morph_dead_zone_px2", "PX2"},
+        {"morph-max-behind-mm", "semantic.morph_max_behind_m", "MM", 1000.0, "mm"},
+    };
+    for (auto& alias : a) {
+      const auto& type = find(alias.key).info.type;
+      if (type == "boolean")
+        alias.value_name = "on|off";
+      else if (type.find('|') != std::string::npos)
+        alias.value_name = type;
+    }
+    return a;
+  }();
+  return aliases;
+}
+
+std::string alias_value(const ParamAlias& alias, const TrackerParams& params) {
+  const std::string v = get_param(params, alias.key);
+  const auto& type = find(alias.key).info.type;
+  if (type == "boolean") return v == "true" ? "on" : "off";
+  if (alias.scale == 1.0) return v;
+  // Nine digits: the float parameters' own precision, without the float's binary tail.
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, parse_number(alias.key, v) * alias.scale,
+                               std::chars_format::general, 9);
+  return std::string(buf, r.ptr);
+}
+
+void set_alias(TrackerParams& params, const ParamAlias& alias, std::string_view value) {
+  try {
+    if (alias.scale == 1.0) return set_param(params, alias.key, value);
+    double d = 0;
+    const auto r = std::from_chars(value.data(), value.data() + value.size(), d);
+    if (r.ec != std::errc() || r.ptr != value.data() + value.size() || !std::isfinite(d))
+      throw std::invalid_argument("'" + std::string(value) + "' is not a number");
+    set_param(params, alias.key, number_text(d / alias.scale));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("--" + alias.option + ": " + e.what());
+  }
 }
 
 }  // namespace semsuper::tracker

@@ -214,4 +214,22 @@ std::string get_param(const TrackerParams& params, std::string_view key);
 /// set_param reads back to the same TrackerParams.
 std::string params_json(const TrackerParams& params, std::string_view method = {});
 
+/// A command-line option that sets one parameter (`--arap 5` sets solver.arap_weight), in
+/// `unit`s: the option's value is the parameter's times `scale` (`--edge-mm 5`:
+/// graph.target_edge_length_m = 0.005, scale 1000). The option's help and default come from the
+/// parameter, so neither can drift from it.
+struct ParamAlias {
+  std::string option;      ///< without the dashes
+  std::string key;         ///< dotted parameter key
+  std::string value_name;  ///< "W", "N", "MM"; booleans "on|off", choices their names
+  double scale = 1.0;
+  std::string unit;  ///< of the option when scale != 1 ("mm")
+};
+const std::vector<ParamAlias>& param_aliases();
+/// The option's value for `params` ("10", "on", "lm", "5" for 5 mm): its help default.
+std::string alias_value(const ParamAlias& alias, const TrackerParams& params);
+/// Sets the alias's parameter from the option's text. Throws std::invalid_argument naming the
+/// option: a value that is not a number (scaled options) or does not suit the parameter.
+void set_alias(TrackerParams& params, const ParamAlias& alias, std::string_view value);
+
 }  // namespace semsuper::tracker
