@@ -67,6 +67,22 @@ std::filesystem::path default_cache_dir() {
 
 }  // namespace
 
+const std::vector<EnvironmentVariable>& environment_variables() {
+  // Each name is read by a getenv in this file (tests/scripts/cli_config.sh checks the two agree).
+  static const std::vector<EnvironmentVariable> vars = {
+      {"SEMSUPER_DEVICE",
+       "Vulkan device by index or part of its name, when --device is not given (default: "
+       "lavapipe if present, else the first GPU)"},
+      {"SEMSUPER_VALIDATION", "1: Vulkan validation layers on, like --validation"},
+      {"SEMSUPER_CACHE_DIR",
+       "folder of the persistent pipeline cache (default: $XDG_CACHE_HOME/semsuper, else "
+       "~/.cache/semsuper)"},
+      {"SEMSUPER_SYNC_DISPATCH",
+       "1 (debug): wait after every dispatch, so a device fault names its kernel"},
+  };
+  return vars;
+}
+
 VKAPI_ATTR VkBool32 VKAPI_CALL debug_callback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                               VkDebugUtilsMessageTypeFlagsEXT,
                                               const VkDebugUtilsMessengerCallbackDataEXT* data,

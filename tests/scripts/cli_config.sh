@@ -94,5 +94,15 @@ while read -r option key unit shown; do
 done < <(sed -nE 's/^  --([a-z-]+) .*\(([a-z0-9_.]+)(, here in ([a-z]+))?\) \(default: ([^)]*)\)$/\1 \2 \4 \5/p' "$work/help" \
   | awk '{ if (NF == 3) print $1, $2, "-", $3; else print }')
 [ "$n" -ge 16 ] || { cat "$work/help"; fail "only $n parameter options found in track --help"; }
+# Every environment variable the code reads is listed by `semsuper --help` and in the README.
+"$SEMSUPER" --help >"$work/overview"
+n=0
+for var in $(grep -rhoE '(getenv|env_flag)\("SEMSUPER_[A-Z_]+' "$SOURCE_DIR"/engine "$SOURCE_DIR"/io "$SOURCE_DIR"/tracker \
+    "$SOURCE_DIR"/tools | sed -E 's/^[a-z_]+\("//' | sort -u); do
+  grep -q "^  $var " "$work/overview" || { cat "$work/overview"; fail "$var is not in semsuper --help"; }
+  grep -q "$var" "$SOURCE_DIR/README.md" || fail "$var is not in README.md"
+  n=$((n + 1))
+done
+[ "$n" -ge 4 ] || fail "found only $n environment variables in the sources"
 rm -rf "$work"
 echo "ok"

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "semsuper/engine/context.h"
 #include "semsuper/engine/error.h"
 #include "semsuper/io/error.h"
 
@@ -30,8 +31,12 @@ void print_overview(std::ostream& out) {
     out << "  " << c.spec.name << std::string(16 - c.spec.name.size(), ' ') << c.spec.summary
         << "\n";
   }
-  out << "\nenvironment: SEMSUPER_DEVICE (device), SEMSUPER_VALIDATION=1, SEMSUPER_CACHE_DIR "
-         "(pipeline cache), SEMSUPER_SYNC_DISPATCH=1 (debug: wait after each dispatch)\n";
+  out << "\nenvironment:\n";
+  for (const auto& v : semsuper::engine::environment_variables()) {
+    const std::string name = v.name;
+    out << "  " << name << std::string(name.size() < 24 ? 24 - name.size() : 1, ' ') << v.meaning
+        << "\n";
+  }
 }
 
 }  // namespace

@@ -29,6 +29,14 @@ struct ContextOptions {
   bool wait_after_each_dispatch = false;
 };
 
+/// An environment variable the engine reads (`semsuper --help` and the README list them).
+struct EnvironmentVariable {
+  const char* name;
+  const char* meaning;
+};
+/// Every environment variable the engine reads, in the order --help lists them.
+const std::vector<EnvironmentVariable>& environment_variables();
+
 /// The limits the engine relies on, read from the selected device.
 struct DeviceLimits {
   std::uint64_t max_storage_buffer_range = 0;
