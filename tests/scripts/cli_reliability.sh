@@ -11,7 +11,7 @@ grep -q "reprojection error   nothing scored" "$work/log" || { cat "$work/log"; 
 grep -A1 '"reprojection_error_px"' "$work/t1/summary.json" | grep -q '"mean": null' \
   || fail "1-frame track: summary.json mean is not null"
 # An unusable --out is found before the first frame, with the OS's reason, in one line (exit 1);
-# a folder holding another run's outputs needs --overwrite (exit 2, as synth).
+# a folder holding another run's outputs needs --force (exit 2, as synth's --overwrite).
 touch "$work/file"
 for bad in "$work/file" "$work/file/sub"; do
   set +e; "$SEMSUPER" track "$work/one" --out "$bad" >"$work/log" 2>"$work/err"; rc=$?; set -e
@@ -20,8 +20,13 @@ for bad in "$work/file" "$work/file/sub"; do
   grep -qi "not a folder\|not a directory" "$work/err" || { cat "$work/err"; fail "--out $bad: no reason"; }
   grep -q "frames" "$work/log" && fail "--out $bad: tracked before checking the output folder"
 done
-set +e; "$SEMSUPER" track "$work/one" --out "$work/t1" >/dev/null 2>"$work/err"; rc=$?; set -e
-[ "$rc" -eq 2 ] && grep -q "holds another run's outputs.*--overwrite" "$work/err" || { cat "$work/err"; fail "rerun into t1: exit $rc"; }
+# The same run again: finished, so skipped (exit 0); with other options the folder holds another
+# run's outputs (exit 2) unless --force (or its earlier name --overwrite).
+"$SEMSUPER" track "$work/one" --out "$work/t1" >"$work/log" 2>&1 || { cat "$work/log"; fail "rerun into t1"; }
+grep -q "holds this run, finished.*skipped (--force tracks it again)" "$work/log" || { cat "$work/log"; fail "rerun into t1: not skipped"; }
+set +e; "$SEMSUPER" track "$work/one" --out "$work/t1" --iterations 3 >/dev/null 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 2 ] && grep -q "holds another run's outputs.*--force" "$work/err" || { cat "$work/err"; fail "rerun into t1 with other options: exit $rc"; }
+"$SEMSUPER" track "$work/one" --out "$work/t1" --iterations 3 --force >/dev/null 2>&1 || fail "--force"
 "$SEMSUPER" track "$work/one" --out "$work/t1" --overwrite >/dev/null 2>&1 || fail "--overwrite"
 # One unreadable frame (a truncated depth map) is reported in summary.json and on stderr, and the
 # run goes on; --strict stops there, writes the frames done marked partial, exit 1, one line; an

@@ -49,6 +49,8 @@ class Args {
   double get_double(const std::string& name, double fallback) const;
   long long get_int(const std::string& name, long long fallback) const;
   const std::vector<std::string>& positionals() const { return positionals_; }
+  /// Every option given, by name (flags: "1"; --set: the lists joined by ',').
+  const std::map<std::string, std::string>& values() const { return values_; }
 
  private:
   const CommandSpec& spec_;

@@ -37,8 +37,9 @@ int run_synth(const cli::Args& args) {
   p.stereo_baseline_m =
       static_cast<float>(args.get_double("stereo-baseline-mm", p.stereo_baseline_m * 1000) / 1000);
   if (const auto problem = p.validate(); !problem.empty()) throw cli::UsageError(problem);
-  if (std::filesystem::exists(*out) && !std::filesystem::is_empty(*out) && !args.flag("overwrite"))
-    throw cli::UsageError("output folder " + *out + " is not empty (use --overwrite)");
+  if (std::filesystem::exists(*out) && !std::filesystem::is_empty(*out) && !args.flag("force") &&
+      !args.flag("overwrite"))
+    throw cli::UsageError("output folder " + *out + " is not empty (use --force)");
 
   std::printf("semsuper synth: preset %s, %ux%u, %u frames, %s segmentation, seed %u -> %s\n",
               p.preset.c_str(), p.width, p.height, p.frames, seg.c_str(), p.seed, out->c_str());
@@ -85,7 +86,8 @@ Command synth_command() {
         "also render a rectified right view (right/) this far to the "
         "right, for stereo depth",
         "0 (none)"},
-       {"overwrite", "", "write into a non-empty folder", ""}},
+       {"force", "", "write into a non-empty folder", ""},
+       {"overwrite", "", "the same as --force (its earlier name)", ""}},
       0};
   return {spec, run_synth};
 }

@@ -9,12 +9,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "commands.h"
 #include "progress.h"
 #include "render_output.h"
 #include "semsuper/io/error.h"
 #include "semsuper/io/image_io.h"
+#include "semsuper/io/json.h"
 #include "semsuper/io/json_writer.h"
 #include "semsuper/io/ply.h"
 #include "stereo_options.h"
@@ -33,19 +35,75 @@ namespace fs = std::filesystem;
 constexpr const char* kRunOutputs[] = {"summary.json", "tracks.json",  "surfels.ply", "config.json",
                                        "camera.json",  "classes.json", "render"};
 
+// Options that do not change what a run writes: a run given them is the same job.
+constexpr const char* kNotPartOfJob[] = {"out",    "force",      "overwrite",
+                                         "device", "validation", "trace"};
+
+RunJob job_of(const cli::Args& args, const fs::path& dataset) {
+  RunJob job;
+  std::error_code ec;
+  const auto canonical = fs::weakly_canonical(dataset, ec);
+  job.dataset = (ec ? dataset : canonical).string();
+  for (const auto& [name, value] : args.values())
+    if (std::none_of(std::begin(kNotPartOfJob), std::end(kNotPartOfJob),
+                     [&](const char* n) { return name == n; }))
+      job.options[name] = value;
+  return job;
+}
+
+// What --out holds: nothing of a run, this job finished (skip it), this job unfinished (track it
+// again), or another job's outputs (refused without --force). `why` says which and how.
+enum class FolderHolds { nothing, finished, unfinished, other_run };
+
+FolderHolds folder_holds(const fs::path& dir, const RunJob& job, std::string& why) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return FolderHolds::nothing;
+  const char* found = nullptr;
+  for (const char* name : kRunOutputs)
+    if (!found && fs::exists(dir / name, ec)) found = name;
+  if (!found) return FolderHolds::nothing;
+  why = found;
+  if (!fs::exists(dir / "summary.json", ec)) return FolderHolds::other_run;
+  try {
+    const auto j = io::read_json(dir / "summary.json");
+    const auto* recorded = j.find("job");
+    if (!recorded) {
+      why = "summary.json of a run without a job record";
+      return FolderHolds::other_run;
+    }
+    if (recorded->at("dataset").as_string() != job.dataset) {
+      why = "summary.json: dataset " + recorded->at("dataset").as_string();
+      return FolderHolds::other_run;
+    }
+    std::map<std::string, std::string> options;
+    for (const auto& [k, v] : recorded->at("options").as_object()) options[k] = v.as_string();
+    if (options != job.options) {
+      std::string listed;
+      for (const auto& [k, v] : options) listed += " --" + k + (v == "1" ? "" : " " + v);
+      why = "summary.json: other options:" + (listed.empty() ? std::string(" none") : listed);
+      return FolderHolds::other_run;
+    }
+    const std::string status = j.at("run").at("status").as_string();
+    const auto exit_code = recorded->at("exit_code").as_int();
+    why = "summary.json: run status " + status + ", exit " + std::to_string(exit_code);
+    return status == "complete" && exit_code == 0 ? FolderHolds::finished : FolderHolds::unfinished;
+  } catch (const std::exception& e) {
+    why = std::string("summary.json unreadable: ") + e.what();
+    return FolderHolds::other_run;
+  }
+}
+
 // Before the first frame: an hour of tracking must not end in "cannot write". Creates the folder
-// and writes a probe file into it, so the OS's reason comes out now.
-void prepare_output_folder(const fs::path& dir, bool overwrite) {
+// and writes a probe file into it, so the OS's reason comes out now. The outputs of a run the
+// folder held (tracked again, or replaced by --force) go, so none of them outlives it.
+void prepare_output_folder(const fs::path& dir) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
     throw io::IoError(dir, "--out exists and is not a folder");
-  if (!overwrite && fs::is_directory(dir, ec))
-    for (const char* name : kRunOutputs)
-      if (fs::exists(dir / name, ec))
-        throw cli::UsageError("output folder " + dir.string() + " holds another run's outputs (" +
-                              name + "; use --overwrite)");
   fs::create_directories(dir, ec);
   if (ec) throw io::IoError(dir, "cannot create the output folder: " + ec.message());
+  for (const char* name : kRunOutputs)
+    if (fs::is_regular_file(dir / name, ec)) fs::remove(dir / name, ec);
   // Temporary files of an earlier run that was stopped (".<name>.partial.<ext>") go now.
   for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
        it.increment(ec)) {
@@ -149,6 +207,30 @@ int run_track(const cli::Args& args) {
   if (!out) throw cli::UsageError("--out DIR is required");
   const auto params = tracker_params_from(args);
   const std::filesystem::path root = args.positionals()[0];
+  const std::filesystem::path dir = *out;
+  // Many recordings (docs/many-recordings.md): a finished job is skipped, an unfinished one is
+  // tracked again, another job's folder is refused; --force (or --overwrite) tracks regardless.
+  auto job = job_of(args, root);
+  if (!args.flag("force") && !args.flag("overwrite")) {
+    std::string why;
+    switch (folder_holds(dir, job, why)) {
+      case FolderHolds::finished:
+        std::printf(
+            "semsuper track: %s holds this run, finished (%s); skipped (--force tracks "
+            "it again)\n",
+            dir.c_str(), why.c_str());
+        return cli::kOk;
+      case FolderHolds::unfinished:
+        std::printf("semsuper track: %s holds this run, unfinished (%s); tracking it again\n",
+                    dir.c_str(), why.c_str());
+        break;
+      case FolderHolds::other_run:
+        throw cli::UsageError("output folder " + dir.string() + " holds another run's outputs (" +
+                              why + "; use --force to replace them)");
+      case FolderHolds::nothing:
+        break;
+    }
+  }
   const auto depth_mode = args.get_or("depth", "auto");
   if (depth_mode != "auto" && depth_mode != "dataset" && depth_mode != "stereo")
     throw cli::UsageError("--depth takes auto, dataset or stereo");
@@ -177,8 +259,7 @@ int run_track(const cli::Args& args) {
     matcher.emplace(stereo_data->calibration, sgbm);
   }
   const io::Dataset& dataset = use_stereo ? stereo_data->dataset : *plain;
-  const std::filesystem::path dir = *out;
-  prepare_output_folder(dir, args.flag("overwrite"));
+  prepare_output_folder(dir);
   engine::Context context(context_options(args));
   auto source = dataset_source(dataset);
   if (use_stereo) {
@@ -226,7 +307,19 @@ int run_track(const cli::Args& args) {
   }
   io::write_ply(dir / "surfels.ply",
                 to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
-  write_run_summary(dir / "summary.json", run, method_from(args), context, run.params_used);
+  switch (run.end) {
+    case RunEnd::complete:
+      job.exit_code = tracked_anything(run) ? cli::kOk : cli::kFailure;
+      break;
+    case RunEnd::interrupted:
+      job.exit_code = cli::kInterrupted;
+      break;
+    case RunEnd::partial:
+    case RunEnd::failed:
+      job.exit_code = cli::kFailure;
+      break;
+  }
+  write_run_summary(dir / "summary.json", run, method_from(args), context, run.params_used, &job);
   written.insert(written.end(),
                  {"surfels.ply", "summary.json", "config.json", "camera.json", "classes.json"});
   print_run(run);
@@ -270,9 +363,9 @@ int run_track(const cli::Args& args) {
   return cli::kOk;
 }
 
-// One row of the ablation: a method preset with some terms switched.
+// One row of the ablation: a method preset with some terms switched. `id` names it in --rows.
 struct AblationRow {
-  std::string name;
+  std::string id, name;
   bool morph = false, render = false;
   tracker::TrackerParams params;
 };
@@ -286,28 +379,46 @@ std::vector<AblationRow> ablation_rows() {
     return p;
   };
   std::vector<AblationRow> rows;
-  rows.push_back({"SuPer", false, false, method_preset("super")});
+  rows.push_back({"super", "SuPer", false, false, method_preset("super")});
   auto super_morph = method_preset("super");
   super_morph.semantic.morph_weight = tracker::kPresetMorphWeight;
-  rows.push_back({"SuPer + morph", true, false, super_morph});
-  rows.push_back({"NoSoftLabel-Semantic-SuPer", true, false, method_preset("nosoftlabel")});
+  rows.push_back({"super-morph", "SuPer + morph", true, false, super_morph});
+  rows.push_back(
+      {"nosoftlabel", "NoSoftLabel-Semantic-SuPer", true, false, method_preset("nosoftlabel")});
   auto no_morph = paper("semantic-super");
   no_morph.semantic.morph_weight = 0;
-  rows.push_back({"Semantic-SuPer", false, false, no_morph});
+  rows.push_back({"semantic-no-morph", "Semantic-SuPer", false, false, no_morph});
   auto no_jsd = paper("semantic-super");
   no_jsd.semantic.icp = tracker::SemanticIcp::none;
-  rows.push_back({"Semantic-SuPer without JSD-ICP", true, false, no_jsd});
-  rows.push_back({"Semantic-SuPer", true, false, paper("semantic-super")});
+  rows.push_back({"semantic-no-jsd", "Semantic-SuPer without JSD-ICP", true, false, no_jsd});
+  rows.push_back({"semantic", "Semantic-SuPer", true, false, paper("semantic-super")});
   // Beyond the paper: the optical-flow correspondence term (FlowParams), the preset's default.
-  rows.push_back({"Semantic-SuPer + flow", true, false, method_preset("semantic-super")});
+  rows.push_back(
+      {"semantic-flow", "Semantic-SuPer + flow", true, false, method_preset("semantic-super")});
   // Paper Table II: the render loss on top.
   auto super_render = method_preset("super");
   super_render.render.weight = tracker::kPresetRenderWeight;
-  rows.push_back({"SuPer + render", false, true, super_render});
+  rows.push_back({"super-render", "SuPer + render", false, true, super_render});
   auto full = paper("semantic-super");
   full.render.weight = tracker::kPresetRenderWeight;
-  rows.push_back({"Semantic-SuPer", true, true, full});
+  rows.push_back({"semantic-render", "Semantic-SuPer", true, true, full});
   return rows;
+}
+
+std::string row_ids() {
+  std::string ids;
+  for (const auto& r : ablation_rows()) ids += (ids.empty() ? "" : ",") + r.id;
+  return ids;
+}
+
+std::vector<std::string> split_list(const std::string& list) {
+  std::vector<std::string> out;
+  for (std::size_t a = 0; a <= list.size();) {
+    const std::size_t b = std::min(list.find(',', a), list.size());
+    if (b > a) out.push_back(list.substr(a, b - a));
+    a = b + 1;
+  }
+  return out;
 }
 
 std::string mean_std(const ErrorStats& e) {
@@ -317,77 +428,71 @@ std::string mean_std(const ErrorStats& e) {
   return buf;
 }
 
-// The paper's Tables I-II on the synthetic presets: every row on every scene, all points and
-// points near boundaries, as JSON and a Markdown table.
-int run_ablation(const cli::Args& args) {
-  std::vector<std::string> scenes;
-  {
-    std::string list = args.get_or("presets", "lab,large-deformation");
-    for (std::size_t a = 0; a <= list.size();) {
-      const std::size_t b = std::min(list.find(',', a), list.size());
-      if (b > a) scenes.push_back(list.substr(a, b - a));
-      a = b + 1;
-    }
+// One row on one scene: what ablation.json holds per result, and what `bench merge` reads back.
+struct AblationResult {
+  std::string scene, row;  ///< row: AblationRow::id
+  std::uint64_t frames = 0;
+  ErrorStats all, near, no_motion_all, no_motion_near;
+  double median_frame_ms = 0;
+};
+
+struct AblationReport {
+  std::string device, segmentation;
+  double near_boundary_px = kNearBoundaryPx;
+  std::vector<AblationResult> results;
+};
+
+void write_stats(io::JsonWriter& j, const std::string& prefix, const ErrorStats& e) {
+  j.key(prefix + "_mean").value(e.count ? e.mean : std::nan(""));
+  j.key(prefix + "_std").value(e.count ? e.stddev : std::nan(""));
+  j.key(prefix + "_count").value(static_cast<std::uint64_t>(e.count));
+}
+
+ErrorStats read_stats(const io::JsonValue& v, const std::string& prefix) {
+  ErrorStats e;
+  e.count = static_cast<std::size_t>(v.at(prefix + "_count").as_int(prefix + "_count", 0));
+  if (e.count) {
+    e.mean = v.at(prefix + "_mean").as_number(prefix + "_mean");
+    e.stddev = v.at(prefix + "_std").as_number(prefix + "_std");
   }
-  const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 0));
-  const bool noisy = args.get_or("segmentation", "noisy") == "noisy";
-  engine::Context context(context_options(args));
-  auto rows = ablation_rows();
-  // The render-loss rows cost ~6x the others on lavapipe (README "Render loss").
-  const std::string render_rows = args.get_or("render-rows", "on");
-  if (render_rows != "on" && render_rows != "off")
-    throw cli::UsageError("--render-rows: '" + render_rows + "' is not on or off");
-  if (render_rows == "off") std::erase_if(rows, [](const AblationRow& r) { return r.render; });
-  std::vector<std::vector<ErrorStats>> all(rows.size()), near(rows.size());
-  std::vector<std::vector<double>> ms(rows.size());
-  std::vector<ErrorStats> still_all, still_near;
+  return e;
+}
+
+// ablation.json and the Markdown table beside it (.md): rows in the table's order, scenes in the
+// order they first appear; a row not run on a scene is "n/a".
+void write_ablation(const fs::path& out, const AblationReport& report) {
+  const auto rows = ablation_rows();
+  std::vector<std::string> scenes;
+  for (const auto& r : report.results)
+    if (std::find(scenes.begin(), scenes.end(), r.scene) == scenes.end()) scenes.push_back(r.scene);
+  const auto find = [&](const std::string& scene, const std::string& row) {
+    const AblationResult* hit = nullptr;
+    for (const auto& r : report.results)
+      if (r.scene == scene && r.row == row) hit = &r;
+    return hit;
+  };
   io::JsonWriter j;
-  j.begin_object().key("device").value(context.info().name);
-  j.key("segmentation").value(noisy ? "noisy" : "clean");
-  j.key("near_boundary_px").value(kNearBoundaryPx);
+  j.begin_object().key("device").value(report.device);
+  j.key("segmentation").value(report.segmentation);
+  j.key("near_boundary_px").value(report.near_boundary_px);
   j.key("results").begin_array();
-  for (const auto& scene : scenes) {
-    FrameSource source;
-    try {
-      source = synth_source(scene, noisy, frames);
-    } catch (const std::invalid_argument& e) {
-      throw cli::UsageError(e.what());
-    }
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      Progress progress(scene + ": " + rows[r].name + (rows[r].morph ? ", morph" : ", no morph") +
-                            (rows[r].render ? ", render" : ""),
-                        static_cast<std::uint32_t>(source.count));
-      const auto run = run_tracking(
-          context, source, rows[r].params,
-          [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); });
-      throw_if_failed(run);
-      all[r].push_back(run.error);
-      near[r].push_back(run.near_boundary_error);
-      ms[r].push_back(run.median_frame_ms);
-      if (r == 0) {
-        still_all.push_back(run.no_motion_error);
-        still_near.push_back(run.near_boundary_no_motion_error);
-      }
-      std::printf("  %-20s %-32s morph %-3s  all %s  near %s  %.0f ms/frame\n", scene.c_str(),
-                  rows[r].name.c_str(), rows[r].morph ? "yes" : "no", mean_std(run.error).c_str(),
-                  mean_std(run.near_boundary_error).c_str(), run.median_frame_ms);
-      std::fflush(stdout);  // a row's result is not lost if a long ablation is stopped
-      j.begin_object().key("scene").value(scene).key("frames").value(
-          static_cast<std::uint64_t>(source.count));
-      j.key("method").value(rows[r].name).key("morph").value(rows[r].morph);
-      j.key("render").value(rows[r].render);
-      j.key("all_mean").value(run.error.mean).key("all_std").value(run.error.stddev);
-      j.key("near_mean").value(run.near_boundary_error.mean);
-      j.key("near_std").value(run.near_boundary_error.stddev);
-      j.key("no_motion_all_mean").value(run.no_motion_error.mean);
-      j.key("no_motion_near_mean").value(run.near_boundary_no_motion_error.mean);
-      j.key("median_frame_ms").value(run.median_frame_ms);
+  for (const auto& scene : scenes)
+    for (const auto& row : rows) {
+      const auto* r = find(scene, row.id);
+      if (!r) continue;
+      j.begin_object().key("scene").value(scene).key("frames").value(r->frames);
+      j.key("row").value(row.id).key("method").value(row.name).key("morph").value(row.morph);
+      j.key("render").value(row.render);
+      write_stats(j, "all", r->all);
+      write_stats(j, "near", r->near);
+      write_stats(j, "no_motion_all", r->no_motion_all);
+      write_stats(j, "no_motion_near", r->no_motion_near);
+      j.key("median_frame_ms").value(r->median_frame_ms);
       j.end_object();
     }
-  }
   j.end_array().end_object();
-  const std::filesystem::path out = args.get_or("out", "ablation.json");
   io::write_text_file(out, j.str() + "\n");
+
   std::string md = "| method | L_morph | L_render |";
   std::string rule = "|---|---|---|";
   for (const auto& s : scenes) {
@@ -395,24 +500,149 @@ int run_ablation(const cli::Args& args) {
     rule += "---|";
   }
   md += "\n" + rule + "\n| no motion | | |";
-  for (std::size_t s = 0; s < scenes.size(); ++s)
-    md += " " + mean_std(still_all[s]) + ", " + mean_std(still_near[s]) + " |";
+  for (const auto& scene : scenes) {
+    const AblationResult* any = nullptr;
+    for (const auto& r : report.results)
+      if (!any && r.scene == scene) any = &r;
+    md += " " + mean_std(any->no_motion_all) + ", " + mean_std(any->no_motion_near) + " |";
+  }
   md += "\n";
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    md += "| " + rows[r].name + " | " + (rows[r].morph ? "yes" : "no") + " | " +
-          (rows[r].render ? "yes" : "no") + " |";
-    for (std::size_t s = 0; s < scenes.size(); ++s)
-      md += " " + mean_std(all[r][s]) + ", " + mean_std(near[r][s]) + " |";
+  for (const auto& row : rows) {
+    if (std::none_of(report.results.begin(), report.results.end(),
+                     [&](const AblationResult& r) { return r.row == row.id; }))
+      continue;
+    md += "| " + row.name + " | " + (row.morph ? "yes" : "no") + " | " +
+          (row.render ? "yes" : "no") + " |";
+    for (const auto& scene : scenes) {
+      const auto* r = find(scene, row.id);
+      md += r ? " " + mean_std(r->all) + ", " + mean_std(r->near) + " |" : std::string(" n/a |");
+    }
     md += "\n";
   }
   auto md_path = out;
   md_path.replace_extension(".md");
   io::write_text_file(md_path, md);
   std::printf("%s\nablation -> %s, %s\n", md.c_str(), out.c_str(), md_path.c_str());
+}
+
+// The paper's Tables I-II on the synthetic presets: every row (or those of --rows) on every
+// scene, all points and points near boundaries, as JSON and a Markdown table.
+int run_ablation(const cli::Args& args) {
+  const auto scenes = split_list(args.get_or("presets", "lab,large-deformation"));
+  const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 0));
+  const bool noisy = args.get_or("segmentation", "noisy") == "noisy";
+  auto rows = ablation_rows();
+  if (const auto wanted = args.get("rows")) {
+    const auto ids = split_list(*wanted);
+    for (const auto& id : ids)
+      if (std::none_of(rows.begin(), rows.end(), [&](const AblationRow& r) { return r.id == id; }))
+        throw cli::UsageError("--rows: unknown row '" + id + "' (rows: " + row_ids() + ")");
+    std::erase_if(rows, [&](const AblationRow& r) {
+      return std::find(ids.begin(), ids.end(), r.id) == ids.end();
+    });
+  }
+  // The render-loss rows cost ~6x the others on lavapipe (docs/results.md).
+  const std::string render_rows = args.get_or("render-rows", "on");
+  if (render_rows != "on" && render_rows != "off")
+    throw cli::UsageError("--render-rows: '" + render_rows + "' is not on or off");
+  if (render_rows == "off") std::erase_if(rows, [](const AblationRow& r) { return r.render; });
+  if (rows.empty()) throw cli::UsageError("--rows / --render-rows leave no row to run");
+  engine::Context context(context_options(args));
+  AblationReport report;
+  report.device = context.info().name;
+  report.segmentation = noisy ? "noisy" : "clean";
+  for (const auto& scene : scenes) {
+    FrameSource source;
+    try {
+      source = synth_source(scene, noisy, frames);
+    } catch (const std::invalid_argument& e) {
+      throw cli::UsageError(e.what());
+    }
+    for (const auto& row : rows) {
+      Progress progress(scene + ": " + row.name + (row.morph ? ", morph" : ", no morph") +
+                            (row.render ? ", render" : ""),
+                        static_cast<std::uint32_t>(source.count));
+      const auto run = run_tracking(context, source, row.params, [&](std::size_t d, std::size_t) {
+        progress.update(static_cast<std::uint32_t>(d));
+      });
+      throw_if_failed(run);
+      report.results.push_back({scene, row.id, static_cast<std::uint64_t>(source.count), run.error,
+                                run.near_boundary_error, run.no_motion_error,
+                                run.near_boundary_no_motion_error, run.median_frame_ms});
+      std::printf("  %-20s %-32s morph %-3s  all %s  near %s  %.0f ms/frame\n", scene.c_str(),
+                  row.name.c_str(), row.morph ? "yes" : "no", mean_std(run.error).c_str(),
+                  mean_std(run.near_boundary_error).c_str(), run.median_frame_ms);
+      std::fflush(stdout);  // a row's result is not lost if a long ablation is stopped
+    }
+  }
+  write_ablation(args.get_or("out", "ablation.json"), report);
+  return cli::kOk;
+}
+
+// `bench merge A.json B.json ... --out ablation.json`: the results of ablations run apart (rows
+// or presets split over jobs) as one report. The files must agree on the segmentation; a row
+// and scene given twice is an error.
+int run_merge(const cli::Args& args) {
+  const std::vector<std::string> files(args.positionals().begin() + 1, args.positionals().end());
+  if (files.empty()) throw cli::UsageError("merge: expected ablation JSON files to join");
+  if (!args.get("out")) throw cli::UsageError("merge: --out FILE is required");
+  const auto known = ablation_rows();
+  AblationReport report;
+  std::vector<std::string> devices;
+  std::map<std::pair<std::string, std::string>, std::string> seen;  // (scene, row) -> file
+  for (const auto& f : files) {
+    const auto j = io::read_json(f);
+    try {
+      const std::string segmentation = j.at("segmentation").as_string("segmentation");
+      if (report.segmentation.empty()) report.segmentation = segmentation;
+      if (segmentation != report.segmentation)
+        throw std::runtime_error("segmentation " + segmentation + ", but " + files.front() +
+                                 " has " + report.segmentation);
+      const double near = j.at("near_boundary_px").as_number("near_boundary_px");
+      if (near != report.near_boundary_px)
+        throw std::runtime_error("near_boundary_px differs from " +
+                                 std::to_string(kNearBoundaryPx));
+      const std::string device = j.at("device").as_string("device");
+      if (std::find(devices.begin(), devices.end(), device) == devices.end())
+        devices.push_back(device);
+      for (const auto& r : j.at("results").as_array("results")) {
+        AblationResult a;
+        a.scene = r.at("scene").as_string("scene");
+        a.row = r.at("row").as_string("row");
+        if (std::none_of(known.begin(), known.end(),
+                         [&](const AblationRow& k) { return k.id == a.row; }))
+          throw std::runtime_error("unknown row '" + a.row + "'");
+        const auto [it, fresh] = seen.try_emplace({a.scene, a.row}, f);
+        if (!fresh)
+          throw std::runtime_error("row " + a.row + " on " + a.scene + " is also in " + it->second);
+        a.frames = static_cast<std::uint64_t>(r.at("frames").as_int("frames", 0));
+        a.all = read_stats(r, "all");
+        a.near = read_stats(r, "near");
+        a.no_motion_all = read_stats(r, "no_motion_all");
+        a.no_motion_near = read_stats(r, "no_motion_near");
+        a.median_frame_ms = r.at("median_frame_ms").is_null()
+                                ? std::nan("")
+                                : r.at("median_frame_ms").as_number("median_frame_ms");
+        report.results.push_back(a);
+      }
+    } catch (const io::IoError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw io::IoError(f, e.what());
+    }
+  }
+  for (const auto& d : devices) report.device += (report.device.empty() ? "" : ", ") + d;
+  write_ablation(*args.get("out"), report);
   return cli::kOk;
 }
 
 int run_bench(const cli::Args& args) {
+  if (!args.positionals().empty()) {
+    if (args.positionals().front() != "merge")
+      throw cli::UsageError("unexpected argument '" + args.positionals().front() +
+                            "' (the one subcommand is merge)");
+    return run_merge(args);
+  }
   if (args.flag("ablation")) return run_ablation(args);
   if (args.flag("help-params")) {
     std::printf("%s", params_help(args).c_str());
@@ -462,8 +692,13 @@ int run_bench(const cli::Args& args) {
 Command track_command() {
   auto options = dataset_options();
   options.insert(options.begin(),
-                 {{"out", "DIR", "output folder (created; checked before the first frame)", ""},
-                  {"overwrite", "", "write into a folder that holds another run's outputs", ""}});
+                 {{"out", "DIR",
+                   "output folder (created; checked before the first frame). Holding this run "
+                   "finished (summary.json): skipped; unfinished: tracked again; another run's "
+                   "outputs: refused",
+                   ""},
+                  {"force", "", "track even when --out holds a finished run, or another run's", ""},
+                  {"overwrite", "", "the same as --force (its earlier name)", ""}});
   for (auto& o : tracker_options()) options.push_back(o);
   options.push_back({"depth", "auto|dataset|stereo",
                      "depth maps from the dataset, or by stereo matching (auto: stereo when the "
@@ -517,21 +752,26 @@ Command bench_command() {
        "with morph, without JSD-ICP) on every preset of --presets; --frames 0 = whole presets",
        ""},
       {"presets", "LIST", "--ablation: comma-separated synthetic presets", "lab,large-deformation"},
+      {"rows", "LIST", "--ablation: run only these rows (comma-separated; " + row_ids() + ")",
+       "all"},
       {"render-rows", "on|off",
        "--ablation: the two render-loss rows (Table II; about 6x slower each on lavapipe)", "on"}};
   for (auto& o : tracker_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"bench", "time the tracker on a synthetic preset (per-stage GPU and wall times as JSON)",
            "semsuper bench [--preset lab] [--frames N] [options]\n       semsuper bench --ablation "
-           "[--presets lab,large-deformation] [--frames N] [--out ablation.json]",
+           "[--presets lab,large-deformation] [--rows LIST] [--frames N] [--out ablation.json]\n"
+           "       semsuper bench merge A.json B.json ... --out ablation.json",
            "Renders the preset in memory, tracks it and writes medians over frames of every "
            "stage's wall-clock "
            "and GPU-timestamp time, dispatch and surfel counts, and the accuracy against the "
            "ground truth. With --ablation it runs the paper's ablation rows (Tables I-II: SuPer, "
            "SuPer + morph, NoSoftLabel, Semantic-SuPer without and with morph, without JSD-ICP) on "
            "each preset with noisy segmentation and writes the reprojection errors over all points "
-           "and over points near class boundaries as JSON and as a Markdown table.",
-           options, 0},
+           "and over points near class boundaries as JSON and as a Markdown table. --rows runs "
+           "a subset, so the rows (and presets) can run as separate jobs; bench merge joins their "
+           "JSON files into one report and table (docs/many-recordings.md).",
+           options, 1000},
           run_bench};
 }
 

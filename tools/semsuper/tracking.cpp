@@ -378,10 +378,16 @@ bool tracked_anything(const TrackingRun& run) {
 
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
                        const std::string& method, const engine::Context& context,
-                       const tracker::TrackerParams& params) {
+                       const tracker::TrackerParams& params, const RunJob* job) {
   io::JsonWriter j;
   j.begin_object();
   j.key("method").value(method);
+  if (job) {
+    j.key("job").begin_object().key("dataset").value(job->dataset);
+    j.key("options").begin_object();
+    for (const auto& [k, v] : job->options) j.key(k).value(v);
+    j.end_object().key("exit_code").value(job->exit_code).end_object();
+  }
   j.key("parameters").begin_object();
   for (const auto& e : tracker::param_entries()) {
     const std::string v = tracker::get_param(params, e.key);

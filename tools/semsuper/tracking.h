@@ -132,10 +132,18 @@ tracker::SurfelArrays from_cloud(const io::PointCloud& cloud);
 /// The tracker's intrinsics of a camera file's camera.
 tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& camera);
 
-/// Writes summary.json of a run, with the effective parameters.
+/// Which job a `track` run is (summary.json "job"): the next `track` into the same folder skips
+/// it when it finished, tracks it again when not, and refuses another job's folder.
+struct RunJob {
+  std::string dataset;                         ///< the dataset folder, canonical
+  std::map<std::string, std::string> options;  ///< the options that shape the outputs
+  int exit_code = 0;                           ///< what the run exited with
+};
+
+/// Writes summary.json of a run, with the effective parameters (and the job, for `track`).
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
                        const std::string& method, const engine::Context& context,
-                       const tracker::TrackerParams& params);
+                       const tracker::TrackerParams& params, const RunJob* job = nullptr);
 
 /// Options every tracking command takes (method and main parameters).
 std::vector<cli::Option> tracker_options();
