@@ -1,8 +1,8 @@
 #version 460
 // Render loss, forward, first pass: per pixel, the bucket surfel's projected centre, depth and
 // grey value (z < 0: no surfel), so render_soft reads its 5 x 5 neighbourhood as dense texels
-// instead of gathering index then surfel per neighbour (README "Render loss": the evaluation
-// 1.53 -> 0.95 s on lavapipe). CPU reference: render_loss_reference.
+// instead of gathering index then surfel per neighbour (docs/performance.md
+// "Render loss"). CPU reference: render_loss_reference.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
 #include "render_loss.glsl"

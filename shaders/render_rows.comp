@@ -5,7 +5,7 @@
 // sqrt(lambda) G / |G| with respect to the warped point, so that J^T r = G / 2 (the gradient of
 // the cost, as for the ICP rows) and J^T J = lambda G G^T / |G|^2: a Gauss-Newton curvature of
 // lambda = alpha kappa (f / z)^2 along the gradient (kappa per squared pixel, a parameter), the
-// documented approximation of issue 7. Residual and derivative both scale with sqrt(alpha), so
+// documented approximation (render_loss.h, docs/method.md). Residual and derivative both scale with sqrt(alpha), so
 // the tracker records this with alpha = 1 next to the loss and scales the rows on the host once
 // N is known (scale_rows). The row layout is icp_terms'. CPU reference:
 // render_rows_reference (tracker/src/render_loss_reference.cpp).

@@ -148,7 +148,8 @@ Dataset Dataset::open(const fs::path& root, const DatasetOptions& options) {
     else if (d.layout_ == DatasetLayout::python_super)
       d.camera_ = camera_preset("super-v2");
     else
-      throw IoError(root, "has no camera.json or camera.yaml (see README: dataset layout)");
+      throw IoError(root,
+                    "has no camera.json or camera.yaml (see docs/formats.md: dataset layout)");
   }
 
   if (fs::exists(root / "classes.json"))

@@ -6,7 +6,7 @@
 // iteration) and write two rows, one per image axis. The residual is the pixel offset
 // pi(p~) - b converted to metres at the surfel's depth, r_u = (z / f_x)(u - b_u), so that the
 // morph weight is comparable with the ICP weight (a deviation from the paper's pixels, see
-// README); its derivative with respect to p~ is (1, 0, -x/z) (the factor z / f held fixed).
+// docs/method.md); its derivative with respect to p~ is (1, 0, -x/z) (the factor z / f held fixed).
 // Few samples give terms, so rows are written compactly: a valid sample takes the next pair of
 // rows from an atomic counter and writes its sample index in float [2] of both rows; the host
 // sorts the pairs by sample index, so the result does not depend on the order (deterministic).

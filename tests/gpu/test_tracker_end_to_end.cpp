@@ -88,7 +88,7 @@ TEST_CASE("tracker: follows the tissue pushed from below better than standing st
           "[tracker][e2e]") {
   auto p = synth::preset("tiny");
   p.frames = 12;
-  p.tug_amplitude_m = 0;  // the grasper's tangential tug is the hard case: see the README
+  p.tug_amplitude_m = 0;  // the grasper's tangential tug is the hard case: see docs/results.md
   p.depth_noise_m = 0;
   const auto o = run(p);
   CAPTURE(o.error, o.no_motion);

@@ -1,5 +1,5 @@
-# Reliability (README "Reliability"): no believable number where there is none, nothing lost when
-# a run fails or is interrupted. Each case below failed before issue 21.
+# Reliability (docs/usage.md "Reliability"): no believable number where there is none, nothing
+# lost when a run fails or is interrupted.
 source "$(dirname "$0")/common.sh"
 skip_without_device
 work=$(scratch)

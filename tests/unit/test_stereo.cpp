@@ -97,7 +97,7 @@ TEST_CASE("stereo: SGBM on Middlebury Aloe meets its ground truth", "[stereo]") 
   const auto s = stereo::score_disparity(d, gt);
   INFO("end-point error " << s.end_point_error << " px, bad 3 px " << s.bad_3px << ", density "
                           << s.density << ", left-right rejected " << stats.lr_rejected);
-  // Measured: 0.71 px, 1.2 %, 82.8 % (README). Swapped images, a wrong row or unpadded
+  // Measured: 0.71 px, 1.2 %, 82.8 % (docs/results.md). Swapped images, a wrong row or unpadded
   // matching (density 54 %) fail these.
   CHECK(s.end_point_error < 1.0);
   CHECK(s.bad_3px < 0.025);

@@ -70,8 +70,7 @@ std::string TrackerParams::validate() const {
 
 float auto_scene_scale(float z) {
   // Outside the tuned range the scene is treated as the tuned scene (10 cm) scaled: the
-  // clamped law z / 0.2 was measured too (tiny at 10x depth: 0.65 px against 0.49 with this
-  // one and 0.52 at its own scale; docs/flow.md).
+  // clamped law z / 0.2 tracked worse (docs/flow.md).
   if (!(z > 0) || (z >= kTunedDepthMin && z <= kTunedDepthMax)) return 1.0f;
   return z / kReferenceDepth;
 }

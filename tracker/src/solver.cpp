@@ -259,7 +259,7 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   Eigen::VectorXd rhs(n);
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = -g_[static_cast<std::size_t>(i)];
   // Conjugate gradients with a Jacobi preconditioner (block-Jacobi and incomplete Cholesky
-  // were slower here: issue 4's closing notes).
+  // were slower here: docs/performance.md).
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Upper,
                            Eigen::DiagonalPreconditioner<double>>
       cg;

@@ -281,7 +281,7 @@ StereoCalibration calibration_from_camera(const io::CameraInfo& camera, const fs
     throw io::IoError(where,
                       "has right images but no depth, and no stereo calibration: add "
                       "baseline_m to the camera file (rectified images) or a stereo.yml "
-                      "(see README: stereo depth)");
+                      "(see docs/formats.md: stereo calibration)");
   StereoCalibration s;
   s.left = camera;
   s.baseline_m = *camera.baseline_m;

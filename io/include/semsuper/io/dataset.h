@@ -1,6 +1,6 @@
 // Datasets: the native layout and the Python-SuPer layout, read frame by frame.
 //
-// Native layout (see README "Dataset layout"):
+// Native layout (see docs/formats.md "Dataset layout"):
 //   camera.json | camera.yaml   intrinsics, size, depth units (read_camera_file)
 //   classes.json                class table (optional: default background / tissue / tool)
 //   rgb/<id>.png|jpg            colour, 8 or 16 bit

@@ -69,17 +69,17 @@ struct SemanticParams {
   /// Soft semantic skinning: skinning weights times exp(-JSD(surfel, node)), renormalised.
   bool soft_skinning = false;
   /// kappa_s of the soft skinning factor exp(-kappa_s JSD(s_i || s_j)) (the paper: 1, which
-  /// leaves a node of another class half its weight; README "Semantic terms").
+  /// leaves a node of another class half its weight; docs/method.md "Why kappa = 10").
   double skinning_jsd_scale = 1.0;
   /// kappa_g: graph regulariser edges weighted by exp(-kappa_g JSD) of their nodes' scores
-  /// (0: off, every edge 1 as in the paper; README "Semantic terms").
+  /// (0: off, every edge 1 as in the paper; docs/method.md "Semantic terms").
   double graph_jsd_scale = 0.0;
   /// Morphing loss weight (0: off). Residuals are pixel offsets converted to metres at the
   /// surfel's depth, so 1 weighs a pixel like ICP weighs the same lateral distance.
   double morph_weight = 0.0;
   double morph_dead_zone_px2 = 0.0;  ///< Python-SuPer ignores offsets under 15 px^2
   /// A surfel farther than this behind the observed surface at its pixel is occluded by another
-  /// layer, not misregistered: no morph term (README "Semantic terms").
+  /// layer, not misregistered: no morph term (docs/method.md "Semantic terms").
   double morph_max_behind_m = 0.001;
   /// Weight each morph term by s_i(y) (1 - s_o(y)) (the soft labels of Semantic-SuPer).
   bool morph_soft_labels = false;
@@ -90,7 +90,7 @@ struct SemanticParams {
   /// made it), not misregistered: no morph term. The morph loss's ICP-style rejection.
   double morph_max_offset_px = 5.0;
   std::uint32_t max_morph_samples = 30000;  ///< surfels sampled (strided) per evaluation
-  /// Fusion merges a measurement only into a surfel of the same label (README "Semantic terms").
+  /// Fusion merges a measurement only into a surfel of the same label (docs/method.md).
   bool same_label_fusion = false;
   bool any() const { return icp != SemanticIcp::none || soft_skinning || morph_weight > 0; }
 };
@@ -101,8 +101,8 @@ struct RenderParams {
   double weight = 0.0;            ///< 0: off
   float sigma_px = 0.7f;          ///< a surfel's contribution footprint
   float depth_window_m = 0.003f;  ///< blend surfels this close to the nearest at a pixel
-  /// Gauss-Newton curvature per squared pixel along the gradient (tuned on tiny: 1 -> 1.41 px,
-  /// 0.1 -> 0.98 px at weight 0.3, 0.01 -> 1.40; README "Render loss").
+  /// Gauss-Newton curvature per squared pixel along the gradient (how it was chosen:
+  /// docs/results.md "Tuning values").
   double curvature = 0.1;
   std::uint32_t max_rows = 30000;  ///< surfels (strided) that give the solver a row
 };
@@ -117,8 +117,8 @@ struct FlowParams {
   enum class Method { dis, farneback } method = Method::dis;
   enum class Preset { ultrafast, fast, medium } preset = Preset::fast;  ///< DIS only
   /// Flow from the model splat-rendered in its last pose (its fused colours; a drifted model
-  /// is pulled back), or from the previous frame's image (errors add up over frames). Whole
-  /// presets, noisy: lab 1.73 (model) / 2.73 (frame) px, large-deformation 4.32 / 3.66.
+  /// is pulled back), or from the previous frame's image (errors add up over frames); measured
+  /// in docs/results.md.
   enum class Source { model, frame } source = Source::model;
   /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
   float consistency_px = 1.0f;
@@ -145,11 +145,11 @@ struct TrackerParams {
   std::uint32_t border_px = 4;      ///< image border band treated as invalid
   float max_depth_jump_m = 0.003f;  ///< no normal across depth edges (flying pixels)
   /// Normals from the 8 neighbours this many pixels away (paper: 1). Wider rings average the
-  /// depth noise down but tracked lab worse (README "Solver").
+  /// depth noise down but tracked lab worse (docs/method.md "Normals").
   std::uint32_t normal_radius_px = 1;
   /// Bilateral depth smoothing before points and normals (radius 0: off). Off by default: on
   /// the synthetic presets it helps short and large-motion sequences and hurts the long lab
-  /// one (README "Accuracy").
+  /// one (docs/results.md "Accuracy history").
   int bilateral_radius_px = 0;
   float bilateral_sigma_space_px = 1.5f;
   float bilateral_sigma_range_m = 0.0015f;
@@ -179,18 +179,15 @@ TrackerParams scaled_to_scene(const TrackerParams& params, float s);
 TrackerParams method_preset(std::string_view name);
 /// The names method_preset knows, in the order of the paper's tables.
 std::vector<std::string> method_names();
-/// Morph weight of the semantic presets (Python-SuPer's 0.1; measured on the noisy lab preset,
-/// 90 frames: 0 -> 3.16 px, 0.1 -> 2.63, 1 -> 3.20; README "Semantic terms").
+/// Morph weight of the semantic presets (Python-SuPer's 0.1; docs/results.md "Tuning values").
 inline constexpr double kPresetMorphWeight = 0.1;
 /// kappa of semantic-super's three JSD factors (ICP pairs, skinning, graph edges). The paper's
 /// exp(-JSD) (kappa 1) leaves a pair of disjoint classes half its weight, which in a
-/// Gauss-Newton solve still couples a layer sliding over another (README "Semantic terms").
+/// Gauss-Newton solve still couples a layer sliding over another (docs/method.md).
 inline constexpr double kPresetJsdScale = 10.0;
-/// Render-loss weight of `--render-loss on` (tuned on tiny: 0.03 -> 1.07 px, 0.1 -> 0.99,
-/// 0.3 -> 0.98, 1 -> 1.14; README "Render loss").
+/// Render-loss weight of `--render-loss on` (docs/results.md "Tuning values").
 inline constexpr double kPresetRenderWeight = 0.3;
-/// Flow-term weight of semantic-super and `--flow on` (lab, noisy, 40 frames: 0 -> 2.47 px,
-/// 0.1 -> 1.64, 0.3 -> 1.39, 1 -> 1.45, 3 -> 1.72; docs/flow.md).
+/// Flow-term weight of semantic-super and `--flow on` (docs/results.md "Tuning values").
 inline constexpr double kPresetFlowWeight = 0.3;
 
 }  // namespace semsuper::tracker

@@ -1,7 +1,7 @@
-// The render loss (paper eq. 5, issue 7): L = (1/N) sum_p ((1 - SSIM(I, R(S))(p)) / 2)^2 between
+// The render loss (paper eq. 5): L = (1/N) sum_p ((1 - SSIM(I, R(S))(p)) / 2)^2 between
 // the input image I and a differentiable splat rendering R of the warped surfels, over the N
 // pixels whose whole SSIM window is rendered. This header is the readable spec: the CPU
-// reference of the forward pass and of its analytic gradient, which the compute kernels will
+// reference of the forward pass and of its analytic gradient, which the compute kernels
 // mirror. Grey images (mean of R, G, B) in [0, 1].
 //
 // Differentiable splatting (in the spirit of Pulsar, without its learned parameters):
@@ -130,7 +130,7 @@ class RenderLossKernels {
   engine::Kernel bucket_surfels_kernel_, soft_, window_, ssim_, adjoint_kernel_, grad_kernel_;
   engine::TypedBuffer<std::uint32_t> depth_map_, buckets_;
   // Per-pixel intermediates are storage images: lavapipe serves 2-D neighbourhood reads from
-  // images much faster than from buffers (LAVAPIPE.md; README "Render loss").
+  // images much faster than from buffers (LAVAPIPE.md; docs/performance.md "Render loss").
   engine::Image bucket_surfels_, stats0_, stats1_, pixel_, tmp0_, tmp1_, mu0_, mu1_, coef0_, coef1_,
       g0_, g1_, adjoint_;
   engine::TypedBuffer<float> ssim_image_, partials_, taps_;
