@@ -94,6 +94,25 @@ while read -r option key unit shown; do
 done < <(sed -nE 's/^  --([a-z-]+) .*\(([a-z0-9_.]+)(, here in ([a-z]+))?\) \(default: ([^)]*)\)$/\1 \2 \4 \5/p' "$work/help" \
   | awk '{ if (NF == 3) print $1, $2, "-", $3; else print }')
 [ "$n" -ge 16 ] || { cat "$work/help"; fail "only $n parameter options found in track --help"; }
+# Command-line errors (CLI11 parses): exit 2, one line naming the option.
+usage() {  # usage PATTERN -- ARGS...
+  local pattern=$1; shift 2
+  set +e; "$SEMSUPER" "$@" >/dev/null 2>"$work/err"; local rc=$?; set -e
+  [ "$rc" -eq 2 ] && [ "$(wc -l <"$work/err")" -eq 1 ] && grep -q -- "$pattern" "$work/err" \
+    || { cat "$work/err"; fail "$*: exit $rc, expected 2 and '$pattern'"; }
+}
+usage "unknown option --bogus for 'track'" -- track d --out o --bogus
+usage "option --render-every needs a value (N)" -- track d --out o --render-every
+usage "option --no-fusion takes no value" -- track d --out o --no-fusion=false
+usage "unexpected argument 'e' for 'track'" -- track d e --out o
+usage "--arap: solver.arap_weight: 'x' is not a number" -- track --help-params --arap x
+usage "--edge-mm: '5mm' is not a number" -- track --help-params --edge-mm 5mm
+"$SEMSUPER" track --help-params --arap=2.5 --edge-mm 7 --set fusion.max_surfels=90000 --set=fuse=off >"$work/params"
+expect solver.arap_weight 2.5
+expect graph.target_edge_length_m 0.007
+expect fusion.max_surfels 90000
+expect fuse false
+
 # Every environment variable the code reads is listed by `semsuper --help` and in the README.
 "$SEMSUPER" --help >"$work/overview"
 n=0

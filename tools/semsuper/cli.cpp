@@ -25,8 +25,10 @@ Args::Args(const CommandSpec& spec, const std::vector<std::string>& argv) : spec
   std::map<std::string, CLI::Option*> options;
   for (const auto& o : spec.options) {
     if (o.value_name.empty()) {
-      options[o.name] =
-          app.add_flag("--" + o.name)->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+      // --flag=VALUE is refused (CLI11 would take --strict=false as --strict).
+      options[o.name] = app.add_flag("--" + o.name)
+                            ->disable_flag_override()
+                            ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     } else {
       // Every occurrence is kept: --set lists add up, any other option's last value counts.
       options[o.name] = app.add_option("--" + o.name)
@@ -42,11 +44,26 @@ Args::Args(const CommandSpec& spec, const std::vector<std::string>& argv) : spec
   try {
     app.parse(reversed);
   } catch (const CLI::ArgumentMismatch& e) {
-    for (const auto& [name, opt] : options)
-      if (std::string(e.what()).find("--" + name) != std::string::npos)
-        throw UsageError("option --" + name + " needs a value (" + find(spec, name)->value_name +
-                         ")");
-    throw UsageError(e.what());
+    // The option the message names: "--NAME" not followed by more of a name, or NAME first.
+    const std::string what = e.what();
+    const auto names = [&](const std::string& name) {
+      if (what.rfind(name + " ", 0) == 0) return true;  // "strict was given a ... override"
+      const std::string flag = "--" + name;
+      for (auto at = what.find(flag); at != std::string::npos; at = what.find(flag, at + 1)) {
+        const std::size_t end = at + flag.size();
+        if (end == what.size() || !(std::isalnum(static_cast<unsigned char>(what[end])) ||
+                                    what[end] == '-' || what[end] == '_'))
+          return true;
+      }
+      return false;
+    };
+    for (const auto& [name, opt] : options) {
+      if (!names(name)) continue;
+      const auto& value_name = find(spec, name)->value_name;
+      if (value_name.empty()) throw UsageError("option --" + name + " takes no value");
+      throw UsageError("option --" + name + " needs a value (" + value_name + ")");
+    }
+    throw UsageError(what);
   } catch (const CLI::ParseError& e) {
     throw UsageError(e.what());
   }
