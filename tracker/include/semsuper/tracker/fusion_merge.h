@@ -21,7 +21,7 @@ struct MergeSettings {
   float merge_normal_cos = 0.8f;
   float confidence_cap = 2400.0f;
   /// With scores: a measurement merges only into a surfel of its own label (argmax), so fusion
-  /// never pulls a surfel of one class onto another class's surface (docs/method.md "Semantic terms").
+  /// never pulls a surfel of one class onto another class's surface (docs/method.md).
   bool same_label_only = false;
 };
 
