@@ -286,7 +286,7 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   for (const std::uint32_t b : fixed_)
     for (int c = 0; c < kBlock; ++c) rhs[b * kBlock + c] = 0.0;
   // Conjugate gradients with a Jacobi preconditioner (block-Jacobi and incomplete Cholesky
-  // were slower here: issue 4's closing notes).
+  // were slower here: docs/performance.md).
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Upper,
                            Eigen::DiagonalPreconditioner<double>>
       cg;
