@@ -82,9 +82,10 @@ std::vector<float> band_scene(float slide_px, std::vector<std::uint8_t>* labels)
     for (std::uint32_t x = 0; x < kBandW; ++x) {
       const float fx = static_cast<float>(x), fy = static_cast<float>(y);
       const bool band = x >= 100 && x < 150;
-      const float v = band ? 0.6f * noise(fx / 9, (fy - slide_px) / 9, 3) +
-                                 0.3f * noise(fx / 3, (fy - slide_px) / 3, 4)
-                           : 0.2f + 0.5f * noise(fx / 7, fy / 7, 1) + 0.2f * noise(fx / 2, fy / 2, 2);
+      const float v =
+          band ? 0.6f * noise(fx / 9, (fy - slide_px) / 9, 3) +
+                     0.3f * noise(fx / 3, (fy - slide_px) / 3, 4)
+               : 0.2f + 0.5f * noise(fx / 7, fy / 7, 1) + 0.2f * noise(fx / 2, fy / 2, 2);
       g[std::size_t{y} * kBandW + x] = v;
       if (labels && band) (*labels)[std::size_t{y} * kBandW + x] = 1;
     }

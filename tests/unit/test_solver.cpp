@@ -170,8 +170,7 @@ TEST_CASE("normal equations: the damped solve and its predicted decrease on a li
   }
 }
 
-TEST_CASE("normal equations: a fixed block gets no step, the others solve without it",
-          "[solver]") {
+TEST_CASE("normal equations: a fixed block gets no step, the others solve without it", "[solver]") {
   // Two blocks coupled by random rows; with block 0 fixed the step of block 1 is the
   // least-squares solution of the rows with block 0 held at 0.
   std::mt19937 rng(5);

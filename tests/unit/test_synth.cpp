@@ -170,7 +170,7 @@ TEST_CASE("synth: the room preset is a room-scale scene with motion depth cannot
       tissue.push_back(f0.clean_depth_m[i]);
   REQUIRE(tissue.size() > f0.labels.size() / 2);
   std::sort(tissue.begin(), tissue.end());
-  CHECK(tissue[tissue.size() / 20] > 0.6f);        // 0.6-1.5 m away
+  CHECK(tissue[tissue.size() / 20] > 0.6f);  // 0.6-1.5 m away
   CHECK(tissue[tissue.size() * 19 / 20] < 1.5f);
   // The band slides along itself: some points jump >= 60 px (at 640) between frames 10 and
   // 11 and move ~100 px by frame 35, while the sheet under it stays within a few pixels.

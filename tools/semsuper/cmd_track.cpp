@@ -738,7 +738,7 @@ Command track_command() {
 
 Command bench_command() {
   std::vector<cli::Option> options = {
-      {"preset", "NAME", "synthetic preset: tiny, lab, large-deformation", "lab"},
+      {"preset", "NAME", "synthetic preset: tiny, lab, large-deformation, room", "lab"},
       {"frames", "N", "frames to track (--ablation: 0 = the whole preset, the default there)",
        "30"},
       {"width", "W", "render width (scales the surfel count)", "from the preset"},

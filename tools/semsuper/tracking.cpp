@@ -475,7 +475,10 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
     j.key("flow_class_shift_px").value(static_cast<double>(f.flow_class_shift_px));
     std::uint64_t cg = 0;
     for (const auto& t : f.trace) cg += t.cg_iterations;
-    j.key("solves").value(static_cast<std::uint64_t>(f.trace.size())).key("cg_iterations").value(cg);
+    j.key("solves")
+        .value(static_cast<std::uint64_t>(f.trace.size()))
+        .key("cg_iterations")
+        .value(cg);
     if (!f.flow_problem.empty()) j.key("flow_problem").value(f.flow_problem);
     j.key("correspondences")
         .value(f.correspondences)

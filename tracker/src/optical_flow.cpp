@@ -43,19 +43,21 @@ cv::Mat flow_of(const cv::Mat& a, const cv::Mat& b, const FlowParams& p, cv::Mat
   return flow;
 }
 
-constexpr int kShiftDownsample = 4;
+// Class shifts are measured on images about this wide (640 px: 1/4; why not 1/8: docs/flow.md).
+constexpr int kShiftWidth = 160;
 
 // Per class, the shift of its region from `a` to `b` by phase correlation of the class's
-// mean-subtracted pixels at 1/4 resolution (classes by `la` / `lb`, 255 = none). Coarse-to-fine
-// flow misses a region that jumps farther than its own structures between frames (a band
-// sliding 60 px along itself: DIS and Farneback both return ~0 there); one global shift per
+// mean-subtracted pixels on images ~160 px wide (classes by `la` / `lb`, 255 = none).
+// Coarse-to-fine flow misses a region that jumps farther than its own structures between frames (a
+// band sliding 60 px along itself: DIS and Farneback both return ~0 there); one global shift per
 // class does not, and seeds the dense flow.
 std::vector<ClassShift> class_shifts(const cv::Mat& a, const cv::Mat& b,
                                      std::span<const std::uint8_t> la,
                                      std::span<const std::uint8_t> lb, float min_px) {
   std::vector<ClassShift> out;
   const int w = a.cols, h = a.rows;
-  const cv::Size small(std::max(8, w / kShiftDownsample), std::max(8, h / kShiftDownsample));
+  const int factor = std::max(1, (w + kShiftWidth / 2) / kShiftWidth);
+  const cv::Size small(std::max(8, w / factor), std::max(8, h / factor));
   cv::Mat a4, b4;
   cv::resize(a, a4, small, 0, 0, cv::INTER_AREA);
   cv::resize(b, b4, small, 0, 0, cv::INTER_AREA);
@@ -77,8 +79,7 @@ std::vector<ClassShift> class_shifts(const cv::Mat& a, const cv::Mat& b,
     cv::subtract(b4, cv::mean(b4, mb), gb, mb);
     double response = 0;
     const cv::Point2d d = cv::phaseCorrelate(ga, gb, window, &response);
-    const ClassShift shift{static_cast<std::uint8_t>(c),
-                           static_cast<float>(d.x * w / small.width),
+    const ClassShift shift{static_cast<std::uint8_t>(c), static_cast<float>(d.x * w / small.width),
                            static_cast<float>(d.y * h / small.height),
                            static_cast<float>(response)};
     if (std::hypot(shift.dx, shift.dy) < min_px) continue;
@@ -164,8 +165,8 @@ FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur
         blank(b) ? "blank image: no optical flow" : "blank previous image: no optical flow";
     return out;
   }
-  const bool labelled = params.class_shift_px > 0 && prev_labels.size() == n &&
-                        cur_labels.size() == n;
+  const bool labelled =
+      params.class_shift_px > 0 && prev_labels.size() == n && cur_labels.size() == n;
   if (labelled) out.shifts = class_shifts(a, b, prev_labels, cur_labels, params.class_shift_px);
   cv::Mat fwd, bwd;
   if (out.shifts.empty()) {

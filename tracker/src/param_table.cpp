@@ -186,6 +186,8 @@ const std::vector<Entry>& table() {
              "conjugate-gradient iterations per step at most"),
       number("solver.gn_iterations", &P::solver, &S::gn_iterations,
              "gauss-newton: steps per frame (one evaluation each)"),
+      number("solver.gn_min_step_m", &P::solver, &S::gn_min_step_m,
+             "gauss-newton: stop when no node's translation step is larger (0: never)"),
       number("solver.gn_max_growth", &P::solver, &S::gn_max_growth,
              "gauss-newton: a step raising the cost by more than this share is undone"),
       choice("solver.damping", &P::solver, &S::damping,

@@ -21,6 +21,8 @@ std::string TrackerParams::validate() const {
     return "solver.cg_max_iterations must be in 1..100000";
   if (solver.gn_iterations < 1 || solver.gn_iterations > 1000)
     return "solver.gn_iterations must be in 1..1000";
+  if (!(solver.gn_min_step_m >= 0 && std::isfinite(solver.gn_min_step_m)))
+    return "solver.gn_min_step_m must be finite and >= 0";
   if (!(solver.gn_max_growth >= 0 && std::isfinite(solver.gn_max_growth)))
     return "solver.gn_max_growth must be finite and >= 0";
   if (!positive(solver.damping_factor) || solver.damping_factor <= 1)
@@ -92,6 +94,7 @@ TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
   p.max_depth_jump_m *= s;
   p.bilateral_sigma_range_m *= s;
   p.solver.icp_max_distance_m *= d;
+  p.solver.gn_min_step_m *= d;
   p.fusion.merge_distance_m *= d;
   p.graph.target_edge_length_m *= d;
   p.semantic.morph_max_behind_m *= d;
@@ -101,7 +104,7 @@ TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
   p.solver.rot_weight *= d * d;
   // Depth noise grows with z^2 (stereo, structured light, the synthetic sensor), a pixel's
   // footprint with z: against ICP, a flow target is worth s times more at s times the depth
-  // (room, smooth slide: weight 0.3 -> 17.3 px, 1 -> 2.5, 3 -> 2.6; docs/flow.md).
+  // (measured on the room preset: docs/flow.md).
   p.flow.weight *= d;
   return p;
 }

@@ -367,9 +367,8 @@ SolveOutcome solve_deformation(
   };
   std::vector<double> delta;
   Adam adam(x.x.size());
-  const std::uint32_t iterations = sp.optimiser == SolverParams::Optimiser::gauss_newton
-                                       ? sp.gn_iterations
-                                       : sp.max_iterations;
+  const std::uint32_t iterations =
+      sp.optimiser == SolverParams::Optimiser::gauss_newton ? sp.gn_iterations : sp.max_iterations;
   for (std::uint32_t it = 0; it < iterations; ++it) {
     const auto t0 = Clock::now();
     ne.clear();
@@ -415,6 +414,11 @@ SolveOutcome solve_deformation(
       }
       x = trial;
       cur = std::move(next);
+      double largest = 0;  // the largest translation of the step (T_g or a node)
+      for (std::size_t b = 0; b < delta.size() / kBlock; ++b)
+        largest = std::max(largest, std::hypot(delta[b * kBlock + 4], delta[b * kBlock + 5],
+                                               delta[b * kBlock + 6]));
+      if (largest < sp.gn_min_step_m) break;
       continue;
     }
     bool accepted = false;

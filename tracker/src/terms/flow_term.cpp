@@ -44,9 +44,9 @@ class FlowTerm final : public EnergyTerm {
     }
     if (!prev_grey_.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
-      const FlowMap map = compute_flow_map(prev_grey_, grey, f.camera.width, f.camera.height,
-                                           prev_depth_, prev_excluded_, in.excluded, params_,
-                                           prev_labels_, labels);
+      const FlowMap map =
+          compute_flow_map(prev_grey_, grey, f.camera.width, f.camera.height, prev_depth_,
+                           prev_excluded_, in.excluded, params_, prev_labels_, labels);
       r.wall_ms["flow"] =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       r.flow_pixels = static_cast<std::uint32_t>(map.valid);

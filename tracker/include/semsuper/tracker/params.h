@@ -36,12 +36,15 @@ struct SolverParams {
   /// (SurfelWarp, DynamicFusion), one evaluation each, a step undone only when the cost grows
   /// by more than gn_max_growth.
   enum class Optimiser { lm, adam, gauss_newton } optimiser = Optimiser::lm;
-  std::uint32_t gn_iterations = 5;
+  std::uint32_t gn_iterations = 5;  ///< at most
+  /// gauss_newton stops early when no translation step (T_g, nodes) exceeds this (a length,
+  /// scaled with the scene; 0: always gn_iterations steps).
+  double gn_min_step_m = 0.0;
   /// The step's linear solve (conjugate gradients, Jacobi preconditioner): relative residual
   /// tolerance and iteration cap. A damped step needs descent, not exactness.
   double cg_tolerance = 1e-5;
   std::uint32_t cg_max_iterations = 200;
-  double gn_max_growth = 0.5;  ///< relative
+  double gn_max_growth = 0.5;        ///< relative
   double adam_learning_rate = 2e-4;  ///< adam mode (the paper used SGD on autograd)
 };
 
@@ -142,7 +145,7 @@ struct FlowParams {
   /// previous depth at its previous pixel (scale-free: relative).
   float max_depth_gap_rel = 0.02f;
   std::uint32_t max_samples = 8000;  ///< surfels (strided) that give 2 rows each
-  /// A class region that moved at least this far (pixels; phase correlation at 1/4 resolution)
+  /// A class region that moved at least this far (pixels; phase correlation at ~160 px width)
   /// seeds the flow with its shift, where that matches the images better; 0: off.
   float class_shift_px = 4.0f;
 };

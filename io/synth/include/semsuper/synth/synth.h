@@ -51,10 +51,10 @@ struct SynthParams {
   bool cloth_texture = false;
   /// Focal length in pixels at 640 px width (scaled with the width); 0: the endoscope's 769.
   float focal_px_at_640 = 0.0f;
-  bool camera_motion = false;       ///< slow camera drift (a few mm, a degree)
-  float depth_noise_m = 0.0003f;    ///< std of depth noise at 10 cm, grows with depth squared
-  float hole_fraction = 0.01f;      ///< missing depth (specular highlights)
-  bool flying_pixels = true;        ///< mixed depths at depth edges
+  bool camera_motion = false;     ///< slow camera drift (a few mm, a degree)
+  float depth_noise_m = 0.0003f;  ///< std of depth noise at 10 cm, grows with depth squared
+  float hole_fraction = 0.01f;    ///< missing depth (specular highlights)
+  bool flying_pixels = true;      ///< mixed depths at depth edges
   SegmentationNoise segmentation;
   std::uint32_t track_count = 60;
   /// > 0: also render a rectified right view this far to the right (right/ in datasets,
