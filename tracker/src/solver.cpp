@@ -147,8 +147,8 @@ void NormalEquations::fix_block(std::uint32_t b) {
 
 void NormalEquations::clear() {
   assembled_ = false;
-  for (const auto& [a, b] : keys_)
-    if (!dense_.empty()) dense_[std::size_t{a} * blocks_ + b] = -1;
+  if (!dense_.empty())
+    for (const auto& [a, b] : keys_) dense_[std::size_t{a} * blocks_ + b] = -1;
   index_.clear();
   data_.clear();
   keys_.clear();
