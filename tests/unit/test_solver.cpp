@@ -242,3 +242,56 @@ TEST_CASE("solver: the Gauss-Newton schedule takes its steps with one evaluation
     }
   }
 }
+
+TEST_CASE("solver: the same-pairs accept test compares only the residuals both evaluations have",
+          "[solver]") {
+  // Rows by position (ICP): residual r at row i, valid flag in [1]; rows by sample (morph):
+  // sorted pairs with the sample index in [2]; a term without keys counts whole.
+  auto positional = [](std::vector<std::pair<float, bool>> rs) {
+    tracker::TermEvaluation t;
+    t.row_count = static_cast<std::uint32_t>(rs.size());
+    t.rows.assign(rs.size() * tracker::kIcpRowFloats, 0.0f);
+    for (std::size_t i = 0; i < rs.size(); ++i) {
+      t.rows[i * tracker::kIcpRowFloats] = rs[i].first;
+      t.rows[i * tracker::kIcpRowFloats + 1] = rs[i].second ? 1.0f : 0.0f;
+      if (rs[i].second) t.cost += double{rs[i].first} * rs[i].first;
+    }
+    return t;
+  };
+  auto by_sample = [](std::vector<std::pair<std::uint32_t, float>> rs) {
+    tracker::TermEvaluation t = {};
+    t.key = tracker::TermEvaluation::RowKey::sample;
+    t.row_count = static_cast<std::uint32_t>(rs.size());
+    t.rows.assign(rs.size() * tracker::kIcpRowFloats, 0.0f);
+    for (std::size_t i = 0; i < rs.size(); ++i) {
+      t.rows[i * tracker::kIcpRowFloats] = rs[i].second;
+      t.rows[i * tracker::kIcpRowFloats + 1] = 1.0f;
+      t.rows[i * tracker::kIcpRowFloats + 2] = std::bit_cast<float>(rs[i].first);
+      t.cost += double{rs[i].second} * rs[i].second;
+    }
+    return t;
+  };
+  tracker::Evaluation a, b;
+  // ICP: row 1 is a pair only in a (it left), row 2 only in b (it entered).
+  a.terms.push_back(positional({{1, true}, {3, true}, {5, false}}));
+  b.terms.push_back(positional({{0.5f, true}, {0, false}, {4, true}}));
+  // Morph: samples 2 (both), 7 (a only), 9 (b only), two rows each.
+  a.terms.push_back(by_sample({{2, 1}, {2, 1}, {7, 2}, {7, 2}}));
+  b.terms.push_back(by_sample({{2, 0.5f}, {2, 0.5f}, {9, 3}, {9, 3}}));
+  // Render: no keys, whole.
+  tracker::TermEvaluation ra, rb;
+  ra.key = rb.key = tracker::TermEvaluation::RowKey::none;
+  ra.cost = 0.25;
+  rb.cost = 0.5;
+  a.terms.push_back(ra);
+  b.terms.push_back(rb);
+  a.regulariser_cost = 0.1;
+  b.regulariser_cost = 0.2;
+  a.regularisers_after = b.regularisers_after = 2;
+  const auto [ca, cb] = tracker::same_pair_costs(a, b);
+  CHECK(ca == Approx(1.0 + 2.0 + 0.25 + 0.1));   // ICP row 0, morph sample 2, render, regs
+  CHECK(cb == Approx(0.25 + 0.5 + 0.5 + 0.2));
+  // The whole costs would say the opposite: b's entering pairs make it look worse.
+  CHECK(b.total() > a.total());
+  CHECK(cb < ca);
+}

@@ -320,6 +320,54 @@ double Evaluation::total() const {
   return regularisers_after < terms.size() ? t : t + regulariser_cost;
 }
 
+std::pair<double, double> same_pair_costs(const Evaluation& a, const Evaluation& b) {
+  double ca = 0, cb = 0;
+  const std::size_t terms = std::min(a.terms.size(), b.terms.size());
+  for (std::size_t k = 0; k <= terms; ++k) {
+    if (k == a.regularisers_after || (k == terms && a.regularisers_after >= terms)) {
+      ca += a.regulariser_cost;
+      cb += b.regulariser_cost;
+    }
+    if (k == terms) break;
+    const TermEvaluation &ta = a.terms[k], &tb = b.terms[k];
+    auto row = [](const TermEvaluation& t, std::uint32_t i) {
+      return &t.rows[std::size_t{i} * kIcpRowFloats];
+    };
+    if (ta.key == TermEvaluation::RowKey::none || ta.key != tb.key ||
+        ta.rows.size() < std::size_t{ta.row_count} * kIcpRowFloats ||
+        tb.rows.size() < std::size_t{tb.row_count} * kIcpRowFloats) {
+      ca += ta.cost;
+      cb += tb.cost;
+    } else if (ta.key == TermEvaluation::RowKey::position) {
+      for (std::uint32_t i = 0; i < std::min(ta.row_count, tb.row_count); ++i) {
+        const float *ra = row(ta, i), *rb = row(tb, i);
+        if (ra[1] == 0.0f || rb[1] == 0.0f) continue;
+        ca += double{ra[0]} * ra[0];
+        cb += double{rb[0]} * rb[0];
+      }
+    } else {  // sorted by sample index (float [2]); a sample's rows come in pairs
+      auto sample = [&](const TermEvaluation& t, std::uint32_t i) {
+        return std::bit_cast<std::uint32_t>(row(t, i)[2]);
+      };
+      std::uint32_t i = 0, j = 0;
+      while (i < ta.row_count && j < tb.row_count) {
+        const std::uint32_t si = sample(ta, i), sj = sample(tb, j);
+        if (si < sj) {
+          ++i;
+        } else if (sj < si) {
+          ++j;
+        } else {
+          for (; i < ta.row_count && sample(ta, i) == si; ++i)
+            ca += double{row(ta, i)[0]} * row(ta, i)[0];
+          for (; j < tb.row_count && sample(tb, j) == sj; ++j)
+            cb += double{row(tb, j)[0]} * row(tb, j)[0];
+        }
+      }
+    }
+  }
+  return {ca, cb};
+}
+
 namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
@@ -448,12 +496,16 @@ SolveOutcome solve_deformation(
                          next.correspondences(),
                          ne.last_iterations(),
                          false};
-      if (std::isfinite(next.total()) && next.total() < cur.total() &&
+      // The costs the accept test compares: every pair each found, or the pairs both have.
+      const auto [before, after] = sp.accept == SolverParams::Accept::same_pairs
+                                       ? same_pair_costs(cur, next)
+                                       : std::pair{cur.total(), next.total()};
+      if (std::isfinite(next.total()) && after < before &&
           next.correspondences() >= sp.min_correspondences) {
-        const double decrease = (cur.total() - next.total()) / std::max(cur.total(), 1e-30);
+        const double decrease = (before - after) / std::max(before, 1e-30);
         if (gain) {  // Nielsen (1999): shrink mu by up to 3 when the model predicted well
           const double predicted = ne.predicted_decrease(mu, delta);
-          const double rho = predicted > 0 ? (cur.total() - next.total()) / predicted : 0.0;
+          const double rho = predicted > 0 ? (before - after) / predicted : 0.0;
           mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
           nu = 2.0;
         } else {

@@ -60,6 +60,7 @@ class MorphTerm final : public EnergyTerm {
     rows_.buffer().download_bytes(std::as_writable_bytes(std::span<float>(written)));
     e.rows = MorphTermsKernel::sorted_rows(std::move(written), pairs);
     e.row_count = 2 * pairs;
+    e.key = TermEvaluation::RowKey::sample;
     return e;
   }
 

@@ -65,6 +65,7 @@ class RenderTerm final : public EnergyTerm {
 
   TermEvaluation collect() override {
     TermEvaluation e;
+    e.key = TermEvaluation::RowKey::none;  // its rows linearise an SSIM loss, not r^2 terms
     const auto [loss, scored] = loss_->loss();
     e.cost = weight_ * loss;
     e.count = static_cast<std::uint32_t>(scored);

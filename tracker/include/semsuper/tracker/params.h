@@ -36,6 +36,10 @@ struct SolverParams {
   /// (SurfelWarp, DynamicFusion), one evaluation each, a step undone only when the cost grows
   /// by more than gn_max_growth.
   enum class Optimiser { lm, adam, gauss_newton } optimiser = Optimiser::lm;
+  /// LM accepts a trial when the cost falls: over every pair each evaluation found (all), or
+  /// over the residuals both evaluations have (same_pairs: pairs entering or leaving at the
+  /// association thresholds do not decide).
+  enum class Accept { all, same_pairs } accept = Accept::all;
   std::uint32_t gn_iterations = 5;  ///< at most
   /// gauss_newton stops early when no translation step (T_g, nodes) exceeds this (a length,
   /// scaled with the scene; 0: always gn_iterations steps).

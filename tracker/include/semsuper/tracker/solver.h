@@ -8,6 +8,7 @@
 #include <memory>
 #include <span>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "semsuper/tracker/ed_graph.h"
@@ -97,6 +98,10 @@ struct TermEvaluation {
   std::uint32_t count = 0;  ///< residuals with a term (ICP: correspondences)
   std::vector<float> rows;  ///< row_count * kIcpRowFloats, icp_terms' layout
   std::uint32_t row_count = 0;
+  /// How a row is known across evaluations (solver.accept same_pairs): by its position (a row
+  /// per sample: ICP, flow), by the sample index in float [2] (compact rows, sorted: morph), or
+  /// not at all (the whole cost is compared: render).
+  enum class RowKey { position, sample, none } key = RowKey::position;
 };
 
 /// Every active term at one x (in the tracker's term order), plus the host regularisers.
@@ -111,6 +116,11 @@ struct Evaluation {
   /// The correspondences that decide whether a frame can be tracked: terms[0]'s count (ICP).
   std::uint32_t correspondences() const { return terms.empty() ? 0 : terms[0].count; }
 };
+
+/// The costs of `a` and `b` over the residuals both have (solver.accept same_pairs), each
+/// term's rows matched by their RowKey (a term without keys counts whole), plus the
+/// regularisers' costs.
+std::pair<double, double> same_pair_costs(const Evaluation& a, const Evaluation& b);
 
 /// One LM trial (or Adam step) of a frame: what `semsuper track --trace` prints.
 struct SolverTrial {
