@@ -49,6 +49,18 @@ tracker::DeformationParams perturbed(std::size_t nodes, unsigned seed) {
   return p;
 }
 
+// 40 random rows r = J x - y over two blocks (a linear least-squares problem).
+std::pair<std::vector<std::vector<double>>, std::vector<double>> random_rows(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<std::vector<double>> J(40, std::vector<double>(2 * kBlock));
+  std::vector<double> y(40);
+  for (auto& row : J)
+    for (auto& v : row) v = n(rng);
+  for (auto& v : y) v = n(rng);
+  return {J, y};
+}
+
 }  // namespace
 
 TEST_CASE("regularisers: Jacobians match central differences of the cost, edge weights too",
@@ -119,14 +131,8 @@ TEST_CASE("normal equations: the damped solve and its predicted decrease on a li
           "[solver]") {
   // r = J x - y with fixed random J over two blocks: the cost is exactly quadratic, so the
   // predicted decrease equals the actual one for any damping.
-  std::mt19937 rng(3);
-  std::normal_distribution<double> n(0, 1);
   const std::uint32_t blocks[2] = {0, 1};
-  std::vector<std::vector<double>> J(40, std::vector<double>(2 * kBlock));
-  std::vector<double> y(40);
-  for (auto& row : J)
-    for (auto& v : row) v = n(rng);
-  for (auto& v : y) v = n(rng);
+  const auto [J, y] = random_rows(3);
   auto cost = [&](const std::vector<double>& x) {
     double c = 0;
     for (std::size_t k = 0; k < J.size(); ++k) {
@@ -173,14 +179,8 @@ TEST_CASE("normal equations: the damped solve and its predicted decrease on a li
 TEST_CASE("normal equations: a fixed block gets no step, the others solve without it", "[solver]") {
   // Two blocks coupled by random rows; with block 0 fixed the step of block 1 is the
   // least-squares solution of the rows with block 0 held at 0.
-  std::mt19937 rng(5);
-  std::normal_distribution<double> n(0, 1);
   const std::uint32_t blocks[2] = {0, 1};
-  std::vector<std::vector<double>> J(40, std::vector<double>(2 * kBlock));
-  std::vector<double> y(40);
-  for (auto& row : J)
-    for (auto& v : row) v = n(rng);
-  for (auto& v : y) v = n(rng);
+  const auto [J, y] = random_rows(5);
   tracker::NormalEquations ne(2);
   ne.fix_block(0);
   for (std::size_t k = 0; k < J.size(); ++k) ne.add_residual(-y[k], blocks, J[k]);
@@ -289,7 +289,7 @@ TEST_CASE("solver: the same-pairs accept test compares only the residuals both e
   b.regulariser_cost = 0.2;
   a.regularisers_after = b.regularisers_after = 2;
   const auto [ca, cb] = tracker::same_pair_costs(a, b);
-  CHECK(ca == Approx(1.0 + 2.0 + 0.25 + 0.1));   // ICP row 0, morph sample 2, render, regs
+  CHECK(ca == Approx(1.0 + 2.0 + 0.25 + 0.1));  // ICP row 0, morph sample 2, render, regs
   CHECK(cb == Approx(0.25 + 0.5 + 0.5 + 0.2));
   // The whole costs would say the opposite: b's entering pairs make it look worse.
   CHECK(b.total() > a.total());

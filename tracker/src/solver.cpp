@@ -417,13 +417,17 @@ SolveOutcome solve_deformation(
   Adam adam(x.x.size());
   const std::uint32_t iterations =
       sp.optimiser == SolverParams::Optimiser::gauss_newton ? sp.gn_iterations : sp.max_iterations;
+  bool moved = true;  // x changed since the normal equations were built
   for (std::uint32_t it = 0; it < iterations; ++it) {
-    const auto t0 = Clock::now();
-    ne.clear();
-    for (const auto& term : cur.terms)
-      if (term.row_count > 0) ne.add_rows(term.rows, term.row_count);
-    ne.add_regularisers(graph, x, sp);
-    out.normal_equations_ms += ms_since(t0);
+    if (moved) {
+      const auto t0 = Clock::now();
+      ne.clear();
+      for (const auto& term : cur.terms)
+        if (term.row_count > 0) ne.add_rows(term.rows, term.row_count);
+      ne.add_regularisers(graph, x, sp);
+      out.normal_equations_ms += ms_since(t0);
+    }
+    moved = true;
     ++out.iterations;
     if (sp.optimiser == SolverParams::Optimiser::adam) {
       DeformationParams trial = x;
@@ -448,6 +452,7 @@ SolveOutcome solve_deformation(
         for (std::size_t i = 0; i < delta.size(); ++i) trial.x[i] += delta[i];
       if (!ok || !trial.finite()) {
         mu *= 10;
+        moved = false;  // the same system, more damping
         continue;
       }
       Evaluation next = evaluate(trial);
@@ -458,6 +463,7 @@ SolveOutcome solve_deformation(
                             next.correspondences(), ne.last_iterations(), keep});
       if (!keep) {
         mu *= 10;
+        moved = false;
         continue;
       }
       x = trial;

@@ -180,6 +180,7 @@ struct Tracker::Impl {
               &frame_scores.buffer()};
     f.class_count = class_count;
     f.input = &in;
+    if (sem.present) f.labels = sem.labels;
     f.index = frame;
     return f;
   }

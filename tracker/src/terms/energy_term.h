@@ -10,6 +10,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <span>
 
 #include "semsuper/engine/context.h"
 #include "semsuper/engine/recorder.h"
@@ -30,7 +31,10 @@ struct TermFrame {
   FrameMaps maps;         ///< this frame; maps.class_groups 0 when it has no semantics
   std::uint32_t class_count = 0;      ///< the model's classes (0: none)
   const FrameInput* input = nullptr;  ///< the host input of this frame
-  std::size_t index = 0;              ///< frame number (0 = the first)
+  /// This frame's class per pixel (its labels, or the most probable class of its scores, as
+  /// the kernels got them); empty for a frame without semantics.
+  std::span<const std::uint32_t> labels;
+  std::size_t index = 0;  ///< frame number (0 = the first)
   /// Samples every `stride` surfels so that at most `max_samples` are used.
   std::uint32_t stride_for(std::uint32_t max_samples) const;
 };

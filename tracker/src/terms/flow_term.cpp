@@ -35,7 +35,9 @@ class FlowTerm final : public EnergyTerm {
     std::vector<float> grey(pixels);
     for (std::size_t i = 0; i < pixels; ++i)
       grey[i] = (in.rgb[3 * i] + in.rgb[3 * i + 1] + in.rgb[3 * i + 2]) / 3.0f;
-    std::vector<std::uint8_t> labels = labels_of(in, pixels);
+    std::vector<std::uint8_t> labels(f.labels.size());  // class ids < kMaxClasses
+    std::transform(f.labels.begin(), f.labels.end(), labels.begin(),
+                   [](std::uint32_t l) { return static_cast<std::uint8_t>(l); });
     if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0) {
       const auto t0 = std::chrono::steady_clock::now();
       render_model(f);  // the reference image: the model as it was left by the last commit
@@ -65,23 +67,6 @@ class FlowTerm final : public EnergyTerm {
     prev_depth_.assign(in.depth_m.begin(), in.depth_m.end());
     prev_excluded_.assign(in.excluded.begin(), in.excluded.end());
     prev_labels_ = std::move(labels);
-  }
-
-  // The frame's classes: its labels, or the most probable class per pixel; empty without either.
-  static std::vector<std::uint8_t> labels_of(const FrameInput& in, std::size_t pixels) {
-    if (in.labels.size() == pixels) return {in.labels.begin(), in.labels.end()};
-    const std::uint32_t classes = in.class_count;
-    if (classes == 0 || in.probabilities.size() != classes * pixels) return {};
-    std::vector<std::uint8_t> out(pixels, 0);
-    for (std::size_t i = 0; i < pixels; ++i) {
-      float best = in.probabilities[i];
-      for (std::uint32_t c = 1; c < classes; ++c)
-        if (in.probabilities[c * pixels + i] > best) {
-          best = in.probabilities[c * pixels + i];
-          out[i] = static_cast<std::uint8_t>(c);
-        }
-    }
-    return out;
   }
 
   // flow.source model: the "previous image" is the model splat-rendered from the tracking
