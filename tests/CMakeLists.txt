@@ -38,6 +38,7 @@ add_executable(semsuper_gpu_tests
   gpu/test_icp_terms.cpp
   gpu/test_warp_surfels.cpp
   gpu/test_fusion_merge.cpp
+  gpu/test_fusion_compact.cpp
   gpu/test_nearest_boundary.cpp
   gpu/test_morph_terms.cpp
   gpu/test_flow_terms.cpp

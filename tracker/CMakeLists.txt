@@ -22,6 +22,8 @@ add_library(semsuper_tracker STATIC
   src/fusion_index_map_reference.cpp
   src/fusion_merge.cpp
   src/fusion_merge_reference.cpp
+  src/fusion_compact.cpp
+  src/fusion_compact_reference.cpp
   src/nearest_boundary.cpp
   src/nearest_boundary_reference.cpp
   src/morph_terms.cpp

@@ -3,6 +3,7 @@
 // frame without depth and goes on.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <optional>
@@ -197,5 +198,43 @@ TEST_CASE("tracker: a scene at 1 m tracks with the default parameters (scene sca
   CHECK(at_1m.error < 0.8 * at_1m.no_motion);
   CHECK(at_1m.error < near.error * 1.2 + 0.05);
   CHECK(unscaled.error > at_1m.error + 0.2);  // without the scale the tracker barely moves
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: stale surfels are deleted on the device and the counts and ids agree",
+          "[tracker][e2e]") {
+  // Every surfel a frame does not merge into is deleted at once (no grace, no confidence is
+  // stable): fusion_compact's deletion and append paths run on every frame.
+  auto p = synth::preset("tiny");
+  p.frames = 5;
+  tracker::TrackerParams params;
+  params.fusion.unseen_frames_before_delete = 0;
+  params.fusion.stable_confidence = 1e9;
+  auto& ctx = test::gpu();
+  const synth::SceneGenerator gen(p);
+  tracker::Tracker tr(ctx, test::intrinsics_of(gen.camera()), params);
+  std::size_t deleted = 0;
+  std::vector<std::int64_t> bound;
+  for (std::uint32_t k = 0; k < p.frames; ++k) {
+    const auto f = gen.render(k);
+    std::vector<std::uint8_t> excluded(f.labels.size());
+    for (std::size_t i = 0; i < excluded.size(); ++i) excluded[i] = f.labels[i] == synth::kTool;
+    const auto before = k ? tr.snapshot().size() : 0;
+    const auto r = tr.track({f.depth_m, f.rgb.pixels, excluded, f.labels, f.probabilities, 4});
+    if (k == 0) {
+      std::vector<glm::vec2> at;
+      for (const auto& t : f.track_points) at.emplace_back(t.x, t.y);
+      bound = tr.bind(at, 0.01f * tr.params().scene_scale);
+      continue;
+    }
+    CHECK(r.status == tracker::FrameStatus::tracked);
+    deleted += r.surfels_deleted;
+    CHECK(r.surfels == before + r.surfels_added - r.surfels_deleted);
+    CHECK(tr.snapshot().size() == r.surfels);
+  }
+  CHECK(deleted > 0);
+  // Bound surfels either project or are reported deleted; some survive (they are seen).
+  const auto now = tr.project(bound);
+  CHECK(std::count_if(now.begin(), now.end(), [](const auto& q) { return q.has_value(); }) > 0);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

@@ -636,6 +636,116 @@ int run_merge(const cli::Args& args) {
   return cli::kOk;
 }
 
+// A least-squares line y = a + b x and its R^2 (1 when every point lies on it).
+struct LineFit {
+  double a = 0, b = 0, r2 = 0;
+};
+LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    mx += x[i] / n;
+    my += y[i] / n;
+  }
+  double sxx = 0, sxy = 0, syy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    sxy += (x[i] - mx) * (y[i] - my);
+    syy += (y[i] - my) * (y[i] - my);
+  }
+  LineFit f;
+  f.b = sxx > 0 ? sxy / sxx : 0;
+  f.a = my - f.b * mx;
+  double res = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) res += std::pow(y[i] - f.a - f.b * x[i], 2);
+  f.r2 = syy > 0 ? 1 - res / syy : 1;
+  return f;
+}
+
+// `bench --scaling`: the preset tracked at each of --sizes; ms per frame (all, device, host)
+// against the surfel count with a line fitted to each, as JSON and a table.
+int run_scaling(const cli::Args& args) {
+  const auto params = tracker_params_from(args);
+  const std::string preset = args.get_or("preset", "lab");
+  const auto frames = static_cast<std::uint32_t>(args.get_int("frames", 8));
+  const bool noisy = args.get_or("segmentation", "clean") == "noisy";
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> sizes;
+  for (const auto& item : split_list(args.get_or("sizes", "320x240,640x480,960x720,1280x960"))) {
+    unsigned w = 0, h = 0;
+    char tail = 0;
+    if (std::sscanf(item.c_str(), "%ux%u%c", &w, &h, &tail) != 2 || w < 16 || h < 16)
+      throw cli::UsageError("--sizes: '" + item + "' is not WIDTHxHEIGHT (at least 16x16)");
+    sizes.emplace_back(w, h);
+  }
+  if (sizes.size() < 2) throw cli::UsageError("--sizes: a line needs at least two sizes");
+  engine::Context context(context_options(args));
+  struct Point {
+    std::uint32_t width, height;
+    double surfels, frame_ms, device_ms, host_ms, dispatches, error_px;
+  };
+  std::vector<Point> points;
+  for (const auto& [w, h] : sizes) {
+    FrameSource source;
+    try {
+      source = synth_source(preset, noisy, frames, w, h);
+    } catch (const std::invalid_argument& e) {
+      throw cli::UsageError(e.what());
+    }
+    Progress progress(preset + " " + std::to_string(w) + "x" + std::to_string(h),
+                      static_cast<std::uint32_t>(source.count));
+    const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
+      progress.update(static_cast<std::uint32_t>(d));
+    });
+    throw_if_failed(run);
+    points.push_back({w, h, run.median_surfels, run.median_frame_ms, run.median_device_ms,
+                      run.median_host_ms, run.median_dispatches,
+                      run.error.count ? run.error.mean : std::nan("")});
+  }
+  std::vector<double> x, all, dev, host;
+  for (const auto& p : points) {
+    x.push_back(p.surfels / 1000.0);
+    all.push_back(p.frame_ms);
+    dev.push_back(p.device_ms);
+    host.push_back(p.host_ms);
+  }
+  const LineFit f_all = fit_line(x, all), f_dev = fit_line(x, dev), f_host = fit_line(x, host);
+  io::JsonWriter j;
+  j.begin_object().key("preset").value(preset).key("device").value(context.info().name);
+  j.key("segmentation").value(noisy ? "noisy" : "clean");
+  j.key("frames").value(static_cast<std::uint64_t>(frames));
+  j.key("sizes").begin_array();
+  for (const auto& p : points) {
+    j.begin_object().key("width").value(static_cast<std::uint64_t>(p.width));
+    j.key("height").value(static_cast<std::uint64_t>(p.height));
+    j.key("median_surfels").value(p.surfels).key("median_frame_ms").value(p.frame_ms);
+    j.key("median_device_ms").value(p.device_ms).key("median_host_ms").value(p.host_ms);
+    j.key("median_dispatches").value(p.dispatches).key("error_px").value(p.error_px);
+    j.end_object();
+  }
+  j.end_array();
+  j.key("fit").begin_object();
+  for (const auto& [name, f] : {std::pair{"frame_ms", f_all}, std::pair{"device_ms", f_dev},
+                                std::pair{"host_ms", f_host}}) {
+    j.key(name).begin_object().key("ms_at_zero").value(f.a);
+    j.key("ms_per_1000_surfels").value(f.b).key("r2").value(f.r2).end_object();
+  }
+  j.end_object().end_object();
+  const std::string out = args.get_or("out", "scaling.json");
+  io::write_text_file(out, j.str() + "\n");
+  std::printf("semsuper bench --scaling: preset %s, %u frames per size, on %s\n", preset.c_str(),
+              frames, context.info().name.c_str());
+  std::printf("  %-10s %9s %10s %10s %10s %10s %9s\n", "size", "surfels", "frame ms", "device ms",
+              "host ms", "dispatches", "error px");
+  for (const auto& p : points)
+    std::printf("  %4ux%-5u %9.0f %10.1f %10.1f %10.1f %10.0f %9.2f\n", p.width, p.height,
+                p.surfels, p.frame_ms, p.device_ms, p.host_ms, p.dispatches, p.error_px);
+  for (const auto& [name, f] :
+       {std::pair{"frame", f_all}, std::pair{"device", f_dev}, std::pair{"host", f_host}})
+    std::printf("  fit %-7s %.1f ms + %.3f ms per 1000 surfels, R^2 %.3f\n", name, f.a, f.b, f.r2);
+  std::printf("-> %s\n", out.c_str());
+  return cli::kOk;
+}
+
 int run_bench(const cli::Args& args) {
   if (!args.positionals().empty()) {
     if (args.positionals().front() != "merge")
@@ -644,6 +754,7 @@ int run_bench(const cli::Args& args) {
     return run_merge(args);
   }
   if (args.flag("ablation")) return run_ablation(args);
+  if (args.flag("scaling")) return run_scaling(args);
   if (args.flag("help-params")) {
     std::printf("%s", params_help(args).c_str());
     return cli::kOk;
@@ -678,10 +789,11 @@ int run_bench(const cli::Args& args) {
     return run.median_gpu_ms.count(k) ? run.median_gpu_ms.at(k) : 0.0;
   };
   std::printf(
-      "bench: %.1f ms/frame (median), %.1f LM iterations/frame, GPU per frame: preprocess %.1f ms, "
-      "icp_terms %.1f ms, "
-      "warp %.1f ms, fusion %.1f ms, render loss %.1f ms (+ rows %.1f ms); %zu surfels -> %s\n",
-      run.median_frame_ms, iterations, gpu("preprocess"), gpu("icp_terms"), gpu("warp_surfels"),
+      "bench: %.1f ms/frame (median; device %.1f, host %.1f), %.1f LM iterations/frame, %.0f "
+      "dispatches/frame, GPU per frame: preprocess %.1f ms, icp_terms %.1f ms, warp %.1f ms, "
+      "fusion %.1f ms, render loss %.1f ms (+ rows %.1f ms); %zu surfels -> %s\n",
+      run.median_frame_ms, run.median_device_ms, run.median_host_ms, iterations,
+      run.median_dispatches, gpu("preprocess"), gpu("icp_terms"), gpu("warp_surfels"),
       gpu("fusion"), gpu("render_loss"), gpu("render_rows"), run.frames.back().surfels,
       out.c_str());
   return cli::kOk;
@@ -739,8 +851,8 @@ Command track_command() {
 Command bench_command() {
   std::vector<cli::Option> options = {
       {"preset", "NAME", "synthetic preset: tiny, lab, large-deformation, room", "lab"},
-      {"frames", "N", "frames to track (--ablation: 0 = the whole preset, the default there)",
-       "30"},
+      {"frames", "N",
+       "frames to track (--ablation: 0 = the whole preset, the default there; --scaling: 8)", "30"},
       {"width", "W", "render width (scales the surfel count)", "from the preset"},
       {"height", "H", "render height", "from the preset"},
       {"segmentation", "clean|noisy",
@@ -755,12 +867,19 @@ Command bench_command() {
       {"rows", "LIST", "--ablation: run only these rows (comma-separated; " + row_ids() + ")",
        "all"},
       {"render-rows", "on|off",
-       "--ablation: the two render-loss rows (Table II; about 6x slower each on lavapipe)", "on"}};
+       "--ablation: the two render-loss rows (Table II; about 6x slower each on lavapipe)", "on"},
+      {"scaling", "",
+       "track the preset at each of --sizes and fit ms per frame (all, device, host) against the "
+       "surfel count (scaling.json; --frames defaults to 8)",
+       ""},
+      {"sizes", "LIST", "--scaling: comma-separated WIDTHxHEIGHT",
+       "320x240,640x480,960x720,1280x960"}};
   for (auto& o : tracker_options()) options.push_back(o);
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"bench", "time the tracker on a synthetic preset (per-stage GPU and wall times as JSON)",
            "semsuper bench [--preset lab] [--frames N] [options]\n       semsuper bench --ablation "
            "[--presets lab,large-deformation] [--rows LIST] [--frames N] [--out ablation.json]\n"
+           "       semsuper bench --scaling [--preset lab] [--sizes 320x240,640x480,...]\n"
            "       semsuper bench merge A.json B.json ... --out ablation.json",
            "Renders the preset in memory, tracks it and writes medians over frames of every "
            "stage's wall-clock "

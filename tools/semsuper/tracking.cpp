@@ -327,19 +327,34 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     run.no_motion = still;
   }
   std::map<std::string, std::vector<double>> wall, gpu;
-  std::vector<double> total;
+  std::vector<double> total, host, device, dispatches, surfels;
   for (std::size_t i = 0; i < run.frames.size(); ++i) {
     // Initialising frames are not tracking frames; unreadable ones were not timed.
     if (!run.unreadable[i].empty() || run.frames[i].status == tracker::FrameStatus::initialised)
       continue;
-    for (const auto& [k, v] : run.frames[i].wall_ms) wall[k].push_back(v);
-    for (const auto& [k, v] : run.frames[i].gpu_ms) gpu[k].push_back(v);
-    total.push_back(run.frames[i].wall_ms.at("total"));
+    const auto& f = run.frames[i];
+    for (const auto& [k, v] : f.wall_ms) wall[k].push_back(v);
+    double gpu_sum = 0;
+    for (const auto& [k, v] : f.gpu_ms) {
+      gpu[k].push_back(v);
+      gpu_sum += v;
+    }
+    total.push_back(f.wall_ms.at("total"));
+    device.push_back(gpu_sum);
+    // The device is idle while the host works (every submission is waited for), so the frame's
+    // wall time less its timestamps is the host's share: what a faster GPU would not shorten.
+    host.push_back(f.wall_ms.at("total") - gpu_sum);
+    dispatches.push_back(f.dispatches);
+    surfels.push_back(static_cast<double>(f.surfels));
   }
   for (auto& [k, v] : wall) run.median_wall_ms[k] = median(v);
   for (auto& [k, v] : gpu) run.median_gpu_ms[k] = median(v);
   // No tracked frame has no time per frame (NaN, written as null), not 0 ms.
   run.median_frame_ms = total.empty() ? std::nan("") : median(total);
+  run.median_host_ms = host.empty() ? std::nan("") : median(host);
+  run.median_device_ms = device.empty() ? std::nan("") : median(device);
+  run.median_dispatches = dispatches.empty() ? std::nan("") : median(dispatches);
+  run.median_surfels = surfels.empty() ? std::nan("") : median(surfels);
   return run;
 }
 
@@ -412,6 +427,9 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   j.end_object();
   j.key("frames").value(static_cast<std::uint64_t>(run.frames.size()));
   j.key("median_frame_ms").value(run.median_frame_ms);
+  j.key("median_host_ms").value(run.median_host_ms);
+  j.key("median_device_ms").value(run.median_device_ms);
+  j.key("median_dispatches").value(run.median_dispatches);
   j.key("median_wall_ms").begin_object();
   for (const auto& [k, v] : run.median_wall_ms) j.key(k).value(v);
   j.end_object();

@@ -76,6 +76,9 @@ struct TrackingRun {
   std::vector<FrameError> per_frame_error;
   std::map<std::string, double> median_wall_ms, median_gpu_ms;
   double median_frame_ms = 0;
+  /// Medians over tracked frames: the frame's wall time less its GPU timestamps (host share),
+  /// the timestamps' sum, dispatches, surfels.
+  double median_host_ms = 0, median_device_ms = 0, median_dispatches = 0, median_surfels = 0;
   tracker::SurfelArrays final_surfels;
   /// The parameters the tracker used (scene_scale resolved, lengths scaled).
   tracker::TrackerParams params_used;

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "semsuper/tracker/semantics.h"
+#include "terms/energy_term.h"
 
 namespace semsuper::tracker {
 
@@ -36,9 +37,18 @@ Fusion::Fusion(engine::Context& context, const CameraIntrinsics& camera,
       pixels_(std::size_t{camera.width} * camera.height),
       index_map_kernel_(context),
       merge_(context),
+      compact_(context),
+      ctx_(context),
       depth_map_(context, pixels_),
       index_map_(context, pixels_),
-      flags_(context, pixels_) {}
+      flags_(context, pixels_),
+      surfel_offsets_(context, 1),
+      pixel_offsets_(
+          context,
+          2 * (std::size_t{FusionCompactKernel::run_count(static_cast<std::uint32_t>(pixels_))} +
+               1)),
+      deleted_(context, 1),
+      candidates_(context, 4 * pixels_) {}
 
 int Fusion::label_at(std::span<const std::uint8_t> labels, std::size_t i) const {
   return params_.graph.semantic_graph && !labels.empty() ? labels[i] : -1;
@@ -143,70 +153,101 @@ void Fusion::fuse(engine::Recorder& rec, SurfelModel& model, const FrameMaps& ma
   ms.same_label_only = params_.semantic.same_label_fusion;
   merge_.record(rec, cam_.width, cam_.height, static_cast<std::uint32_t>(frame), ms, maps, surfels,
                 index_map_.buffer(), flags_.buffer());
+  // Deletion and the new-surfel candidates by prefix sums on the device (fusion_compact): the
+  // host reads counts and the candidates, never the model.
+  CompactSettings cs;
+  cs.frame = static_cast<std::uint32_t>(frame);
+  cs.unseen_frames_before_delete = static_cast<float>(fp.unseen_frames_before_delete);
+  cs.stable_confidence = static_cast<float>(fp.stable_confidence);
+  const std::uint32_t count = surfels.count;
+  ensure(ctx_, surfel_offsets_, FusionCompactKernel::run_count(count) + 1);
+  rec.end_stage();
+  rec.begin_stage("fusion_compact_surfels");
+  compact_.record_surfel_count(rec, surfels, cs, surfel_offsets_.buffer());
+  rec.end_stage();
+  rec.begin_stage("fusion_compact_pixels");
+  compact_.record_pixels(rec, cam_.width, cam_.height, flags_.buffer(), maps,
+                         pixel_offsets_.buffer(), candidates_.buffer());
   rec.end_stage();
   rec.submit_and_wait();
   collect_gpu(rec, r);
 
-  // Device marked; the host deletes stale surfels, appends new ones in pixel order (so runs
-  // are deterministic) and compacts (docs/performance.md: the cost; the speed issue moves it).
   const auto t0 = Clock::now();
-  const auto f = flags_.download();
-  SurfelArrays s = model.download();
-  SurfelArrays kept;
-  kept.class_groups = groups;
-  std::vector<std::int64_t> kept_ids;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const bool stale = static_cast<double>(frame) - s.colours[i].w > fp.unseen_frames_before_delete;
-    if (stale && s.normals[i].w < fp.stable_confidence) {
-      ++r.surfels_deleted;
-      continue;
+  std::uint32_t kept = 0;
+  surfel_offsets_.buffer().download_bytes(
+      std::as_writable_bytes(std::span(&kept, 1)),
+      std::size_t{FusionCompactKernel::run_count(count)} * sizeof(std::uint32_t));
+  const CompactedPixels pixels = FusionCompactKernel::read_pixels(
+      static_cast<std::uint32_t>(pixels_), pixel_offsets_, candidates_);
+  r.surfels_merged = pixels.merged;
+  if (kept < count) {  // stale surfels: the kept ones into the spare buffers, which then swap
+    model.ensure_spare(kept + pixels.candidates.size());
+    ensure(ctx_, deleted_, count - kept);
+    rec.begin();
+    rec.begin_stage("fusion");
+    compact_.record_surfel_scatter(rec, surfels, model.spare_view(kept), cs,
+                                   surfel_offsets_.buffer(), deleted_.buffer());
+    rec.end_stage();
+    rec.submit_and_wait();
+    collect_gpu(rec, r);
+    std::vector<std::uint32_t> deleted(count - kept);
+    deleted_.buffer().download_bytes(std::as_writable_bytes(std::span(deleted)));
+    std::vector<std::int64_t> kept_ids;
+    kept_ids.reserve(kept);
+    for (std::size_t i = 0, d = 0; i < count; ++i) {
+      if (d < deleted.size() && deleted[d] == i) {
+        ++d;
+        continue;
+      }
+      kept_ids.push_back(model.ids[i]);
     }
-    kept.positions.push_back(s.positions[i]);
-    kept.normals.push_back(s.normals[i]);
-    kept.colours.push_back(s.colours[i]);
-    kept.node_ids.push_back(s.node_ids[i]);
-    kept.weights.push_back(s.weights[i]);
-    for (std::uint32_t g = 0; g < groups; ++g) kept.scores.push_back(s.scores[i * groups + g]);
-    kept_ids.push_back(model.ids[i]);
+    model.ids = std::move(kept_ids);
+    model.swap_spare(kept);
+    r.surfels_deleted = count - kept;
   }
-  const auto pts = maps.points->download<glm::vec4>();
-  const auto nrm = maps.normals->download<glm::vec4>();
-  const auto att = maps.attributes->download<glm::vec4>();
+
   const PixelContext px{semantics, groups, class_count, labels};
   // New surfels in pixel order (deterministic), each skinned once; again only if new nodes
   // (which may be among anyone's nearest) were added for the unreached ones.
-  std::vector<std::size_t> candidates;
-  for (std::size_t i = 0; i < pixels_; ++i) {
-    if (f[i] == kMerged) ++r.surfels_merged;
-    if (f[i] == kNewCandidate) candidates.push_back(i);
-  }
+  const auto& cands = pixels.candidates;
   auto skin_all = [&] {
     const NodeIndex index(model.graph, fp.node_reach_factor);
     std::vector<Skinning> skins;
-    skins.reserve(candidates.size());
-    for (const std::size_t i : candidates)
-      skins.push_back(skin_surfel(index, model, px, glm::vec3(pts[i]), i));
+    skins.reserve(cands.size());
+    for (const auto& c : cands) skins.push_back(skin_surfel(index, model, px, c.point, c.pixel));
     return skins;
   };
   auto skins = skin_all();
-  if (params_.graph.grow && grow_graph(model, px, candidates, skins, pts)) skins = skin_all();
-  for (std::size_t k = 0; k < candidates.size(); ++k) {
-    const std::size_t i = candidates[k];
-    const Skinning& sk = skins[k];
-    if (kept.size() >= fp.max_surfels) break;
-    if (!sk.valid) continue;  // no ED node within reach (growth off or capped): not added
-    px.push_scores(kept, i);
-    kept.positions.push_back(glm::vec4(glm::vec3(pts[i]), att[i].x));
-    kept.normals.push_back(glm::vec4(glm::vec3(nrm[i]), att[i].y));
-    kept.colours.push_back(
-        glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], static_cast<float>(frame)));
-    kept.node_ids.push_back(glm::uvec4(sk.nodes[0], sk.nodes[1], sk.nodes[2], sk.nodes[3]));
-    kept.weights.push_back(glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
-    kept_ids.push_back(model.next_id++);
-    ++r.surfels_added;
+  if (params_.graph.grow &&
+      std::any_of(skins.begin(), skins.end(), [](const Skinning& sk) { return !sk.valid; })) {
+    std::vector<glm::vec4> pts(pixels_, glm::vec4(0.0f));  // the candidates' points, by pixel
+    std::vector<std::size_t> pixels_of;
+    for (const auto& c : cands) {
+      pts[c.pixel] = c.point;
+      pixels_of.push_back(c.pixel);
+    }
+    if (grow_graph(model, px, pixels_of, skins, pts)) skins = skin_all();
   }
-  model.ids = std::move(kept_ids);
-  model.upload(kept);
+  SurfelArrays added;
+  added.class_groups = groups;
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    const FusionCandidate& c = cands[k];
+    const std::size_t i = c.pixel;
+    const Skinning& sk = skins[k];
+    if (model.count + added.size() >= fp.max_surfels) break;
+    if (!sk.valid) continue;  // no ED node within reach (growth off or capped): not added
+    px.push_scores(added, i);
+    added.positions.push_back(glm::vec4(glm::vec3(c.point), c.attributes.x));
+    added.normals.push_back(glm::vec4(glm::vec3(c.normal), c.attributes.y));
+    added.colours.push_back(
+        glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], static_cast<float>(frame)));
+    added.node_ids.push_back(glm::uvec4(sk.nodes[0], sk.nodes[1], sk.nodes[2], sk.nodes[3]));
+    added.weights.push_back(glm::vec4(sk.weights[0], sk.weights[1], sk.weights[2], sk.weights[3]));
+    model.ids.push_back(model.next_id++);
+  }
+  r.surfels_added = added.size();
+  model.reserve(rec, model.count + added.size());
+  model.append(added);
   r.wall_ms["fusion_host"] += ms_since(t0);
 }
 

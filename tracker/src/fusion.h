@@ -1,6 +1,7 @@
 // The fusion stage (implementation detail of tracker/): the model from frame 0, and every tracked
-// frame fused into it (merge on the device; delete, skin and append new surfels, grow the graph
-// on the host). Deterministic: new surfels are appended in pixel order.
+// frame fused into it (merge, deletion and the new-surfel candidates on the device; skinning of
+// the new surfels and graph growth on the host, which uploads only the new surfels).
+// Deterministic: new surfels are appended in pixel order.
 #pragma once
 #include <cstdint>
 #include <span>
@@ -8,6 +9,7 @@
 
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/camera.h"
+#include "semsuper/tracker/fusion_compact.h"
 #include "semsuper/tracker/fusion_index_map.h"
 #include "semsuper/tracker/fusion_merge.h"
 #include "semsuper/tracker/params.h"
@@ -42,7 +44,11 @@ class Fusion {
   std::size_t pixels_;
   FusionIndexMapKernel index_map_kernel_;
   FusionMergeKernel merge_;
+  FusionCompactKernel compact_;
+  engine::Context& ctx_;
   engine::TypedBuffer<std::uint32_t> depth_map_, index_map_, flags_;
+  engine::TypedBuffer<std::uint32_t> surfel_offsets_, pixel_offsets_, deleted_;
+  engine::TypedBuffer<glm::vec4> candidates_;  ///< 4 per pixel: fusion_compact's candidates
 };
 
 }  // namespace semsuper::tracker

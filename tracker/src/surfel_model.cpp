@@ -45,6 +45,65 @@ SurfelArrays SurfelModel::download() const {
   return s;
 }
 
+void SurfelModel::ensure_spare(std::size_t n) {
+  ensure(ctx, spare_positions, n);
+  ensure(ctx, spare_normals, n);
+  ensure(ctx, spare_colours, n);
+  ensure(ctx, spare_weights, n);
+  ensure(ctx, spare_node_ids, n);
+  ensure(ctx, spare_scores, std::max<std::size_t>(1, n * class_groups));
+}
+
+SurfelBuffers SurfelModel::spare_view(std::size_t n) const {
+  return {static_cast<std::uint32_t>(n),
+          &spare_positions.buffer(),
+          &spare_normals.buffer(),
+          &spare_colours.buffer(),
+          &spare_node_ids.buffer(),
+          &spare_weights.buffer(),
+          class_groups,
+          &spare_scores.buffer()};
+}
+
+void SurfelModel::swap_spare(std::size_t n) {
+  std::swap(positions, spare_positions);
+  std::swap(normals, spare_normals);
+  std::swap(colours, spare_colours);
+  std::swap(weights, spare_weights);
+  std::swap(node_ids, spare_node_ids);
+  std::swap(scores, spare_scores);
+  count = n;
+}
+
+void SurfelModel::reserve(engine::Recorder& rec, std::size_t n) {
+  if (capacity() >= n && (class_groups == 0 || scores.count() >= n * class_groups)) return;
+  ensure_spare(std::max(n, capacity() * 3 / 2));
+  rec.begin();
+  const auto copy = [&](const engine::Buffer& from, const engine::Buffer& to, std::size_t bytes) {
+    if (bytes) rec.copy(from, to, bytes);
+  };
+  copy(positions.buffer(), spare_positions.buffer(), count * sizeof(glm::vec4));
+  copy(normals.buffer(), spare_normals.buffer(), count * sizeof(glm::vec4));
+  copy(colours.buffer(), spare_colours.buffer(), count * sizeof(glm::vec4));
+  copy(weights.buffer(), spare_weights.buffer(), count * sizeof(glm::vec4));
+  copy(node_ids.buffer(), spare_node_ids.buffer(), count * sizeof(glm::uvec4));
+  copy(scores.buffer(), spare_scores.buffer(), count * class_groups * sizeof(glm::vec4));
+  rec.barrier();
+  rec.submit_and_wait();
+  swap_spare(count);
+}
+
+void SurfelModel::append(const SurfelArrays& s) {
+  if (s.size() == 0) return;
+  positions.upload(s.positions, count);
+  normals.upload(s.normals, count);
+  colours.upload(s.colours, count);
+  weights.upload(s.weights, count);
+  node_ids.upload(s.node_ids, count);
+  if (class_groups > 0) scores.upload(s.scores, count * class_groups);
+  count += s.size();
+}
+
 SurfelBuffers SurfelModel::view() const {
   return {static_cast<std::uint32_t>(count),
           &positions.buffer(),

@@ -29,9 +29,26 @@ struct SurfelModel {
   engine::TypedBuffer<GpuNode> nodes;  ///< the node tables of the deformation being evaluated
   engine::TypedBuffer<GpuNodeAffine> affines;
 
+  /// The buffers fusion compacts the model into (fusion_compact), then swaps with the model's.
+  engine::TypedBuffer<glm::vec4> spare_positions, spare_normals, spare_colours, spare_weights,
+      spare_scores;
+  engine::TypedBuffer<glm::uvec4> spare_node_ids;
+
   void upload(const SurfelArrays& s);
   SurfelArrays download() const;
   SurfelBuffers view() const;
+  /// Room for n surfels in the spare buffers (their contents are not kept when they grow), and
+  /// their view with `n` surfels.
+  void ensure_spare(std::size_t n);
+  SurfelBuffers spare_view(std::size_t n) const;
+  /// The spare buffers become the model's (holding `n` surfels), the model's the spare ones.
+  void swap_spare(std::size_t n);
+  /// Surfels the model's buffers hold without growing.
+  std::size_t capacity() const { return positions.count(); }
+  /// Room for n surfels, keeping the model: a device copy into larger buffers when needed.
+  void reserve(engine::Recorder& rec, std::size_t n);
+  /// `s` appended after the `count` surfels (room reserved): only the new surfels are uploaded.
+  void append(const SurfelArrays& s);
   /// Node tables sized for the graph (after it was built or grew).
   void resize_node_tables();
 };

@@ -166,6 +166,24 @@ struct IndexMapParams {
   uint pad1;
 };
 
+// fusion_compact: order-preserving compaction by a prefix sum, in three passes (pass_index 0:
+// count per run of run_length elements, 1: exclusive scan of the counts, 2: scatter). Surfels:
+// the kept ones (not stale and unstable); pixels: the new-surfel candidates.
+struct CompactParams {
+  uint count;  // surfels or pixels
+  uint pass_index;
+  uint run_count;  // runs of run_length elements (one invocation each in passes 0 and 2)
+  uint run_length;
+  uint frame;  // surfels: the current frame
+  float unseen_frames_before_delete;
+  float stable_confidence;
+  uint class_groups;  // surfels: score vec4s per surfel (0: none)
+  uint width;         // pixels: image width
+  uint pad0;
+  uint pad1;
+  uint pad2;
+};
+
 // fusion_merge: merge measurements into the surfels that project to their pixel.
 struct MergeParams {
   uint width;
