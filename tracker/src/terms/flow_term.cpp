@@ -9,6 +9,7 @@
 #include "semsuper/tracker/flow_terms.h"
 #include "semsuper/tracker/optical_flow.h"
 #include "semsuper/tracker/splat_renderer.h"
+#include "../surfel_model.h"
 
 namespace semsuper::tracker {
 
@@ -41,6 +42,7 @@ class FlowTerm final : public EnergyTerm {
     if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0) {
       const auto t0 = std::chrono::steady_clock::now();
       render_model(f);  // the reference image: the model as it was left by the last commit
+      collect_gpu(*own_, r);
       r.wall_ms["flow_render"] =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
@@ -79,12 +81,14 @@ class FlowTerm final : public EnergyTerm {
       own_ = std::make_unique<engine::Recorder>(ctx_);
     }
     own_->begin();
+    own_->begin_stage("flow_render");
     // The renderer's default discs: 2 px ones cost less (115 -> 70 ms) but tracked the whole of
     // lab worse (1.73 -> 1.85 px; docs/flow.md).
     renderer_->record(*own_, RenderView{f.camera}, SplatSettings{}, f.surfels.count,
                       *f.surfels.positions, *f.surfels.normals, *f.surfels.colours,
                       f.surfels.class_groups > 0 ? f.surfels.scores : nullptr,
                       f.surfels.class_groups, Palette{});
+    own_->end_stage();
     own_->submit_and_wait();
     const SplatImages img = renderer_->download();
     const std::size_t n = std::size_t{w} * h;
