@@ -197,7 +197,7 @@ TEST_CASE("tracker: a scene at 1 m tracks with the default parameters (scene sca
     CHECK(at_1m.frames[k].status == tracker::FrameStatus::tracked);
   CHECK(at_1m.error < 0.8 * at_1m.no_motion);
   CHECK(at_1m.error < near.error * 1.2 + 0.05);
-  CHECK(unscaled.error > at_1m.error + 0.2);  // without the scale the tracker barely moves
+  CHECK(unscaled.error > 0.95 * at_1m.no_motion);  // without the scale it barely moves
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 

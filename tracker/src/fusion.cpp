@@ -180,6 +180,7 @@ void Fusion::fuse(engine::Recorder& rec, SurfelModel& model, const FrameMaps& ma
   const CompactedPixels pixels = FusionCompactKernel::read_pixels(
       static_cast<std::uint32_t>(pixels_), pixel_offsets_, candidates_);
   r.surfels_merged = pixels.merged;
+  double device_ms = 0;
   if (kept < count) {  // stale surfels: the kept ones into the spare buffers, which then swap
     model.ensure_spare(kept + pixels.candidates.size());
     ensure(ctx_, deleted_, count - kept);
@@ -188,7 +189,9 @@ void Fusion::fuse(engine::Recorder& rec, SurfelModel& model, const FrameMaps& ma
     compact_.record_surfel_scatter(rec, surfels, model.spare_view(kept), cs,
                                    surfel_offsets_.buffer(), deleted_.buffer());
     rec.end_stage();
+    const auto t1 = Clock::now();
     rec.submit_and_wait();
+    device_ms = ms_since(t1);  // the device's time, not the host's
     collect_gpu(rec, r);
     std::vector<std::uint32_t> deleted(count - kept);
     deleted_.buffer().download_bytes(std::as_writable_bytes(std::span(deleted)));
@@ -246,9 +249,11 @@ void Fusion::fuse(engine::Recorder& rec, SurfelModel& model, const FrameMaps& ma
     model.ids.push_back(model.next_id++);
   }
   r.surfels_added = added.size();
-  model.reserve(rec, model.count + added.size());
+  const auto t2 = Clock::now();
+  model.reserve(rec, model.count + added.size());  // a device copy when the buffers grow
+  device_ms += ms_since(t2);
   model.append(added);
-  r.wall_ms["fusion_host"] += ms_since(t0);
+  r.wall_ms["fusion_host"] += ms_since(t0) - device_ms;
 }
 
 }  // namespace semsuper::tracker

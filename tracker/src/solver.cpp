@@ -1,13 +1,13 @@
 #include "semsuper/tracker/solver.h"
 
-#include <Eigen/IterativeLinearSolvers>
-#include <Eigen/Sparse>
+#include <Eigen/Core>
 #include <glm/geometric.hpp>
 
 #include <algorithm>
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "semsuper/tracker/quaternion.h"
 
@@ -126,7 +126,8 @@ bool DeformationParams::finite() const {
 }
 
 struct NormalEquations::Assembled {
-  Eigen::SparseMatrix<double> a;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (a, b), a <= b
+  std::vector<double> values;  // 49 per pair, row-major; diagonal blocks without their diagonal
 };
 
 NormalEquations::NormalEquations(std::size_t blocks)
@@ -241,61 +242,84 @@ double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
 }
 
 bool NormalEquations::solve(double mu, std::vector<double>& delta) {
-  const auto n = static_cast<Eigen::Index>(blocks_ * kBlock);
+  const std::size_t n = blocks_ * kBlock;
+  constexpr std::size_t kB2 = kBlock * kBlock;
   if (!assembled_) {
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(data_.size() / 2 + static_cast<std::size_t>(n));
-    diag_.assign(static_cast<std::size_t>(n), 0.0);
+    // The blocks the solve uses (those of fixed blocks dropped), copied contiguously with the
+    // diagonal of the diagonal blocks moved into diag_ (the damping changes only that).
     auto fixed = [&](std::uint32_t b) {
       return std::find(fixed_.begin(), fixed_.end(), b) != fixed_.end();
     };
+    diag_.assign(n, 0.0);
+    a_->pairs.clear();
+    a_->values.clear();
     for (std::size_t k = 0; k < keys_.size(); ++k) {
       const auto [a, b] = keys_[k];
       if (fixed(a) || fixed(b)) continue;
-      const double* B = &data_[k * kBlock * kBlock];
-      for (int r = 0; r < kBlock; ++r)
+      a_->pairs.push_back(keys_[k]);
+      a_->values.insert(a_->values.end(), &data_[k * kB2], &data_[k * kB2] + kB2);
+      if (a == b) {
+        double* B = &a_->values[a_->values.size() - kB2];
         for (int c = 0; c < kBlock; ++c) {
-          const auto row = static_cast<Eigen::Index>(a * kBlock + r),
-                     col = static_cast<Eigen::Index>(b * kBlock + c);
-          if (row > col) continue;  // upper triangle only
-          if (row == col)
-            diag_[static_cast<std::size_t>(row)] += B[r * kBlock + c];
-          else
-            triplets.emplace_back(row, col, B[r * kBlock + c]);
+          diag_[a * kBlock + c] += B[c * kBlock + c];
+          B[c * kBlock + c] = 0.0;
         }
+      }
     }
     for (const std::uint32_t b : fixed_)
       for (int c = 0; c < kBlock; ++c) diag_[b * kBlock + c] = 1.0;
-    for (Eigen::Index i = 0; i < n; ++i) triplets.emplace_back(i, i, 0.0);
-    a_->a.resize(n, n);
-    a_->a.setFromTriplets(triplets.begin(), triplets.end());
-    a_->a.makeCompressed();
     assembled_ = true;
   }
-  // Marquardt damping, with a floor so parameters no term sees stay put. Columns are sorted
-  // and the upper triangle ends on the diagonal: the last entry of column i is (i, i).
-  auto& A = a_->a;
-  const auto* outer = A.outerIndexPtr();
-  double* values = A.valuePtr();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double d = diag_[static_cast<std::size_t>(i)];
-    values[outer[i + 1] - 1] = d + mu * std::max(d, 1e-6) + 1e-12;
+  // Marquardt damping, with a floor so parameters no term sees stay put.
+  Eigen::VectorXd d(static_cast<Eigen::Index>(n)), rhs(static_cast<Eigen::Index>(n));
+  for (std::size_t i = 0; i < n; ++i) {
+    d[static_cast<Eigen::Index>(i)] = diag_[i] + mu * std::max(diag_[i], 1e-6) + 1e-12;
+    rhs[static_cast<Eigen::Index>(i)] = -g_[i];
   }
-  Eigen::VectorXd rhs(n);
-  for (Eigen::Index i = 0; i < n; ++i) rhs[i] = -g_[static_cast<std::size_t>(i)];
   for (const std::uint32_t b : fixed_)
     for (int c = 0; c < kBlock; ++c) rhs[b * kBlock + c] = 0.0;
-  // Conjugate gradients with a Jacobi preconditioner (block-Jacobi and incomplete Cholesky
-  // were slower here: docs/performance.md).
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Upper,
-                           Eigen::DiagonalPreconditioner<double>>
-      cg;
-  cg.setTolerance(cg_tolerance_);
-  cg.setMaxIterations(static_cast<Eigen::Index>(cg_max_iterations_));
-  cg.compute(A);
-  if (cg.info() != Eigen::Success) return false;
-  const Eigen::VectorXd x = cg.solve(rhs);
-  last_iterations_ = static_cast<std::uint32_t>(cg.iterations());
+  // y = A x over the 7x7 blocks (the upper ones stored; the lower ones are their transposes):
+  // one index pair per 49 values, where a scalar sparse matrix reads one index per value.
+  using Block = Eigen::Map<const Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>>;
+  const auto& pairs = a_->pairs;
+  const double* values = a_->values.data();
+  auto apply = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+    y = d.cwiseProduct(x);
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto [a, b] = pairs[k];
+      const Block B(values + k * kB2);
+      y.segment<kBlock>(a * kBlock).noalias() += B * x.segment<kBlock>(b * kBlock);
+      if (a != b)
+        y.segment<kBlock>(b * kBlock).noalias() += B.transpose() * x.segment<kBlock>(a * kBlock);
+    }
+  };
+  // Conjugate gradients with a Jacobi preconditioner, step for step as Eigen's
+  // ConjugateGradient (block-Jacobi and incomplete Cholesky were slower: docs/performance.md).
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
+  last_iterations_ = 0;
+  const double rhs_norm2 = rhs.squaredNorm();
+  if (rhs_norm2 > 0) {
+    const Eigen::VectorXd inv_d = d.cwiseInverse();
+    const double threshold =
+        std::max(cg_tolerance_ * cg_tolerance_ * rhs_norm2, std::numeric_limits<double>::min());
+    Eigen::VectorXd r = rhs, z = inv_d.cwiseProduct(r), p = z, t(static_cast<Eigen::Index>(n));
+    double rz = r.dot(z);
+    std::uint32_t i = 0;
+    if (r.squaredNorm() >= threshold)
+      while (i < cg_max_iterations_) {
+        apply(p, t);
+        const double alpha = rz / p.dot(t);
+        x += alpha * p;
+        r -= alpha * t;
+        if (r.squaredNorm() < threshold) break;
+        z = inv_d.cwiseProduct(r);
+        const double rz_old = rz;
+        rz = r.dot(z);
+        p = z + (rz / rz_old) * p;
+        ++i;
+      }
+    last_iterations_ = i;
+  }
   if (!x.allFinite()) return false;
   delta.assign(x.data(), x.data() + n);
   return true;

@@ -76,8 +76,8 @@ class NormalEquations {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> keys_;
   std::vector<double> g_;
   std::vector<std::uint32_t> fixed_;
-  // Assembled by solve(): A's upper triangle with its undamped diagonal kept aside.
-  struct Assembled;  // Eigen's sparse matrix, kept out of this header
+  // Assembled by solve(): the blocks it uses, with their undamped diagonal kept aside.
+  struct Assembled;
   std::unique_ptr<Assembled> a_;
   bool assembled_ = false;
   std::vector<double> diag_;
