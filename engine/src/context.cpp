@@ -327,6 +327,13 @@ void Context::select_device(const ContextOptions& options) {
                       VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
     if ((f & both) == both) lim.device_local_is_host_visible = true;
   }
+  VkPhysicalDeviceShaderAtomicInt64Features atomics64{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_INT64_FEATURES};
+  VkPhysicalDeviceFeatures2 features2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  features2.pNext = &atomics64;
+  vkGetPhysicalDeviceFeatures2(physical_device_, &features2);
+  lim.buffer_int64_atomics =
+      features2.features.shaderInt64 == VK_TRUE && atomics64.shaderBufferInt64Atomics == VK_TRUE;
   if (!lim.subgroup_arithmetic_in_compute)
     throw NoDeviceError(std::string("no usable Vulkan device: ") + c.props.deviceName +
                         " lacks subgroup arithmetic in compute shaders, which the reductions need");
@@ -342,6 +349,16 @@ void Context::create_device() {
   VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
   info.queueCreateInfoCount = 1;
   info.pQueueCreateInfos = &queue_info;
+  // Optional features the kernels use when present (DeviceLimits says which).
+  VkPhysicalDeviceShaderAtomicInt64Features atomics64{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_INT64_FEATURES};
+  VkPhysicalDeviceFeatures2 features2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  if (info_.limits.buffer_int64_atomics) {
+    features2.features.shaderInt64 = VK_TRUE;
+    atomics64.shaderBufferInt64Atomics = VK_TRUE;
+    features2.pNext = &atomics64;
+    info.pNext = &features2;
+  }
   SEMSUPER_VK(vkCreateDevice(physical_device_, &info, nullptr, &device_));
   vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
 

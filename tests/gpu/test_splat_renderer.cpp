@@ -151,6 +151,21 @@ TEST_CASE("splat renderer matches its reference on dense random surfel maps and 
       if (w == 160) CHECK(c.hits > gpu.index.size() / 4);  // the sheet fills most of the view
     }
   }
+  SECTION("one-pass (64-bit atomics) and two-pass visibility give the same images") {
+    const auto cam = camera(160, 120);
+    SplatRenderer one(ctx, 160, 120), two(ctx, 160, 120, false);
+    CHECK(!two.one_pass());
+    CHECK(one.one_pass() == ctx.info().limits.buffer_int64_atomics);
+    for (const float yaw : {0.0f, 35.0f}) {
+      const auto view = RenderView::orbit(cam, {0, 0, 0.12f}, 0.13f, yaw, yaw == 0 ? 0 : 20.0f);
+      const auto a = one.render(s, view, kPalette), b = two.render(s, view, kPalette);
+      CHECK(a.index == b.index);
+      CHECK(a.depth == b.depth);
+      CHECK(a.colour == b.colour);
+      CHECK(a.attributes == b.attributes);
+    }
+    REQUIRE_NO_VALIDATION_MESSAGES();
+  }
   SECTION("rendering is deterministic") {
     SplatRenderer renderer(ctx, 160, 120);
     const RenderView view{camera(160, 120)};

@@ -49,6 +49,8 @@ int run_info(const cli::Args& args) {
               l.subgroup_arithmetic_in_compute ? "yes" : "no");
   std::printf("  timestamps                %s, period %.3g ns\n", l.timestamps ? "yes" : "no",
               l.timestamp_period_ns);
+  std::printf("  64-bit buffer atomics     %s\n",
+              l.buffer_int64_atomics ? "yes (one-pass splatting)" : "no (two-pass splatting)");
   std::printf("  host-visible device memory %s\n",
               l.device_local_is_host_visible ? "yes (no staging copies)" : "no (staging copies)");
   std::printf("\nvalidation                  %s\n", context.validation_enabled() ? "on" : "off");

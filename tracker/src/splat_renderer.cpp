@@ -1,4 +1,4 @@
-// Wrappers of splat_depth.comp and splat_shade.comp.
+// Wrappers of splat_depth.comp / splat_depth64.comp and splat_shade.comp.
 #include <semsuper/kernel_params.h>
 
 #include <stdexcept>
@@ -25,17 +25,23 @@ void set_view(const RenderView& v, glm::vec4& r0, glm::vec4& r1, glm::vec4& r2) 
 static_assert(sizeof(gpu::SplatParams) == 96 && sizeof(gpu::SplatShadeParams) == 96);
 }  // namespace
 
-SplatRenderer::SplatRenderer(engine::Context& context, std::uint32_t width, std::uint32_t height)
+SplatRenderer::SplatRenderer(engine::Context& context, std::uint32_t width, std::uint32_t height,
+                             bool one_pass)
     : context_(&context),
       width_(width),
       height_(height),
-      depth_kernel_(context, detail::kernel_desc(KernelId::splat_depth, {B, B, B, B},
-                                                 sizeof(gpu::SplatParams), false)),
+      one_pass_(one_pass && context.info().limits.buffer_int64_atomics),
+      depth_kernel_(context, one_pass_
+                                 ? detail::kernel_desc(KernelId::splat_depth64, {B, B, B, B, B},
+                                                       sizeof(gpu::SplatParams), false)
+                                 : detail::kernel_desc(KernelId::splat_depth, {B, B, B, B},
+                                                       sizeof(gpu::SplatParams), false)),
       shade_kernel_(context,
                     detail::kernel_desc(KernelId::splat_shade, {B, B, B, B, B, B, B, B, B, B, B},
                                         sizeof(gpu::SplatShadeParams), true)),
       depth_map_(context, std::size_t{width} * height),
       index_map_(context, std::size_t{width} * height),
+      packed_(context, one_pass_ ? std::size_t{width} * height : 1),
       palette_(context, 9),
       colour_(context, std::size_t{width} * height),
       semantic_(context, std::size_t{width} * height),
@@ -56,8 +62,12 @@ void SplatRenderer::record(engine::Recorder& rec, const RenderView& view,
   if (class_groups > 2 || (class_groups > 0 && !scores))
     throw std::invalid_argument("SplatRenderer: scores need 1 or 2 class groups and a buffer");
   palette_.upload(palette);
-  rec.fill(depth_map_.buffer(), kNoSurfel);
-  rec.fill(index_map_.buffer(), kNoSurfel);
+  if (one_pass_) {
+    rec.fill(packed_.buffer(), 0xffffffffu);  // all ones: no surfel, farthest depth
+  } else {
+    rec.fill(depth_map_.buffer(), kNoSurfel);
+    rec.fill(index_map_.buffer(), kNoSurfel);
+  }
   rec.barrier();
   gpu::SplatParams p{};
   p.camera = detail::camera_params(view.camera);
@@ -65,13 +75,23 @@ void SplatRenderer::record(engine::Recorder& rec, const RenderView& view,
   p.surfel_count = surfel_count;
   p.max_splat_px = settings.max_splat_px;
   p.near_m = settings.near_m;
-  if (surfel_count > 0)
+  if (one_pass_) {
+    for (std::uint32_t pass = 0; pass < 2; ++pass) {  // splat (if any surfel), then unpack
+      p.pass_index = pass;
+      if (pass == 0 && surfel_count == 0) continue;
+      rec.dispatch(depth_kernel_,
+                   {positions, normals, depth_map_.buffer(), index_map_.buffer(), packed_.buffer()},
+                   p, {pass == 0 ? surfel_count : width_ * height_, 1, 1});
+      rec.barrier();
+    }
+  } else if (surfel_count > 0) {
     for (std::uint32_t pass = 0; pass < 2; ++pass) {
       p.pass_index = pass;
       rec.dispatch(depth_kernel_, {positions, normals, depth_map_.buffer(), index_map_.buffer()}, p,
                    {surfel_count, 1, 1});
       rec.barrier();
     }
+  }
   gpu::SplatShadeParams q{};
   q.camera = p.camera;
   q.view_row0 = p.view_row0;

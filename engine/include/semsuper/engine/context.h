@@ -51,6 +51,9 @@ struct DeviceLimits {
   bool timestamps = false;
   double timestamp_period_ns = 0.0;
   bool device_local_is_host_visible = false;  ///< one memory for host and device (lavapipe, UMA)
+  /// 64-bit integer atomics on storage buffers (shaderInt64 and shaderBufferInt64Atomics),
+  /// enabled on the device when present: one-pass depth-and-index splatting.
+  bool buffer_int64_atomics = false;
 };
 
 struct DeviceInfo {

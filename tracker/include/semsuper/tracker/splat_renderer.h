@@ -63,7 +63,12 @@ SplatImages splat_render_reference(const RenderView& view, const SplatSettings& 
 
 class SplatRenderer {
  public:
-  SplatRenderer(engine::Context& context, std::uint32_t width, std::uint32_t height);
+  /// `one_pass`: visibility in one pass with 64-bit atomics (splat_depth64) where the device
+  /// has them, else the two passes of splat_depth; the images are the same either way.
+  SplatRenderer(engine::Context& context, std::uint32_t width, std::uint32_t height,
+                bool one_pass = true);
+  /// Whether this renderer runs the one-pass visibility.
+  bool one_pass() const { return one_pass_; }
 
   /// Records both visibility passes and the shading for surfel buffers already on the device.
   /// `scores`: class_groups vec4s per surfel, or nullptr (class_groups 0).
@@ -81,8 +86,10 @@ class SplatRenderer {
  private:
   engine::Context* context_;
   std::uint32_t width_, height_;
+  bool one_pass_;
   engine::Kernel depth_kernel_, shade_kernel_;
   engine::TypedBuffer<std::uint32_t> depth_map_, index_map_;
+  engine::TypedBuffer<std::uint64_t> packed_;  ///< one_pass: (depth bits << 32 | index)
   engine::TypedBuffer<glm::vec4> palette_, colour_, semantic_, normal_depth_, attributes_;
   engine::TypedBuffer<glm::vec4> positions_, normals_, colours_, scores_;  ///< render() uploads
 };
