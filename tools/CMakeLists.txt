@@ -1,7 +1,15 @@
-# tools: the `semsuper` command line.
+# tools: the `semsuper` command line. Its shared pieces (options, configuration files, the run
+# loop, run summaries: semsuper_run) are a library that the Python module (python/) links too.
+add_library(semsuper_run STATIC
+  semsuper/cli.cpp
+  semsuper/config.cpp
+  semsuper/tracking.cpp)
+target_include_directories(semsuper_run PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/semsuper")
+target_link_libraries(semsuper_run PUBLIC semsuper::tracker semsuper::io semsuper::synth semsuper::eval
+                      PRIVATE CLI11::CLI11 semsuper_warnings)
+
 add_executable(semsuper
   semsuper/main.cpp
-  semsuper/cli.cpp
   semsuper/cmd_info.cpp
   semsuper/cmd_demo.cpp
   semsuper/cmd_synth.cpp
@@ -10,10 +18,8 @@ add_executable(semsuper
   semsuper/cmd_depth.cpp
   semsuper/render_output.cpp
   semsuper/cmd_render.cpp
-  semsuper/cmd_eval.cpp
-  semsuper/config.cpp
-  semsuper/tracking.cpp)
+  semsuper/cmd_eval.cpp)
 target_compile_definitions(semsuper PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
-target_link_libraries(semsuper PRIVATE semsuper::tracker semsuper::io semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
+target_link_libraries(semsuper PRIVATE semsuper_run semsuper::tracker semsuper::io semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
                       opencv_core opencv_imgproc opencv_videoio CLI11::CLI11 semsuper_warnings)
 install(TARGETS semsuper EXPORT semsuperTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

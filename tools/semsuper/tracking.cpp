@@ -152,6 +152,90 @@ tracker::SurfelArrays from_cloud(const io::PointCloud& c) {
   return s;
 }
 
+std::vector<bool> tool_classes(const io::ClassTable& classes) {
+  std::vector<bool> tool(classes.size(), false);
+  for (std::size_t k = 0; k < classes.size(); ++k)
+    tool[k] = classes.classes[k].role == io::ClassRole::tool;
+  return tool;
+}
+
+std::vector<std::uint8_t> excluded_pixels(std::span<const std::uint8_t> labels,
+                                          std::span<const std::uint8_t> mask,
+                                          const std::vector<bool>& tool) {
+  std::vector<std::uint8_t> excluded;
+  if (labels.empty() && mask.empty()) return excluded;
+  excluded.assign(std::max(labels.size(), mask.size()), 0);
+  for (std::size_t k = 0; k < excluded.size(); ++k)
+    excluded[k] = (!mask.empty() && mask[k]) ||
+                  (!labels.empty() && labels[k] < tool.size() && tool[labels[k]]);
+  return excluded;
+}
+
+TrackFollower::TrackFollower(const io::Tracks& gt) {
+  offset_.assign(gt.point_count, glm::vec2(0));
+  pred_.point_count = still_.point_count = gt.point_count;
+  pred_.point_ids = still_.point_ids = gt.point_ids;
+  bound_.assign(gt.point_count, -1);
+  first_seen_.assign(gt.point_count, glm::vec2(0));
+  seen_.assign(gt.point_count, false);
+}
+
+void TrackFollower::update(const tracker::Tracker& tr, const io::Tracks& gt, std::int64_t id) {
+  const auto gf = gt.frame_index(id);
+  if (gf < 0) return;
+  // Bind tracks first visible in this frame, then predict every bound one.
+  std::vector<glm::vec2> px;
+  std::vector<std::size_t> which;
+  for (std::size_t p = 0; p < gt.point_count; ++p) {
+    const auto& g = gt.at(static_cast<std::size_t>(gf), p);
+    if (g.visible && !seen_[p]) {
+      seen_[p] = true;
+      first_seen_[p] = glm::vec2(g.x, g.y);
+    }
+    if (bound_[p] < 0 && g.visible) {
+      px.emplace_back(g.x, g.y);
+      which.push_back(p);
+    }
+  }
+  if (!px.empty()) {
+    const auto ids = tr.bind(px, 0.01f * tr.params().scene_scale);  // 1 cm at 5-20 cm
+    // A track is the bound surfel's projection plus the sub-pixel offset it had when bound:
+    // surfels sit on pixel centres, ground-truth points do not.
+    const auto at_bind = tr.project(ids);
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      bound_[which[k]] = ids[k];
+      if (at_bind[k]) offset_[which[k]] = px[k] - *at_bind[k];
+    }
+  }
+  const auto now = tr.project(bound_);
+  pred_.frame_ids.push_back(id);
+  still_.frame_ids.push_back(id);
+  for (std::size_t p = 0; p < gt.point_count; ++p) {
+    io::TrackPoint e, s;
+    if (now[p]) {
+      e.x = now[p]->x + offset_[p].x;
+      e.y = now[p]->y + offset_[p].y;
+      e.visible = true;
+    } else if (bound_[p] >= 0 && pred_.frame_ids.size() > 1) {  // surfel deleted: keep the last
+      e = pred_.at(pred_.frame_ids.size() - 2, p);
+      e.visible = false;
+    }  // never bound: missing (invisible at (0, 0)), no prediction to score
+    s.x = first_seen_[p].x;
+    s.y = first_seen_[p].y;
+    s.visible = seen_[p];
+    pred_.entries.push_back(e);
+    still_.entries.push_back(s);
+  }
+}
+
+void TrackFollower::drop_partial_frame() {
+  for (auto* t : {&pred_, &still_}) {
+    const std::size_t n = t->point_count ? t->entries.size() / t->point_count : 0;
+    t->frame_ids.resize(std::min(t->frame_ids.size(), n));
+    t->entries.resize(t->frame_ids.size() * t->point_count);
+  }
+}
+
 TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress,
@@ -160,21 +244,9 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   tracker::Tracker tr(context, intrinsics_of(c), params);
   TrackingRun run;
   std::optional<io::Tracks> gt = src.ground_truth;
-  io::Tracks pred, still;
-  std::vector<std::int64_t> bound;
-  std::vector<glm::vec2> first_seen, offset;
-  std::vector<bool> seen;  // the ground truth has shown the point at least once
-  if (gt) {
-    offset.assign(gt->point_count, glm::vec2(0));
-    pred.point_count = still.point_count = gt->point_count;
-    pred.point_ids = still.point_ids = gt->point_ids;
-    bound.assign(gt->point_count, -1);
-    first_seen.assign(gt->point_count, glm::vec2(0));
-    seen.assign(gt->point_count, false);
-  }
-  std::vector<bool> tool(src.classes.size(), false);
-  for (std::size_t k = 0; k < src.classes.size(); ++k)
-    tool[k] = src.classes.classes[k].role == io::ClassRole::tool;
+  std::optional<TrackFollower> follower;
+  if (gt) follower.emplace(*gt);
+  const std::vector<bool> tool = tool_classes(src.classes);
 
   // One frame: track it, bind and predict the ground truth, call the hook.
   const auto track_frame = [&](const io::Frame& f, std::size_t i) {
@@ -183,11 +255,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
       for (std::size_t p = 0; p < gt->point_count; ++p) gt->at(i, p) = t[p];
     }
     std::vector<std::uint8_t> excluded;
-    if (params.exclude_tool && (!f.labels.empty() || !f.mask.empty())) {
-      excluded.assign(f.depth_m.size(), 0);
-      for (std::size_t k = 0; k < excluded.size(); ++k)
-        excluded[k] = (!f.mask.empty() && f.mask[k]) || (!f.labels.empty() && tool[f.labels[k]]);
-    }
+    if (params.exclude_tool) excluded = excluded_pixels(f.labels, f.mask, tool);
     std::vector<float> depth = f.depth_m;
     if (depth.empty()) depth.assign(std::size_t{c.width} * c.height, 0.0f);
     const std::size_t pixels = std::size_t{c.width} * c.height;
@@ -198,55 +266,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     run.frame_ids.push_back(src.frame_id(i));
     run.unreadable.emplace_back();
 
-    if (gt) {
-      const std::int64_t id = src.frame_id(i);
-      const auto gf = gt->frame_index(id);
-      if (gf >= 0) {
-        // Bind tracks first visible in this frame, then predict every bound one.
-        std::vector<glm::vec2> px;
-        std::vector<std::size_t> which;
-        for (std::size_t p = 0; p < gt->point_count; ++p) {
-          const auto& g = gt->at(static_cast<std::size_t>(gf), p);
-          if (g.visible && !seen[p]) {
-            seen[p] = true;
-            first_seen[p] = glm::vec2(g.x, g.y);
-          }
-          if (bound[p] < 0 && g.visible) {
-            px.emplace_back(g.x, g.y);
-            which.push_back(p);
-          }
-        }
-        if (!px.empty()) {
-          const auto ids = tr.bind(px, 0.01f * tr.params().scene_scale);  // 1 cm at 5-20 cm
-          // A track is the bound surfel's projection plus the sub-pixel offset it had when bound:
-          // surfels sit on pixel centres, ground-truth points do not.
-          const auto at_bind = tr.project(ids);
-          for (std::size_t k = 0; k < ids.size(); ++k) {
-            bound[which[k]] = ids[k];
-            if (at_bind[k]) offset[which[k]] = px[k] - *at_bind[k];
-          }
-        }
-        const auto now = tr.project(bound);
-        pred.frame_ids.push_back(id);
-        still.frame_ids.push_back(id);
-        for (std::size_t p = 0; p < gt->point_count; ++p) {
-          io::TrackPoint e, s;
-          if (now[p]) {
-            e.x = now[p]->x + offset[p].x;
-            e.y = now[p]->y + offset[p].y;
-            e.visible = true;
-          } else if (bound[p] >= 0 && pred.frame_ids.size() > 1) {  // surfel deleted: keep the last
-            e = pred.at(pred.frame_ids.size() - 2, p);
-            e.visible = false;
-          }  // never bound: missing (invisible at (0, 0)), no prediction to score
-          s.x = first_seen[p].x;
-          s.y = first_seen[p].y;
-          s.visible = seen[p];
-          pred.entries.push_back(e);
-          still.entries.push_back(s);
-        }
-      }
-    }
+    if (gt) follower->update(tr, *gt, src.frame_id(i));
     if (hook) {
       FrameHookData h;
       h.index = i;
@@ -254,11 +274,12 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
       h.frame = &f;
       h.tracker = &tr;
       h.result = &run.frames.back();
-      if (gt && !pred.frame_ids.empty() && pred.frame_ids.back() == h.id) {
+      const io::Tracks* pred = follower ? &follower->predicted() : nullptr;
+      if (pred && !pred->frame_ids.empty() && pred->frame_ids.back() == h.id) {
         const auto gf = static_cast<std::size_t>(gt->frame_index(h.id));
         for (std::size_t p = 0; p < gt->point_count; ++p) {
           h.truth.push_back(gt->at(gf, p));
-          h.predicted.push_back(pred.at(pred.frame_ids.size() - 1, p));
+          h.predicted.push_back(pred->at(pred->frame_ids.size() - 1, p));
         }
       }
       hook(h);
@@ -290,11 +311,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
         run.end = RunEnd::failed;
         run.end_reason = e.what();
         run.frames.resize(run.frame_ids.size());
-        for (auto* t : {&pred, &still}) {  // drop a frame's predictions left half written
-          const std::size_t n = t->point_count ? t->entries.size() / t->point_count : 0;
-          t->frame_ids.resize(std::min(t->frame_ids.size(), n));
-          t->entries.resize(t->frame_ids.size() * t->point_count);
-        }
+        if (follower) follower->drop_partial_frame();  // a frame's predictions half written
         break;
       }
     }
@@ -311,6 +328,8 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     if (run.end != RunEnd::failed) throw;  // after a failure the model may be gone with it
   }
   if (gt) {
+    const io::Tracks& pred = follower->predicted();
+    const io::Tracks& still = follower->no_motion();
     run.error = reprojection_error(*gt, pred);
     run.no_motion_error = reprojection_error(*gt, still);
     const auto near = near_boundary_points(*gt, kNearBoundaryPx);
@@ -363,17 +382,58 @@ void throw_if_failed(const TrackingRun& run) {
                              run.end_reason);
 }
 
-std::string frame_status(const TrackingRun& run, std::size_t i) {
-  if (!run.unreadable[i].empty()) return "unreadable";
-  const auto& f = run.frames[i];
+std::string frame_status(const tracker::FrameResult& f) {
   if (f.status == tracker::FrameStatus::initialised && f.surfels == 0) return "empty_model";
   return tracker::status_name(f.status);
+}
+
+std::string frame_status(const TrackingRun& run, std::size_t i) {
+  if (!run.unreadable[i].empty()) return "unreadable";
+  return frame_status(run.frames[i]);
 }
 
 bool tracked_anything(const TrackingRun& run) {
   for (std::size_t i = 0; i < run.frames.size(); ++i)
     if (frame_status(run, i) == "tracked") return true;
   return run.frames_total == 1 && run.frames.size() == 1 && frame_status(run, 0) == "initialised";
+}
+
+void write_frame_fields(io::JsonWriter& j, const tracker::FrameResult& f) {
+  j.key("lm_iterations")
+      .value(f.lm_iterations)
+      .key("evaluations")
+      .value(f.evaluations)
+      .key("cost_before")
+      .value(f.cost_before)
+      .key("cost_after")
+      .value(f.cost_after);
+  j.key("icp_cost").value(f.icp_cost).key("morph_cost").value(f.morph_cost);
+  j.key("render_cost").value(f.render_cost).key("regulariser_cost").value(f.regulariser_cost);
+  j.key("flow_cost").value(f.flow_cost).key("flow_residuals").value(f.flow_residuals);
+  j.key("flow_pixels").value(f.flow_pixels);
+  j.key("flow_class_shift_px").value(static_cast<double>(f.flow_class_shift_px));
+  std::uint64_t cg = 0;
+  for (const auto& t : f.trace) cg += t.cg_iterations;
+  j.key("solves").value(static_cast<std::uint64_t>(f.trace.size())).key("cg_iterations").value(cg);
+  if (!f.flow_problem.empty()) j.key("flow_problem").value(f.flow_problem);
+  j.key("correspondences")
+      .value(f.correspondences)
+      .key("surfels")
+      .value(static_cast<std::uint64_t>(f.surfels));
+  j.key("nodes")
+      .value(static_cast<std::uint64_t>(f.nodes))
+      .key("added")
+      .value(static_cast<std::uint64_t>(f.surfels_added));
+  j.key("deleted")
+      .value(static_cast<std::uint64_t>(f.surfels_deleted))
+      .key("merged")
+      .value(static_cast<std::uint64_t>(f.surfels_merged));
+  j.key("dispatches").value(f.dispatches);
+  j.key("wall_ms").begin_object();
+  for (const auto& [k, v] : f.wall_ms) j.key(k).value(v);
+  j.end_object().key("gpu_ms").begin_object();
+  for (const auto& [k, v] : f.gpu_ms) j.key(k).value(v);
+  j.end_object();
 }
 
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
@@ -460,44 +520,7 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
       j.key("reason").value(run.unreadable[i]).end_object();
       continue;
     }
-    j.key("lm_iterations")
-        .value(f.lm_iterations)
-        .key("evaluations")
-        .value(f.evaluations)
-        .key("cost_before")
-        .value(f.cost_before)
-        .key("cost_after")
-        .value(f.cost_after);
-    j.key("icp_cost").value(f.icp_cost).key("morph_cost").value(f.morph_cost);
-    j.key("render_cost").value(f.render_cost).key("regulariser_cost").value(f.regulariser_cost);
-    j.key("flow_cost").value(f.flow_cost).key("flow_residuals").value(f.flow_residuals);
-    j.key("flow_pixels").value(f.flow_pixels);
-    j.key("flow_class_shift_px").value(static_cast<double>(f.flow_class_shift_px));
-    std::uint64_t cg = 0;
-    for (const auto& t : f.trace) cg += t.cg_iterations;
-    j.key("solves")
-        .value(static_cast<std::uint64_t>(f.trace.size()))
-        .key("cg_iterations")
-        .value(cg);
-    if (!f.flow_problem.empty()) j.key("flow_problem").value(f.flow_problem);
-    j.key("correspondences")
-        .value(f.correspondences)
-        .key("surfels")
-        .value(static_cast<std::uint64_t>(f.surfels));
-    j.key("nodes")
-        .value(static_cast<std::uint64_t>(f.nodes))
-        .key("added")
-        .value(static_cast<std::uint64_t>(f.surfels_added));
-    j.key("deleted")
-        .value(static_cast<std::uint64_t>(f.surfels_deleted))
-        .key("merged")
-        .value(static_cast<std::uint64_t>(f.surfels_merged));
-    j.key("dispatches").value(f.dispatches);
-    j.key("wall_ms").begin_object();
-    for (const auto& [k, v] : f.wall_ms) j.key(k).value(v);
-    j.end_object().key("gpu_ms").begin_object();
-    for (const auto& [k, v] : f.gpu_ms) j.key(k).value(v);
-    j.end_object();
+    write_frame_fields(j, f);
     j.end_object();
   }
   j.end_array();
@@ -561,70 +584,117 @@ std::vector<cli::Option> tracker_options() {
   return options;
 }
 
-std::string method_from(const cli::Args& args) {
-  if (const auto m = args.get("method")) return *m;
-  if (const auto file = args.get("config"))
-    for (const auto& e : read_config(*file))
+std::string method_of(const ParamSources& sources) {
+  if (sources.method) return *sources.method;
+  if (sources.config)
+    for (const auto& e : read_config(*sources.config))
       if (e.key == "method") return e.value;
   return kDefaultMethod;
 }
 
-tracker::TrackerParams tracker_params_from(const cli::Args& args) {
-  tracker::TrackerParams p;
-  const auto file = args.get("config");
-  const auto entries = file ? read_config(*file) : std::vector<ConfigEntry>{};
-  const auto line_of = [](const ConfigEntry& e) {
-    return e.line ? "line " + std::to_string(e.line) + ": " : std::string();
-  };
-  // The method comes from --method, else the file: an unknown one is blamed where it was given.
-  const ConfigEntry* file_method = nullptr;
-  for (const auto& e : entries)
-    if (e.key == "method") file_method = &e;
-  try {
-    p = tracker::method_preset(method_from(args));
-  } catch (const std::invalid_argument& e) {
-    if (!args.get("method") && file_method)
-      throw io::IoError(*file, line_of(*file_method) + "method: " + e.what());
-    throw cli::UsageError(std::string("--method: ") + e.what());
+std::string method_from(const cli::Args& args) {
+  ParamSources sources;
+  sources.method = args.get("method");
+  if (const auto file = args.get("config")) sources.config = *file;
+  return method_of(sources);
+}
+
+namespace {
+
+ParamSources sources_from(const cli::Args& args) {
+  ParamSources sources;
+  sources.method = args.get("method");
+  if (const auto file = args.get("config")) sources.config = *file;
+  if (const auto sets = args.get("set")) {
+    std::stringstream list(*sets);
+    for (std::string kv; std::getline(list, kv, ',');) sources.sets.push_back(kv);
   }
-  // Value checks span parameters (TrackerParams::validate), so each step is checked after it is
-  // applied: when the end result is invalid, the step that made it so is named (file, line, key;
-  // or the option).
+  return sources;
+}
+
+// Parameters being built step by step. Value checks span parameters (TrackerParams::validate),
+// so each step is checked after it is applied: when the end result is invalid, the step that
+// made it so is named (file, line, key; or the option).
+struct ParamBuild {
   struct Step {
     std::string file;   ///< empty: the command line
     std::string where;  ///< "line 3: solver.arap_weight = -5", "--set solver.arap_weight=-5"
   };
+  tracker::TrackerParams p;
   std::optional<Step> culprit;
-  bool valid = p.validate().empty();
-  const auto checked = [&](Step step) {
+  bool valid = true;
+
+  void checked(Step step) {
     const bool now = p.validate().empty();
     if (valid && !now) culprit = std::move(step);
     valid = now;
+  }
+  // Throws for the first step that made the parameters invalid.
+  void finish() const {
+    if (const auto problem = p.validate(); !problem.empty()) {
+      const std::string where = culprit ? culprit->where + ": " : std::string();
+      if (culprit && !culprit->file.empty()) throw ParamFileError(culprit->file, where + problem);
+      throw cli::UsageError(where + problem);
+    }
+  }
+};
+
+// The preset, then the configuration file, then the sets.
+ParamBuild build_params(const ParamSources& sources) {
+  ParamBuild b;
+  const auto& file = sources.config;
+  const auto entries = file ? read_config(*file) : std::vector<ConfigEntry>{};
+  const auto line_of = [](const ConfigEntry& e) {
+    return e.line ? "line " + std::to_string(e.line) + ": " : std::string();
   };
-  // Then the configuration file, then --set, then the named options: the command line wins.
+  // The method comes from the sources, else the file: an unknown one is blamed where it was
+  // given.
+  const ConfigEntry* file_method = nullptr;
+  for (const auto& e : entries)
+    if (e.key == "method") file_method = &e;
+  try {
+    b.p = tracker::method_preset(method_of(sources));
+  } catch (const std::invalid_argument& e) {
+    if (!sources.method && file_method)
+      throw ParamFileError(*file, line_of(*file_method) + "method: " + e.what());
+    throw cli::UsageError(sources.method_name + ": " + e.what());
+  }
+  b.valid = b.p.validate().empty();
   for (const auto& e : entries) {
     if (e.key == "method") continue;
     try {
-      tracker::set_param(p, e.key, e.value);
+      tracker::set_param(b.p, e.key, e.value);
     } catch (const std::invalid_argument& err) {
-      throw io::IoError(*file, line_of(e) + err.what());
+      throw ParamFileError(*file, line_of(e) + err.what());
     }
-    checked({*file, line_of(e) + e.key + " = " + e.value});
+    b.checked({file->string(), line_of(e) + e.key + " = " + e.value});
   }
-  if (const auto sets = args.get("set")) {
-    std::stringstream list(*sets);
-    for (std::string kv; std::getline(list, kv, ',');) {
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) throw cli::UsageError("--set: '" + kv + "' is not KEY=VALUE");
-      if (eq == 0) throw cli::UsageError("--set: '" + kv + "' has no key before '='");
-      try {
-        tracker::set_param(p, kv.substr(0, eq), kv.substr(eq + 1));
-      } catch (const std::invalid_argument& err) {
-        throw cli::UsageError(std::string("--set: ") + err.what());
-      }
-      checked({"", "--set " + kv});
+  for (const auto& kv : sources.sets) {
+    const auto eq = kv.find('=');
+    const auto& name = sources.set_name;
+    if (eq == std::string::npos) throw cli::UsageError(name + ": '" + kv + "' is not KEY=VALUE");
+    if (eq == 0) throw cli::UsageError(name + ": '" + kv + "' has no key before '='");
+    try {
+      tracker::set_param(b.p, kv.substr(0, eq), kv.substr(eq + 1));
+    } catch (const std::invalid_argument& err) {
+      throw cli::UsageError(name + ": " + err.what());
     }
+    b.checked({"", name + " " + kv});
   }
+  return b;
+}
+
+}  // namespace
+
+tracker::TrackerParams tracker_params(const ParamSources& sources) {
+  const auto b = build_params(sources);
+  b.finish();
+  return b.p;
+}
+
+tracker::TrackerParams tracker_params_from(const cli::Args& args) {
+  auto b = build_params(sources_from(args));
+  auto& p = b.p;
   const auto before_options = p;
   // Term switches override the preset, so each row of the paper's ablation runs by name.
   auto on_off = [&](const char* name, bool fallback) {
@@ -663,20 +733,16 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   term("render-loss", "render-weight", p.render.weight, tracker::kPresetRenderWeight);
   term("flow", "flow-weight", p.flow.weight, tracker::kPresetFlowWeight);
   if (args.flag("no-fusion")) p.fuse = false;
-  if (valid && !p.validate().empty()) {  // the named options: name the parameters they changed
+  if (b.valid && !p.validate().empty()) {  // the named options: name the parameters they changed
     std::string changed;
     for (const auto& e : tracker::param_entries()) {
       const auto v = tracker::get_param(p, e.key);
       if (v != tracker::get_param(before_options, e.key))
         changed += (changed.empty() ? "" : ", ") + e.key + " = " + v;
     }
-    culprit = Step{"", changed + " (from the command-line options)"};
+    b.culprit = ParamBuild::Step{"", changed + " (from the command-line options)"};
   }
-  if (const auto problem = p.validate(); !problem.empty()) {
-    const std::string where = culprit ? culprit->where + ": " : std::string();
-    if (culprit && !culprit->file.empty()) throw io::IoError(culprit->file, where + problem);
-    throw cli::UsageError(where + problem);
-  }
+  b.finish();
   return p;
 }
 

@@ -1,5 +1,6 @@
-// Shared by `semsuper track`, `bench` and `demo`: run the tracker over a frame source, bind
-// ground-truth tracks, predict them, score them, and summarise timings.
+// Shared by `semsuper track`, `bench`, `demo` and the Python module (library semsuper_run): run
+// the tracker over a frame source, bind ground-truth tracks, predict them, score them, and
+// summarise timings; tracker parameters from a method, a configuration file and KEY=VALUE texts.
 #pragma once
 #include <cstdint>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -15,6 +17,8 @@
 #include "semsuper/eval/metrics.h"
 #include "semsuper/io/camera_file.h"
 #include "semsuper/io/dataset.h"
+#include "semsuper/io/error.h"
+#include "semsuper/io/json_writer.h"
 #include "semsuper/io/ply.h"
 #include "semsuper/io/tracks.h"
 #include "semsuper/tracker/params.h"
@@ -52,6 +56,38 @@ enum class RunEnd {
   failed        ///< an error stopped the run (e.g. the device); the frames done are kept
 };
 const char* run_end_name(RunEnd end);
+
+/// Per class of `classes`: true for tool-role classes (pixels the tracker excludes).
+std::vector<bool> tool_classes(const io::ClassTable& classes);
+/// The tracker's `excluded` map of a frame: masked pixels and pixels of tool classes (labels
+/// beyond `tool` count as tissue). Empty when neither labels nor a mask are given.
+std::vector<std::uint8_t> excluded_pixels(std::span<const std::uint8_t> labels,
+                                          std::span<const std::uint8_t> mask,
+                                          const std::vector<bool>& tool);
+
+/// Ground-truth points followed through a run, as `track` writes them to tracks.json: on each
+/// labelled frame a point first visible there is bound to the model's nearest surfel
+/// (Tracker::bind, 1 cm at the scene scale), and every bound point is predicted at its surfel's
+/// projection plus the sub-pixel offset it had when bound; a deleted surfel keeps its last
+/// position, invisible; a point never bound is missing. The no-motion baseline keeps each point
+/// where it was first seen.
+class TrackFollower {
+ public:
+  explicit TrackFollower(const io::Tracks& ground_truth);
+  /// After frame `id` was tracked by `tracker`, with `ground_truth` (its entries of this frame
+  /// filled). Does nothing on a frame the ground truth does not label.
+  void update(const tracker::Tracker& tracker, const io::Tracks& ground_truth, std::int64_t id);
+  /// Drops a frame left half written by an update that threw.
+  void drop_partial_frame();
+  const io::Tracks& predicted() const { return pred_; }
+  const io::Tracks& no_motion() const { return still_; }
+
+ private:
+  io::Tracks pred_, still_;
+  std::vector<std::int64_t> bound_;
+  std::vector<glm::vec2> first_seen_, offset_;
+  std::vector<bool> seen_;  // the ground truth has shown the point at least once
+};
 
 struct TrackingRun {
   /// Per frame done: the tracker's result (a default one for an unreadable frame).
@@ -117,6 +153,11 @@ void throw_if_failed(const TrackingRun& run);
 /// The status of frame `i` of a run: the tracker's, "unreadable", or "empty_model" (initialised
 /// without a surfel: the next frame initialises again).
 std::string frame_status(const TrackingRun& run, std::size_t i);
+/// The status a frame's result is reported with: the tracker's, or "empty_model".
+std::string frame_status(const tracker::FrameResult& result);
+/// A frame's result as summary.json's "per_frame" entries have it, after "frame", "id" and
+/// "status" (lm_iterations, costs, counts, wall_ms, gpu_ms; the object is left open).
+void write_frame_fields(io::JsonWriter& j, const tracker::FrameResult& result);
 /// Frames that made progress: tracked ones (and a one-frame run's non-empty initialisation).
 bool tracked_anything(const TrackingRun& run);
 
@@ -144,6 +185,30 @@ struct RunJob {
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
                        const std::string& method, const engine::Context& context,
                        const tracker::TrackerParams& params, const RunJob* job = nullptr);
+
+/// A bad parameter name or value in a configuration file (an io::IoError naming the file and
+/// line), as opposed to a file that cannot be read.
+class ParamFileError : public io::IoError {
+ public:
+  using io::IoError::IoError;
+};
+
+/// Where tracker parameters come from, in order: the method's preset (`method`, else the
+/// file's "method", else semantic-super), the configuration file, then `sets` ("KEY=VALUE").
+/// `method_name` and `set_name` name them in messages ("--method" and "--set" for the command
+/// line).
+struct ParamSources {
+  std::optional<std::string> method;
+  std::optional<std::filesystem::path> config;
+  std::vector<std::string> sets;
+  std::string method_name = "--method", set_name = "--set";
+};
+/// The parameters of `sources`, validated. Throws cli::UsageError for a bad method or set
+/// (named by method_name / set_name), ParamFileError for a bad key or value in the file,
+/// io::IoError for a file that cannot be read; each names the parameter.
+tracker::TrackerParams tracker_params(const ParamSources& sources);
+/// The method `sources` give (as method_from does for the command line).
+std::string method_of(const ParamSources& sources);
 
 /// Options every tracking command takes (method and main parameters).
 std::vector<cli::Option> tracker_options();

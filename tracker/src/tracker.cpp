@@ -429,6 +429,10 @@ std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
   return ids;
 }
 
+std::vector<std::int64_t> Tracker::surfel_ids() const {
+  return impl_->model.ids;
+}
+
 std::vector<std::optional<glm::vec2>> Tracker::project(std::span<const std::int64_t> ids) const {
   const Impl& m = *impl_;
   const auto pos = m.model.positions.download();

@@ -80,6 +80,8 @@ class Tracker {
 
   /// Surfels as they are now (downloaded).
   SurfelArrays snapshot() const;
+  /// The stable id of every surfel, in snapshot() order (ascending; what bind() returns).
+  std::vector<std::int64_t> surfel_ids() const;
   const EdGraph& graph() const;
   /// The parameters in use: scene_scale resolved (after the first frame with depth, when it
   /// was auto) and every length scaled by it.
