@@ -27,6 +27,32 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d video videoio)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
+# The Python module (python/): built when pybind11, the Python headers and numpy are found.
+# Debian's packages (scripts/install-deps.sh) serve /usr/bin/python3: it is preferred to an
+# interpreter earlier on PATH (e.g. pyenv's), unless one is given or an environment is active.
+if(NOT Python3_EXECUTABLE AND NOT DEFINED ENV{VIRTUAL_ENV} AND NOT DEFINED ENV{CONDA_PREFIX}
+   AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 3.8 COMPONENTS Interpreter Development.Module)
+set(_semsuper_python_found OFF)
+if(Python3_FOUND)
+  execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import numpy" RESULT_VARIABLE _numpy_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(pybind11_FOUND AND _numpy_rc EQUAL 0)
+    set(_semsuper_python_found ON)
+  endif()
+endif()
+option(SEMSUPER_PYTHON "Build the Python module (needs pybind11-dev, python3-dev, python3-numpy)"
+       ${_semsuper_python_found})
+if(SEMSUPER_PYTHON AND NOT _semsuper_python_found)
+  message(FATAL_ERROR "SEMSUPER_PYTHON needs pybind11, the Python headers and numpy for "
+                      "${Python3_EXECUTABLE} (scripts/install-deps.sh installs them)")
+elseif(NOT SEMSUPER_PYTHON)
+  message(STATUS "semsuper: no Python module (pybind11, the Python headers or numpy for "
+                 "'${Python3_EXECUTABLE}' not found; -DPython3_EXECUTABLE=... picks an interpreter)")
+endif()
 
 # Warnings for our own targets only.
 add_library(semsuper_warnings INTERFACE)
@@ -42,6 +68,9 @@ add_subdirectory(engine)
 add_subdirectory(io)
 add_subdirectory(tracker)
 add_subdirectory(tools)
+if(SEMSUPER_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(SEMSUPER_BUILD_TESTS)
   enable_testing()

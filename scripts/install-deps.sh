@@ -24,6 +24,8 @@ PACKAGES=(
   parallel
   # formatting (STYLE.md: clang-format-14)
   clang-format
+  # the Python module (python/) and its tests: pybind11, Python headers, numpy, pytest
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 
 missing=()

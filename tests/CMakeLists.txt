@@ -59,3 +59,20 @@ foreach(script cli_no_device cli_info cli_demo cli_data cli_track cli_reliabilit
   set_tests_properties("cli: ${script}" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 endforeach()
 set_tests_properties("cli: install_consumer" "cli: build_broken_shader" PROPERTIES TIMEOUT 600)
+
+# The Python module's tests (pytest; python/tests/), with the module from the build tree.
+if(SEMSUPER_PYTHON)
+  execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import pytest" RESULT_VARIABLE _pytest_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(_pytest_rc EQUAL 0)
+    add_test(NAME "python: pytest"
+             COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
+                     "${PROJECT_SOURCE_DIR}/python/tests")
+    set_tests_properties("python: pytest" PROPERTIES
+      ENVIRONMENT "${SCRIPT_ENV};PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1"
+      TIMEOUT 600)
+  else()
+    message(WARNING "semsuper: pytest not found for ${Python3_EXECUTABLE}: no Python tests "
+                    "(scripts/install-deps.sh installs python3-pytest)")
+  endif()
+endif()

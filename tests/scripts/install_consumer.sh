@@ -1,6 +1,6 @@
 # `cmake --install` gives a package another CMake project finds with find_package(semsuper) and
 # links; the consumer runs a CPU reference and lists the embedded kernels; the installed
-# executable runs.
+# executable runs; with the Python module, the installed package imports from the prefix.
 source "$(dirname "$0")/common.sh"
 work=$(scratch)
 cmake --install "$BINARY_DIR" --prefix "$work/prefix" >/dev/null || fail "install failed"
@@ -15,5 +15,13 @@ echo "$out"
 echo "$out" | grep -q "depth_to_points" || fail "consumer did not list kernels"
 echo "$out" | grep -q "point 0.0100 0.0025 0.5000" || fail "consumer computed a wrong point"
 "$work/prefix/bin/semsuper" --version | grep -q semsuper || fail "installed semsuper does not run"
+if grep -q "^SEMSUPER_PYTHON:BOOL=ON" "$BINARY_DIR/CMakeCache.txt"; then
+  site=$(sed -n 's/^SEMSUPER_PYTHON_INSTALL_DIR:STRING=//p' "$BINARY_DIR/CMakeCache.txt")
+  python=$(sed -n 's/^_Python3_EXECUTABLE:INTERNAL=//p' "$BINARY_DIR/CMakeCache.txt")
+  [ -f "$work/prefix/$site/semsuper/__init__.pyi" ] || fail "Python package not installed in $site"
+  (cd "$work" && PYTHONPATH="$work/prefix/$site" "$python" -c \
+    "import semsuper, sys; assert semsuper.__file__.startswith(sys.argv[1]); print(semsuper.param_names()[0])" \
+    "$work/prefix") || fail "the installed Python module does not import"
+fi
 rm -rf "$work"
 echo "ok"

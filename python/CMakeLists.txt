@@ -1,0 +1,29 @@
+# python: the `semsuper` Python module (pybind11 + numpy) over the same libraries as the command
+# line. Built into build/python/semsuper/ (importable with PYTHONPATH=build/python) and installed
+# into the prefix's site-packages layout (SEMSUPER_PYTHON_INSTALL_DIR).
+pybind11_add_module(semsuper_python MODULE NO_EXTRAS src/module.cpp)
+set_target_properties(semsuper_python PROPERTIES
+  OUTPUT_NAME _semsuper
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/python/semsuper")
+target_compile_definitions(semsuper_python PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
+target_link_libraries(semsuper_python PRIVATE semsuper_run semsuper::tracker semsuper::io
+                      semsuper::synth semsuper::stereo semsuper::eval semsuper_warnings)
+
+# The pure-Python part and the type stubs, copied next to the extension.
+set(SEMSUPER_PYTHON_FILES __init__.py __init__.pyi py.typed)
+foreach(f ${SEMSUPER_PYTHON_FILES})
+  configure_file(semsuper/${f} "${CMAKE_BINARY_DIR}/python/semsuper/${f}" COPYONLY)
+endforeach()
+
+# Python3_SITEARCH relative to the interpreter's prefix (Debian: lib/python3/dist-packages).
+execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import sys; print(sys.prefix)"
+                OUTPUT_VARIABLE _python_prefix OUTPUT_STRIP_TRAILING_WHITESPACE)
+file(RELATIVE_PATH _python_site "${_python_prefix}" "${Python3_SITEARCH}")
+if(_python_site MATCHES "^\\.\\.")
+  set(_python_site "${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
+endif()
+set(SEMSUPER_PYTHON_INSTALL_DIR "${_python_site}" CACHE STRING
+    "Where `cmake --install` puts the semsuper Python package, relative to the prefix")
+install(TARGETS semsuper_python LIBRARY DESTINATION "${SEMSUPER_PYTHON_INSTALL_DIR}/semsuper")
+list(TRANSFORM SEMSUPER_PYTHON_FILES PREPEND "semsuper/" OUTPUT_VARIABLE _python_sources)
+install(FILES ${_python_sources} DESTINATION "${SEMSUPER_PYTHON_INSTALL_DIR}/semsuper")
