@@ -415,8 +415,9 @@ class Tracker {
       if (max >= class_count)
         throw ArgumentError("labels: class " + std::to_string(max) + " does not exist (" +
                             std::to_string(class_count) +
-                            (probabilities_obj.is_none() ? " classes in the class table)"
-                                                         : " classes in probabilities)"));
+                            (probabilities_obj.is_none()
+                                 ? " classes in the class table; Tracker(classes=...))"
+                                 : " classes in probabilities)"));
     } else if (!probabilities_obj.is_none()) {  // labels are the argmax (a new array)
       labels_converted.resize(n);
       const float* pr = probabilities.data();
@@ -1234,6 +1235,9 @@ PYBIND11_MODULE(_semsuper, m) {
       .def(py::init([](const fs::path& root, const std::string& layout,
                        const std::optional<py::object>& camera, const std::string& seg_model,
                        const std::string& intrinsics_preset) {
+             if (layout != "auto" && layout != "native" && layout != "python-super")
+               throw ArgumentError("layout: unknown layout '" + layout +
+                                   "' (auto, native, python-super)");
              io::DatasetOptions o;
              o.layout = layout;
              o.seg_model = seg_model;

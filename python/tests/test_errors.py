@@ -94,6 +94,8 @@ def test_bad_other_arguments(frame_and_tracker, tiny, tmp_path):
         semsuper.Camera(0, 100, 80, 60, 160, 120)
     with pytest.raises(OSError, match="no-such-folder"):
         semsuper.Dataset(tmp_path / "no-such-folder")
+    with pytest.raises(ValueError, match="^layout: unknown layout 'bogus'"):
+        semsuper.Dataset(tiny, layout="bogus")
     with pytest.raises(OSError, match="nope.json"):
         semsuper.read_camera(tmp_path / "nope.json")
     with pytest.raises(ValueError, match="^preset: "):
