@@ -70,7 +70,7 @@ if(SEMSUPER_PYTHON)
                      "${PROJECT_SOURCE_DIR}/python/tests")
     set_tests_properties("python: pytest" PROPERTIES
       ENVIRONMENT "${SCRIPT_ENV};PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1"
-      TIMEOUT 600)
+      SKIP_RETURN_CODE 77 TIMEOUT 600)
   else()
     message(WARNING "semsuper: pytest not found for ${Python3_EXECUTABLE}: no Python tests "
                     "(scripts/install-deps.sh installs python3-pytest)")

@@ -28,6 +28,9 @@ def run_cli(*args, check=True):
     return p
 
 
+_no_device = []
+
+
 @pytest.fixture(scope="session")
 def device():
     try:
@@ -35,7 +38,14 @@ def device():
     except semsuper.NoDeviceError as e:
         if os.environ.get("CI") == "true":
             pytest.fail(f"CI=true and no Vulkan device: {e}")
+        _no_device.append(str(e))
         pytest.skip(f"no Vulkan device: {e}")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    # Without a device the device tests were skipped: ctest reports the run as skipped (77).
+    if _no_device and exitstatus == 0:
+        session.exitstatus = 77
 
 
 @pytest.fixture(scope="session")
