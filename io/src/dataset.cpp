@@ -88,6 +88,17 @@ ClassTable default_classes() {
            {2, "tool", {90, 90, 220}, ClassRole::tool}}};
 }
 
+std::vector<std::uint8_t> argmax_labels(std::span<const float> p, std::uint32_t C, std::size_t n) {
+  std::vector<std::uint8_t> labels(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t best = 0;
+    for (std::uint32_t c = 1; c < C; ++c)
+      if (p[c * n + i] > p[best * n + i]) best = c;
+    labels[i] = static_cast<std::uint8_t>(best);
+  }
+  return labels;
+}
+
 std::vector<float> to_probabilities(std::vector<float> s, std::uint32_t C, std::size_t n) {
   bool probabilities = true;
   for (std::size_t i = 0; i < n && probabilities; ++i) {
@@ -378,13 +389,7 @@ Frame Dataset::load(std::size_t index) const {
                     "without semantics)");
     f.class_count = C;
     f.probabilities = to_probabilities(std::move(planes), C, n);
-    f.labels.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      std::uint32_t best = 0;
-      for (std::uint32_t c = 1; c < C; ++c)
-        if (f.probabilities[c * n + i] > f.probabilities[best * n + i]) best = c;
-      f.labels[i] = static_cast<std::uint8_t>(best);
-    }
+    f.labels = argmax_labels(f.probabilities, C, n);
   }
 
   if (!files.mask.empty()) {

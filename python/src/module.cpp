@@ -419,14 +419,7 @@ class Tracker {
                                  ? " classes in the class table; Tracker(classes=...))"
                                  : " classes in probabilities)"));
     } else if (!probabilities_obj.is_none()) {  // labels are the argmax (a new array)
-      labels_converted.resize(n);
-      const float* pr = probabilities.data();
-      for (std::size_t k = 0; k < n; ++k) {
-        std::uint8_t best = 0;
-        for (std::uint32_t c = 1; c < class_count; ++c)
-          if (pr[c * n + k] > pr[best * n + k]) best = static_cast<std::uint8_t>(c);
-        labels_converted[k] = best;
-      }
+      labels_converted = io::argmax_labels({probabilities.data(), class_count * n}, class_count, n);
       labels = labels_converted;
     }
     py::array_t<std::uint8_t, py::array::c_style> mask_u8;
@@ -691,16 +684,6 @@ tracker::RenderView view_of(const io::CameraInfo& camera, const py::object& pose
   return v;
 }
 
-tracker::Palette palette_of(const io::ClassTable& classes) {
-  std::vector<std::array<std::uint8_t, 3>> rgb;
-  for (const auto& c : classes.classes) {
-    auto col = c.color;
-    if (col[0] + col[1] + col[2] < 60) col = {70, 70, 70};  // as `semsuper render` draws black
-    rgb.push_back(col);
-  }
-  return tracker::make_palette(rgb);
-}
-
 py::dict render(const py::object& what, const io::CameraInfo& camera, const py::object& pose,
                 const std::optional<py::list>& classes_obj, std::shared_ptr<Device> device) {
   tracker::SurfelArrays surfels;
@@ -726,7 +709,7 @@ py::dict render(const py::object& what, const io::CameraInfo& camera, const py::
   {
     py::gil_scoped_release release;
     tracker::SplatRenderer renderer(*device->context, camera.width, camera.height);
-    im = renderer.render(surfels, view, palette_of(classes));
+    im = renderer.render(surfels, view, tools::palette_of(classes));
   }
   const std::size_t n = std::size_t{im.width} * im.height;
   std::vector<float> colour(3 * n), semantic(3 * n), normal(3 * n), confidence(n), radius(n);
@@ -908,14 +891,7 @@ py::object synth_scene(const std::string& preset, const std::optional<fs::path>&
     out_frame.rgb = std::move(f.rgb);
     out_frame.depth_m = std::move(f.depth_m);
     out_frame.class_count = 4;
-    const std::size_t n = f.labels.size();
-    out_frame.labels.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      std::uint8_t best = 0;
-      for (std::uint8_t c = 1; c < 4; ++c)
-        if (f.probabilities[c * n + k] > f.probabilities[best * n + k]) best = c;
-      out_frame.labels[k] = best;
-    }
+    out_frame.labels = io::argmax_labels(f.probabilities, 4, f.labels.size());
     out_frame.probabilities = std::move(f.probabilities);
     if (!f.right.pixels.empty()) out_frame.right = std::move(f.right);
     auto d = frame_to_py(std::move(out_frame), camera);

@@ -14,17 +14,6 @@ namespace semsuper::tools {
 
 namespace fs = std::filesystem;
 
-tracker::Palette palette_of(const io::ClassTable& classes) {
-  std::vector<std::array<std::uint8_t, 3>> rgb;
-  for (const auto& c : classes.classes) {
-    // Black (a common background colour) would vanish on black: lift it to dark grey.
-    auto col = c.color;
-    if (col[0] + col[1] + col[2] < 60) col = {70, 70, 70};
-    rgb.push_back(col);
-  }
-  return tracker::make_palette(rgb);
-}
-
 namespace {
 
 io::ImageF rgb_image(const tracker::SplatImages& s, const std::vector<glm::vec4>& v) {

@@ -17,8 +17,6 @@
 
 namespace semsuper::tools {
 
-tracker::Palette palette_of(const io::ClassTable& classes);
-
 /// The render's channels as files in `dir` with names `<stem>-<channel>.<ext>`: colour.png,
 /// semantic.png, normal.png ((n + 1) / 2), label.png (class id, 255 = none), depth.exr (m,
 /// 0 = none), confidence.exr, index.exr (surfel index + 1, 0 = none; exact below 2^24).

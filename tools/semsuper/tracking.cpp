@@ -59,14 +59,7 @@ FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t fr
     out.depth_m = f.depth_m;
     out.class_count = 4;
     out.probabilities = f.probabilities;
-    const std::size_t n = f.labels.size();
-    out.labels.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      std::uint8_t best = 0;
-      for (std::uint8_t c = 1; c < 4; ++c)
-        if (f.probabilities[c * n + k] > f.probabilities[best * n + k]) best = c;
-      out.labels[k] = best;
-    }
+    out.labels = io::argmax_labels(f.probabilities, 4, f.labels.size());
     return out;
   };
   io::Tracks gt;
@@ -107,6 +100,17 @@ io::PointCloud to_cloud(const tracker::SurfelArrays& s, std::uint32_t class_coun
     }
   }
   return c;
+}
+
+tracker::Palette palette_of(const io::ClassTable& classes) {
+  std::vector<std::array<std::uint8_t, 3>> rgb;
+  for (const auto& c : classes.classes) {
+    // Black (a common background colour) would vanish on black: lift it to dark grey.
+    auto col = c.color;
+    if (col[0] + col[1] + col[2] < 60) col = {70, 70, 70};
+    rgb.push_back(col);
+  }
+  return tracker::make_palette(rgb);
 }
 
 tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& c) {

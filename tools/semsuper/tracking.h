@@ -22,6 +22,7 @@
 #include "semsuper/io/ply.h"
 #include "semsuper/io/tracks.h"
 #include "semsuper/tracker/params.h"
+#include "semsuper/tracker/splat_renderer.h"
 #include "semsuper/tracker/tracker.h"
 
 namespace semsuper::tools {
@@ -170,6 +171,8 @@ io::PointCloud to_cloud(const tracker::SurfelArrays& surfels, std::uint32_t clas
 /// The inverse, for rendering a saved model (scores from the cloud's, else one-hot labels).
 /// Throws std::runtime_error when the cloud lacks normals or radii.
 tracker::SurfelArrays from_cloud(const io::PointCloud& cloud);
+/// The renderer's class colours of a class table (black lifted to dark grey).
+tracker::Palette palette_of(const io::ClassTable& classes);
 /// The tracker's intrinsics of a camera file's camera.
 tracker::CameraIntrinsics intrinsics_of(const io::CameraInfo& camera);
 

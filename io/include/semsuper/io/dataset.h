@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -103,5 +104,9 @@ ClassTable default_classes();
 /// 1 (within 1e-3), soft-maxed once otherwise. `scores`: C planes of n pixels.
 std::vector<float> to_probabilities(std::vector<float> scores, std::uint32_t classes,
                                     std::size_t n);
+/// Per pixel the class of the highest probability (the lowest class on ties). `probabilities`:
+/// `classes` planes of n pixels.
+std::vector<std::uint8_t> argmax_labels(std::span<const float> probabilities, std::uint32_t classes,
+                                        std::size_t n);
 
 }  // namespace semsuper::io
