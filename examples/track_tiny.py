@@ -26,16 +26,17 @@ def main():
 
     # 2. Track it frame by frame; the ground-truth points follow the model as `semsuper track`'s do.
     tracker = semsuper.Tracker(data.camera, method="semantic-super", classes=data.classes)
-    follower = semsuper.TrackFollower(data.ground_truth)
+    gt = data.ground_truth  # read (and checked against the dataset) once
+    follower = semsuper.TrackFollower(gt)
     for frame in data:
         r = tracker.track(frame["depth"], frame["rgb"], labels=frame["labels"],
                           probabilities=frame["probabilities"], frame_id=frame["id"])
-        follower.update(tracker, data.ground_truth, frame["id"])
+        follower.update(tracker, gt, frame["id"])
         print(f"  frame {r.frame:2d} {r.status:12s} {r.surfels:6d} surfels  {r.wall_ms['total']:6.1f} ms")
 
     # 3. Score the tracks (the figures of `semsuper eval`).
-    e = semsuper.evaluate(data.ground_truth, follower.predicted)
-    still = semsuper.evaluate(data.ground_truth, follower.no_motion)
+    e = semsuper.evaluate(gt, follower.predicted)
+    still = semsuper.evaluate(gt, follower.no_motion)
     print(f"reprojection error {e['all']['mean']:.2f} ({e['all']['std']:.2f}) px over "
           f"{e['all']['count']} entries; standing still {still['all']['mean']:.2f} px")
 
