@@ -50,7 +50,29 @@ strip() { grep -v '"median_frame_ms"' "$1"; }
 diff <(strip "$work/all.json") <(strip "$work/m.json") >/dev/null || { diff <(strip "$work/all.json") <(strip "$work/m.json"); fail "merged report differs from one run of the rows"; }
 cmp -s "$work/all.md" "$work/m.md" || { diff "$work/all.md" "$work/m.md"; fail "merged table differs"; }
 set +e; "$SEMSUPER" bench merge "$work/a.json" "$work/a.json" --out "$work/x.json" >/dev/null 2>"$work/err"; rc=$?; set -e
-[ "$rc" -eq 1 ] && grep -q "a.json: row super on tiny is also in .*a.json" "$work/err" || { cat "$work/err"; fail "duplicate row: exit $rc"; }
+[ "$rc" -eq 1 ] && grep -q "a.json: row super on tiny (seed 1) is also in .*a.json" "$work/err" || { cat "$work/err"; fail "duplicate row: exit $rc"; }
+# Seeds: a row run on two draws of the scene is reported per run, and summarised as the mean of
+# the runs' means with their range; the preset's seed (1) and seed 2 run apart and merged give
+# the same report.
+"$SEMSUPER" bench --ablation --presets tiny --frames 3 --rows super --seeds 1,2 --out "$work/s.json" >/dev/null 2>&1 || fail "ablation --seeds 1,2"
+"$SEMSUPER" bench --ablation --presets tiny --frames 3 --rows super --seeds 2 --out "$work/s2.json" >/dev/null 2>&1 || fail "ablation --seeds 2"
+"$SEMSUPER" bench merge "$work/a.json" "$work/s2.json" --out "$work/sm.json" >/dev/null 2>&1 || fail "merge of two seeds"
+python3 - "$work/s.json" "$work/sm.json" <<'PY' || fail "seeds: report"
+import json, sys
+s, m = (json.load(open(f)) for f in sys.argv[1:])
+runs = [r for r in s["results"] if r["row"] == "super"]
+assert [r["seed"] for r in runs] == [1, 2], runs
+assert runs[0]["all_mean"] != runs[1]["all_mean"], runs  # another draw of the noise
+(summary,) = s["summary"]
+assert summary["runs"] == 2
+assert abs(summary["all_mean_of_means"] - (runs[0]["all_mean"] + runs[1]["all_mean"]) / 2) < 1e-12
+assert summary["all_min"] == min(r["all_mean"] for r in runs)
+drop = lambda d: [{k: v for k, v in r.items() if k != "median_frame_ms"} for r in d["results"]]
+assert drop(s) == drop(m) and s["summary"] == m["summary"], (s, m)
+PY
+grep -q "\[.*-.*\]" "$work/s.md" || { cat "$work/s.md"; fail "seeds: no range in the table"; }
+set +e; "$SEMSUPER" bench --ablation --seeds 1,x >/dev/null 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 2 ] && grep -q "seeds: 'x' is not a positive integer" "$work/err" || { cat "$work/err"; fail "--seeds 1,x: exit $rc"; }
 set +e; "$SEMSUPER" bench --ablation --rows nope >/dev/null 2>"$work/err"; rc=$?; set -e
 [ "$rc" -eq 2 ] && grep -q "unknown row 'nope' (rows: super,super-morph," "$work/err" || { cat "$work/err"; fail "--rows nope: exit $rc"; }
 rm -rf "$work"

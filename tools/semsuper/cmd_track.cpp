@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <tuple>
 
 #include "commands.h"
 #include "progress.h"
@@ -19,6 +20,7 @@
 #include "semsuper/io/json.h"
 #include "semsuper/io/json_writer.h"
 #include "semsuper/io/ply.h"
+#include "semsuper/synth/synth.h"
 #include "stereo_options.h"
 #include "tracking.h"
 
@@ -431,6 +433,7 @@ std::string mean_std(const ErrorStats& e) {
 // One row on one scene: what ablation.json holds per result, and what `bench merge` reads back.
 struct AblationResult {
   std::string scene, row;  ///< row: AblationRow::id
+  std::uint32_t seed = 0;  ///< the synthetic scene's seed (its noise and segmentation errors)
   std::uint64_t frames = 0;
   ErrorStats all, near, no_motion_all, no_motion_near;
   double median_frame_ms = 0;
@@ -458,39 +461,95 @@ ErrorStats read_stats(const io::JsonValue& v, const std::string& prefix) {
   return e;
 }
 
+// Runs of one row on one scene (one per seed): the mean of their means, and their range.
+struct RowSummary {
+  std::size_t runs = 0;
+  double mean = std::nan(""), min = std::nan(""), max = std::nan("");
+};
+RowSummary summarise(const std::vector<const AblationResult*>& runs, bool near) {
+  RowSummary s;
+  double sum = 0;
+  for (const auto* r : runs) {
+    const ErrorStats& e = near ? r->near : r->all;
+    if (!e.count) continue;
+    ++s.runs;
+    sum += e.mean;
+    s.min = std::isnan(s.min) ? e.mean : std::min(s.min, e.mean);
+    s.max = std::isnan(s.max) ? e.mean : std::max(s.max, e.mean);
+  }
+  if (s.runs) s.mean = sum / static_cast<double>(s.runs);
+  return s;
+}
+
+// A table cell: mean(std) for one run; for several, the mean of the runs' means and their
+// range.
+std::string cell(const std::vector<const AblationResult*>& runs, bool near) {
+  if (runs.size() == 1) return mean_std(near ? runs[0]->near : runs[0]->all);
+  const RowSummary s = summarise(runs, near);
+  if (!s.runs) return "-";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.2f [%.2f-%.2f]", s.mean, s.min, s.max);
+  return buf;
+}
+
 // ablation.json and the Markdown table beside it (.md): rows in the table's order, scenes in the
-// order they first appear; a row not run on a scene is "n/a".
+// order they first appear, seeds in the order run; a row not run on a scene is "n/a". With
+// several seeds per scene a cell is the mean of the runs' means and their range, and the JSON
+// has a summary per row and scene.
 void write_ablation(const fs::path& out, const AblationReport& report) {
   const auto rows = ablation_rows();
   std::vector<std::string> scenes;
   for (const auto& r : report.results)
     if (std::find(scenes.begin(), scenes.end(), r.scene) == scenes.end()) scenes.push_back(r.scene);
   const auto find = [&](const std::string& scene, const std::string& row) {
-    const AblationResult* hit = nullptr;
+    std::vector<const AblationResult*> hits;
     for (const auto& r : report.results)
-      if (r.scene == scene && r.row == row) hit = &r;
-    return hit;
+      if (r.scene == scene && r.row == row) hits.push_back(&r);
+    return hits;
   };
   io::JsonWriter j;
   j.begin_object().key("device").value(report.device);
   j.key("segmentation").value(report.segmentation);
   j.key("near_boundary_px").value(report.near_boundary_px);
   j.key("results").begin_array();
+  bool several = false;
   for (const auto& scene : scenes)
     for (const auto& row : rows) {
-      const auto* r = find(scene, row.id);
-      if (!r) continue;
-      j.begin_object().key("scene").value(scene).key("frames").value(r->frames);
-      j.key("row").value(row.id).key("method").value(row.name).key("morph").value(row.morph);
-      j.key("render").value(row.render);
-      write_stats(j, "all", r->all);
-      write_stats(j, "near", r->near);
-      write_stats(j, "no_motion_all", r->no_motion_all);
-      write_stats(j, "no_motion_near", r->no_motion_near);
-      j.key("median_frame_ms").value(r->median_frame_ms);
-      j.end_object();
+      const auto hits = find(scene, row.id);
+      several = several || hits.size() > 1;
+      for (const auto* r : hits) {
+        j.begin_object().key("scene").value(scene).key("frames").value(r->frames);
+        j.key("seed").value(static_cast<std::uint64_t>(r->seed));
+        j.key("row").value(row.id).key("method").value(row.name).key("morph").value(row.morph);
+        j.key("render").value(row.render);
+        write_stats(j, "all", r->all);
+        write_stats(j, "near", r->near);
+        write_stats(j, "no_motion_all", r->no_motion_all);
+        write_stats(j, "no_motion_near", r->no_motion_near);
+        j.key("median_frame_ms").value(r->median_frame_ms);
+        j.end_object();
+      }
     }
-  j.end_array().end_object();
+  j.end_array();
+  if (several) {  // per row and scene over its seeds
+    j.key("summary").begin_array();
+    for (const auto& scene : scenes)
+      for (const auto& row : rows) {
+        const auto hits = find(scene, row.id);
+        if (hits.empty()) continue;
+        j.begin_object().key("scene").value(scene).key("row").value(row.id);
+        j.key("runs").value(static_cast<std::uint64_t>(hits.size()));
+        for (const bool near : {false, true}) {
+          const RowSummary s = summarise(hits, near);
+          const std::string k = near ? "near" : "all";
+          j.key(k + "_mean_of_means").value(s.mean);
+          j.key(k + "_min").value(s.min).key(k + "_max").value(s.max);
+        }
+        j.end_object();
+      }
+    j.end_array();
+  }
+  j.end_object();
   io::write_text_file(out, j.str() + "\n");
 
   std::string md = "| method | L_morph | L_render |";
@@ -514,11 +573,16 @@ void write_ablation(const fs::path& out, const AblationReport& report) {
     md += "| " + row.name + " | " + (row.morph ? "yes" : "no") + " | " +
           (row.render ? "yes" : "no") + " |";
     for (const auto& scene : scenes) {
-      const auto* r = find(scene, row.id);
-      md += r ? " " + mean_std(r->all) + ", " + mean_std(r->near) + " |" : std::string(" n/a |");
+      const auto hits = find(scene, row.id);
+      md += hits.empty() ? std::string(" n/a |")
+                         : " " + cell(hits, false) + ", " + cell(hits, true) + " |";
     }
     md += "\n";
   }
+  if (several)
+    md +=
+        "\n(Several seeds: the mean of the runs' means [their lowest-highest]; the no-motion "
+        "row is the first seed's.)\n";
   auto md_path = out;
   md_path.replace_extension(".md");
   io::write_text_file(md_path, md);
@@ -547,32 +611,52 @@ int run_ablation(const cli::Args& args) {
     throw cli::UsageError("--render-rows: '" + render_rows + "' is not on or off");
   if (render_rows == "off") std::erase_if(rows, [](const AblationRow& r) { return r.render; });
   if (rows.empty()) throw cli::UsageError("--rows / --render-rows leave no row to run");
+  // Seeds: the synthetic noise and segmentation errors drawn again; a single run of these scenes
+  // is chaotic at about 1 px (docs/results.md), so differences need several.
+  std::vector<std::uint32_t> seeds;
+  for (const auto& item : split_list(args.get_or("seeds", ""))) {
+    char* end = nullptr;
+    const unsigned long v = std::strtoul(item.c_str(), &end, 10);
+    if (*end != '\0' || v == 0 || v > 0xffffffffUL)
+      throw cli::UsageError("--seeds: '" + item + "' is not a positive integer");
+    seeds.push_back(static_cast<std::uint32_t>(v));
+  }
   engine::Context context(context_options(args));
   AblationReport report;
   report.device = context.info().name;
   report.segmentation = noisy ? "noisy" : "clean";
   for (const auto& scene : scenes) {
-    FrameSource source;
+    std::vector<std::uint32_t> scene_seeds = seeds;
     try {
-      source = synth_source(scene, noisy, frames);
+      if (scene_seeds.empty()) scene_seeds.push_back(synth::preset(scene, noisy).seed);
     } catch (const std::invalid_argument& e) {
       throw cli::UsageError(e.what());
     }
-    for (const auto& row : rows) {
-      Progress progress(scene + ": " + row.name + (row.morph ? ", morph" : ", no morph") +
-                            (row.render ? ", render" : ""),
-                        static_cast<std::uint32_t>(source.count));
-      const auto run = run_tracking(context, source, row.params, [&](std::size_t d, std::size_t) {
-        progress.update(static_cast<std::uint32_t>(d));
-      });
-      throw_if_failed(run);
-      report.results.push_back({scene, row.id, static_cast<std::uint64_t>(source.count), run.error,
-                                run.near_boundary_error, run.no_motion_error,
-                                run.near_boundary_no_motion_error, run.median_frame_ms});
-      std::printf("  %-20s %-32s morph %-3s  all %s  near %s  %.0f ms/frame\n", scene.c_str(),
-                  row.name.c_str(), row.morph ? "yes" : "no", mean_std(run.error).c_str(),
-                  mean_std(run.near_boundary_error).c_str(), run.median_frame_ms);
-      std::fflush(stdout);  // a row's result is not lost if a long ablation is stopped
+    for (const std::uint32_t seed : scene_seeds) {
+      FrameSource source;
+      try {
+        source = synth_source(scene, noisy, frames, 0, 0, seed);
+      } catch (const std::invalid_argument& e) {
+        throw cli::UsageError(e.what());
+      }
+      for (const auto& row : rows) {
+        Progress progress(scene + " (seed " + std::to_string(seed) + "): " + row.name +
+                              (row.morph ? ", morph" : ", no morph") +
+                              (row.render ? ", render" : ""),
+                          static_cast<std::uint32_t>(source.count));
+        const auto run = run_tracking(context, source, row.params, [&](std::size_t d, std::size_t) {
+          progress.update(static_cast<std::uint32_t>(d));
+        });
+        throw_if_failed(run);
+        report.results.push_back({scene, row.id, seed, static_cast<std::uint64_t>(source.count),
+                                  run.error, run.near_boundary_error, run.no_motion_error,
+                                  run.near_boundary_no_motion_error, run.median_frame_ms});
+        std::printf("  %-20s seed %-3u %-32s morph %-3s  all %s  near %s  %.0f ms/frame\n",
+                    scene.c_str(), seed, row.name.c_str(), row.morph ? "yes" : "no",
+                    mean_std(run.error).c_str(), mean_std(run.near_boundary_error).c_str(),
+                    run.median_frame_ms);
+        std::fflush(stdout);  // a row's result is not lost if a long ablation is stopped
+      }
     }
   }
   write_ablation(args.get_or("out", "ablation.json"), report);
@@ -589,7 +673,8 @@ int run_merge(const cli::Args& args) {
   const auto known = ablation_rows();
   AblationReport report;
   std::vector<std::string> devices;
-  std::map<std::pair<std::string, std::string>, std::string> seen;  // (scene, row) -> file
+  std::map<std::tuple<std::string, std::string, std::uint32_t>, std::string>
+      seen;  // (scene, row, seed) -> file
   for (const auto& f : files) {
     const auto j = io::read_json(f);
     try {
@@ -609,12 +694,15 @@ int run_merge(const cli::Args& args) {
         AblationResult a;
         a.scene = r.at("scene").as_string("scene");
         a.row = r.at("row").as_string("row");
+        if (const auto* seed = r.find("seed"))  // absent in files written before seeds
+          a.seed = static_cast<std::uint32_t>(seed->as_int("seed", 0));
         if (std::none_of(known.begin(), known.end(),
                          [&](const AblationRow& k) { return k.id == a.row; }))
           throw std::runtime_error("unknown row '" + a.row + "'");
-        const auto [it, fresh] = seen.try_emplace({a.scene, a.row}, f);
+        const auto [it, fresh] = seen.try_emplace({a.scene, a.row, a.seed}, f);
         if (!fresh)
-          throw std::runtime_error("row " + a.row + " on " + a.scene + " is also in " + it->second);
+          throw std::runtime_error("row " + a.row + " on " + a.scene + " (seed " +
+                                   std::to_string(a.seed) + ") is also in " + it->second);
         a.frames = static_cast<std::uint64_t>(r.at("frames").as_int("frames", 0));
         a.all = read_stats(r, "all");
         a.near = read_stats(r, "near");
@@ -866,6 +954,10 @@ Command bench_command() {
       {"presets", "LIST", "--ablation: comma-separated synthetic presets", "lab,large-deformation"},
       {"rows", "LIST", "--ablation: run only these rows (comma-separated; " + row_ids() + ")",
        "all"},
+      {"seeds", "LIST",
+       "--ablation: run every row on the scene drawn with each of these seeds (noise and "
+       "segmentation errors; comma-separated) and report the mean of the runs and their range",
+       "the preset's seed"},
       {"render-rows", "on|off",
        "--ablation: the two render-loss rows (Table II; about 6x slower each on lavapipe)", "on"},
       {"scaling", "",

@@ -36,8 +36,9 @@ FrameSource dataset_source(const io::Dataset& d) {
 }
 
 FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t frames,
-                         std::uint32_t width, std::uint32_t height) {
+                         std::uint32_t width, std::uint32_t height, std::uint32_t seed) {
   auto p = synth::preset(preset, noisy);
+  if (seed) p.seed = seed;
   if (frames) p.frames = frames;
   if (width) p.width = width;
   if (height) p.height = height;

@@ -39,9 +39,9 @@ struct FrameSource {
 };
 
 FrameSource dataset_source(const io::Dataset& dataset);
-/// A synthetic preset rendered in memory (no files).
+/// A synthetic preset rendered in memory (no files); seed 0: the preset's.
 FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t frames,
-                         std::uint32_t width = 0, std::uint32_t height = 0);
+                         std::uint32_t width = 0, std::uint32_t height = 0, std::uint32_t seed = 0);
 
 /// Scores come from the eval library (REFERENCE.md section 6).
 using eval::ErrorStats;
