@@ -20,6 +20,7 @@ target_compile_features(semsuper_io PUBLIC cxx_std_20)
 
 install(TARGETS semsuper_io EXPORT semsuperTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+add_subdirectory(tool)
 add_subdirectory(synth)
 add_subdirectory(stereo)
 add_subdirectory(eval)

@@ -20,10 +20,12 @@ add_executable(semsuper_unit_tests
   unit/test_params.cpp
   unit/test_render_loss_reference.cpp
   unit/test_solver.cpp
-  unit/test_optical_flow.cpp)
+  unit/test_optical_flow.cpp
+  unit/test_tool.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
-target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::synth semsuper::stereo semsuper::eval
+target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                           SEMSUPER_TOOL_MODELS_DIR="${PROJECT_SOURCE_DIR}/io/tool/models")
+target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval
                       Catch2::Catch2 semsuper_warnings)
 catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
 

@@ -14,6 +14,6 @@ add_executable(semsuper
   semsuper/config.cpp
   semsuper/tracking.cpp)
 target_compile_definitions(semsuper PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
-target_link_libraries(semsuper PRIVATE semsuper::tracker semsuper::io semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
+target_link_libraries(semsuper PRIVATE semsuper::tracker semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
                       opencv_core opencv_imgproc opencv_videoio CLI11::CLI11 semsuper_warnings)
 install(TARGETS semsuper EXPORT semsuperTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -28,6 +28,7 @@ int run_synth(const cli::Args& args) {
   p.width = static_cast<std::uint32_t>(args.get_int("width", p.width));
   p.height = static_cast<std::uint32_t>(args.get_int("height", p.height));
   p.camera_motion = args.flag("camera-motion");
+  p.tool_leaves = args.flag("tool-leaves");
   p.push_amplitude_m =
       static_cast<float>(args.get_double("push-mm", p.push_amplitude_m * 1000) / 1000);
   p.tug_amplitude_m =
@@ -52,8 +53,8 @@ int run_synth(const cli::Args& args) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf(
       "wrote %u frames in %.1f s: camera.json classes.json rgb/ depth/ semantics/ "
-      "ground_truth/ tracks.json synth.json\n",
-      p.frames, s);
+      "ground_truth/ tracks.json synth.json%s\n",
+      p.frames, s, p.camera_motion ? "" : " kinematics/");
   return cli::kOk;
 }
 
@@ -69,7 +70,11 @@ Command synth_command() {
       "the native dataset layout: rgb/ (PNG), depth/ (EXR, metres, with noise growing with "
       "depth, holes and flying pixels), semantics/ (per-class probabilities, 4-channel EXR), "
       "ground_truth/ (clean depth and labels), tracks.json (about 60 surface points: 2-D, "
-      "visibility, 3-D, distance to the nearest class boundary) and synth.json.\n\nPresets: "
+      "visibility, 3-D, distance to the nearest class boundary), synth.json, and without "
+      "--camera-motion the grasper's kinematics: kinematics/ (tool.yaml, joints.csv, "
+      "hand_eye.json as a robot reports them: the hand-eye off by 5 mm and 3 degrees, two wrist "
+      "joints by 1 degree, the stage drifting 1 mm) and the truth (ground_truth/kinematics/, "
+      "ground_truth/tools.json).\n\nPresets: "
       "tiny 160x120 x 20 frames (tests); lab 640x480 x 150 (like the paper's trials); "
       "large-deformation 640x480 x 100, faster and larger push and tug; room 640x480 x 60, the "
       "same scene ten times larger at 0.9-1.4 m seen with a Kinect-like camera (fx 517, "
@@ -91,7 +96,9 @@ Command synth_command() {
        {"slide-jerk", "F",
         "share of the slide in one frame (10 to 11); 0: smooth from frame 10 to 35", "0.6"},
        {"depth-noise-mm", "MM", "depth noise std at 10 cm (grows with depth squared)", "0.3"},
-       {"camera-motion", "", "add a slow camera drift", ""},
+       {"camera-motion", "", "add a slow camera drift (no kinematics/ then)", ""},
+       {"tool-leaves", "",
+        "the grasper lets go, leaves the view (40-48 % of the frames) and returns (56-66 %)", ""},
        {"stereo-baseline-mm", "MM",
         "also render a rectified right view (right/) this far to the "
         "right, for stereo depth",

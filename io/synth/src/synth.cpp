@@ -15,8 +15,11 @@
 #include <numbers>
 #include <random>
 
+#include <Eigen/Geometry>
+
 #include "semsuper/io/error.h"
 #include "semsuper/io/json_writer.h"
+#include "semsuper/tool/kinematics.h"
 
 namespace semsuper::synth {
 
@@ -51,6 +54,11 @@ std::string SynthParams::validate() const {
   if (track_count < 1 || track_count > 1000) return "track count must be in 1..1000";
   if (!(stereo_baseline_m >= 0 && stereo_baseline_m <= 0.05f))
     return "stereo baseline must be in [0, 0.05] m";
+  const auto& e = kinematics_error;
+  if (!(e.hand_eye_translation_mm >= 0 && e.hand_eye_translation_mm <= 50 &&
+        e.hand_eye_rotation_deg >= 0 && e.hand_eye_rotation_deg <= 20 && e.joint_bias_deg >= 0 &&
+        e.joint_bias_deg <= 10 && e.drift_mm >= 0 && e.drift_mm <= 50))
+    return "kinematics error must be within 50 mm, 20 degrees, 10 degrees bias, 50 mm drift";
   return {};
 }
 
@@ -157,7 +165,20 @@ struct Motion {
   float slide = 0;  // 0..1
   glm::mat3 R_cam{1.0f};
   vec3 c_cam{0.0f};
+  vec3 tool_offset{0.0f};  // the grasper away from its grasp (tool_leaves), world
 };
+
+// The grasper: its tip (between the jaw tips), the shaft's direction from the tip towards the
+// camera, and the side the jaws open to. The kinematic chain (tool_model_yaml) reproduces it.
+struct Grasper {
+  vec3 tip, shaft_dir, side;
+};
+constexpr float kJawLength = 0.007f;    // along the shaft, tip to jaw base (the wrist)
+constexpr float kJawOpening = 0.0012f;  // each jaw tip off the axis
+constexpr float kJawRadius = 0.0009f;
+constexpr float kShaftLength = 0.12f;
+constexpr float kShaftRadius = 0.0025f;
+constexpr float kBaseBehindWrist = 0.10f;  // the stage's origin up the shaft from the wrist
 
 }  // namespace
 
@@ -198,7 +219,22 @@ struct SceneGenerator::Impl {
       m.R_cam =
           glm::mat3(std::cos(yaw), 0, -std::sin(yaw), 0, 1, 0, std::sin(yaw), 0, std::cos(yaw));
     }
+    if (p.tool_leaves) {
+      // Up and to the right, out of the view, and back to the grasp.
+      const auto F = static_cast<float>(p.frames);
+      const float away = smoothstep(0.40f * F, 0.48f * F, t) - smoothstep(0.56f * F, 0.66f * F, t);
+      m.tool_offset = away * vec3(0.075f, -0.055f, 0.0f);
+    }
     return m;
+  }
+
+  Grasper grasper(const Motion& m) const {
+    Grasper g;
+    g.tip = upper(grasp_material, m) + vec3(0, 0, -0.0008f);
+    if (p.tool_leaves) g.tip += m.tool_offset;
+    g.shaft_dir = glm::normalize(vec3(0.55f, -0.5f, -0.65f));
+    g.side = glm::normalize(glm::cross(g.shaft_dir, vec3(0, 0, 1)));
+    return g;
   }
 
   static float lower_rest_z(vec2 xy) {
@@ -373,13 +409,11 @@ struct SceneGenerator::Impl {
     raster_grid(b, vec2(-kBandHalfLength, -kBandHalfWidth), vec2(kBandHalfLength, kBandHalfWidth),
                 step, kUpperTissue, [&](vec2 sw) { return to_camera(upper(sw, m), m); });
     // The grasper: jaws closing on the grasp point, a shaft to the top right.
-    const vec3 tip = upper(grasp_material, m) + vec3(0, 0, -0.0008f);
-    const vec3 shaft_dir = glm::normalize(vec3(0.55f, -0.5f, -0.65f));
-    const vec3 jaw_base = tip + 0.007f * shaft_dir;
-    const vec3 side = glm::normalize(glm::cross(shaft_dir, vec3(0, 0, 1)));
-    raster_cylinder(b, jaw_base, tip + 0.0012f * side, 0.0009f, m);
-    raster_cylinder(b, jaw_base, tip - 0.0012f * side, 0.0009f, m);
-    raster_cylinder(b, jaw_base, jaw_base + 0.12f * shaft_dir, 0.0025f, m);
+    const Grasper g = grasper(m);
+    const vec3 jaw_base = g.tip + kJawLength * g.shaft_dir;
+    raster_cylinder(b, jaw_base, g.tip + kJawOpening * g.side, kJawRadius, m);
+    raster_cylinder(b, jaw_base, g.tip - kJawOpening * g.side, kJawRadius, m);
+    raster_cylinder(b, jaw_base, jaw_base + kShaftLength * g.shaft_dir, kShaftRadius, m);
     return b;
   }
 
@@ -546,6 +580,102 @@ io::CameraInfo SceneGenerator::camera() const {
 
 const std::vector<float>& SceneGenerator::boundary_distances_px() const {
   return impl_->boundary_distance;
+}
+
+// --- The grasper's kinematics -----------------------------------------------------------------
+
+namespace {
+
+std::string num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+std::string vec(double x, double y, double z) {
+  return "[" + num(x) + ", " + num(y) + ", " + num(z) + "]";
+}
+
+// The tool frame: z from the wrist towards the tip, x the side the jaws open to.
+Eigen::Matrix3d tool_axes(const Grasper& g) {
+  const Eigen::Vector3d z(-g.shaft_dir.x, -g.shaft_dir.y, -g.shaft_dir.z);
+  const Eigen::Vector3d x(g.side.x, g.side.y, g.side.z);
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R;
+}
+
+}  // namespace
+
+std::string SceneGenerator::tool_model_yaml() const {
+  const double s = params_.world_scale;
+  const Grasper g = impl_->grasper(Motion{});
+  const Eigen::Vector3d ypr = tool_axes(g).eulerAngles(2, 1, 0);  // R = Rz Ry Rx
+  const Eigen::Vector3d back = -static_cast<double>(kBaseBehindWrist) *
+                               Eigen::Vector3d(g.shaft_dir.x, g.shaft_dir.y, g.shaft_dir.z);
+  const double jaw_len =
+      std::hypot(static_cast<double>(kJawLength), static_cast<double>(kJawOpening));
+  const double range = 0.1 * s;
+  std::string y;
+  y +=
+      "# The synthetic scene's grasper (semsuper synth): a Cartesian stage carrying a shaft with\n";
+  y += "# a roll joint, a wrist and two jaws. Lengths in metres as the camera sees them.\n";
+  y += "name: synth-grasper\n";
+  y += "tip: {joint: wrist, xyz: " + vec(0, 0, kJawLength * s) + "}\n";
+  y += "joints:\n";
+  const char* axes[3] = {"[1, 0, 0]", "[0, 1, 0]", "[0, 0, 1]"};
+  const char* names[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k)
+    y += std::string("  - {name: ") + names[k] +
+         ", type: prismatic, parent: " + (k == 0 ? "base" : names[k - 1]) + ", axis: " + axes[k] +
+         ", limits: [" + num(-range) + ", " + num(range) + "]}\n";
+  y += "  - name: roll\n    type: revolute\n    parent: z\n";
+  y += "    origin: {xyz: " + vec(back.x() * s, back.y() * s, back.z() * s) +
+       ", rpy: " + vec(ypr.z(), ypr.y(), ypr.x()) + "}\n";
+  y += "    axis: [0, 0, 1]\n    limits: [-3.1415926535897931, 3.1415926535897931]\n";
+  y += "    geometry:\n      - {type: cylinder, from: [0, 0, 0], to: " +
+       vec(0, 0, -kShaftLength * s) + ", radius: " + num(kShaftRadius * s) + "}\n";
+  y += "  - {name: wrist, type: revolute, parent: roll, axis: [1, 0, 0], limits: [-1.5, 1.5]}\n";
+  for (int side = 0; side < 2; ++side) {
+    y += side == 0 ? "  - name: jaw\n    type: revolute\n    parent: wrist\n    multiplier: 0.5\n"
+                   : "  - name: jaw2\n    type: revolute\n    parent: wrist\n    mimic: jaw\n"
+                     "    multiplier: -0.5\n";
+    y += "    axis: [0, 1, 0]\n";
+    if (side == 0) y += "    limits: [0, 1.5]\n";
+    y += "    geometry:\n      - {type: cylinder, from: [0, 0, 0], to: " + vec(0, 0, jaw_len * s) +
+         ", radius: " + num(kJawRadius * s) + "}\n";
+  }
+  return y;
+}
+
+std::vector<double> SceneGenerator::tool_joints(std::uint32_t frame) const {
+  const double s = params_.world_scale;
+  const Grasper rest = impl_->grasper(Motion{});
+  const Grasper now = impl_->grasper(impl_->motion(static_cast<float>(frame)));
+  // The wrist (jaw base) moves with the stage; the orientation is the roll joint's origin.
+  const vec3 w0 = rest.tip + kJawLength * rest.shaft_dir, w1 = now.tip + kJawLength * now.shaft_dir;
+  const double opening =
+      2 * std::atan2(static_cast<double>(kJawOpening), static_cast<double>(kJawLength));
+  return {s * (static_cast<double>(w1.x) - w0.x),
+          s * (static_cast<double>(w1.y) - w0.y),
+          s * (static_cast<double>(w1.z) - w0.z),
+          0.0,
+          0.0,
+          opening};
+}
+
+std::array<double, 16> SceneGenerator::T_camera_base() const {
+  const double s = params_.world_scale;
+  const Grasper rest = impl_->grasper(Motion{});
+  const vec3 base = rest.tip + (kJawLength + kBaseBehindWrist) * rest.shaft_dir;
+  return {1, 0, 0, s * base.x, 0, 1, 0, s * base.y, 0, 0, 1, s * base.z, 0, 0, 0, 1};
+}
+
+std::array<double, 3> SceneGenerator::tool_tip_camera(std::uint32_t frame) const {
+  const Motion m = impl_->motion(static_cast<float>(frame));
+  const vec3 q = impl_->to_camera(impl_->grasper(m).tip, m);
+  return {q.x, q.y, q.z};
 }
 
 SynthFrame SceneGenerator::render(std::uint32_t frame) const {
@@ -720,6 +850,74 @@ std::string frame_name(std::uint32_t k) {
 }
 }  // namespace
 
+namespace {
+// The grasper's kinematics as a robot would report them (corrupted) and as they are.
+void write_kinematics(const SceneGenerator& gen, const std::filesystem::path& out,
+                      const std::vector<std::int64_t>& tool_pixels) {
+  const SynthParams& p = gen.params();
+  const std::string yaml = gen.tool_model_yaml();
+  const tool::ToolModel model = tool::parse_tool_model(yaml, out / "kinematics" / "tool.yaml");
+  io::write_text_file(out / "kinematics" / "tool.yaml", yaml);
+  const auto Tm = gen.T_camera_base();
+  Eigen::Isometry3d T_true = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T_true.matrix()(r, c) = Tm[static_cast<std::size_t>(r * 4 + c)];
+  tool::JointReadings truth, reported;
+  truth.joint_names = reported.joint_names = model.actuated_names();
+  const auto& e = p.kinematics_error;
+  const double deg = std::numbers::pi / 180.0;
+  const double last = std::max(1.0, static_cast<double>(p.frames) - 1);
+  const int roll = model.find("roll"), wrist = model.find("wrist");
+  const auto act = model.actuated();
+  for (std::uint32_t k = 0; k < p.frames; ++k) {
+    const auto q = gen.tool_joints(k);
+    auto r = q;
+    const double drift = e.drift_mm / 1000.0 * static_cast<double>(k) / last;
+    r[0] += 0.6 * drift;
+    r[2] += 0.8 * drift;
+    for (std::size_t j = 0; j < act.size(); ++j) {
+      if (act[j] == roll) r[j] += e.joint_bias_deg * deg;
+      if (act[j] == wrist) r[j] -= e.joint_bias_deg * deg;
+    }
+    truth.frame_ids.push_back(k);
+    reported.frame_ids.push_back(k);
+    truth.values.push_back(q);
+    reported.values.push_back(r);
+  }
+  // The hand-eye error: a rotation about the jaws' opening direction (tilting the shaft) and a
+  // translation along it, in the base frame; at the tip they add up to about 7.5 mm.
+  const Eigen::Vector3d side = model.joints[static_cast<std::size_t>(roll)].origin.linear().col(0);
+  Eigen::Isometry3d error = Eigen::Isometry3d::Identity();
+  error.linear() = Eigen::AngleAxisd(e.hand_eye_rotation_deg * deg, side).toRotationMatrix();
+  error.translation() = e.hand_eye_translation_mm / 1000.0 * side;
+  tool::write_joint_readings(out / "kinematics" / "joints.csv", reported);
+  tool::write_hand_eye(out / "kinematics" / "hand_eye.json", T_true * error);
+  tool::write_joint_readings(out / "ground_truth" / "kinematics" / "joints.csv", truth);
+  tool::write_hand_eye(out / "ground_truth" / "kinematics" / "hand_eye.json", T_true);
+
+  const io::CameraInfo cam = gen.camera();
+  tool::ToolTrack t;
+  t.tool = model.name;
+  for (const auto& j : model.joints) t.joint_names.push_back(j.name);
+  t.fx = cam.fx;
+  t.fy = cam.fy;
+  t.cx = cam.cx;
+  t.cy = cam.cy;
+  t.width = cam.width;
+  t.height = cam.height;
+  for (std::uint32_t k = 0; k < p.frames; ++k) {
+    tool::ToolFrame f;
+    f.frame = k;
+    f.tool_pixels = tool_pixels.at(k);
+    f.observed = f.tool_pixels > 0;
+    f.estimates["truth"] =
+        tool::tool_pose(model, truth.values[k], T_true, cam.fx, cam.fy, cam.cx, cam.cy);
+    t.frames.push_back(std::move(f));
+  }
+  tool::write_tool_track(out / "ground_truth" / "tools.json", t);
+}
+}  // namespace
+
 void write_dataset(const SynthParams& params, const std::filesystem::path& out,
                    const std::function<void(std::uint32_t, std::uint32_t)>& progress) {
   const SceneGenerator gen(params);
@@ -730,6 +928,7 @@ void write_dataset(const SynthParams& params, const std::filesystem::path& out,
   io::write_class_table(out / "classes.json", scene_classes());
   const std::size_t n = std::size_t{params.width} * params.height;
   io::Tracks tracks;
+  std::vector<std::int64_t> tool_pixels;
   tracks.point_count = gen.boundary_distances_px().size();
   tracks.boundary_distance_px = gen.boundary_distances_px();
   for (std::uint32_t k = 0; k < params.frames; ++k) {
@@ -750,9 +949,11 @@ void write_dataset(const SynthParams& params, const std::filesystem::path& out,
     io::write_image(out / "ground_truth" / "labels" / (id + ".png"), labels);
     tracks.frame_ids.push_back(k);
     tracks.entries.insert(tracks.entries.end(), f.track_points.begin(), f.track_points.end());
+    tool_pixels.push_back(std::count(f.labels.begin(), f.labels.end(), kTool));
     if (progress) progress(k + 1, params.frames);
   }
   io::write_tracks_json(out / "tracks.json", tracks);
+  if (!params.camera_motion) write_kinematics(gen, out, tool_pixels);
 
   io::JsonWriter j;
   j.begin_object();
@@ -773,6 +974,15 @@ void write_dataset(const SynthParams& params, const std::filesystem::path& out,
   j.key("segmentation_noise").value(params.segmentation.enabled);
   j.key("tracks").value(static_cast<std::uint64_t>(tracks.point_count));
   j.key("stereo_baseline_m").value(static_cast<double>(params.stereo_baseline_m));
+  j.key("tool_leaves").value(params.tool_leaves);
+  j.key("kinematics_error").begin_object();
+  j.key("hand_eye_translation_mm")
+      .value(static_cast<double>(params.kinematics_error.hand_eye_translation_mm));
+  j.key("hand_eye_rotation_deg")
+      .value(static_cast<double>(params.kinematics_error.hand_eye_rotation_deg));
+  j.key("joint_bias_deg").value(static_cast<double>(params.kinematics_error.joint_bias_deg));
+  j.key("drift_mm").value(static_cast<double>(params.kinematics_error.drift_mm));
+  j.end_object();
   j.end_object();
   io::write_text_file(out / "synth.json", j.str() + "\n");
 }

@@ -6,6 +6,7 @@
 // shaders. Ground truth: clean depth and labels per frame, and tracks of surface points (2-D,
 // visibility, 3-D) with each point's distance to the nearest semantic boundary.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -29,6 +30,17 @@ struct SegmentationNoise {
   int blobs_per_frame = 6;          ///< small misclassified blobs inside regions
   float blob_radius_px = 6.0f;      ///< at 640x480; scaled with the image width
   float flicker = 0.5f;             ///< 0: noise fixed over time, 1: new every frame
+};
+
+/// What the robot's reported kinematics get wrong (docs/tools.md): the hand-eye transform by a
+/// constant rotation and translation, two wrist joints by a constant bias, and the stage's
+/// readings by a drift growing linearly to `drift_mm` at the last frame. Absolute lengths (not
+/// scaled by `world_scale`).
+struct KinematicsError {
+  float hand_eye_translation_mm = 5.0f;
+  float hand_eye_rotation_deg = 3.0f;
+  float joint_bias_deg = 1.0f;
+  float drift_mm = 1.0f;
 };
 
 struct SynthParams {
@@ -57,6 +69,10 @@ struct SynthParams {
   bool flying_pixels = true;      ///< mixed depths at depth edges
   SegmentationNoise segmentation;
   std::uint32_t track_count = 60;
+  /// The grasper lets go and leaves the view (40-48 % of the frames), stays out, and returns
+  /// (56-66 %) to its grasp; off: it holds the band throughout (the images of every preset).
+  bool tool_leaves = false;
+  KinematicsError kinematics_error;
   /// > 0: also render a rectified right view this far to the right (right/ in datasets,
   /// baseline_m in camera.json), for stereo depth.
   float stereo_baseline_m = 0.0f;
@@ -94,6 +110,19 @@ class SceneGenerator {
   /// Per-track distance (pixels) to the nearest ground-truth boundary in frame 0.
   const std::vector<float>& boundary_distances_px() const;
 
+  /// The grasper as a kinematic chain (tool.yaml text, io/tool/models/synth_grasper.yaml at
+  /// world_scale 1): a Cartesian stage (x, y, z) carrying the shaft, roll, wrist, jaw and a
+  /// mimic jaw; lengths as the camera sees them (scaled by world_scale).
+  std::string tool_model_yaml() const;
+  /// The grasper's true joint readings in `frame` (x, y, z in m; roll, wrist, jaw in rad): its
+  /// forward kinematics place the rendered grasper.
+  std::vector<double> tool_joints(std::uint32_t frame) const;
+  /// Robot base -> camera (4x4, row-major), true. Constant: with camera_motion the camera moves
+  /// and the dataset gets no kinematics.
+  std::array<double, 16> T_camera_base() const;
+  /// The rendered grasper's tip (between the jaw tips) in the camera frame, m.
+  std::array<double, 3> tool_tip_camera(std::uint32_t frame) const;
+
   struct Impl;
 
  private:
@@ -103,7 +132,10 @@ class SceneGenerator {
 
 /// Writes a native dataset (camera.json, classes.json, rgb/, depth/, semantics/ as per-class
 /// probabilities in EXR, ground_truth/{depth,labels}/, tracks.json, synth.json, and right/ with
-/// a stereo baseline) into `out`.
+/// a stereo baseline) into `out`. Without camera motion also the grasper's kinematics
+/// (kinematics/: tool.yaml, joints.csv and hand_eye.json as the robot reports them, corrupted by
+/// `kinematics_error`; ground_truth/kinematics/ the true ones) and its true poses
+/// (ground_truth/tools.json).
 /// `progress(done, total)` is called after each frame.
 void write_dataset(const SynthParams& params, const std::filesystem::path& out,
                    const std::function<void(std::uint32_t, std::uint32_t)>& progress = {});
