@@ -412,3 +412,39 @@ TEST_CASE("tool: tools.json round-trips", "[tool]") {
         std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST_CASE("tool: the filter keeps the prediction while the tool is out of view and recovers",
+          "[tool]") {
+  const auto rec = tiny_recording("leaves", 40, true);
+  const auto ds = io::Dataset::open(rec.dir);
+  const auto gt = tool::read_tool_track(rec.dir / "ground_truth" / "tools.json");
+  tool::ToolFilterParams fp;
+  tool::ToolParticleFilter filter(rec.kin.model, rec.camera, fp);
+  std::size_t away = 0, back = 0;
+  double back_mm = 0;
+  bool was_away = false;
+  for (std::size_t i = 0; i < ds.frame_count(); ++i) {
+    const auto frame = ds.load(i);
+    std::vector<std::uint8_t> mask(frame.labels.size());
+    for (std::size_t j = 0; j < mask.size(); ++j) mask[j] = frame.labels[j] == synth::kTool;
+    const auto u =
+        filter.update(rec.kin.readings.values[i], rec.kin.T_camera_base, mask, frame.depth_m);
+    const bool visible = gt.frames[i].tool_pixels > 0;
+    if (!visible) {
+      ++away;
+      was_away = true;
+      CHECK_FALSE(u.observed);
+      continue;
+    }
+    if (was_away && back < 6) {  // the first frames after it returned
+      back_mm +=
+          1000 * (u.filtered.tip_camera_m - gt.frames[i].estimates.at("truth").tip_camera_m).norm();
+      ++back;
+    }
+  }
+  REQUIRE(away >= 3);
+  REQUIRE(back == 6);
+  INFO("after return " << back_mm / 6 << " mm");
+  CHECK(back_mm / 6 < 1.5);
+  fs::remove_all(rec.dir);
+}

@@ -309,6 +309,7 @@ int run_labels(const cli::Args& args) {
 }
 
 int run_eval(const cli::Args& args) {
+  if (args.flag("tools")) return run_tool_eval(args);
   return args.flag("labels") ? run_labels(args) : run_tracks(args);
 }
 
@@ -406,7 +407,8 @@ Command eval_command() {
   return {{"eval",
            "score predicted tracks (or segmentations) against ground truth",
            "semsuper eval GT PRED [PRED ...] [--out DIR] [options]\n       semsuper eval --labels "
-           "GT_DIR PRED_DIR [--classes classes.json] [--out DIR]",
+           "GT_DIR PRED_DIR [--classes classes.json] [--out DIR]\n       semsuper eval --tools "
+           "GT/tools.json PRED/tools.json [--out DIR]",
            "Tracks: reprojection error in pixels, mean (std), over the ground truth's visible "
            "entries from each point's second visible labelled frame on (the first is where a "
            "tracker is given the point; --include-first-frame scores it too, as the published "
@@ -437,7 +439,11 @@ Command eval_command() {
              "figures)",
              "off: from the second visible frame"},
             {"labels", "", "compare two label sequences instead of tracks", ""},
-            {"classes", "FILE", "--labels: class table (names, count)", "max label + 1"}},
+            {"classes", "FILE", "--labels: class table (names, count)", "max label + 1"},
+            {"tools", "",
+             "compare two tools.json files: tool-tip error (mm, px) per estimate, mean (std), "
+             "over frames with the tool in view and just after it returns",
+             ""}},
            8},
           run_eval};
 }

@@ -20,6 +20,7 @@
 #include "semsuper/io/json_writer.h"
 #include "semsuper/io/ply.h"
 #include "stereo_options.h"
+#include "tool_tracking.h"
 #include "tracking.h"
 
 namespace semsuper::tools {
@@ -33,7 +34,7 @@ namespace fs = std::filesystem;
 
 // What `track` writes into its folder; a folder holding any of them holds another run.
 constexpr const char* kRunOutputs[] = {"summary.json", "tracks.json",  "surfels.ply", "config.json",
-                                       "camera.json",  "classes.json", "render"};
+                                       "camera.json",  "classes.json", "render",      "tools.json"};
 
 // Options that do not change what a run writes: a run given them is the same job.
 constexpr const char* kNotPartOfJob[] = {"out",    "force",      "overwrite",
@@ -259,6 +260,8 @@ int run_track(const cli::Args& args) {
     matcher.emplace(stereo_data->calibration, sgbm);
   }
   const io::Dataset& dataset = use_stereo ? stereo_data->dataset : *plain;
+  // The tool half, when the dataset has kinematics (docs/tools.md).
+  auto tool_run = tool_run_for(dataset, tool_params_from(args));
   prepare_output_folder(dir);
   engine::Context context(context_options(args));
   auto source = dataset_source(dataset);
@@ -281,9 +284,10 @@ int run_track(const cli::Args& args) {
   Progress progress("track", static_cast<std::uint32_t>(source.count));
   const bool trace = args.flag("trace");
   FrameHook hook;
-  if (renderer || trace)
+  if (renderer || trace || tool_run)
     hook = [&](const FrameHookData& h) {
       if (trace) print_trace(h);
+      if (tool_run) tool_run->frame(*h.frame);
       if (renderer) renderer->frame(h);
     };
   TrackingControl control;
@@ -305,6 +309,10 @@ int run_track(const cli::Args& args) {
     io::write_tracks_json(dir / "tracks.json", *run.predicted);
     written.push_back("tracks.json");
   }
+  if (tool_run) {
+    tool::write_tool_track(dir / "tools.json", tool_run->track());
+    written.push_back("tools.json");
+  }
   io::write_ply(dir / "surfels.ply",
                 to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
   switch (run.end) {
@@ -323,6 +331,7 @@ int run_track(const cli::Args& args) {
   written.insert(written.end(),
                  {"surfels.ply", "summary.json", "config.json", "camera.json", "classes.json"});
   print_run(run);
+  if (tool_run) std::printf("  tools                %s\n", tool_run->summary().c_str());
   std::string list;
   for (const auto& w : written) list += (list.empty() ? "" : ",") + w;
   const bool complete = run.end == RunEnd::complete;
@@ -710,6 +719,7 @@ Command track_command() {
                      "written, marked partial; exit 1)",
                      "off: report the frame and go on"});
   for (auto& o : render_options()) options.push_back(o);
+  for (auto& o : tool_options()) options.push_back(o);
   options.push_back({"trace", "",
                      "print every solver trial per frame: iteration, damping mu, cost before and "
                      "after, the linear model's predicted decrease, ICP pairs, CG iterations, "

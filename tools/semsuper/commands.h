@@ -22,6 +22,9 @@ Command bench_command();
 Command depth_command();
 Command render_command();
 Command eval_command();
+Command tools_command();
+/// `semsuper eval --tools GT PRED` (cmd_tools.cpp).
+int run_tool_eval(const cli::Args& args);
 
 }  // namespace semsuper::tools
 

@@ -20,7 +20,8 @@ std::vector<Command> commands() {
           semsuper::tools::synth_command(),          semsuper::tools::check_command(),
           semsuper::tools::convert_tracks_command(), semsuper::tools::track_command(),
           semsuper::tools::bench_command(),          semsuper::tools::depth_command(),
-          semsuper::tools::render_command(),         semsuper::tools::eval_command()};
+          semsuper::tools::render_command(),         semsuper::tools::eval_command(),
+          semsuper::tools::tools_command()};
 }
 
 void print_overview(std::ostream& out) {

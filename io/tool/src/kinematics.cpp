@@ -228,6 +228,7 @@ void write_tool_track(const fs::path& file, const ToolTrack& t) {
     fj["observed"] = f.observed;
     fj["spread_mm"] = f.spread_mm;
     fj["filter_ms"] = f.filter_ms;
+    fj["filter_cpu_ms"] = f.filter_cpu_ms;
     nlohmann::ordered_json est;
     for (const auto& [name, p] : f.estimates) {
       nlohmann::ordered_json pj;
@@ -281,6 +282,8 @@ ToolTrack read_tool_track(const fs::path& file) {
       if (const auto* v = fv.find("observed")) f.observed = v->as_bool("observed");
       if (const auto* v = fv.find("spread_mm"); v && v->is_number()) f.spread_mm = v->as_number();
       if (const auto* v = fv.find("filter_ms"); v && v->is_number()) f.filter_ms = v->as_number();
+      if (const auto* v = fv.find("filter_cpu_ms"); v && v->is_number())
+        f.filter_cpu_ms = v->as_number();
       for (const auto& [name, pv] : fv.at("estimates").as_object("estimates")) {
         ToolPose p;
         const auto& tip = pv.at("tip_camera_m").as_array("tip_camera_m");

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <numbers>
 #include <stdexcept>
 
@@ -15,7 +16,14 @@ namespace semsuper::tool {
 
 namespace {
 
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
 constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr std::size_t kMinContourSamples = 8;
 constexpr int kRimPoints = 16;
 
 using Vec2 = Eigen::Vector2d;
@@ -189,6 +197,7 @@ std::string ToolFilterParams::validate() const {
   if (!(contour_step_px >= 0.25)) return "contour step must be at least 0.25 px";
   if (min_tool_pixels < 1) return "min tool pixels must be at least 1";
   if (!(relock_px > 0)) return "relock threshold must be positive";
+  if (!(prior_rotation_deg > 0 && prior_translation_mm > 0)) return "prior must be positive";
   return {};
 }
 
@@ -378,28 +387,33 @@ void ToolParticleFilter::resample(const std::vector<double>& w) {
   particles_ = std::move(next);
 }
 
-std::vector<double> ToolParticleFilter::weigh(const std::vector<Eigen::Isometry3d>& raw,
-                                              const ToolObservation& obs, double beta,
-                                              double* best_silhouette) {
+ToolParticleFilter::Weighing ToolParticleFilter::weigh(const std::vector<Eigen::Isometry3d>& raw,
+                                                       const ToolObservation& obs) {
   const std::size_t n = particles_.size();
-  std::vector<double> logw(n), w(n);
+  std::vector<double> logw(n);
+  Weighing r;
+  r.weights.resize(n);
   std::vector<Eigen::Isometry3d> T(raw.size());
-  double best = -1e300, best_sil = 1e300;
+  const double pr = params_.prior_rotation_deg * kDeg, pt = params_.prior_translation_mm / 1000;
+  double best = -1e300;
   for (std::size_t k = 0; k < n; ++k) {
-    for (std::size_t j = 0; j < raw.size(); ++j)
-      T[j] = apply_correction(particles_[k], pivot_, raw[j]);
+    const Correction& x = particles_[k];
+    for (std::size_t j = 0; j < raw.size(); ++j) T[j] = apply_correction(x, pivot_, raw[j]);
     const PoseCost c = pose_cost(model_, T, camera_, obs, params_);
-    logw[k] = beta * c.log_likelihood(params_);
+    // The lumped error is bounded: a Gaussian prior keeps particles from wandering off to
+    // misclassified blobs while the tool is out of view.
+    logw[k] = c.log_likelihood(params_) -
+              0.5 * (x.head<3>().squaredNorm() / (pr * pr) + x.tail<3>().squaredNorm() / (pt * pt));
+    r.max_samples = std::max(r.max_samples, c.contour_samples);
     if (logw[k] > best) {
       best = logw[k];
-      best_sil = c.silhouette_px;
+      r.best_silhouette_px = c.silhouette_px;
     }
   }
   double sum = 0;
-  for (std::size_t k = 0; k < n; ++k) sum += (w[k] = std::exp(logw[k] - best));
-  for (auto& v : w) v /= sum;
-  if (best_silhouette) *best_silhouette = best_sil;
-  return w;
+  for (std::size_t k = 0; k < n; ++k) sum += (r.weights[k] = std::exp(logw[k] - best));
+  for (auto& v : r.weights) v /= sum;
+  return r;
 }
 
 ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
@@ -407,10 +421,12 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
                                             const std::vector<std::uint8_t>& tool_mask,
                                             const std::vector<float>& depth_m) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = thread_cpu_ms();
   const ToolObservation obs =
       prepare_observation(camera_.width, camera_.height, tool_mask, depth_m, params_.truncation_px);
   auto u = update(readings, T_camera_base, &obs);
   u.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  u.cpu_ms = thread_cpu_ms() - c0;
   return u;
 }
 
@@ -418,6 +434,7 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
                                             const Eigen::Isometry3d& T_camera_base,
                                             const ToolObservation* obs) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = thread_cpu_ms();
   ToolFilterUpdate u;
   u.raw =
       tool_pose(model_, readings, T_camera_base, camera_.fx, camera_.fy, camera_.cx, camera_.cy);
@@ -438,12 +455,24 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
   if (u.observed) {
     if (obs->width != camera_.width || obs->height != camera_.height)
       throw std::invalid_argument("tool observation size differs from the camera");
+    // The prediction (the kinematics with the particles' mean correction) puts the tool out of
+    // the image: tool pixels there are misclassified, not the tool; keep the prediction.
+    Correction predicted = Correction::Zero();
+    for (const auto& x : particles_) predicted += x / static_cast<double>(n);
+    std::vector<Eigen::Isometry3d> T_pred;
+    for (const auto& T : raw) T_pred.push_back(apply_correction(predicted, pivot_, T));
+    if (pose_cost(model_, T_pred, camera_, *obs, params_).contour_samples < kMinContourSamples)
+      u.observed = false;
+    Weighing first;
+    if (u.observed) first = weigh(raw, *obs);
     // Annealing: weigh, resample, diffuse with a shrinking spread; the last layer's weights
     // give the estimate. Lost (or never found): the initial spread and more layers.
-    auto run_layers = [&](int layers, double rot, double trans) {
+    auto run_layers = [&](int layers, double rot, double trans, Weighing* given) {
       double best_sil = 0;
       for (int l = 0; l < layers; ++l) {
-        w = weigh(raw, *obs, 1.0, &best_sil);
+        const Weighing r = l == 0 && given ? *given : weigh(raw, *obs);
+        w = r.weights;
+        best_sil = r.best_silhouette_px;
         if (l + 1 == layers) break;
         resample(w);
         const double f = std::pow(0.6, l + 1);
@@ -451,17 +480,20 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
       }
       return best_sil;
     };
-    double best_sil = locked_ ? run_layers(params_.layers, rotw, transw)
-                              : run_layers(params_.init_layers, rot0, trans0);
-    if (locked_ && best_sil > params_.relock_px) {
-      u.relocked = true;
-      Correction mean = Correction::Zero();
-      for (std::size_t k = 0; k < n; ++k) mean += w[k] * particles_[k];
-      particles_.assign(n, mean);
-      diffuse(rot0, trans0);
-      best_sil = run_layers(params_.init_layers, rot0, trans0);
+    if (u.observed) {
+      double best_sil = locked_ ? run_layers(params_.layers, rotw, transw, &first)
+                                : run_layers(params_.init_layers, rot0, trans0, &first);
+      if (locked_ && best_sil > params_.relock_px) {
+        // Lost: start again from the last estimate that fitted, with the initial spread.
+        u.relocked = true;
+        particles_.assign(n, last_locked_);
+        diffuse(rot0, trans0);
+        best_sil = run_layers(params_.init_layers, rot0, trans0, nullptr);
+      }
+      locked_ = best_sil <= params_.relock_px;
+    } else {
+      w.assign(n, 1.0 / static_cast<double>(n));
     }
-    locked_ = best_sil <= params_.relock_px;
   }
   // Estimate: the weighted mean (rotation vectors average well at these spreads).
   Correction mean = Correction::Zero();
@@ -478,6 +510,7 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
   u.spread_mm = 1000 * std::sqrt(var);
   if (u.observed) resample(w);
   u.correction = mean;
+  if (u.observed && locked_) last_locked_ = mean;
   for (const auto& T : raw) u.filtered.T_camera_joint.push_back(apply_correction(mean, pivot_, T));
   u.filtered.tip_camera_m =
       apply_correction(mean, pivot_, Eigen::Isometry3d::Identity()) * u.raw.tip_camera_m;
@@ -486,6 +519,7 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
                        camera_.fy * q.y() / q.z() + camera_.cy};
   if (u.observed) u.cost = pose_cost(model_, u.filtered.T_camera_joint, camera_, *obs, params_);
   u.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  u.cpu_ms = thread_cpu_ms() - c0;
   return u;
 }
 

@@ -61,10 +61,11 @@ struct ToolPose {
 
 struct ToolFrame {
   std::int64_t frame = 0;
-  std::int64_t tool_pixels = -1;  ///< tool-class pixels seen in this frame (-1 unknown)
-  bool observed = false;          ///< the filter used this frame's segmentation
-  double spread_mm = 0;           ///< filter: std of the tip over the particles
-  double filter_ms = 0;
+  std::int64_t tool_pixels = -1;              ///< tool-class pixels seen in this frame (-1 unknown)
+  bool observed = false;                      ///< the filter used this frame's segmentation
+  double spread_mm = 0;                       ///< filter: std of the tip over the particles
+  double filter_ms = 0;                       ///< wall time
+  double filter_cpu_ms = 0;                   ///< CPU time (one thread)
   std::map<std::string, ToolPose> estimates;  ///< "truth", or "filtered" and "raw"
 };
 

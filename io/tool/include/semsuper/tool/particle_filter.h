@@ -30,6 +30,9 @@ struct ToolFilterParams {
   /// Initial spread (std per axis) of the correction: what the hand-eye may be wrong by.
   double init_rotation_deg = 2.0;
   double init_translation_mm = 4.0;
+  /// Prior on the correction (std per axis): how far the kinematics can be wrong at most.
+  double prior_rotation_deg = 6.0;
+  double prior_translation_mm = 12.0;
   /// Random walk per frame (std per axis).
   double walk_rotation_deg = 0.1;
   double walk_translation_mm = 0.2;
@@ -45,7 +48,8 @@ struct ToolFilterParams {
   double depth_truncation_mm = 5.0;
   bool use_depth = true;
   double contour_step_px = 3.0;
-  /// Fewer tool pixels than this: the frame is not observed (the prediction is kept).
+  /// Fewer tool pixels than this, or no particle placing the tool in the image: the frame is
+  /// not observed (the prediction is kept).
   std::int64_t min_tool_pixels = 30;
   /// Best particle's mean boundary distance above this after the layers: the fit is lost and
   /// the spread re-opened to the initial one.
@@ -101,7 +105,8 @@ struct ToolFilterUpdate {
   double spread_mm = 0;  ///< std of the tip over the particles (root of the summed variances)
   PoseCost cost;         ///< of the filtered pose (observed frames)
   Correction correction = Correction::Zero();
-  double ms = 0;  ///< wall time of update() including the observation's preparation
+  double ms = 0;      ///< wall time of update() including the observation's preparation
+  double cpu_ms = 0;  ///< the same as CPU time of the calling thread (the filter is one thread)
 };
 
 class ToolParticleFilter {
@@ -126,8 +131,12 @@ class ToolParticleFilter {
  private:
   void diffuse(double rotation_rad, double translation_m);
   void resample(const std::vector<double>& weights);
-  std::vector<double> weigh(const std::vector<Eigen::Isometry3d>& raw, const ToolObservation& obs,
-                            double beta, double* best_silhouette);
+  struct Weighing {
+    std::vector<double> weights;
+    double best_silhouette_px = 0;  ///< of the most likely particle
+    std::size_t max_samples = 0;    ///< most contour samples in the image over the particles
+  };
+  Weighing weigh(const std::vector<Eigen::Isometry3d>& raw, const ToolObservation& obs);
 
   ToolModel model_;
   io::CameraInfo camera_;
@@ -135,6 +144,7 @@ class ToolParticleFilter {
   std::mt19937_64 rng_;
   std::vector<Correction> particles_;
   Eigen::Vector3d pivot_ = Eigen::Vector3d::Zero();
+  Correction last_locked_ = Correction::Zero();
   bool started_ = false, locked_ = false;
 };
 
