@@ -122,9 +122,16 @@ std::vector<Vec2> projected_hull(const Placed& p, const Projector& proj) {
       perpendicular(d, u, w);  // the rim circles
     else
       perpendicular(end->normalized(), u, w);  // the spheres' outlines, facing the camera
-    for (int k = 0; k < kRimPoints; ++k) {
-      const double a = 2 * std::numbers::pi * k / kRimPoints;
-      pts.push_back(proj(*end + p.r * (std::cos(a) * u + std::sin(a) * w)));
+    static const auto circle = [] {
+      std::array<Vec2, kRimPoints> c;
+      for (int k = 0; k < kRimPoints; ++k) {
+        const double a = 2 * std::numbers::pi * k / kRimPoints;
+        c[static_cast<std::size_t>(k)] = Vec2(std::cos(a), std::sin(a));
+      }
+      return c;
+    }();
+    for (const auto& cs : circle) {
+      pts.push_back(proj(*end + p.r * (cs.x() * u + cs.y() * w)));
     }
   }
   return convex_hull(std::move(pts));
@@ -168,7 +175,20 @@ float bilinear(const std::vector<float>& img, std::uint32_t W, std::uint32_t H, 
 struct PlacedTool {
   std::vector<Placed> prims;
   std::vector<std::vector<Vec2>> hulls;
+  // Per hull: inward unit normals and offsets of its edges (n.q >= d inside), bounding box.
+  std::vector<std::vector<std::pair<Vec2, double>>> edges;
+  std::vector<std::array<double, 4>> bounds;
 };
+
+// Inside hull `j` of `t` by more than `margin` pixels; the same test as inside_hull.
+bool inside_placed(const PlacedTool& t, std::size_t j, const Vec2& q, double margin) {
+  const auto& b = t.bounds[j];
+  if (q.x() < b[0] || q.x() > b[1] || q.y() < b[2] || q.y() > b[3]) return false;
+  if (t.edges[j].size() < 3) return false;
+  for (const auto& [n, d] : t.edges[j])
+    if (n.dot(q) - d <= margin) return false;
+  return true;
+}
 
 PlacedTool place_tool(const ToolModel& model, const std::vector<Eigen::Isometry3d>& T,
                       const io::CameraInfo& camera) {
@@ -180,6 +200,21 @@ PlacedTool place_tool(const ToolModel& model, const std::vector<Eigen::Isometry3
       if (!place(g, T[j], p)) continue;
       t.hulls.push_back(projected_hull(p, proj));
       t.prims.push_back(p);
+      const auto& h = t.hulls.back();
+      std::vector<std::pair<Vec2, double>> e;
+      std::array<double, 4> b = {1e300, -1e300, 1e300, -1e300};
+      for (std::size_t i = 0; i < h.size(); ++i) {
+        const Vec2& a = h[i];
+        const Vec2 d = h[(i + 1) % h.size()] - a;
+        const double len = d.norm();
+        // cross2(a, a + d, q) > margin |d|  <=>  n.(q - a) > margin with n = (-d.y, d.x) / |d|.
+        const Vec2 n = len > 0 ? Vec2(-d.y(), d.x()) / len : Vec2(0, 0);
+        e.emplace_back(n, n.dot(a));
+        b = {std::min(b[0], a.x()), std::max(b[1], a.x()), std::min(b[2], a.y()),
+             std::max(b[3], a.y())};
+      }
+      t.edges.push_back(std::move(e));
+      t.bounds.push_back(b);
     }
   return t;
 }
@@ -279,7 +314,7 @@ PoseCost pose_cost(const ToolModel& model, const std::vector<Eigen::Isometry3d>&
         const Vec2 q = a + (b - a) * ((k + 0.5) / n);
         bool hidden = false;
         for (std::size_t j = 0; j < tool.hulls.size() && !hidden; ++j)
-          hidden = j != i && inside_hull(tool.hulls[j], q, 1.0);
+          hidden = j != i && inside_placed(tool, j, q, 1.0);
         if (hidden) continue;
         sum +=
             std::min(tau, static_cast<double>(std::abs(bilinear(obs.signed_distance_px, W, H, q))));
