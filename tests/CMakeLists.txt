@@ -56,8 +56,11 @@ catch_discover_tests(semsuper_gpu_tests TEST_PREFIX "gpu: "
 # Command-line and build-system tests (bash scripts; each says what it checks).
 set(SCRIPT_ENV "SEMSUPER=$<TARGET_FILE:semsuper>" "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
     "BINARY_DIR=${CMAKE_BINARY_DIR}" "${SEMSUPER_TEST_ENV}")
-foreach(script cli_no_device cli_info cli_demo cli_data cli_track cli_reliability cli_stereo cli_eval cli_config cli_many cli_tools build_broken_shader install_consumer)
+foreach(script cli_no_device cli_info cli_demo cli_data cli_track cli_reliability cli_stereo cli_eval cli_config cli_many build_broken_shader install_consumer)
   add_test(NAME "cli: ${script}" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/${script}.sh")
   set_tests_properties("cli: ${script}" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 endforeach()
 set_tests_properties("cli: install_consumer" "cli: build_broken_shader" PROPERTIES TIMEOUT 600)
+# Tool tracking from the command line (docs/tools.md).
+add_test(NAME "cli: cli_tools" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_tools.sh")
+set_tests_properties("cli: cli_tools" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
