@@ -115,7 +115,7 @@ TEST_CASE("tool: forward kinematics of a hand-made chain match hand-computed pos
   CHECK_THROWS_AS(tool::forward_kinematics(m, {0.0}), std::invalid_argument);
 }
 
-TEST_CASE("tool: the shipped models parse; the synthetic grasper's file is what synth writes",
+TEST_CASE("tool: the shipped models parse, and the synthetic grasper's file is what synth writes",
           "[tool]") {
   const fs::path models = SEMSUPER_TOOL_MODELS_DIR;
   const auto lnd = tool::read_tool_model(models / "dvrk_lnd.yaml");
