@@ -20,10 +20,12 @@ add_executable(semsuper_unit_tests
   unit/test_params.cpp
   unit/test_render_loss_reference.cpp
   unit/test_solver.cpp
-  unit/test_optical_flow.cpp)
+  unit/test_optical_flow.cpp
+  unit/test_tool.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
-target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::synth semsuper::stereo semsuper::eval
+target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                           SEMSUPER_TOOL_MODELS_DIR="${PROJECT_SOURCE_DIR}/io/tool/models")
+target_link_libraries(semsuper_unit_tests PRIVATE semsuper::tracker semsuper::shaders semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval
                       Catch2::Catch2 semsuper_warnings)
 catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
 
@@ -60,6 +62,9 @@ foreach(script cli_no_device cli_info cli_demo cli_data cli_track cli_reliabilit
   set_tests_properties("cli: ${script}" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 endforeach()
 set_tests_properties("cli: install_consumer" "cli: build_broken_shader" PROPERTIES TIMEOUT 600)
+# Tool tracking from the command line (docs/tools.md).
+add_test(NAME "cli: cli_tools" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_tools.sh")
+set_tests_properties("cli: cli_tools" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 
 # The Python module's tests (pytest; python/tests/), with the module from the build tree.
 if(SEMSUPER_PYTHON)

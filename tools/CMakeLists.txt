@@ -18,8 +18,11 @@ add_executable(semsuper
   semsuper/cmd_depth.cpp
   semsuper/render_output.cpp
   semsuper/cmd_render.cpp
-  semsuper/cmd_eval.cpp)
+  semsuper/cmd_eval.cpp
+  semsuper/tool_tracking.cpp
+  semsuper/cmd_tools.cpp)
 target_compile_definitions(semsuper PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
-target_link_libraries(semsuper PRIVATE semsuper_run semsuper::tracker semsuper::io semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
-                      opencv_core opencv_imgproc opencv_videoio CLI11::CLI11 semsuper_warnings)
+target_link_libraries(semsuper PRIVATE semsuper_run semsuper::tracker semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
+                      opencv_core opencv_imgproc opencv_videoio CLI11::CLI11
+                      $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> semsuper_warnings)
 install(TARGETS semsuper EXPORT semsuperTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
