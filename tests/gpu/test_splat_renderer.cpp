@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include "gpu_test_support.h"
 #include "semsuper/tracker/splat_renderer.h"
@@ -134,11 +135,15 @@ TEST_CASE("splat renderer matches its reference on dense random surfel maps and 
           "[kernel][render]") {
   auto& ctx = test::gpu();
   const auto s = random_scene(7, 20000);
-  for (const auto& [w, h] : {std::pair{160u, 120u}, std::pair{13u, 7u}}) {
+  // Both visibility kernels: splat_depth64 (one pass, 64-bit atomics; lavapipe has them) and
+  // splat_depth (two passes), each against the reference.
+  for (const auto& [w, h, one_pass] : {std::tuple{160u, 120u, true}, std::tuple{13u, 7u, true},
+                                       std::tuple{160u, 120u, false}, std::tuple{13u, 7u, false}}) {
     const auto cam = camera(w, h);
-    SplatRenderer renderer(ctx, w, h);
+    SplatRenderer renderer(ctx, w, h, one_pass);
+    if (one_pass) CHECK(renderer.one_pass() == ctx.info().limits.buffer_int64_atomics);
     for (const float yaw : {0.0f, 35.0f, -70.0f}) {
-      INFO(w << "x" << h << ", yaw " << yaw);
+      INFO(w << "x" << h << ", yaw " << yaw << (renderer.one_pass() ? ", splat_depth64" : ""));
       const auto view = RenderView::orbit(cam, {0, 0, 0.12f}, 0.13f, yaw, yaw == 0 ? 0 : 20.0f);
       const auto gpu = renderer.render(s, view, kPalette);
       const auto ref = splat_render_reference(view, {}, s, kPalette);

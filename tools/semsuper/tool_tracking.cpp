@@ -12,14 +12,7 @@ ToolRun::ToolRun(tool::Kinematics kinematics, const io::CameraInfo& camera,
     if (c.id >= tool_class_.size()) tool_class_.resize(c.id + 1u, false);
     tool_class_[c.id] = c.role == io::ClassRole::tool;
   }
-  track_.tool = kinematics_.model.name;
-  for (const auto& j : kinematics_.model.joints) track_.joint_names.push_back(j.name);
-  track_.fx = camera.fx;
-  track_.fy = camera.fy;
-  track_.cx = camera.cx;
-  track_.cy = camera.cy;
-  track_.width = camera.width;
-  track_.height = camera.height;
+  track_ = tool::tool_track_for(kinematics_.model, camera);
 }
 
 void ToolRun::frame(const io::Frame& f) {

@@ -896,15 +896,7 @@ void write_kinematics(const SceneGenerator& gen, const std::filesystem::path& ou
   tool::write_hand_eye(out / "ground_truth" / "kinematics" / "hand_eye.json", T_true);
 
   const io::CameraInfo cam = gen.camera();
-  tool::ToolTrack t;
-  t.tool = model.name;
-  for (const auto& j : model.joints) t.joint_names.push_back(j.name);
-  t.fx = cam.fx;
-  t.fy = cam.fy;
-  t.cx = cam.cx;
-  t.cy = cam.cy;
-  t.width = cam.width;
-  t.height = cam.height;
+  tool::ToolTrack t = tool::tool_track_for(model, cam);
   for (std::uint32_t k = 0; k < p.frames; ++k) {
     tool::ToolFrame f;
     f.frame = k;

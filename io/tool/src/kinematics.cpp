@@ -212,6 +212,19 @@ ToolPose tool_pose(const ToolModel& model, const std::vector<double>& readings,
   return p;
 }
 
+ToolTrack tool_track_for(const ToolModel& model, const io::CameraInfo& camera) {
+  ToolTrack t;
+  t.tool = model.name;
+  for (const auto& j : model.joints) t.joint_names.push_back(j.name);
+  t.fx = camera.fx;
+  t.fy = camera.fy;
+  t.cx = camera.cx;
+  t.cy = camera.cy;
+  t.width = camera.width;
+  t.height = camera.height;
+  return t;
+}
+
 void write_tool_track(const fs::path& file, const ToolTrack& t) {
   nlohmann::ordered_json j;
   j["format"] = "semsuper-tools";

@@ -5,11 +5,11 @@
 #include <chrono>
 #include <cmath>
 
+#include "../surfel_model.h"
 #include "energy_term.h"
 #include "semsuper/tracker/flow_terms.h"
 #include "semsuper/tracker/optical_flow.h"
 #include "semsuper/tracker/splat_renderer.h"
-#include "../surfel_model.h"
 
 namespace semsuper::tracker {
 

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "semsuper/io/camera_file.h"
 #include "semsuper/tool/tool_model.h"
 
 namespace semsuper::tool {
@@ -76,6 +77,9 @@ struct ToolTrack {
   std::uint32_t width = 0, height = 0;
   std::vector<ToolFrame> frames;
 };
+
+/// An empty track of `model` seen by `camera`: the tool's name, its joints, the intrinsics.
+ToolTrack tool_track_for(const ToolModel& model, const io::CameraInfo& camera);
 
 void write_tool_track(const std::filesystem::path& file, const ToolTrack& track);
 /// Throws io::IoError naming the file and the problem.
