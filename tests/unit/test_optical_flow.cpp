@@ -49,6 +49,27 @@ TEST_CASE("optical flow: a 3 px shift is found; tool pixels give no target", "[f
   }
 }
 
+TEST_CASE("optical flow: an estimator kept between frames gives what a fresh one gives", "[flow]") {
+  // The tracker keeps one OpticalFlow (its DIS buffers) for the whole run: a call must not
+  // depend on the calls before it, in either direction or at another image size.
+  const auto a = texture(0), b = texture(3.0f), c = texture(-2.0f);
+  const std::vector<float> depth(a.size(), 0.1f);
+  OpticalFlow kept{FlowParams{}};
+  (void)kept.compute(c, a, kW, kH, depth, {}, {});
+  const std::vector<float> small(64 * 48, 0.5f), small_depth(64 * 48, 0.1f);
+  std::vector<float> small_b(small.size());
+  for (std::size_t i = 0; i < small.size(); ++i) small_b[i] = a[(i / 64) * kW + i % 64];
+  (void)kept.compute(small_b, small_b, 64, 48, small_depth, {}, {});
+  const auto again = kept.compute(a, b, kW, kH, depth, {}, {});
+  const auto fresh = compute_flow_map(a, b, kW, kH, depth, {}, {}, FlowParams{});
+  REQUIRE(again.texels.size() == fresh.texels.size());
+  CHECK(again.valid == fresh.valid);
+  CHECK(again.valid > a.size() / 2);
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < fresh.texels.size(); ++i) same += again.texels[i] == fresh.texels[i];
+  CHECK(same == fresh.texels.size());
+}
+
 TEST_CASE("optical flow: a blank image is reported, not trusted", "[flow]") {
   const auto a = texture(0);
   const std::vector<float> blank(a.size(), 0.5f), depth(a.size(), 0.1f);

@@ -14,8 +14,10 @@ namespace {
 
 cv::Mat grey8(std::span<const float> grey, std::uint32_t w, std::uint32_t h) {
   cv::Mat m(static_cast<int>(h), static_cast<int>(w), CV_8UC1);
+  // lround(255 clamp(g, 0, 1)) for g >= 0, as a truncation the compiler vectorises.
   for (std::size_t i = 0; i < grey.size(); ++i)
-    m.data[i] = static_cast<std::uint8_t>(std::lround(255.0f * std::clamp(grey[i], 0.0f, 1.0f)));
+    m.data[i] =
+        static_cast<std::uint8_t>(std::min(255.0f, std::max(0.0f, 255.0f * grey[i])) + 0.5f);
   return m;
 }
 
@@ -26,18 +28,13 @@ bool blank(const cv::Mat& m) {
   return stddev[0] < 1.0;
 }
 
-// `flow` non-empty: the initial flow (DIS refines it; Farneback starts from it).
-cv::Mat flow_of(const cv::Mat& a, const cv::Mat& b, const FlowParams& p, cv::Mat flow = {}) {
-  if (p.method == FlowParams::Method::farneback) {
+// `flow` non-empty: the initial flow (DIS refines it; Farneback starts from it). `dis`: the
+// caller's DIS estimator (its buffers are reused), null for Farneback.
+cv::Mat flow_of(const cv::Mat& a, const cv::Mat& b, cv::DISOpticalFlow* dis, cv::Mat flow = {}) {
+  if (!dis) {
     cv::calcOpticalFlowFarneback(a, b, flow, 0.5, 4, 15, 3, 5, 1.1,
                                  flow.empty() ? 0 : cv::OPTFLOW_USE_INITIAL_FLOW);
   } else {
-    const int preset =
-        p.preset == FlowParams::Preset::ultrafast
-            ? cv::DISOpticalFlow::PRESET_ULTRAFAST
-            : (p.preset == FlowParams::Preset::fast ? cv::DISOpticalFlow::PRESET_FAST
-                                                    : cv::DISOpticalFlow::PRESET_MEDIUM);
-    cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(preset);
     dis->calc(a, b, flow);
   }
   return flow;
@@ -107,8 +104,8 @@ std::vector<ClassShift> class_shifts(const cv::Mat& a, const cv::Mat& b,
 // The flow with its candidates: per pixel the one whose warped `b` matches `a` best (absolute
 // difference over a 9x9 window): plain flow, flow seeded by the class shifts, the class shift.
 cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uint8_t> la,
-                    const std::vector<ClassShift>& shifts, float sign, const FlowParams& p) {
-  const cv::Mat plain = flow_of(a, b, p);
+                    const std::vector<ClassShift>& shifts, float sign, cv::DISOpticalFlow* dis) {
+  const cv::Mat plain = flow_of(a, b, dis);
   cv::Mat shift(a.size(), CV_32FC2, cv::Scalar(0, 0));
   for (int y = 0; y < a.rows; ++y)
     for (int x = 0; x < a.cols; ++x) {
@@ -116,7 +113,7 @@ cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uin
       for (const auto& s : shifts)
         if (s.label == c) shift.at<cv::Vec2f>(y, x) = cv::Vec2f(sign * s.dx, sign * s.dy);
     }
-  const cv::Mat seeded = flow_of(a, b, p, shift.clone());
+  const cv::Mat seeded = flow_of(a, b, dis, shift.clone());
   cv::Mat af;
   a.convertTo(af, CV_32F);
   auto cost = [&](const cv::Mat& f) {
@@ -150,12 +147,49 @@ cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uin
 
 }  // namespace
 
+struct OpticalFlow::Impl {
+  FlowParams params;
+  cv::Ptr<cv::DISOpticalFlow> dis;  // null: Farneback
+  cv::Size size;                    // of the images `dis` has seen
+
+  // OpenCV's DIS keeps state from the first image size it sees (a call at another size after
+  // it differs from a fresh estimator's by pixels): a new size gets a new estimator.
+  cv::DISOpticalFlow* estimator(cv::Size images) {
+    if (params.method != FlowParams::Method::dis) return nullptr;
+    if (!dis || images != size)
+      dis = cv::DISOpticalFlow::create(params.preset == FlowParams::Preset::ultrafast
+                                           ? cv::DISOpticalFlow::PRESET_ULTRAFAST
+                                           : (params.preset == FlowParams::Preset::fast
+                                                  ? cv::DISOpticalFlow::PRESET_FAST
+                                                  : cv::DISOpticalFlow::PRESET_MEDIUM));
+    size = images;
+    return dis.get();
+  }
+};
+
+OpticalFlow::OpticalFlow(const FlowParams& params) : impl_(std::make_unique<Impl>()) {
+  impl_->params = params;
+}
+
+OpticalFlow::~OpticalFlow() = default;
+
 FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur, std::uint32_t w,
                          std::uint32_t h, std::span<const float> prev_depth_m,
                          std::span<const std::uint8_t> prev_excluded,
                          std::span<const std::uint8_t> cur_excluded, const FlowParams& params,
                          std::span<const std::uint8_t> prev_labels,
                          std::span<const std::uint8_t> cur_labels) {
+  return OpticalFlow(params).compute(prev, cur, w, h, prev_depth_m, prev_excluded, cur_excluded,
+                                     prev_labels, cur_labels);
+}
+
+FlowMap OpticalFlow::compute(std::span<const float> prev, std::span<const float> cur,
+                             std::uint32_t w, std::uint32_t h, std::span<const float> prev_depth_m,
+                             std::span<const std::uint8_t> prev_excluded,
+                             std::span<const std::uint8_t> cur_excluded,
+                             std::span<const std::uint8_t> prev_labels,
+                             std::span<const std::uint8_t> cur_labels) {
+  const FlowParams& params = impl_->params;
   FlowMap out;
   const std::size_t n = std::size_t{w} * h;
   out.texels.assign(n, glm::vec4(0.0f));
@@ -165,37 +199,45 @@ FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur
         blank(b) ? "blank image: no optical flow" : "blank previous image: no optical flow";
     return out;
   }
+  cv::DISOpticalFlow* dis = impl_->estimator(a.size());
   const bool labelled =
       params.class_shift_px > 0 && prev_labels.size() == n && cur_labels.size() == n;
   if (labelled) out.shifts = class_shifts(a, b, prev_labels, cur_labels, params.class_shift_px);
   cv::Mat fwd, bwd;
   if (out.shifts.empty()) {
-    fwd = flow_of(a, b, params);
-    bwd = flow_of(b, a, params);
+    fwd = flow_of(a, b, dis);
+    bwd = flow_of(b, a, dis);
   } else {
-    fwd = seeded_flow(a, b, prev_labels, out.shifts, 1.0f, params);
-    bwd = seeded_flow(b, a, cur_labels, out.shifts, -1.0f, params);
+    fwd = seeded_flow(a, b, prev_labels, out.shifts, 1.0f, dis);
+    bwd = seeded_flow(b, a, cur_labels, out.shifts, -1.0f, dis);
   }
+  // Rows in parallel (OpenCV's pool), each counting its own valid pixels.
   const float t2 = params.consistency_px * params.consistency_px;
-  for (std::uint32_t y = 0; y < h; ++y)
-    for (std::uint32_t x = 0; x < w; ++x) {
-      const std::size_t i = std::size_t{y} * w + x;
-      const cv::Vec2f f = fwd.at<cv::Vec2f>(static_cast<int>(y), static_cast<int>(x));
-      glm::vec4& t = out.texels[i];
-      t = glm::vec4(f[0], f[1], prev_depth_m[i], 0.0f);
-      if (!(prev_depth_m[i] > 0.0f) || !std::isfinite(f[0]) || !std::isfinite(f[1])) continue;
-      if (!prev_excluded.empty() && prev_excluded[i]) continue;
-      const long qx = std::lround(static_cast<float>(x) + f[0]),
-                 qy = std::lround(static_cast<float>(y) + f[1]);
-      if (qx < 0 || qy < 0 || qx >= static_cast<long>(w) || qy >= static_cast<long>(h)) continue;
-      const std::size_t j = static_cast<std::size_t>(qy) * w + static_cast<std::size_t>(qx);
-      if (!cur_excluded.empty() && cur_excluded[j]) continue;
-      const cv::Vec2f g = bwd.at<cv::Vec2f>(static_cast<int>(qy), static_cast<int>(qx));
-      const float ex = f[0] + g[0], ey = f[1] + g[1];
-      if (ex * ex + ey * ey > t2) continue;
-      t.w = 1.0f;
-      ++out.valid;
+  std::vector<std::uint32_t> row_valid(h, 0);
+  cv::parallel_for_(cv::Range(0, static_cast<int>(h)), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) {
+      const cv::Vec2f* frow = fwd.ptr<cv::Vec2f>(y);
+      for (std::uint32_t x = 0; x < w; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * w + x;
+        const cv::Vec2f f = frow[x];
+        glm::vec4& t = out.texels[i];
+        t = glm::vec4(f[0], f[1], prev_depth_m[i], 0.0f);
+        if (!(prev_depth_m[i] > 0.0f) || !std::isfinite(f[0]) || !std::isfinite(f[1])) continue;
+        if (!prev_excluded.empty() && prev_excluded[i]) continue;
+        const long qx = std::lround(static_cast<float>(x) + f[0]),
+                   qy = std::lround(static_cast<float>(y) + f[1]);
+        if (qx < 0 || qy < 0 || qx >= static_cast<long>(w) || qy >= static_cast<long>(h)) continue;
+        const std::size_t j = static_cast<std::size_t>(qy) * w + static_cast<std::size_t>(qx);
+        if (!cur_excluded.empty() && cur_excluded[j]) continue;
+        const cv::Vec2f g = bwd.ptr<cv::Vec2f>(static_cast<int>(qy))[qx];
+        const float ex = f[0] + g[0], ey = f[1] + g[1];
+        if (ex * ex + ey * ey > t2) continue;
+        t.w = 1.0f;
+        ++row_valid[static_cast<std::size_t>(y)];
+      }
     }
+  });
+  for (const std::uint32_t v : row_valid) out.valid += v;
   return out;
 }
 

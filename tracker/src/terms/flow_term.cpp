@@ -18,7 +18,7 @@ namespace {
 class FlowTerm final : public EnergyTerm {
  public:
   FlowTerm(engine::Context& context, const TrackerParams& p)
-      : ctx_(context), kernel_(context), params_(p.flow) {
+      : ctx_(context), kernel_(context), params_(p.flow), flow_(p.flow) {
     settings_.sqrt_weight = static_cast<float>(std::sqrt(p.flow.weight));
     settings_.huber_px = p.flow.huber_px;
     settings_.max_depth_gap_rel = p.flow.max_depth_gap_rel;
@@ -49,8 +49,8 @@ class FlowTerm final : public EnergyTerm {
     if (!prev_grey_.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
       const FlowMap map =
-          compute_flow_map(prev_grey_, grey, f.camera.width, f.camera.height, prev_depth_,
-                           prev_excluded_, in.excluded, params_, prev_labels_, labels);
+          flow_.compute(prev_grey_, grey, f.camera.width, f.camera.height, prev_depth_,
+                        prev_excluded_, in.excluded, prev_labels_, labels);
       r.wall_ms["flow"] =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       r.flow_pixels = static_cast<std::uint32_t>(map.valid);
@@ -131,6 +131,7 @@ class FlowTerm final : public EnergyTerm {
   engine::Context& ctx_;
   FlowTermsKernel kernel_;
   FlowParams params_;
+  OpticalFlow flow_;
   FlowSettings settings_;
   std::unique_ptr<engine::Image> map_;
   std::unique_ptr<SplatRenderer> renderer_;  // flow.source model

@@ -4,6 +4,7 @@
 #include <glm/vec4.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -32,6 +33,29 @@ struct FlowMap {
 /// mask), may be empty. Pixels without depth in `prev_depth_m` are invalid. With class labels
 /// of both images (255: none) and `params.class_shift_px` > 0, a class whose region moved that
 /// far seeds the flow with its shift (flow.class_shift_px).
+///
+/// Keeps its DIS estimator between calls of one image size (a fresh one allocates its buffers
+/// on its first call), so a tracker holds one for the run.
+class OpticalFlow {
+ public:
+  explicit OpticalFlow(const FlowParams& params);
+  ~OpticalFlow();
+  OpticalFlow(const OpticalFlow&) = delete;
+  OpticalFlow& operator=(const OpticalFlow&) = delete;
+
+  FlowMap compute(std::span<const float> prev, std::span<const float> cur, std::uint32_t width,
+                  std::uint32_t height, std::span<const float> prev_depth_m,
+                  std::span<const std::uint8_t> prev_excluded,
+                  std::span<const std::uint8_t> cur_excluded,
+                  std::span<const std::uint8_t> prev_labels = {},
+                  std::span<const std::uint8_t> cur_labels = {});
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// One call of OpticalFlow::compute with a fresh estimator.
 FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur,
                          std::uint32_t width, std::uint32_t height,
                          std::span<const float> prev_depth_m,
