@@ -5,6 +5,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -68,9 +69,13 @@ std::vector<ClassShift> class_shifts(const cv::Mat& a, const cv::Mat& b,
   cv::Mat window;
   cv::createHanningWindow(window, small, CV_32F);
   const int min_pixels = small.area() / 50;
+  // Only classes with enough pixels in both images (counted once, not one mask per label).
+  std::array<int, 256> count_a{}, count_b{};
+  for (const std::uint8_t* p = la4.datastart; p != la4.dataend; ++p) ++count_a[*p];
+  for (const std::uint8_t* p = lb4.datastart; p != lb4.dataend; ++p) ++count_b[*p];
   for (int c = 0; c < 255; ++c) {
+    if (count_a[c] < min_pixels || count_b[c] < min_pixels) continue;
     const cv::Mat ma = la4 == c, mb = lb4 == c;
-    if (cv::countNonZero(ma) < min_pixels || cv::countNonZero(mb) < min_pixels) continue;
     cv::Mat ga(small, CV_32F, cv::Scalar(0)), gb(small, CV_32F, cv::Scalar(0));
     cv::subtract(a4, cv::mean(a4, ma), ga, ma);
     cv::subtract(b4, cv::mean(b4, mb), gb, mb);
