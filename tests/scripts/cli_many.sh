@@ -73,6 +73,17 @@ PY
 grep -q "\[.*-.*\]" "$work/s.md" || { cat "$work/s.md"; fail "seeds: no range in the table"; }
 set +e; "$SEMSUPER" bench --ablation --seeds 1,x >/dev/null 2>"$work/err"; rc=$?; set -e
 [ "$rc" -eq 2 ] && grep -q "seeds: 'x' is not a positive integer" "$work/err" || { cat "$work/err"; fail "--seeds 1,x: exit $rc"; }
+# --set changes a parameter in every row (a sweep); the options that define a row are refused.
+"$SEMSUPER" bench --ablation --presets tiny --frames 3 --rows super --set solver.arap_weight=0.5 --out "$work/set.json" >/dev/null 2>&1 || fail "ablation --set"
+python3 - "$work/a.json" "$work/set.json" <<'PY' || fail "ablation --set: the row did not change"
+import json, sys
+a, b = (json.load(open(f))["results"][0] for f in sys.argv[1:])
+assert a["row"] == b["row"] == "super" and a["all_mean"] != b["all_mean"], (a, b)
+PY
+set +e; "$SEMSUPER" bench --ablation --method super >/dev/null 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 2 ] && grep -q -- "--method does not apply to --ablation" "$work/err" || { cat "$work/err"; fail "--ablation --method: exit $rc"; }
+set +e; "$SEMSUPER" bench --ablation --flow off >/dev/null 2>"$work/err"; rc=$?; set -e
+[ "$rc" -eq 2 ] && grep -q -- "--flow does not apply to --ablation" "$work/err" || { cat "$work/err"; fail "--ablation --flow: exit $rc"; }
 set +e; "$SEMSUPER" bench --ablation --rows nope >/dev/null 2>"$work/err"; rc=$?; set -e
 [ "$rc" -eq 2 ] && grep -q "unknown row 'nope' (rows: super,super-morph," "$work/err" || { cat "$work/err"; fail "--rows nope: exit $rc"; }
 rm -rf "$work"

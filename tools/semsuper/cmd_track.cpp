@@ -620,6 +620,14 @@ int run_ablation(const cli::Args& args) {
     throw cli::UsageError("--render-rows: '" + render_rows + "' is not on or off");
   if (render_rows == "off") std::erase_if(rows, [](const AblationRow& r) { return r.render; });
   if (rows.empty()) throw cli::UsageError("--rows / --render-rows leave no row to run");
+  // The rows are the paper's methods as defined; --set changes a parameter in every row (a
+  // sweep over seeds), the options that pick a method or switch terms would redefine the rows.
+  for (const auto& o : tracker_options())
+    if (o.name != "set" && args.get(o.name))
+      throw cli::UsageError("--" + o.name +
+                            " does not apply to --ablation (its rows set the method and terms); "
+                            "--set KEY=V changes a parameter in every row");
+  for (auto& row : rows) row.params = with_sets(row.params, args);
   // Seeds: the synthetic noise and segmentation errors drawn again; a single run of these scenes
   // is chaotic at about 1 px (docs/results.md), so differences need several.
   std::vector<std::uint32_t> seeds;
@@ -959,7 +967,8 @@ Command bench_command() {
        "bench.json"},
       {"ablation", "",
        "run the paper's ablation rows (SuPer, + morph, NoSoftLabel, Semantic-SuPer without and "
-       "with morph, without JSD-ICP) on every preset of --presets; --frames 0 = whole presets",
+       "with morph, without JSD-ICP) on every preset of --presets; --frames 0 = whole presets; "
+       "--set KEY=V applies to every row",
        ""},
       {"presets", "LIST", "--ablation: comma-separated synthetic presets", "lab,large-deformation"},
       {"rows", "LIST", "--ablation: run only these rows (comma-separated; " + row_ids() + ")",

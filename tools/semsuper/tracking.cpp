@@ -662,6 +662,21 @@ struct ParamBuild {
   }
 };
 
+// "KEY=VALUE" items (named `name` in messages: "--set"), each checked as it is applied.
+void apply_sets(ParamBuild& b, const std::vector<std::string>& sets, const std::string& name) {
+  for (const auto& kv : sets) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) throw cli::UsageError(name + ": '" + kv + "' is not KEY=VALUE");
+    if (eq == 0) throw cli::UsageError(name + ": '" + kv + "' has no key before '='");
+    try {
+      tracker::set_param(b.p, kv.substr(0, eq), kv.substr(eq + 1));
+    } catch (const std::invalid_argument& err) {
+      throw cli::UsageError(name + ": " + err.what());
+    }
+    b.checked({"", name + " " + kv});
+  }
+}
+
 // The preset, then the configuration file, then the sets.
 ParamBuild build_params(const ParamSources& sources) {
   ParamBuild b;
@@ -692,22 +707,20 @@ ParamBuild build_params(const ParamSources& sources) {
     }
     b.checked({file->string(), line_of(e) + e.key + " = " + e.value});
   }
-  for (const auto& kv : sources.sets) {
-    const auto eq = kv.find('=');
-    const auto& name = sources.set_name;
-    if (eq == std::string::npos) throw cli::UsageError(name + ": '" + kv + "' is not KEY=VALUE");
-    if (eq == 0) throw cli::UsageError(name + ": '" + kv + "' has no key before '='");
-    try {
-      tracker::set_param(b.p, kv.substr(0, eq), kv.substr(eq + 1));
-    } catch (const std::invalid_argument& err) {
-      throw cli::UsageError(name + ": " + err.what());
-    }
-    b.checked({"", name + " " + kv});
-  }
+  apply_sets(b, sources.sets, sources.set_name);
   return b;
 }
 
 }  // namespace
+
+tracker::TrackerParams with_sets(const tracker::TrackerParams& params, const cli::Args& args) {
+  ParamBuild b;
+  b.p = params;
+  b.valid = b.p.validate().empty();
+  apply_sets(b, sources_from(args).sets, "--set");
+  b.finish();
+  return b.p;
+}
 
 tracker::TrackerParams tracker_params(const ParamSources& sources) {
   const auto b = build_params(sources);

@@ -221,6 +221,8 @@ std::vector<cli::Option> tracker_options();
 /// The preset of --method (or the config file's "method"), then --config FILE, then --set, then
 /// the named options. Throws cli::UsageError / io::IoError naming what is wrong.
 tracker::TrackerParams tracker_params_from(const cli::Args& args);
+/// `params` with the command line's --set items applied (the ablation's rows), validated.
+tracker::TrackerParams with_sets(const tracker::TrackerParams& params, const cli::Args& args);
 std::string method_from(const cli::Args& args);
 /// The --help-params table: every parameter with its effective value.
 std::string params_help(const cli::Args& args);
