@@ -1,8 +1,9 @@
 #version 460
 // Fusion of a frame into the surfels it sees (REFERENCE.md section 2): where a valid pixel's
 // surfel (index map) is within merge_distance and its normal within the angle, the measurement
-// is averaged in by confidence (position, normal renormalised, radius, colour, semantic scores
-// renormalised to sum 1; with same_label_only, only into a surfel of the measurement's label),
+// is averaged in by confidence (position, normal renormalised, radius, colour unless keep_colour,
+// semantic scores renormalised to sum 1; with same_label_only, only into a surfel of the
+// measurement's label),
 // confidence
 // accumulates up to the cap and the surfel is marked seen. Each surfel projects to one pixel,
 // so no two invocations write the same surfel. flags: 0 invalid pixel, 1 merged, 2 new surfel
@@ -58,7 +59,8 @@ void main() {
       const float c = nrm.w, c_new = attr.y, total = c + c_new;
       surfel_positions[s] = vec4((c * pos.xyz + c_new * point.xyz) / total, (c * pos.w + c_new * attr.x) / total);
       surfel_normals[s] = vec4(normalize(c * nrm.xyz + c_new * n_new), min(total, p.confidence_cap));
-      surfel_colours[s] = vec4((c * surfel_colours[s].rgb + c_new * colours[i].rgb) / total, float(p.frame));
+      const vec3 rgb = p.keep_colour != 0u ? surfel_colours[s].rgb : (c * surfel_colours[s].rgb + c_new * colours[i].rgb) / total;
+      surfel_colours[s] = vec4(rgb, float(p.frame));
       vec4 fused[MAX_CLASS_GROUPS];
       float sum = 0.0;
       for (uint g = 0; g < G; ++g) {

@@ -21,6 +21,8 @@ using namespace semsuper::test;
 
 TEST_CASE("fusion_index_map is exact and fusion_merge matches its reference", "[kernel][tracker]") {
   auto& ctx = test::gpu();
+  const bool keep_colour = GENERATE(false, true);
+  CAPTURE(keep_colour);
   Scene s = make_scene(160, 5);
   warp_surfels_reference(kGlobal, s.nodes, s.surfels);
   // Duplicate a few surfels slightly behind: the index map must keep the nearest.
@@ -41,7 +43,9 @@ TEST_CASE("fusion_index_map is exact and fusion_merge matches its reference", "[
        ai = image_of(ctx, s.cam, s.attributes);
   const FusionIndexMapKernel im(ctx);
   const FusionMergeKernel merge(ctx);
-  const MergeSettings st{0.003f, 0.8f, 50.0f};
+  MergeSettings st{0.003f, 0.8f, 50.0f};
+  st.keep_colour = keep_colour;
+  const auto colours_before = s.surfels.colours;
   engine::Recorder rec(ctx);
   rec.begin();
   im.record(rec, s.cam, d.view(), depth_map.buffer(), index_map.buffer());
@@ -71,6 +75,17 @@ TEST_CASE("fusion_index_map is exact and fusion_merge matches its reference", "[
   CHECK(max_diff(d.positions.download(), s.surfels.positions) < 1e-5f);
   CHECK(max_diff(d.normals.download(), s.surfels.normals) < 1e-4f);
   CHECK(max_diff(d.colours.download(), s.surfels.colours) < 1e-5f);
+  // Merged surfels were marked seen either way; their colour changed only when averaged.
+  std::size_t recoloured = 0, marked = 0;
+  for (std::size_t i = 0; i < colours_before.size(); ++i) {
+    recoloured += glm::length(glm::vec3(s.surfels.colours[i] - colours_before[i])) > 1e-6f;
+    marked += s.surfels.colours[i].w == 5.0f && colours_before[i].w != 5.0f;
+  }
+  CHECK(marked > pixels / 5);
+  if (keep_colour)
+    CHECK(recoloured == 0);
+  else
+    CHECK(recoloured > pixels / 10);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 

@@ -151,6 +151,7 @@ void Fusion::fuse(engine::Recorder& rec, SurfelModel& model, const FrameMaps& ma
   ms.merge_normal_cos = static_cast<float>(std::cos(fp.merge_normal_angle_rad));
   ms.confidence_cap = static_cast<float>(fp.confidence_cap);
   ms.same_label_only = params_.semantic.same_label_fusion;
+  ms.keep_colour = fp.keep_colour;
   merge_.record(rec, cam_.width, cam_.height, static_cast<std::uint32_t>(frame), ms, maps, surfels,
                 index_map_.buffer(), flags_.buffer());
   // Deletion and the new-surfel candidates by prefix sums on the device (fusion_compact): the

@@ -14,7 +14,7 @@ namespace {
 using detail::B;
 using detail::I;
 using shaders::KernelId;
-static_assert(sizeof(gpu::MergeParams) == 32);
+static_assert(sizeof(gpu::MergeParams) == 36);
 }  // namespace
 
 FusionMergeKernel::FusionMergeKernel(engine::Context& context)
@@ -34,6 +34,7 @@ void FusionMergeKernel::record(engine::Recorder& rec, std::uint32_t width, std::
   p.merge_normal_cos = s.merge_normal_cos;
   p.confidence_cap = s.confidence_cap;
   p.same_label_only = s.same_label_only ? 1u : 0u;
+  p.keep_colour = s.keep_colour ? 1u : 0u;
   p.class_groups = frame.class_groups;
   const bool semantic = frame.class_groups > 0;
   if (frame.class_groups > kMaxClassGroups ||

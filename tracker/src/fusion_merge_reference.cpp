@@ -47,9 +47,11 @@ std::vector<std::uint32_t> fusion_merge_reference(
                                       (c * pos.w + c_new * attributes[i].x) / total);
           sf.normals[s] = glm::vec4(glm::normalize(c * glm::vec3(nrm) + c_new * n_new),
                                     std::min(total, st.confidence_cap));
-          sf.colours[s] =
-              glm::vec4((c * glm::vec3(sf.colours[s]) + c_new * glm::vec3(colours[i])) / total,
-                        static_cast<float>(frame));
+          const glm::vec3 rgb =
+              st.keep_colour
+                  ? glm::vec3(sf.colours[s])
+                  : (c * glm::vec3(sf.colours[s]) + c_new * glm::vec3(colours[i])) / total;
+          sf.colours[s] = glm::vec4(rgb, static_cast<float>(frame));
           ClassScores fused{};
           float sum = 0.0f;
           for (std::uint32_t g = 0; g < G; ++g) {

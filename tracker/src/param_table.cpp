@@ -201,6 +201,8 @@ const std::vector<Entry>& table() {
       number("fusion.merge_normal_angle_rad", &P::fusion, &F::merge_normal_angle_rad,
              "merge normal angle"),
       number("fusion.confidence_cap", &P::fusion, &F::confidence_cap, "surfel confidence cap"),
+      boolean("fusion.keep_colour", &P::fusion, &F::keep_colour,
+              "a surfel keeps the colour it was born with (else views are averaged in)"),
       number("fusion.stable_confidence", &P::fusion, &F::stable_confidence,
              "surfels at or above never expire"),
       number("fusion.unseen_frames_before_delete", &P::fusion, &F::unseen_frames_before_delete,
@@ -272,6 +274,8 @@ const std::vector<Entry>& table() {
       number("flow.max_samples", &P::flow, &W::max_samples, "surfels sampled per evaluation"),
       number("flow.class_shift_px", &P::flow, &W::class_shift_px,
              "a class region moved this far seeds the flow with its shift (0: off)"),
+      number("flow.frame_weight", &P::flow, &W::frame_weight,
+             "with flow.source model: a second flow term from the previous frame (0: off)"),
   };
   return t;
 }

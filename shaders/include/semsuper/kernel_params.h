@@ -194,6 +194,7 @@ struct MergeParams {
   float merge_normal_cos;
   float confidence_cap;
   uint same_label_only;  // 1: a measurement only merges into a surfel of its label
+  uint keep_colour;      // 1: a surfel keeps the colour it was born with
 };
 
 // splat_depth: surfels as oriented discs seen by a camera with pose (view_row0..2 = [R | t],

@@ -23,6 +23,9 @@ struct MergeSettings {
   /// With scores: a measurement merges only into a surfel of its own label (argmax), so fusion
   /// never pulls a surfel of one class onto another class's surface (docs/method.md).
   bool same_label_only = false;
+  /// A surfel keeps the colour it was born with: the texture the flow term's model rendering
+  /// shows then moves with the surfels, so drift shows as flow (docs/flow.md).
+  bool keep_colour = false;
 };
 
 enum MergeFlag : std::uint32_t { kInvalidPixel = 0, kMerged = 1, kNewCandidate = 2, kNeither = 3 };

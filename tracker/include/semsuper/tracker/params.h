@@ -60,6 +60,9 @@ struct FusionParams {
   std::uint32_t unseen_frames_before_delete = 30;
   std::uint32_t max_surfels = 2'000'000;
   double node_reach_factor = 3.0;  ///< no node within factor x node radius: not added
+  /// A surfel keeps the colour it was born with instead of averaging every view in (what the
+  /// flow term's model rendering shows; docs/flow.md).
+  bool keep_colour = false;
 };
 
 struct GraphParams {
@@ -152,6 +155,9 @@ struct FlowParams {
   /// A class region that moved at least this far (pixels; phase correlation at ~160 px width)
   /// seeds the flow with its shift, where that matches the images better; 0: off.
   float class_shift_px = 4.0f;
+  /// With flow.source model: a second flow term, from the previous frame's image, at this
+  /// weight (0: none); its stages are flow_terms_frame and flow_frame.
+  double frame_weight = 0.0;
 };
 
 /// Every length parameter (the *_m ones: depth range, ICP / merge / depth-jump thresholds, ED
