@@ -233,25 +233,3 @@ TEST_CASE(
   CHECK(frame.back() < 0.5);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
-
-TEST_CASE("tracker: flow.frame_weight adds a second flow term from the previous frame",
-          "[tracker][flow]") {
-  auto params = method_preset("super");
-  params.fuse = false;
-  params.flow.weight = kPresetFlowWeight;
-  params.flow.frame_weight = kPresetFlowWeight;
-  std::vector<FrameResult> results;
-  const auto both = follow(params, 3, -1, &results);
-  CHECK(both.back() < 0.5);
-  for (std::size_t k = 1; k < results.size(); ++k) {  // both terms ran, each in its own stages
-    CHECK(results[k].gpu_ms.count("flow_terms") == 1);
-    CHECK(results[k].gpu_ms.count("flow_terms_frame") == 1);
-    CHECK(results[k].wall_ms.count("flow_frame") == 1);
-  }
-  params.flow.weight = 0;  // --flow off: neither
-  results.clear();
-  follow(params, 2, -1, &results);
-  CHECK(results.back().gpu_ms.count("flow_terms_frame") == 0);
-  CHECK(results.back().gpu_ms.count("flow_terms") == 0);
-  REQUIRE_NO_VALIDATION_MESSAGES();
-}

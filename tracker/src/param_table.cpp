@@ -274,8 +274,6 @@ const std::vector<Entry>& table() {
       number("flow.max_samples", &P::flow, &W::max_samples, "surfels sampled per evaluation"),
       number("flow.class_shift_px", &P::flow, &W::class_shift_px,
              "a class region moved this far seeds the flow with its shift (0: off)"),
-      number("flow.frame_weight", &P::flow, &W::frame_weight,
-             "with flow.source model: a second flow term from the previous frame (0: off)"),
   };
   return t;
 }

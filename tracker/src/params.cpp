@@ -43,8 +43,6 @@ std::string TrackerParams::validate() const {
   if (!(std::isfinite(scene_scale) && scene_scale >= 0))
     return "scene_scale must be >= 0 (0: auto)";
   if (!(std::isfinite(flow.weight) && flow.weight >= 0)) return "flow.weight must be >= 0";
-  if (!(std::isfinite(flow.frame_weight) && flow.frame_weight >= 0))
-    return "flow.frame_weight must be >= 0";
   if (!positive(flow.consistency_px)) return "flow.consistency_px must be positive";
   if (!positive(flow.huber_px)) return "flow.huber_px must be positive";
   if (!(flow.max_depth_gap_rel > 0 && flow.max_depth_gap_rel < 1))
@@ -108,7 +106,6 @@ TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
   // footprint with z: against ICP, a flow target is worth s times more at s times the depth
   // (measured on the room preset: docs/flow.md).
   p.flow.weight *= d;
-  p.flow.frame_weight *= d;
   return p;
 }
 

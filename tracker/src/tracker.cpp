@@ -103,7 +103,6 @@ struct Tracker::Impl {
     terms.push_back(make_morph_term(c, p));
     terms.push_back(make_render_term(c, p, warp));
     terms.push_back(make_flow_term(c, p));
-    if (auto second = make_frame_flow_term(c, p)) terms.push_back(std::move(second));
   }
 
   // --- ingest: the input checked and on the device; its semantics as the kernels read them ----

@@ -57,9 +57,6 @@ class EnergyTerm {
 std::unique_ptr<EnergyTerm> make_icp_term(engine::Context& context, const TrackerParams& params);
 std::unique_ptr<EnergyTerm> make_morph_term(engine::Context& context, const TrackerParams& params);
 std::unique_ptr<EnergyTerm> make_flow_term(engine::Context& context, const TrackerParams& params);
-/// The second flow term of flow.frame_weight (from the previous frame), or null.
-std::unique_ptr<EnergyTerm> make_frame_flow_term(engine::Context& context,
-                                                 const TrackerParams& params);
 std::unique_ptr<EnergyTerm> make_render_term(engine::Context& context, const TrackerParams& params,
                                              const WarpSurfelsKernel& warp);
 

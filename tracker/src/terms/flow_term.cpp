@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <string>
 
 #include "../surfel_model.h"
 #include "energy_term.h"
@@ -18,20 +17,13 @@ namespace {
 
 class FlowTerm final : public EnergyTerm {
  public:
-  // `suffix` names a second instance's stages (flow_terms<suffix>, flow<suffix>).
-  FlowTerm(engine::Context& context, const FlowParams& p, const std::string& suffix = "")
-      : ctx_(context),
-        kernel_(context),
-        params_(p),
-        flow_(p),
-        stage_("flow_terms" + suffix),
-        flow_stage_("flow" + suffix),
-        primary_(suffix.empty()) {
-    settings_.sqrt_weight = static_cast<float>(std::sqrt(p.weight));
-    settings_.huber_px = p.huber_px;
-    settings_.max_depth_gap_rel = p.max_depth_gap_rel;
+  FlowTerm(engine::Context& context, const TrackerParams& p)
+      : ctx_(context), kernel_(context), params_(p.flow), flow_(p.flow) {
+    settings_.sqrt_weight = static_cast<float>(std::sqrt(p.flow.weight));
+    settings_.huber_px = p.flow.huber_px;
+    settings_.max_depth_gap_rel = p.flow.max_depth_gap_rel;
   }
-  const char* name() const override { return stage_.c_str(); }
+  const char* name() const override { return "flow_terms"; }
   bool active(const TermFrame&) const override { return params_.weight > 0 && has_map_; }
 
   // The flow from the reference image (the rendered model, or the previous frame) to this one;
@@ -59,12 +51,10 @@ class FlowTerm final : public EnergyTerm {
       const FlowMap map =
           flow_.compute(prev_grey_, grey, f.camera.width, f.camera.height, prev_depth_,
                         prev_excluded_, in.excluded, prev_labels_, labels);
-      r.wall_ms[flow_stage_] =
+      r.wall_ms["flow"] =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      if (primary_) {
-        r.flow_pixels = static_cast<std::uint32_t>(map.valid);
-        r.flow_problem = map.problem;
-      }
+      r.flow_pixels = static_cast<std::uint32_t>(map.valid);
+      r.flow_problem = map.problem;
       for (const auto& shift : map.shifts)
         r.flow_class_shift_px = std::max(r.flow_class_shift_px, std::hypot(shift.dx, shift.dy));
       if (map.problem.empty() && map.valid > 0) {
@@ -123,7 +113,7 @@ class FlowTerm final : public EnergyTerm {
     groups_ = kernel_.group_count(samples);
     ensure(ctx_, rows_, std::size_t{row_count_} * kIcpRowFloats);
     ensure(ctx_, partials_, std::size_t{groups_} * 2);
-    rec.begin_stage(stage_);
+    rec.begin_stage("flow_terms");
     kernel_.record(rec, f.camera, f.surfels, nodes, *map_, stride, settings_, rows_.buffer(),
                    partials_.buffer());
     rec.end_stage();
@@ -142,8 +132,6 @@ class FlowTerm final : public EnergyTerm {
   FlowTermsKernel kernel_;
   FlowParams params_;
   OpticalFlow flow_;
-  std::string stage_, flow_stage_;
-  bool primary_;
   FlowSettings settings_;
   std::unique_ptr<engine::Image> map_;
   std::unique_ptr<SplatRenderer> renderer_;  // flow.source model
@@ -158,18 +146,7 @@ class FlowTerm final : public EnergyTerm {
 }  // namespace
 
 std::unique_ptr<EnergyTerm> make_flow_term(engine::Context& context, const TrackerParams& params) {
-  return std::make_unique<FlowTerm>(context, params.flow);
-}
-
-std::unique_ptr<EnergyTerm> make_frame_flow_term(engine::Context& context,
-                                                 const TrackerParams& params) {
-  if (!(params.flow.weight > 0 && params.flow.frame_weight > 0) ||
-      params.flow.source != FlowParams::Source::model)
-    return nullptr;
-  FlowParams p = params.flow;
-  p.source = FlowParams::Source::frame;
-  p.weight = params.flow.frame_weight;
-  return std::make_unique<FlowTerm>(context, p, "_frame");
+  return std::make_unique<FlowTerm>(context, params);
 }
 
 }  // namespace semsuper::tracker

@@ -155,9 +155,6 @@ struct FlowParams {
   /// A class region that moved at least this far (pixels; phase correlation at ~160 px width)
   /// seeds the flow with its shift, where that matches the images better; 0: off.
   float class_shift_px = 4.0f;
-  /// With flow.source model: a second flow term, from the previous frame's image, at this
-  /// weight (0: none); its stages are flow_terms_frame and flow_frame.
-  double frame_weight = 0.0;
 };
 
 /// Every length parameter (the *_m ones: depth range, ICP / merge / depth-jump thresholds, ED
