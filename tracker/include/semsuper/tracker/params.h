@@ -60,9 +60,9 @@ struct FusionParams {
   std::uint32_t unseen_frames_before_delete = 30;
   std::uint32_t max_surfels = 2'000'000;
   double node_reach_factor = 3.0;  ///< no node within factor x node radius: not added
-  /// A surfel keeps the colour it was born with instead of averaging every view in (what the
-  /// flow term's model rendering shows; docs/flow.md).
-  bool keep_colour = false;
+  /// A surfel keeps the colour it was born with instead of averaging every later view in: the
+  /// flow term's model rendering then shows drift instead of absorbing it (docs/flow.md).
+  bool keep_colour = true;
 };
 
 struct GraphParams {
