@@ -65,6 +65,9 @@ set_tests_properties("cli: install_consumer" "cli: build_broken_shader" PROPERTI
 # Tool tracking from the command line (docs/tools.md).
 add_test(NAME "cli: cli_tools" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_tools.sh")
 set_tests_properties("cli: cli_tools" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
+# The tool in `semsuper track`: drawn by --render, --tool-mask, --tool-biases.
+add_test(NAME "cli: cli_track_tool" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_track_tool.sh")
+set_tests_properties("cli: cli_track_tool" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 
 # The Python module's tests (pytest; python/tests/), with the module from the build tree.
 if(SEMSUPER_PYTHON)

@@ -3,7 +3,8 @@
 # tools.json, and the particle filter that corrects the kinematics against the tool class of
 # the segmentation (docs/tools.md). Under io/ because the synthetic generator (io/synth) poses
 # its grasper with the same chain; it never touches engine/.
-add_library(semsuper_tool STATIC src/tool_model.cpp src/kinematics.cpp src/particle_filter.cpp)
+add_library(semsuper_tool STATIC src/tool_model.cpp src/kinematics.cpp src/particle_filter.cpp
+            src/tool_surface.cpp)
 add_library(semsuper::tool ALIAS semsuper_tool)
 set_target_properties(semsuper_tool PROPERTIES EXPORT_NAME tool)
 target_include_directories(semsuper_tool PUBLIC

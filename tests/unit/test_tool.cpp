@@ -16,6 +16,7 @@
 #include "semsuper/tool/kinematics.h"
 #include "semsuper/tool/particle_filter.h"
 #include "semsuper/tool/tool_model.h"
+#include "semsuper/tool/tool_surface.h"
 
 using namespace semsuper;
 namespace fs = std::filesystem;
@@ -395,6 +396,7 @@ TEST_CASE("tool: tools.json round-trips", "[tool]") {
   f.observed = true;
   f.spread_mm = 0.25;
   f.estimates["filtered"] = tool::tool_pose(m, {0.3, 0.02}, T, 500, 500, 320, 240);
+  f.joint_bias_rad["a"] = -0.0125;
   t.frames.push_back(f);
   const auto dir = temp_dir("json");
   tool::write_tool_track(dir / "tools.json", t);
@@ -406,6 +408,8 @@ TEST_CASE("tool: tools.json round-trips", "[tool]") {
   CHECK((e.tip_camera_m - f.estimates["filtered"].tip_camera_m).norm() < 1e-12);
   CHECK((e.tip_px - f.estimates["filtered"].tip_px).norm() < 1e-9);
   CHECK(e.T_camera_joint.size() == 4);
+  REQUIRE(r.frames[0].joint_bias_rad.size() == 1);
+  CHECK(r.frames[0].joint_bias_rad.at("a") == Approx(-0.0125));
   io::write_text_file(dir / "bad.json",
                       R"({"format": "semsuper-tools", "frames": [{"frame": 1}]})");
   CHECK(error_of([&] { tool::read_tool_track(dir / "bad.json"); }).find("bad.json") !=
@@ -447,4 +451,184 @@ TEST_CASE("tool: the filter keeps the prediction while the tool is out of view a
   INFO("after return " << back_mm / 6 << " mm");
   CHECK(back_mm / 6 < 1.5);
   fs::remove_all(rec.dir);
+}
+
+TEST_CASE("tool: the sampled surface draws the silhouette, and the exclusion mask grows it",
+          "[tool]") {
+  auto p = synth::preset("tiny");
+  p.width = 320;
+  p.height = 240;
+  const synth::SceneGenerator gen(p);
+  const auto model = tool::parse_tool_model(gen.tool_model_yaml(), "synth");
+  const auto Tm = gen.T_camera_base();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T.matrix()(r, c) = Tm[static_cast<std::size_t>(r * 4 + c)];
+  const auto cam = gen.camera();
+  const auto pose = in_camera(tool::forward_kinematics(model, gen.tool_joints(5)), T);
+  const auto sil = tool::rasterise_silhouette(model, pose, cam);
+  const std::size_t W = cam.width, H = cam.height;
+  const std::size_t sil_pixels = std::count(sil.begin(), sil.end(), std::uint8_t{1});
+  REQUIRE(sil_pixels > 200);
+  // About a pixel apart at the tool's depth (~0.12 m at fx ~ 385 here).
+  tool::SurfaceSampling sampling;
+  sampling.spacing_m = 0.12 / cam.fx;
+  const auto samples = tool::sample_tool_surface(model, pose, sampling);
+  REQUIRE(samples.size() > 1000);
+  std::vector<std::uint8_t> hit(W * H, 0);
+  std::size_t outside = 0;
+  for (const auto& q : samples) {
+    CHECK(std::abs(q.normal.norm() - 1) < 1e-9);
+    CHECK(q.radius_m == Approx(0.8 * sampling.spacing_m));
+    const auto& x = q.position_m;
+    const long u = std::lround(cam.fx * x.x() / x.z() + cam.cx);
+    const long v = std::lround(cam.fy * x.y() / x.z() + cam.cy);
+    if (u < 0 || v < 0 || u >= static_cast<long>(W) || v >= static_cast<long>(H)) continue;
+    const std::size_t i = static_cast<std::size_t>(v) * W + static_cast<std::size_t>(u);
+    hit[i] = 1;
+    // On the silhouette or within a pixel of it.
+    bool near = false;
+    for (long dv = -1; dv <= 1 && !near; ++dv)
+      for (long du = -1; du <= 1 && !near; ++du) {
+        const long uu = u + du, vv = v + dv;
+        near = uu >= 0 && vv >= 0 && uu < static_cast<long>(W) && vv < static_cast<long>(H) &&
+               sil[static_cast<std::size_t>(vv) * W + static_cast<std::size_t>(uu)];
+      }
+    outside += !near;
+  }
+  CHECK(outside == 0);
+  // Every silhouette pixel has a sample within a pixel: the discs leave no hole.
+  std::size_t covered = 0;
+  for (std::size_t v = 1; v + 1 < H; ++v)
+    for (std::size_t u = 1; u + 1 < W; ++u) {
+      if (!sil[v * W + u]) continue;
+      bool any = false;
+      for (std::size_t dv = 0; dv < 3 && !any; ++dv)
+        for (std::size_t du = 0; du < 3 && !any; ++du) any = hit[(v + dv - 1) * W + u + du - 1];
+      covered += any;
+    }
+  INFO(covered << " of " << sil_pixels << " silhouette pixels covered");
+  CHECK(static_cast<double>(covered) > 0.98 * static_cast<double>(sil_pixels));
+  // Outward normals: a shaft sample's normal points away from the shaft's axis.
+  const auto& shaft = model.joints[static_cast<std::size_t>(model.find("roll"))];
+  const Eigen::Isometry3d& Ts = pose[static_cast<std::size_t>(model.find("roll"))];
+  const Vector3d a = Ts * shaft.geometry[0].from, b = Ts * shaft.geometry[0].to;
+  std::size_t side = 0;
+  for (const auto& q : samples) {
+    const Vector3d d = (b - a).normalized();
+    const Vector3d off = (q.position_m - a) - d * d.dot(q.position_m - a);
+    const double t = d.dot(q.position_m - a) / (b - a).norm();
+    if (t < 0.01 || t > 0.99 || std::abs(off.norm() - shaft.geometry[0].radius_m) > 1e-9) continue;
+    ++side;
+    CHECK(q.normal.dot(off.normalized()) > 0.999);
+  }
+  CHECK(side > 500);
+  // A cap on the count raises the spacing.
+  tool::SurfaceSampling few = sampling;
+  few.max_samples = 2000;
+  const auto capped = tool::sample_tool_surface(model, pose, few);
+  CHECK(capped.size() <= 2200);
+  CHECK(capped.size() > 1000);
+  CHECK(capped.front().radius_m > sampling.spacing_m);
+
+  // The exclusion mask: the silhouette without growth, and grown by a disc of the radius given.
+  CHECK(tool::tool_exclusion_mask(model, pose, cam, 0) == sil);
+  const auto grown = tool::tool_exclusion_mask(model, pose, cam, 4);
+  std::size_t added = 0;
+  for (std::size_t v = 0; v < H; ++v)
+    for (std::size_t u = 0; u < W; ++u) {
+      const std::size_t i = v * W + u;
+      if (sil[i]) CHECK(grown[i]);
+      if (!grown[i] || sil[i]) continue;
+      ++added;
+      double nearest = 1e9;
+      for (std::size_t vv = (v > 5 ? v - 5 : 0); vv < std::min(H, v + 6); ++vv)
+        for (std::size_t uu = (u > 5 ? u - 5 : 0); uu < std::min(W, u + 6); ++uu)
+          if (sil[vv * W + uu])
+            nearest =
+                std::min(nearest, std::hypot(static_cast<double>(uu) - static_cast<double>(u),
+                                             static_cast<double>(vv) - static_cast<double>(v)));
+      CHECK(nearest <= 4.25);  // a disc of 4 px, OpenCV's ellipse a little beyond on diagonals
+    }
+  // A 4 px band around the outline: several pixels per outline pixel.
+  CHECK(added > 2 * static_cast<std::size_t>(std::sqrt(static_cast<double>(sil_pixels))));
+}
+
+TEST_CASE("tool: the filter recovers a known joint bias", "[tool]") {
+  // A fixed 6 cm shaft and a 4 cm link on a revolute elbow about the view axis, 10 cm in front
+  // of the camera: the link's silhouette shows the elbow's angle (10 degrees: 7 mm, 21 px at the
+  // link's end). Masks from the true angles; the readings 10 degrees low; exact hand-eye.
+  const auto model = tool::parse_tool_model(R"(name: arm
+tip: {joint: elbow, xyz: [0.04, 0, 0]}
+joints:
+  - name: shaft
+    type: fixed
+    geometry: [{type: cylinder, from: [-0.06, 0, 0], to: [0, 0, 0], radius: 0.003}]
+  - name: elbow
+    type: revolute
+    parent: shaft
+    axis: [0, 0, 1]
+    limits: [-1, 1]
+    geometry: [{type: cylinder, from: [0, 0, 0], to: [0.04, 0, 0], radius: 0.003}]
+)",
+                                            "arm.yaml");
+  io::CameraInfo cam;
+  cam.fx = cam.fy = 300;
+  cam.cx = 160;
+  cam.cy = 120;
+  cam.width = 320;
+  cam.height = 240;
+  Eigen::Isometry3d T_camera_base = Eigen::Isometry3d::Identity();
+  T_camera_base.translation() = Vector3d(-0.01, 0, 0.1);
+  constexpr double kBias = 10 * kPi / 180;
+  auto run = [&](bool biases) {
+    tool::ToolFilterParams fp;
+    if (biases) {
+      fp.bias_joints = {"elbow"};
+      fp.bias_init_deg = 6;
+      fp.bias_prior_deg = 20;
+    }
+    tool::ToolParticleFilter filter(model, cam, fp);
+    std::vector<double> bias;
+    double tip_px = 0;
+    for (int k = 0; k < 8; ++k) {
+      const double angle = 0.3 * std::sin(0.4 * k);
+      const auto truth = in_camera(tool::forward_kinematics(model, {angle}), T_camera_base);
+      const auto mask = tool::rasterise_silhouette(model, truth, cam);
+      const auto u = filter.update({angle - kBias}, T_camera_base, mask, {});
+      CHECK(u.observed);
+      CHECK(u.joint_bias_rad.size() == (biases ? 1u : 0u));
+      bias = u.joint_bias_rad;
+      if (k >= 4) {  // the image-plane error (no depth here: the distance is loosely held)
+        const Vector3d tip = truth[1] * Vector3d(0.04, 0, 0);
+        const Eigen::Vector2d px(cam.fx * tip.x() / tip.z() + cam.cx,
+                                 cam.fy * tip.y() / tip.z() + cam.cy);
+        tip_px += (u.filtered.tip_px - px).norm() / 4;
+      }
+    }
+    return std::make_pair(bias, tip_px);
+  };
+  const auto [bias, with_px] = run(true);
+  const auto [none, without_px] = run(false);
+  REQUIRE(bias.size() == 1);
+  INFO("elbow bias " << bias[0] * 180 / kPi << " deg; tip " << with_px << " px with, " << without_px
+                     << " px without");
+  // The readings are 10 degrees low: the bias that undoes them is +10.
+  CHECK(std::abs(bias[0] - kBias) < 2 * kPi / 180);
+  CHECK(with_px < 3.0);
+  CHECK(with_px < 0.5 * without_px);
+  // A joint the model does not have, one without readings (fixed, mimic) or a prismatic one is
+  // refused.
+  tool::ToolFilterParams bad;
+  for (const char* name : {"wrist", "shaft"}) {
+    bad.bias_joints = {name};
+    CHECK_THROWS_AS(tool::ToolParticleFilter(model, cam, bad), std::invalid_argument);
+  }
+  const auto chain = tool::parse_tool_model(kChain, "hand.yaml");
+  for (const char* name : {"b", "d"}) {  // prismatic, mimic
+    bad.bias_joints = {name};
+    CHECK_THROWS_AS(tool::ToolParticleFilter(chain, cam, bad), std::invalid_argument);
+  }
+  bad.bias_joints = {"a", "a"};
+  CHECK_THROWS_AS(tool::ToolParticleFilter(chain, cam, bad), std::invalid_argument);
 }

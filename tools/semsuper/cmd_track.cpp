@@ -264,6 +264,11 @@ int run_track(const cli::Args& args) {
   const io::Dataset& dataset = use_stereo ? stereo_data->dataset : *plain;
   // The tool half, when the dataset has kinematics (docs/tools.md).
   auto tool_run = tool_run_for(dataset, tool_params_from(args));
+  const auto tool_mask = tool_mask_from(args);
+  if (!tool_run && tool_mask.mode != ToolMask::segmentation)
+    throw io::IoError(dataset.root() / "kinematics",
+                      "no joints.csv: --tool-mask " + args.get_or("tool-mask", "") +
+                          " needs the tool's kinematics (docs/formats.md)");
   prepare_output_folder(dir);
   engine::Context context(context_options(args));
   auto source = dataset_source(dataset);
@@ -286,15 +291,27 @@ int run_track(const cli::Args& args) {
   Progress progress("track", static_cast<std::uint32_t>(source.count));
   const bool trace = args.flag("trace");
   FrameHook hook;
-  if (renderer || trace || tool_run)
+  // The tool's class groups in the renders: those of the frames' scores (as the model's).
+  const auto class_groups =
+      tracker::class_groups_for(static_cast<std::uint32_t>(source.classes.size()));
+  if (renderer || trace)
     hook = [&](const FrameHookData& h) {
       if (trace) print_trace(h);
-      if (tool_run) tool_run->frame(*h.frame);
-      if (renderer) renderer->frame(h);
+      if (!renderer) return;
+      if (!tool_run) return renderer->frame(h);
+      const auto tool = tool_run->surfels(h.id, class_groups);
+      renderer->frame(h, &tool);
     };
   TrackingControl control;
   control.strict = args.flag("strict");
   control.stop = [] { return g_stop_signal != 0; };
+  // The tool is filtered before the tissue is tracked, so that its silhouette can be the tissue's
+  // exclusion mask (--tool-mask); the filter reads only the frame.
+  if (tool_run)
+    control.before_track = [&](const io::Frame& f, std::vector<std::uint8_t>& excluded) {
+      tool_run->frame(f);
+      if (params.exclude_tool) exclude_tool(*tool_run, f, tool_mask, excluded);
+    };
   StopSignals signals;
   const auto run = run_tracking(
       context, source, params,
@@ -920,6 +937,7 @@ Command track_command() {
                      "off: report the frame and go on"});
   for (auto& o : render_options()) options.push_back(o);
   for (auto& o : tool_options()) options.push_back(o);
+  for (auto& o : tool_mask_options()) options.push_back(o);
   options.push_back({"trace", "",
                      "print every solver trial per frame: iteration, damping mu, cost before and "
                      "after, the linear model's predicted decrease, ICP pairs, CG iterations, "

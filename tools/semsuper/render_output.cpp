@@ -252,10 +252,29 @@ RunRenderer::RunRenderer(engine::Context& context, const io::CameraInfo& camera,
     : impl_(std::make_unique<Impl>(context, camera, classes, std::move(options))) {}
 RunRenderer::~RunRenderer() = default;
 
-void RunRenderer::frame(const FrameHookData& d) {
+namespace {
+
+// `extra`'s surfels after `to`'s; scores in `to`'s class groups (zero where `extra` has none).
+void append_surfels(tracker::SurfelArrays& to, const tracker::SurfelArrays& extra) {
+  const std::size_t n = to.size();
+  to.positions.insert(to.positions.end(), extra.positions.begin(), extra.positions.end());
+  to.normals.insert(to.normals.end(), extra.normals.begin(), extra.normals.end());
+  to.colours.insert(to.colours.end(), extra.colours.begin(), extra.colours.end());
+  to.node_ids.resize(to.positions.size(), glm::uvec4(0));
+  to.weights.resize(to.positions.size(), glm::vec4(1, 0, 0, 0));
+  if (to.class_groups == 0) return;
+  to.scores.resize(to.positions.size() * to.class_groups, glm::vec4(0));
+  for (std::size_t k = 0; k < extra.size(); ++k)
+    for (std::uint32_t g = 0; g < std::min(to.class_groups, extra.class_groups); ++g)
+      to.scores[(n + k) * to.class_groups + g] = extra.scores[k * extra.class_groups + g];
+}
+
+}  // namespace
+
+void RunRenderer::frame(const FrameHookData& d, const tracker::SurfelArrays* extra) {
   auto& m = *impl_;
   if (m.options.every > 1 && d.index % m.options.every != 0) return;
-  const auto surfels = d.tracker->snapshot();
+  auto surfels = d.tracker->snapshot();
   const auto cam = intrinsics_of(m.camera);
   if (!m.orbit && surfels.size() > 0) {  // a virtual camera around the first model's centre
     glm::dvec3 c(0);
@@ -264,6 +283,7 @@ void RunRenderer::frame(const FrameHookData& d) {
     m.orbit = tracker::RenderView::orbit(cam, target, glm::length(target), m.options.orbit_yaw_deg,
                                          m.options.orbit_pitch_deg);
   }
+  if (extra && extra->size() > 0) append_surfels(surfels, *extra);
   const auto model = m.renderer.render(surfels, tracker::RenderView{cam}, m.palette);
   const auto orbit = m.orbit ? m.renderer.render(surfels, *m.orbit, m.palette) : model;
   char name[32];

@@ -64,15 +64,17 @@ std::vector<cli::Option> render_options();
 RunRenderOptions render_options_from(const cli::Args& args, const std::filesystem::path& dir);
 
 /// `track --render`: per rendered frame, panel/<id>.png (input + tracks | depth | segmentation /
-/// model | semantic | virtual view), overlay/<id>.png (input with ground-truth and predicted
-/// tracks), with `views` model/, semantic/ and orbit/ (semantic, virtual camera), and
-/// panel.mp4 + overlay.mp4.
+/// model | semantic | virtual view, the tracked tool drawn in the last three), overlay/<id>.png
+/// (input with ground-truth and predicted tracks), with `views` model/, semantic/ and orbit/
+/// (semantic, virtual camera), and panel.mp4 + overlay.mp4.
 class RunRenderer {
  public:
   RunRenderer(engine::Context& context, const io::CameraInfo& camera, const io::ClassTable& classes,
               RunRenderOptions options);
   ~RunRenderer();
-  void frame(const FrameHookData& data);
+  /// Renders frame `data`; `extra` (the tracked tool, ToolRun::surfels) is drawn with the
+  /// model's surfels in the model, semantic and virtual views.
+  void frame(const FrameHookData& data, const tracker::SurfelArrays* extra = nullptr);
   /// Closes the videos, named as final only when `complete`; returns one line saying what was
   /// written.
   std::string finish(bool complete = true);

@@ -1,16 +1,20 @@
 #include "tool_tracking.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace semsuper::tools {
 
 ToolRun::ToolRun(tool::Kinematics kinematics, const io::CameraInfo& camera,
                  const io::ClassTable& classes, const tool::ToolFilterParams& params)
-    : kinematics_(std::move(kinematics)), filter_(kinematics_.model, camera, params) {
+    : kinematics_(std::move(kinematics)),
+      filter_(kinematics_.model, camera, params),
+      camera_(camera) {
   for (const auto& c : classes.classes) {
     if (c.id >= tool_class_.size()) tool_class_.resize(c.id + 1u, false);
     tool_class_[c.id] = c.role == io::ClassRole::tool;
+    if (tool_label_ < 0 && c.role == io::ClassRole::tool) tool_label_ = static_cast<int>(c.id);
   }
   track_ = tool::tool_track_for(kinematics_.model, camera);
 }
@@ -43,7 +47,49 @@ void ToolRun::frame(const io::Frame& f) {
   out.filter_cpu_ms = u.cpu_ms;
   out.estimates["filtered"] = u.filtered;
   out.estimates["raw"] = u.raw;
+  const auto& bias_joints = filter_.params().bias_joints;
+  for (std::size_t b = 0; b < u.joint_bias_rad.size() && b < bias_joints.size(); ++b)
+    out.joint_bias_rad[bias_joints[b]] = u.joint_bias_rad[b];
   track_.frames.push_back(std::move(out));
+}
+
+const tool::ToolPose* ToolRun::filtered_pose(std::int64_t id) const {
+  if (track_.frames.empty() || track_.frames.back().frame != id) return nullptr;
+  const auto& e = track_.frames.back().estimates;
+  const auto it = e.find("filtered");
+  return it == e.end() ? nullptr : &it->second;
+}
+
+tracker::SurfelArrays ToolRun::surfels(std::int64_t id, std::uint32_t class_groups) const {
+  tracker::SurfelArrays s;
+  const auto* pose = filtered_pose(id);
+  if (!pose) return s;
+  // About 1.2 px between samples at the tip's depth: the discs close up there and nearer; the
+  // shaft's far end, smaller on screen, is oversampled.
+  tool::SurfaceSampling sampling;
+  const double z = std::max(pose->tip_camera_m.z(), 0.01);
+  sampling.spacing_m = 1.2 * z / std::max(camera_.fx, 1.0);
+  const auto samples = tool::sample_tool_surface(kinematics_.model, pose->T_camera_joint, sampling);
+  s.class_groups = std::min(class_groups, tracker::kMaxClassGroups);
+  glm::vec4 score[tracker::kMaxClassGroups] = {glm::vec4(0), glm::vec4(0)};
+  if (tool_label_ >= 0 && static_cast<std::uint32_t>(tool_label_) < 4 * s.class_groups)
+    score[tool_label_ / 4][tool_label_ % 4] = 1.0f;
+  for (const auto& q : samples) {
+    if (q.position_m.z() <= 0) continue;
+    s.positions.emplace_back(static_cast<float>(q.position_m.x()),
+                             static_cast<float>(q.position_m.y()),
+                             static_cast<float>(q.position_m.z()), static_cast<float>(q.radius_m));
+    s.normals.emplace_back(static_cast<float>(q.normal.x()), static_cast<float>(q.normal.y()),
+                           static_cast<float>(q.normal.z()), 1.0f);
+    // Steel grey, lit from the tracking camera (the model view shows colours unshaded).
+    const auto lit =
+        static_cast<float>(0.35 + 0.65 * std::abs(q.normal.dot(q.position_m.normalized())));
+    s.colours.emplace_back(0.62f * lit, 0.64f * lit, 0.68f * lit, 0.0f);
+    s.node_ids.emplace_back(0u);
+    s.weights.emplace_back(1.0f, 0.0f, 0.0f, 0.0f);
+    for (std::uint32_t g = 0; g < s.class_groups; ++g) s.scores.push_back(score[g]);
+  }
+  return s;
 }
 
 std::string ToolRun::summary() const {
@@ -71,14 +117,68 @@ std::optional<ToolRun> tool_run_for(const io::Dataset& dataset,
                                     const tool::ToolFilterParams& params) {
   auto k = tool::read_dataset_kinematics(dataset.root());
   if (!k) return std::nullopt;
-  return std::optional<ToolRun>(std::in_place, std::move(*k), dataset.camera(), dataset.classes(),
-                                params);
+  const auto model_file = k->model_file;
+  try {
+    return std::optional<ToolRun>(std::in_place, std::move(*k), dataset.camera(), dataset.classes(),
+                                  params);
+  } catch (const std::invalid_argument& e) {  // a bias joint the model lacks
+    throw cli::UsageError(std::string("--tool-biases: ") + e.what() + " (" + model_file.string() +
+                          ")");
+  }
 }
 
 std::vector<cli::Option> tool_options() {
   return {{"tool-particles", "N", "tool tracking (datasets with kinematics/): particles", "300"},
           {"tool-seed", "N", "tool tracking: the particle filter's random seed", "1"},
-          {"tool-depth", "on|off", "tool tracking: the depth term of the likelihood", "on"}};
+          {"tool-depth", "on|off", "tool tracking: the depth term of the likelihood", "on"},
+          {"tool-biases", "JOINT,...|none",
+           "tool tracking: estimate a constant bias of these revolute joints' readings in the "
+           "filter (e.g. roll,wrist for the synthetic grasper)",
+           "none"}};
+}
+
+std::vector<cli::Option> tool_mask_options() {
+  return {
+      {"tool-mask", "segmentation|silhouette|both",
+       "tool tracking: what the tissue tracker excludes as the tool: the tool classes of the "
+       "segmentation, the filtered tool's silhouette (grown by --tool-mask-dilate), or both "
+       "(silhouette and both need kinematics/; frames without readings use the segmentation)",
+       "segmentation"},
+      {"tool-mask-dilate", "PX", "--tool-mask silhouette|both: grow the silhouette by PX", "4"}};
+}
+
+ToolMaskOptions tool_mask_from(const cli::Args& args) {
+  ToolMaskOptions o;
+  const auto mode = args.get_or("tool-mask", "segmentation");
+  if (mode == "segmentation")
+    o.mode = ToolMask::segmentation;
+  else if (mode == "silhouette")
+    o.mode = ToolMask::silhouette;
+  else if (mode == "both")
+    o.mode = ToolMask::both;
+  else
+    throw cli::UsageError("--tool-mask takes segmentation, silhouette or both, not '" + mode + "'");
+  o.dilate_px = args.get_double("tool-mask-dilate", o.dilate_px);
+  if (!(o.dilate_px >= 0 && o.dilate_px <= 100))
+    throw cli::UsageError("--tool-mask-dilate must be in 0..100 px");
+  return o;
+}
+
+void exclude_tool(const ToolRun& run, const io::Frame& f, const ToolMaskOptions& options,
+                  std::vector<std::uint8_t>& excluded) {
+  if (options.mode == ToolMask::segmentation) return;
+  const auto* pose = run.filtered_pose(f.id);
+  if (!pose) return;  // no readings here: the segmentation's
+  const auto& cam = run.camera();
+  const auto sil = tool::tool_exclusion_mask(run.kinematics().model, pose->T_camera_joint, cam,
+                                             options.dilate_px);
+  if (options.mode == ToolMask::silhouette) {
+    excluded.clear();
+    if (!f.mask.empty())
+      for (const auto v : f.mask) excluded.push_back(v != 0);
+  }
+  if (excluded.empty()) excluded.assign(sil.size(), 0);
+  for (std::size_t i = 0; i < excluded.size() && i < sil.size(); ++i) excluded[i] |= sil[i];
 }
 
 tool::ToolFilterParams tool_params_from(const cli::Args& args) {
@@ -88,6 +188,18 @@ tool::ToolFilterParams tool_params_from(const cli::Args& args) {
   const auto depth = args.get_or("tool-depth", "on");
   if (depth != "on" && depth != "off") throw cli::UsageError("--tool-depth takes on or off");
   p.use_depth = depth == "on";
+  const auto biases = args.get_or("tool-biases", "none");
+  if (biases != "none") {
+    std::string item;
+    for (std::size_t k = 0; k <= biases.size(); ++k)
+      if (k == biases.size() || biases[k] == ',') {
+        if (item.empty()) throw cli::UsageError("--tool-biases: an empty joint name");
+        p.bias_joints.push_back(item);
+        item.clear();
+      } else {
+        item += biases[k];
+      }
+  }
   if (const auto why = p.validate(); !why.empty()) throw cli::UsageError("--tool-*: " + why);
   return p;
 }

@@ -261,6 +261,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     }
     std::vector<std::uint8_t> excluded;
     if (params.exclude_tool) excluded = excluded_pixels(f.labels, f.mask, tool);
+    if (control.before_track) control.before_track(f, excluded);
     std::vector<float> depth = f.depth_m;
     if (depth.empty()) depth.assign(std::size_t{c.width} * c.height, 0.0f);
     const std::size_t pixels = std::size_t{c.width} * c.height;

@@ -142,6 +142,10 @@ using FrameHook = std::function<void(const FrameHookData&)>;
 struct TrackingControl {
   bool strict = false;         ///< stop at the first unreadable frame (default: report, go on)
   std::function<bool()> stop;  ///< polled after every frame: true ends the run (interrupted)
+  /// Called with each frame before it is tracked and the pixels the tracker is to exclude
+  /// (excluded_pixels when the parameters exclude the tool, else none; empty when none), which
+  /// it may change (`track --tool-mask`).
+  std::function<void(const io::Frame&, std::vector<std::uint8_t>& excluded)> before_track;
 };
 
 /// Runs the tracker over `source`; `progress(done, total)` and `hook` after every frame. A frame

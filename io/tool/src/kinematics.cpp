@@ -242,6 +242,11 @@ void write_tool_track(const fs::path& file, const ToolTrack& t) {
     fj["spread_mm"] = f.spread_mm;
     fj["filter_ms"] = f.filter_ms;
     fj["filter_cpu_ms"] = f.filter_cpu_ms;
+    if (!f.joint_bias_rad.empty()) {
+      nlohmann::ordered_json b;
+      for (const auto& [name, v] : f.joint_bias_rad) b[name] = v;
+      fj["joint_bias_rad"] = b;
+    }
     nlohmann::ordered_json est;
     for (const auto& [name, p] : f.estimates) {
       nlohmann::ordered_json pj;
@@ -297,6 +302,9 @@ ToolTrack read_tool_track(const fs::path& file) {
       if (const auto* v = fv.find("filter_ms"); v && v->is_number()) f.filter_ms = v->as_number();
       if (const auto* v = fv.find("filter_cpu_ms"); v && v->is_number())
         f.filter_cpu_ms = v->as_number();
+      if (const auto* b = fv.find("joint_bias_rad"))
+        for (const auto& [name, v] : b->as_object("joint_bias_rad"))
+          f.joint_bias_rad[name] = v.as_number("joint_bias_rad." + name);
       for (const auto& [name, pv] : fv.at("estimates").as_object("estimates")) {
         ToolPose p;
         const auto& tip = pv.at("tip_camera_m").as_array("tip_camera_m");

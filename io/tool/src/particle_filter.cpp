@@ -233,6 +233,8 @@ std::string ToolFilterParams::validate() const {
   if (min_tool_pixels < 1) return "min tool pixels must be at least 1";
   if (!(relock_px > 0)) return "relock threshold must be positive";
   if (!(prior_rotation_deg > 0 && prior_translation_mm > 0)) return "prior must be positive";
+  if (!(bias_init_deg >= 0 && bias_walk_deg >= 0 && bias_prior_deg > 0))
+    return "bias spreads must be >= 0 and the bias prior positive";
   return {};
 }
 
@@ -396,13 +398,41 @@ ToolParticleFilter::ToolParticleFilter(ToolModel model, io::CameraInfo camera,
                                        ToolFilterParams params)
     : model_(std::move(model)), camera_(camera), params_(params), rng_(params.seed) {
   if (const auto why = params_.validate(); !why.empty()) throw std::invalid_argument(why);
+  const auto actuated = model_.actuated();
+  for (const auto& name : params_.bias_joints) {
+    const int j = model_.find(name);
+    const auto at = std::find(actuated.begin(), actuated.end(), j);
+    if (j < 0 || at == actuated.end() ||
+        model_.joints[static_cast<std::size_t>(j)].type != JointType::revolute)
+      throw std::invalid_argument("bias joint '" + name + "' is not a revolute joint with " +
+                                  "readings of tool " + model_.name);
+    const auto k = static_cast<std::size_t>(at - actuated.begin());
+    if (std::find(bias_index_.begin(), bias_index_.end(), k) != bias_index_.end())
+      throw std::invalid_argument("bias joint '" + name + "' is named twice");
+    bias_index_.push_back(k);
+  }
+  last_locked_bias_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bias_index_.size()));
 }
 
-void ToolParticleFilter::diffuse(double rot, double trans) {
+std::vector<Eigen::Isometry3d> ToolParticleFilter::biased_raw(
+    const std::vector<double>& readings, const Eigen::Isometry3d& T_camera_base,
+    const Eigen::VectorXd& bias) const {
+  std::vector<double> q = readings;
+  for (std::size_t b = 0; b < bias_index_.size() && bias_index_[b] < q.size(); ++b)
+    q[bias_index_[b]] += bias(static_cast<Eigen::Index>(b));
+  std::vector<Eigen::Isometry3d> T;
+  for (const auto& t : forward_kinematics(model_, q)) T.push_back(T_camera_base * t);
+  return T;
+}
+
+void ToolParticleFilter::diffuse(double rot, double trans, double bias) {
   std::normal_distribution<double> g(0.0, 1.0);
-  for (auto& x : particles_) {
+  for (std::size_t p = 0; p < particles_.size(); ++p) {
+    auto& x = particles_[p];
     for (int k = 0; k < 3; ++k) x(k) += rot * g(rng_);
     for (int k = 3; k < 6; ++k) x(k) += trans * g(rng_);
+    if (!biases_.empty())  // no draws without biases: the filter without them is unchanged
+      for (Eigen::Index k = 0; k < biases_[p].size(); ++k) biases_[p](k) += bias * g(rng_);
   }
 }
 
@@ -412,17 +442,22 @@ void ToolParticleFilter::resample(const std::vector<double>& w) {
   std::uniform_real_distribution<double> u(0.0, 1.0 / static_cast<double>(n));
   const double u0 = u(rng_);
   std::vector<Correction> next(n);
+  std::vector<Eigen::VectorXd> next_bias(biases_.empty() ? 0 : n);
   double cum = w[0];
   std::size_t i = 0;
   for (std::size_t k = 0; k < n; ++k) {
     const double target = u0 + static_cast<double>(k) / static_cast<double>(n);
     while (target > cum && i + 1 < n) cum += w[++i];
     next[k] = particles_[i];
+    if (!biases_.empty()) next_bias[k] = biases_[i];
   }
   particles_ = std::move(next);
+  biases_ = std::move(next_bias);
 }
 
 ToolParticleFilter::Weighing ToolParticleFilter::weigh(const std::vector<Eigen::Isometry3d>& raw,
+                                                       const std::vector<double>& readings,
+                                                       const Eigen::Isometry3d& T_camera_base,
                                                        const ToolObservation& obs) {
   const std::size_t n = particles_.size();
   std::vector<double> logw(n);
@@ -430,15 +465,20 @@ ToolParticleFilter::Weighing ToolParticleFilter::weigh(const std::vector<Eigen::
   r.weights.resize(n);
   std::vector<Eigen::Isometry3d> T(raw.size());
   const double pr = params_.prior_rotation_deg * kDeg, pt = params_.prior_translation_mm / 1000;
+  const double pb = params_.bias_prior_deg * kDeg;
   double best = -1e300;
   for (std::size_t k = 0; k < n; ++k) {
     const Correction& x = particles_[k];
-    for (std::size_t j = 0; j < raw.size(); ++j) T[j] = apply_correction(x, pivot_, raw[j]);
+    const auto own = biases_.empty() ? std::vector<Eigen::Isometry3d>{}
+                                     : biased_raw(readings, T_camera_base, biases_[k]);
+    const auto& from = biases_.empty() ? raw : own;
+    for (std::size_t j = 0; j < from.size(); ++j) T[j] = apply_correction(x, pivot_, from[j]);
     const PoseCost c = pose_cost(model_, T, camera_, obs, params_);
     // The lumped error is bounded: a Gaussian prior keeps particles from wandering off to
     // misclassified blobs while the tool is out of view.
     logw[k] = c.log_likelihood(params_) -
               0.5 * (x.head<3>().squaredNorm() / (pr * pr) + x.tail<3>().squaredNorm() / (pt * pt));
+    if (!biases_.empty()) logw[k] -= 0.5 * biases_[k].squaredNorm() / (pb * pb);
     r.max_samples = std::max(r.max_samples, c.contour_samples);
     if (logw[k] > best) {
       best = logw[k];
@@ -477,13 +517,16 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
   const std::size_t n = static_cast<std::size_t>(params_.particles);
   const double rot0 = params_.init_rotation_deg * kDeg, trans0 = params_.init_translation_mm / 1000;
   const double rotw = params_.walk_rotation_deg * kDeg, transw = params_.walk_translation_mm / 1000;
+  const double bias0 = params_.bias_init_deg * kDeg, biasw = params_.bias_walk_deg * kDeg;
+  const auto nb = static_cast<Eigen::Index>(bias_index_.size());
   if (!started_) {
     pivot_ = u.raw.tip_camera_m;
     particles_.assign(n, Correction::Zero());
-    diffuse(rot0, trans0);
+    if (nb > 0) biases_.assign(n, Eigen::VectorXd::Zero(nb));
+    diffuse(rot0, trans0, bias0);
     started_ = true;
   } else {
-    diffuse(rotw, transw);
+    diffuse(rotw, transw, biasw);
   }
   std::vector<double> w(n, 1.0 / static_cast<double>(n));
   u.observed = obs && obs->tool_pixels >= params_.min_tool_pixels;
@@ -494,36 +537,41 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
     // the image: tool pixels there are misclassified, not the tool; keep the prediction.
     Correction predicted = Correction::Zero();
     for (const auto& x : particles_) predicted += x / static_cast<double>(n);
+    Eigen::VectorXd predicted_bias = Eigen::VectorXd::Zero(nb);
+    for (const auto& b : biases_) predicted_bias += b / static_cast<double>(n);
     std::vector<Eigen::Isometry3d> T_pred;
-    for (const auto& T : raw) T_pred.push_back(apply_correction(predicted, pivot_, T));
+    for (const auto& T : nb > 0 ? biased_raw(readings, T_camera_base, predicted_bias) : raw)
+      T_pred.push_back(apply_correction(predicted, pivot_, T));
     if (pose_cost(model_, T_pred, camera_, *obs, params_).contour_samples < kMinContourSamples)
       u.observed = false;
     Weighing first;
-    if (u.observed) first = weigh(raw, *obs);
+    if (u.observed) first = weigh(raw, readings, T_camera_base, *obs);
     // Annealing: weigh, resample, diffuse with a shrinking spread; the last layer's weights
     // give the estimate. Lost (or never found): the initial spread and more layers.
-    auto run_layers = [&](int layers, double rot, double trans, Weighing* given) {
+    auto run_layers = [&](int layers, double rot, double trans, double bias, Weighing* given) {
       double best_sil = 0;
       for (int l = 0; l < layers; ++l) {
-        const Weighing r = l == 0 && given ? *given : weigh(raw, *obs);
+        const Weighing r = l == 0 && given ? *given : weigh(raw, readings, T_camera_base, *obs);
         w = r.weights;
         best_sil = r.best_silhouette_px;
         if (l + 1 == layers) break;
         resample(w);
         const double f = std::pow(0.6, l + 1);
-        diffuse(std::max(rotw * 0.5, rot * f), std::max(transw * 0.5, trans * f));
+        diffuse(std::max(rotw * 0.5, rot * f), std::max(transw * 0.5, trans * f),
+                std::max(biasw * 0.5, bias * f));
       }
       return best_sil;
     };
     if (u.observed) {
-      double best_sil = locked_ ? run_layers(params_.layers, rotw, transw, &first)
-                                : run_layers(params_.init_layers, rot0, trans0, &first);
+      double best_sil = locked_ ? run_layers(params_.layers, rotw, transw, biasw, &first)
+                                : run_layers(params_.init_layers, rot0, trans0, bias0, &first);
       if (locked_ && best_sil > params_.relock_px) {
         // Lost: start again from the last estimate that fitted, with the initial spread.
         u.relocked = true;
         particles_.assign(n, last_locked_);
-        diffuse(rot0, trans0);
-        best_sil = run_layers(params_.init_layers, rot0, trans0, nullptr);
+        if (nb > 0) biases_.assign(n, last_locked_bias_);
+        diffuse(rot0, trans0, bias0);
+        best_sil = run_layers(params_.init_layers, rot0, trans0, bias0, nullptr);
       }
       locked_ = best_sil <= params_.relock_px;
     } else {
@@ -533,11 +581,21 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
   // Estimate: the weighted mean (rotation vectors average well at these spreads).
   Correction mean = Correction::Zero();
   for (std::size_t k = 0; k < n; ++k) mean += w[k] * particles_[k];
+  Eigen::VectorXd mean_bias = Eigen::VectorXd::Zero(nb);
+  for (std::size_t k = 0; k < biases_.size(); ++k) mean_bias += w[k] * biases_[k];
+  // The raw tip with a particle's biases (the readings' tip without biases).
+  const auto biased_tip = [&](const Eigen::VectorXd& b) -> Eigen::Vector3d {
+    if (nb == 0) return u.raw.tip_camera_m;
+    std::vector<double> q = readings;
+    for (std::size_t j = 0; j < bias_index_.size(); ++j)
+      q[bias_index_[j]] += b(static_cast<Eigen::Index>(j));
+    return T_camera_base * tip_position(model_, forward_kinematics(model_, q));
+  };
   Eigen::Vector3d tip_mean = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> tips(n);
   for (std::size_t k = 0; k < n; ++k) {
-    tips[k] =
-        apply_correction(particles_[k], pivot_, Eigen::Isometry3d::Identity()) * u.raw.tip_camera_m;
+    tips[k] = apply_correction(particles_[k], pivot_, Eigen::Isometry3d::Identity()) *
+              biased_tip(nb > 0 ? biases_[k] : mean_bias);
     tip_mean += w[k] * tips[k];
   }
   double var = 0;
@@ -545,10 +603,15 @@ ToolFilterUpdate ToolParticleFilter::update(const std::vector<double>& readings,
   u.spread_mm = 1000 * std::sqrt(var);
   if (u.observed) resample(w);
   u.correction = mean;
-  if (u.observed && locked_) last_locked_ = mean;
-  for (const auto& T : raw) u.filtered.T_camera_joint.push_back(apply_correction(mean, pivot_, T));
+  u.joint_bias_rad.assign(mean_bias.data(), mean_bias.data() + mean_bias.size());
+  if (u.observed && locked_) {
+    last_locked_ = mean;
+    last_locked_bias_ = mean_bias;
+  }
+  for (const auto& T : nb > 0 ? biased_raw(readings, T_camera_base, mean_bias) : raw)
+    u.filtered.T_camera_joint.push_back(apply_correction(mean, pivot_, T));
   u.filtered.tip_camera_m =
-      apply_correction(mean, pivot_, Eigen::Isometry3d::Identity()) * u.raw.tip_camera_m;
+      apply_correction(mean, pivot_, Eigen::Isometry3d::Identity()) * biased_tip(mean_bias);
   const auto& q = u.filtered.tip_camera_m;
   u.filtered.tip_px = {camera_.fx * q.x() / q.z() + camera_.cx,
                        camera_.fy * q.y() / q.z() + camera_.cy};

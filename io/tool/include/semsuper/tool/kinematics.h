@@ -68,6 +68,9 @@ struct ToolFrame {
   double filter_ms = 0;                       ///< wall time
   double filter_cpu_ms = 0;                   ///< CPU time (one thread)
   std::map<std::string, ToolPose> estimates;  ///< "truth", or "filtered" and "raw"
+  /// The filter's estimated joint biases (rad, added to the readings), by joint; empty without
+  /// (ToolFilterParams::bias_joints).
+  std::map<std::string, double> joint_bias_rad;
 };
 
 struct ToolTrack {

@@ -54,6 +54,14 @@ struct ToolFilterParams {
   /// Best particle's mean boundary distance above this after the layers: the fit is lost and
   /// the spread re-opened to the initial one.
   double relock_px = 5.0;
+  /// Joint biases in the state (the "biases of the last joints"): these revolute
+  /// joints (actuated, by name) get an estimated constant offset each, added to their readings
+  /// before the forward kinematics; Gaussian initial spread, random walk and prior (std, deg).
+  /// Empty: no biases (the state is the 6-DoF correction alone).
+  std::vector<std::string> bias_joints;
+  double bias_init_deg = 1.0;
+  double bias_walk_deg = 0.05;
+  double bias_prior_deg = 3.0;
 
   /// Empty when valid, else what is wrong.
   std::string validate() const;
@@ -105,13 +113,16 @@ struct ToolFilterUpdate {
   double spread_mm = 0;  ///< std of the tip over the particles (root of the summed variances)
   PoseCost cost;         ///< of the filtered pose (observed frames)
   Correction correction = Correction::Zero();
+  /// The estimated joint biases (rad), in ToolFilterParams::bias_joints order; empty without.
+  std::vector<double> joint_bias_rad;
   double ms = 0;      ///< wall time of update() including the observation's preparation
   double cpu_ms = 0;  ///< the same as CPU time of the calling thread (the filter is one thread)
 };
 
 class ToolParticleFilter {
  public:
-  /// Throws std::invalid_argument when params are invalid.
+  /// Throws std::invalid_argument when params are invalid (a bias joint that is not a revolute
+  /// actuated joint of `model` included).
   ToolParticleFilter(ToolModel model, io::CameraInfo camera, ToolFilterParams params);
 
   /// One frame: predict (random walk), weigh against `obs` when it has enough tool pixels
@@ -125,24 +136,34 @@ class ToolParticleFilter {
                           const std::vector<float>& depth_m);
 
   const std::vector<Correction>& particles() const { return particles_; }
+  /// Per particle its joint biases (rad, ToolFilterParams::bias_joints order); empty without.
+  const std::vector<Eigen::VectorXd>& particle_biases() const { return biases_; }
   const ToolModel& model() const { return model_; }
   const ToolFilterParams& params() const { return params_; }
 
  private:
-  void diffuse(double rotation_rad, double translation_m);
+  void diffuse(double rotation_rad, double translation_m, double bias_rad);
   void resample(const std::vector<double>& weights);
   struct Weighing {
     std::vector<double> weights;
     double best_silhouette_px = 0;  ///< of the most likely particle
     std::size_t max_samples = 0;    ///< most contour samples in the image over the particles
   };
-  Weighing weigh(const std::vector<Eigen::Isometry3d>& raw, const ToolObservation& obs);
+  Weighing weigh(const std::vector<Eigen::Isometry3d>& raw, const std::vector<double>& readings,
+                 const Eigen::Isometry3d& T_camera_base, const ToolObservation& obs);
+  /// The joint frames in the camera frame for the readings with `bias` added (no correction).
+  std::vector<Eigen::Isometry3d> biased_raw(const std::vector<double>& readings,
+                                            const Eigen::Isometry3d& T_camera_base,
+                                            const Eigen::VectorXd& bias) const;
 
   ToolModel model_;
   io::CameraInfo camera_;
   ToolFilterParams params_;
   std::mt19937_64 rng_;
   std::vector<Correction> particles_;
+  std::vector<Eigen::VectorXd> biases_;  ///< per particle; empty without bias joints
+  std::vector<std::size_t> bias_index_;  ///< per bias joint its index in the readings
+  Eigen::VectorXd last_locked_bias_;
   Eigen::Vector3d pivot_ = Eigen::Vector3d::Zero();
   Correction last_locked_ = Correction::Zero();
   bool started_ = false, locked_ = false;
