@@ -146,8 +146,9 @@ struct FlowParams {
   enum class Source { model, frame } source = Source::model;
   /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
   float consistency_px = 1.0f;
-  /// Residuals beyond this many pixels are down-weighted (Huber, by IRLS weights).
-  float huber_px = 2.0f;
+  /// Residuals beyond this many pixels are down-weighted (Huber, by IRLS weights); 6 rather
+  /// than 2 lets a model that lags in fast motion be pulled back (docs/flow.md).
+  float huber_px = 6.0f;
   /// A surfel is visible in the previous frame when its depth is within this fraction of the
   /// previous depth at its previous pixel (scale-free: relative).
   float max_depth_gap_rel = 0.02f;
