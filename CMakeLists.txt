@@ -54,6 +54,23 @@ elseif(NOT SEMSUPER_PYTHON)
                  "'${Python3_EXECUTABLE}' not found; -DPython3_EXECUTABLE=... picks an interpreter)")
 endif()
 
+# ROS 1 (bag input, the live node `semsuper ros`): AUTO builds it when the packages are found
+# (scripts/install-deps.sh installs them), ON requires them, OFF leaves it out.
+set(SEMSUPER_ROS AUTO CACHE STRING "Build the ROS 1 support: AUTO (when found), ON, OFF")
+set_property(CACHE SEMSUPER_ROS PROPERTY STRINGS AUTO ON OFF)
+set(SEMSUPER_WITH_ROS OFF)
+if(NOT SEMSUPER_ROS STREQUAL "OFF")
+  include(SemsuperRos)
+  if(SEMSUPER_ROS_FOUND)
+    set(SEMSUPER_WITH_ROS ON)
+  elseif(SEMSUPER_ROS STREQUAL "ON")
+    message(FATAL_ERROR "SEMSUPER_ROS=ON, but ROS 1 is incomplete: missing ${SEMSUPER_ROS_MISSING} "
+                        "(scripts/install-deps.sh installs it)")
+  else()
+    message(STATUS "semsuper: no ROS support (missing ${SEMSUPER_ROS_MISSING})")
+  endif()
+endif()
+
 # Warnings for our own targets only.
 add_library(semsuper_warnings INTERFACE)
 target_compile_options(semsuper_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion

@@ -26,6 +26,12 @@ PACKAGES=(
   clang-format
   # the Python module (python/) and its tests: pybind11, Python headers, numpy, pytest
   pybind11-dev python3-dev python3-numpy python3-pytest
+  # ROS 1 (SEMSUPER_ROS: bags as input, the live node `semsuper ros`; docs/ros.md): roscpp,
+  # rosbag, cv_bridge, tf2, the message packages the node publishes, and roscore, rosbag play
+  # and rostopic for its tests
+  ros-core-dev libroscpp-dev librosbag-dev libcv-bridge-dev libimage-transport-dev
+  libtf2-ros-dev libsensor-msgs-dev libgeometry-msgs-dev libvisualization-msgs-dev
+  libdiagnostic-msgs-dev python3-rosbag ros-core
 )
 
 missing=()

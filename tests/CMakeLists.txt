@@ -66,6 +66,20 @@ set_tests_properties("cli: install_consumer" "cli: build_broken_shader" PROPERTI
 add_test(NAME "cli: cli_tools" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_tools.sh")
 set_tests_properties("cli: cli_tools" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 
+# ROS 1 (SEMSUPER_ROS): the time matching and message conversions; bags written from a
+# synthetic scene, tracked as the folder is (docs/ros.md).
+if(SEMSUPER_WITH_ROS)
+  add_executable(semsuper_ros_unit_tests unit/main.cpp ros/test_rosio.cpp)
+  target_link_libraries(semsuper_ros_unit_tests PRIVATE semsuper::rosio Catch2::Catch2 semsuper_warnings)
+  catch_discover_tests(semsuper_ros_unit_tests TEST_PREFIX "unit: ros: ")
+  add_executable(semsuper_write_test_bag ros/write_test_bag.cpp)
+  target_link_libraries(semsuper_write_test_bag PRIVATE semsuper::io semsuper::tool semsuper_ros1_bridge)
+  add_test(NAME "cli: cli_ros_bag" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_ros_bag.sh")
+  set_tests_properties("cli: cli_ros_bag" PROPERTIES
+    ENVIRONMENT "${SCRIPT_ENV};WRITE_TEST_BAG=$<TARGET_FILE:semsuper_write_test_bag>"
+    SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
+
 # The Python module's tests (pytest; python/tests/), with the module from the build tree.
 if(SEMSUPER_PYTHON)
   execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import pytest" RESULT_VARIABLE _pytest_rc

@@ -21,6 +21,14 @@ add_executable(semsuper
   semsuper/cmd_eval.cpp
   semsuper/tool_tracking.cpp
   semsuper/cmd_tools.cpp)
+# ROS 1 (SEMSUPER_ROS): bags as input; without it a bag is refused in one line.
+if(SEMSUPER_WITH_ROS)
+  target_sources(semsuper PRIVATE semsuper/bag_input.cpp semsuper/cmd_ros.cpp)
+  target_link_libraries(semsuper PRIVATE semsuper::rosio)
+  target_compile_definitions(semsuper PRIVATE SEMSUPER_WITH_ROS=1)
+else()
+  target_sources(semsuper PRIVATE semsuper/bag_input_none.cpp)
+endif()
 target_compile_definitions(semsuper PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
 target_link_libraries(semsuper PRIVATE semsuper_run semsuper::tracker semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
                       opencv_core opencv_imgproc opencv_videoio CLI11::CLI11

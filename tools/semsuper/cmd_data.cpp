@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <limits>
 
 #include "commands.h"
@@ -10,6 +12,7 @@
 #include "semsuper/io/dataset.h"
 #include "semsuper/io/error.h"
 #include "semsuper/io/tracks.h"
+#include "track_input.h"
 
 namespace semsuper::tools {
 
@@ -40,10 +43,22 @@ io::DatasetOptions dataset_options_from(const cli::Args& args) {
   return o;
 }
 
+bool is_bag_path(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return false;
+  std::ifstream in(path, std::ios::binary);
+  char head[13] = {};
+  in.read(head, sizeof head);
+  // A file named .bag that is not one is a bag all the same: the reader says what is wrong.
+  return (in.gcount() == sizeof head && std::memcmp(head, "#ROSBAG V2.0\n", sizeof head) == 0) ||
+         path.extension() == ".bag";
+}
+
 namespace {
 
 int run_check(const cli::Args& args) {
-  if (args.positionals().size() != 1) throw cli::UsageError("expected one dataset folder");
+  if (args.positionals().size() != 1) throw cli::UsageError("expected one dataset folder or bag");
+  if (is_bag_path(args.positionals()[0])) return check_bag(args.positionals()[0], args);
   const auto d = io::Dataset::open(args.positionals()[0], dataset_options_from(args));
   const auto& c = d.camera();
   std::printf("dataset      %s (%s layout)\n", d.root().c_str(),
@@ -119,11 +134,37 @@ int run_convert_tracks(const cli::Args& args) {
 
 }  // namespace
 
+int run_convert(const cli::Args& args) {
+  if (args.positionals().size() != 1) throw cli::UsageError("expected one ROS bag");
+  const std::filesystem::path in = args.positionals()[0];
+  if (!is_bag_path(in))
+    throw io::IoError(in, "is not a ROS bag (convert reads bags; folders are tracked as they are)");
+  return convert_bag(in, args);
+}
+
+Command convert_command() {
+  auto options = bag_options();
+  options.insert(options.begin(),
+                 {{"out", "DIR", "the native dataset folder to write", ""},
+                  {"force", "", "replace a dataset --out already holds", ""},
+                  {"camera", "FILE", "camera file instead of the camera infos", ""}});
+  return {{"convert", "write a ROS bag's frames as a native dataset folder",
+           "semsuper convert RECORDING.bag --out DIR [options]",
+           "Matches the bag's topics into frames as track does and writes the native layout "
+           "(docs/formats.md): rgb/, right/, depth/ (EXR metres), semantics/ (.npy "
+           "probabilities), camera.json (with the baseline of the right camera info), "
+           "classes.json, kinematics/joints.csv (with --kinematics DIR also its tool model and "
+           "hand-eye), tracks.json (--tracks). Frame ids are the bag's.",
+           options, 1},
+          run_convert};
+}
+
 Command check_command() {
   auto options = dataset_options();
   options.push_back({"frames", "N", "read only the first N frames", "all"});
-  return {{"check", "open a dataset, read every frame and report what it holds",
-           "semsuper check DATA [options]",
+  for (auto& o : bag_options()) options.push_back(o);
+  return {{"check", "open a dataset or ROS bag, read every frame and report what it holds",
+           "semsuper check DATA|RECORDING.bag [options]",
            "Reads the camera, class table, every frame's modalities and the tracks, as tracking "
            "would. The first problem is one line naming the file and what is wrong (exit 1).",
            options, 1},

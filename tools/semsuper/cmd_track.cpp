@@ -23,6 +23,7 @@
 #include "semsuper/synth/synth.h"
 #include "stereo_options.h"
 #include "tool_tracking.h"
+#include "track_input.h"
 #include "tracking.h"
 
 namespace semsuper::tools {
@@ -200,12 +201,61 @@ void print_trace(const FrameHookData& h) {
         t.cg_iterations, t.accepted ? "accepted" : "rejected");
 }
 
+// A dataset folder: its depth maps, or stereo matching when it has right images and no depth
+// (auto), or always stereo. A raw stereo dataset may have no camera file: its calibration gives
+// one.
+TrackInput open_folder_input(const std::filesystem::path& root, const cli::Args& args,
+                             const stereo::SgbmParams& sgbm, const std::string& depth_mode) {
+  struct Owner {
+    std::optional<io::Dataset> plain;
+    std::optional<stereo::StereoDataset> stereo_data;
+    std::optional<stereo::StereoDepth> matcher;
+  };
+  auto owner = std::make_shared<Owner>();
+  bool use_stereo = depth_mode == "stereo";
+  if (!use_stereo) {
+    try {
+      owner->plain = io::Dataset::open(root, dataset_options_from(args));
+    } catch (const io::IoError&) {
+      if (depth_mode == "dataset" || stereo::find_calibration_files(root).empty()) throw;
+    }
+    const auto& plain = owner->plain;
+    if (!plain || (!plain->has_depth() && plain->has_right_images() && depth_mode == "auto"))
+      use_stereo = true;
+    else if (!plain->has_depth())
+      throw io::IoError(root, "has no depth maps and no right images for stereo depth");
+  }
+  TrackInput in;
+  if (use_stereo) {
+    owner->plain.reset();
+    owner->stereo_data = stereo::open_stereo_dataset(
+        root, dataset_options_from(args), calibration_files_from(args), image_state_from(args));
+    owner->matcher.emplace(owner->stereo_data->calibration, sgbm);
+    in.stereo = owner->stereo_data->calibration.description;
+  }
+  const io::Dataset& dataset = use_stereo ? owner->stereo_data->dataset : *owner->plain;
+  // The tool half, when the dataset has kinematics (docs/tools.md).
+  in.tool_run = tool_run_for(dataset, tool_params_from(args));
+  in.source = dataset_source(dataset);
+  in.name = dataset.root().string();
+  if (use_stereo) {
+    in.source.load = [&dataset, o = owner.get(), base = in.source.load](std::size_t i) {
+      io::Frame f = base(i);
+      o->matcher->process(f, dataset.classes(), dataset.rgb_file(i));
+      return f;
+    };
+  }
+  in.owner = owner;
+  return in;
+}
+
 int run_track(const cli::Args& args) {
   if (args.flag("help-params")) {
     std::printf("%s", params_help(args).c_str());
     return cli::kOk;
   }
-  if (args.positionals().size() != 1) throw cli::UsageError("expected one dataset folder");
+  if (args.positionals().size() != 1)
+    throw cli::UsageError("expected one dataset folder or ROS bag");
   const auto out = args.get("out");
   if (!out) throw cli::UsageError("--out DIR is required");
   const auto params = tracker_params_from(args);
@@ -238,46 +288,18 @@ int run_track(const cli::Args& args) {
   if (depth_mode != "auto" && depth_mode != "dataset" && depth_mode != "stereo")
     throw cli::UsageError("--depth takes auto, dataset or stereo");
   const auto sgbm = sgbm_params_from(args);
-  // Depth: the dataset's maps, or stereo matching when it has right images and no depth (auto),
-  // or always stereo. A raw stereo dataset may have no camera file: its calibration gives one.
-  std::optional<io::Dataset> plain;
-  bool use_stereo = depth_mode == "stereo";
-  if (!use_stereo) {
-    try {
-      plain = io::Dataset::open(root, dataset_options_from(args));
-    } catch (const io::IoError&) {
-      if (depth_mode == "dataset" || stereo::find_calibration_files(root).empty()) throw;
-    }
-    if (!plain || (!plain->has_depth() && plain->has_right_images() && depth_mode == "auto"))
-      use_stereo = true;
-    else if (!plain->has_depth())
-      throw io::IoError(root, "has no depth maps and no right images for stereo depth");
-  }
-  std::optional<stereo::StereoDataset> stereo_data;
-  std::optional<stereo::StereoDepth> matcher;
-  if (use_stereo) {
-    plain.reset();
-    stereo_data = stereo::open_stereo_dataset(root, dataset_options_from(args),
-                                              calibration_files_from(args), image_state_from(args));
-    matcher.emplace(stereo_data->calibration, sgbm);
-  }
-  const io::Dataset& dataset = use_stereo ? stereo_data->dataset : *plain;
-  // The tool half, when the dataset has kinematics (docs/tools.md).
-  auto tool_run = tool_run_for(dataset, tool_params_from(args));
+  // The frames: a ROS bag, or a dataset folder (with depth maps, or stereo matching when it has
+  // right images and no depth (auto), or always stereo).
+  TrackInput input = is_bag_path(root) ? open_bag_input(root, args, sgbm, depth_mode)
+                                       : open_folder_input(root, args, sgbm, depth_mode);
+  auto& tool_run = input.tool_run;
+  auto& source = input.source;
   prepare_output_folder(dir);
   engine::Context context(context_options(args));
-  auto source = dataset_source(dataset);
-  if (use_stereo) {
-    std::printf("semsuper track: depth from stereo: %s\n",
-                stereo_data->calibration.description.c_str());
-    source.load = [&dataset, &matcher, base = source.load](std::size_t i) {
-      io::Frame f = base(i);
-      matcher->process(f, dataset.classes(), dataset.rgb_file(i));
-      return f;
-    };
-  }
-  std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n",
-              dataset.root().c_str(), source.count, source.camera.width, source.camera.height,
+  if (!input.stereo.empty())
+    std::printf("semsuper track: depth from stereo: %s\n", input.stereo.c_str());
+  std::printf("semsuper track: %s, %zu frames, %ux%u, method %s, device %s\n", input.name.c_str(),
+              source.count, source.camera.width, source.camera.height,
               args.get_or("method", "semantic-super").c_str(), context.info().name.c_str());
   std::unique_ptr<RunRenderer> renderer;
   if (args.flag("render"))
@@ -920,14 +942,15 @@ Command track_command() {
                      "off: report the frame and go on"});
   for (auto& o : render_options()) options.push_back(o);
   for (auto& o : tool_options()) options.push_back(o);
+  for (auto& o : bag_options()) options.push_back(o);
   options.push_back({"trace", "",
                      "print every solver trial per frame: iteration, damping mu, cost before and "
                      "after, the linear model's predicted decrease, ICP pairs, CG iterations, "
                      "accepted",
                      ""});
   for (auto& o : cli::device_options()) options.push_back(o);
-  return {{"track", "track a dataset (native or Python-SuPer layout)",
-           "semsuper track DATA --out DIR [options]",
+  return {{"track", "track a dataset (native or Python-SuPer layout) or a ROS bag",
+           "semsuper track DATA|RECORDING.bag --out DIR [options]",
            "Tracks every frame and writes tracks.json (the dataset's ground-truth points, bound at "
            "their first "
            "visible frame to the nearest surfel, projected in every labelled frame), surfels.ply "
@@ -941,7 +964,12 @@ Command track_command() {
            "(--strict: an unreadable frame stops the run). SIGINT / SIGTERM: the frame in "
            "progress is finished, the outputs of the frames done are written, exit 130.\n\n"
            "Datasets with right images and no depth are tracked on stereo depth computed on the "
-           "fly (see semsuper depth --help for the calibration files and matcher options).",
+           "fly (see semsuper depth --help for the calibration files and matcher options).\n\n"
+           "A ROS 1 bag (built with SEMSUPER_ROS; docs/ros.md) is read by topic: every left image "
+           "is a frame, the other topics' messages nearest in header stamp within "
+           "--sync-tolerance join it; frames lacking one are dropped and reported; depth from the "
+           "depth topic, else stereo from the camera infos; --tracks FILE follows ground-truth "
+           "points, --kinematics DIR tracks the tool from the joint states.",
            options, 1},
           run_track};
 }

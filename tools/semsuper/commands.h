@@ -17,12 +17,16 @@ Command demo_command();
 Command synth_command();
 Command check_command();
 Command convert_tracks_command();
+/// `semsuper convert BAG --out DIR` (a ROS bag to the native layout; cmd_data.cpp).
+Command convert_command();
 Command track_command();
 Command bench_command();
 Command depth_command();
 Command render_command();
 Command eval_command();
 Command tools_command();
+/// `semsuper ros`: the live ROS 1 node (cmd_ros.cpp; without ROS support a stub saying so).
+Command ros_command();
 /// `semsuper eval --tools GT PRED` (cmd_tools.cpp).
 int run_tool_eval(const cli::Args& args);
 

@@ -16,12 +16,19 @@ namespace {
 using semsuper::tools::Command;
 
 std::vector<Command> commands() {
-  return {semsuper::tools::info_command(),           semsuper::tools::demo_command(),
-          semsuper::tools::synth_command(),          semsuper::tools::check_command(),
-          semsuper::tools::convert_tracks_command(), semsuper::tools::track_command(),
-          semsuper::tools::bench_command(),          semsuper::tools::depth_command(),
-          semsuper::tools::render_command(),         semsuper::tools::eval_command(),
-          semsuper::tools::tools_command()};
+  return {semsuper::tools::info_command(),
+          semsuper::tools::demo_command(),
+          semsuper::tools::synth_command(),
+          semsuper::tools::check_command(),
+          semsuper::tools::convert_tracks_command(),
+          semsuper::tools::convert_command(),
+          semsuper::tools::track_command(),
+          semsuper::tools::bench_command(),
+          semsuper::tools::depth_command(),
+          semsuper::tools::render_command(),
+          semsuper::tools::eval_command(),
+          semsuper::tools::tools_command(),
+          semsuper::tools::ros_command()};
 }
 
 void print_overview(std::ostream& out) {

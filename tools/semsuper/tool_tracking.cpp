@@ -15,6 +15,11 @@ ToolRun::ToolRun(tool::Kinematics kinematics, const io::CameraInfo& camera,
   track_ = tool::tool_track_for(kinematics_.model, camera);
 }
 
+void ToolRun::add_readings(std::int64_t id, std::vector<double> values) {
+  kinematics_.readings.frame_ids.push_back(id);
+  kinematics_.readings.values.push_back(std::move(values));
+}
+
 void ToolRun::frame(const io::Frame& f) {
   const auto row = kinematics_.readings.row(f.id);
   if (row < 0) {

@@ -21,6 +21,9 @@ class ToolRun {
   /// Filters one frame: its readings (by frame id), its tool-class pixels (the argmax labels of
   /// the segmentation) and depth. A frame without readings is reported and skipped.
   void frame(const io::Frame& frame);
+  /// Adds the readings of frame `id` (in kinematics().readings.joint_names order) as they
+  /// arrive (the live node); frame() then filters it.
+  void add_readings(std::int64_t id, std::vector<double> values);
   const tool::ToolTrack& track() const { return track_; }
   /// Frames filtered, observed, and the median filter time (ms).
   std::string summary() const;

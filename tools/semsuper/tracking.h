@@ -82,6 +82,8 @@ class TrackFollower {
   void drop_partial_frame();
   const io::Tracks& predicted() const { return pred_; }
   const io::Tracks& no_motion() const { return still_; }
+  /// Per point the surfel it follows (-1: not bound yet).
+  const std::vector<std::int64_t>& bound() const { return bound_; }
 
  private:
   io::Tracks pred_, still_;

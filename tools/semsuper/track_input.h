@@ -1,0 +1,41 @@
+// What `semsuper track` reads frames from: a dataset folder (native or Python-SuPer layout,
+// stereo depth on the fly) or a ROS 1 bag (with SEMSUPER_ROS; bag_input.cpp).
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "semsuper/stereo/stereo.h"
+#include "tool_tracking.h"
+#include "tracking.h"
+
+namespace semsuper::tools {
+
+struct TrackInput {
+  FrameSource source;               ///< its load() reads from `owner`
+  std::optional<ToolRun> tool_run;  ///< when the input has kinematics
+  std::string name;                 ///< the folder or bag, for reports
+  std::string stereo;               ///< depth from stereo: the calibration's description
+  std::shared_ptr<void> owner;      ///< the dataset / bag and the stereo matcher
+};
+
+/// Whether `path` is a ROS 1 bag file (by its first bytes; no ROS needed).
+bool is_bag_path(const std::filesystem::path& path);
+/// Whether this build reads bags.
+bool ros_support();
+
+/// The bag options of track / check / convert (topics, time tolerance, classes, kinematics,
+/// ground truth); empty without ROS support.
+std::vector<cli::Option> bag_options();
+/// `depth_mode`: auto (the depth topic, else stereo), dataset (the depth topic), stereo.
+/// Throws io::IoError naming the bag (or, without ROS support, saying so).
+TrackInput open_bag_input(const std::filesystem::path& bag, const cli::Args& args,
+                          const stereo::SgbmParams& sgbm, const std::string& depth_mode);
+/// `semsuper check BAG` and `semsuper convert BAG --out DIR`.
+int check_bag(const std::filesystem::path& bag, const cli::Args& args);
+int convert_bag(const std::filesystem::path& bag, const cli::Args& args);
+
+}  // namespace semsuper::tools
