@@ -74,6 +74,13 @@ if(SEMSUPER_WITH_ROS)
   catch_discover_tests(semsuper_ros_unit_tests TEST_PREFIX "unit: ros: ")
   add_executable(semsuper_write_test_bag ros/write_test_bag.cpp)
   target_link_libraries(semsuper_write_test_bag PRIVATE semsuper::io semsuper::tool semsuper_ros1_bridge)
+  add_executable(semsuper_record_points ros/record_points.cpp)
+  set_target_properties(semsuper_record_points PROPERTIES CXX_STANDARD 17)
+  target_link_libraries(semsuper_record_points PRIVATE semsuper::ros1)
+  add_test(NAME "cli: cli_ros_live" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_ros_live.sh")
+  set_tests_properties("cli: cli_ros_live" PROPERTIES
+    ENVIRONMENT "${SCRIPT_ENV};WRITE_TEST_BAG=$<TARGET_FILE:semsuper_write_test_bag>;RECORD_POINTS=$<TARGET_FILE:semsuper_record_points>"
+    SKIP_RETURN_CODE 77 TIMEOUT 900)
   add_test(NAME "cli: cli_ros_bag" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_ros_bag.sh")
   set_tests_properties("cli: cli_ros_bag" PROPERTIES
     ENVIRONMENT "${SCRIPT_ENV};WRITE_TEST_BAG=$<TARGET_FILE:semsuper_write_test_bag>"

@@ -1,0 +1,58 @@
+// Test helper (C++17, like the ROS bridge): records the live node's published points.
+//
+//   record_points TOPIC COUNT OUT.csv [TIMEOUT_S]
+//
+// Subscribes to TOPIC (sensor_msgs/PointCloud2 with x y z u v id visible), writes
+// "stamp,id,u,v,visible,x,y,z" per point of each message, and exits 0 after COUNT messages, 1
+// on the timeout (default 600 s).
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+
+#include <cstdio>
+#include <string>
+
+int main(int argc, char** argv) {
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: record_points TOPIC COUNT OUT.csv [TIMEOUT_S]\n");
+    return 2;
+  }
+  const std::string topic = argv[1], out = argv[3];
+  const int count = std::stoi(argv[2]);
+  const double timeout = argc > 4 ? std::stod(argv[4]) : 600.0;
+  int rargc = 0;
+  ros::init(rargc, nullptr, "record_points", ros::init_options::AnonymousName);
+  const auto start = ros::WallTime::now();
+  while (!ros::master::check()) {
+    if ((ros::WallTime::now() - start).toSec() > timeout) return 1;
+    ros::WallDuration(0.1).sleep();
+  }
+  std::FILE* f = std::fopen(out.c_str(), "w");
+  if (!f) return 1;
+  std::fprintf(f, "stamp,id,u,v,visible,x,y,z\n");
+  int received = 0;
+  ros::NodeHandle nh;
+  const auto sub = nh.subscribe<sensor_msgs::PointCloud2>(
+      topic, 100, [&](const sensor_msgs::PointCloud2ConstPtr& c) {
+        sensor_msgs::PointCloud2ConstIterator<float> x(*c, "x"), y(*c, "y"), z(*c, "z"), u(*c, "u"),
+            v(*c, "v");
+        sensor_msgs::PointCloud2ConstIterator<std::uint32_t> id(*c, "id");
+        sensor_msgs::PointCloud2ConstIterator<std::uint8_t> vis(*c, "visible");
+        for (std::size_t k = 0; k < std::size_t{c->width} * c->height; ++k) {
+          std::fprintf(f, "%.6f,%u,%.9g,%.9g,%d,%.9g,%.9g,%.9g\n", c->header.stamp.toSec(), *id, *u,
+                       *v, static_cast<int>(*vis), *x, *y, *z);
+          ++x, ++y, ++z, ++u, ++v, ++id, ++vis;
+        }
+        std::fflush(f);
+        ++received;
+      });
+  std::printf("record_points: subscribed to %s\n", topic.c_str());
+  std::fflush(stdout);
+  while (ros::ok() && received < count) {
+    if ((ros::WallTime::now() - start).toSec() > timeout) break;
+    ros::spinOnce();
+    ros::WallDuration(0.01).sleep();
+  }
+  std::fclose(f);
+  return received >= count ? 0 : 1;
+}
