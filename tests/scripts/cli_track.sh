@@ -39,6 +39,7 @@ printf 'solver:\n  arap_wieght: 3\n' >"$work/bad.yaml"
 set +e; "$SEMSUPER" track "$work/data" --out "$work/c3" --config "$work/bad.yaml" >/dev/null 2>"$work/err"; rc=$?; set -e
 [ "$rc" -eq 1 ] && [ "$(wc -l <"$work/err")" -eq 1 ] && grep -q "bad.yaml: line 2: unknown parameter 'solver.arap_wieght'" "$work/err" \
   || { cat "$work/err"; fail "unknown key: exit $rc"; }
-"$SEMSUPER" track --help-params | grep -q "semantic.morph_max_offset_px = 5" || fail "--help-params"
+"$SEMSUPER" track --help-params >"$work/help-params"  # (not piped into grep -q: pipefail, SIGPIPE)
+grep -q "semantic.morph_max_offset_px = 5" "$work/help-params" || fail "--help-params"
 rm -rf "$work"
 echo "ok"

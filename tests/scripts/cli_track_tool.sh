@@ -69,6 +69,7 @@ usage "bad --tool-biases" "--tool-biases: bias joint 'elbow'" -- \
 set +e; "$SEMSUPER" track "$work/nok" --out "$work/u4" --tool-mask silhouette >/dev/null 2>"$work/err"; rc=$?; set -e
 [ "$rc" -eq 1 ] && [ "$(wc -l <"$work/err")" -eq 1 ] && grep -q "kinematics: no joints.csv: --tool-mask silhouette" "$work/err" \
   || { cat "$work/err"; fail "--tool-mask silhouette without kinematics: exit $rc"; }
-"$SEMSUPER" track --help | grep -q -- "--tool-mask" || fail "track --help lacks --tool-mask"
+"$SEMSUPER" track --help >"$work/help"  # (not piped into grep -q: pipefail and SIGPIPE)
+grep -q -- "--tool-mask" "$work/help" || fail "track --help lacks --tool-mask"
 rm -rf "$work"
 echo "cli_track_tool: ok (tool F1 $drawn drawn, $bare without kinematics; first-frame surfels $seg segmentation, $sil silhouette)"
