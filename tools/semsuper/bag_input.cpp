@@ -53,7 +53,7 @@ std::vector<cli::Option> bag_options() {
        joints},
       {"sync-tolerance", "S",
        "ROS bag: a message matches a left image when their header stamps differ by at most S "
-       "seconds; a frame lacking a used image topic is dropped (reported)",
+       "seconds; a frame lacking a used image topic is dropped and reported",
        "0.015"},
       {"rectify", "auto|on|off",
        "ROS bag: undistort and rectify the images by the camera infos (auto: when D or R say so)",
