@@ -1,6 +1,8 @@
 // C++17 (see bag_file.h): rosbag, cv_bridge and the sensor_msgs headers.
 #include "semsuper/rosio/bag_file.h"
 
+#include "camera_info.h"
+
 #include <cv_bridge/cv_bridge.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
@@ -131,17 +133,7 @@ DecodedImage BagFile::image(const std::string& topic, std::size_t k) const {
 
 std::optional<CameraInfoData> BagFile::first_camera_info(const std::string& topic) const {
   for (const auto& m : impl_->of(topic))
-    if (const auto p = m.instantiate<sensor_msgs::CameraInfo>()) {
-      CameraInfoData c;
-      c.width = p->width;
-      c.height = p->height;
-      c.distortion_model = p->distortion_model;
-      c.D = p->D;
-      std::copy(p->K.begin(), p->K.end(), c.K);
-      std::copy(p->R.begin(), p->R.end(), c.R);
-      std::copy(p->P.begin(), p->P.end(), c.P);
-      return c;
-    }
+    if (const auto p = m.instantiate<sensor_msgs::CameraInfo>()) return camera_info_data(*p);
   return std::nullopt;
 }
 

@@ -1,6 +1,8 @@
 // C++17 (see bag_file.h): roscpp, cv_bridge, tf2_ros and the message headers.
 #include "semsuper/rosio/node_io.h"
 
+#include "camera_info.h"
+
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/TransformStamped.h>
@@ -92,17 +94,8 @@ void RosNode::on_image(const std::string& topic, std::function<void(double, Deco
 void RosNode::on_camera_info(const std::string& topic,
                              std::function<void(CameraInfoData)> callback) {
   impl_->subs.push_back(impl_->nh->subscribe<sensor_msgs::CameraInfo>(
-      topic, 2, [callback](const sensor_msgs::CameraInfoConstPtr& p) {
-        CameraInfoData c;
-        c.width = p->width;
-        c.height = p->height;
-        c.distortion_model = p->distortion_model;
-        c.D = p->D;
-        std::copy(p->K.begin(), p->K.end(), c.K);
-        std::copy(p->R.begin(), p->R.end(), c.R);
-        std::copy(p->P.begin(), p->P.end(), c.P);
-        callback(c);
-      }));
+      topic, 2,
+      [callback](const sensor_msgs::CameraInfoConstPtr& p) { callback(camera_info_data(*p)); }));
 }
 
 void RosNode::on_joints(const std::string& topic, std::function<void(double, JointData)> callback) {
