@@ -47,18 +47,29 @@ struct PullBack {
   double mislabelled0 = 0;  // the same before the frame was tracked
 };
 
+// A surfel within 0.01 px of a pixel edge counts as labelled by either pixel: the morph term
+// aims at the region's edge, half a pixel from the edge surfels' centres, and which side of
+// x.5 a solver ends on is rounding.
 double mislabelled_fraction(const SurfelArrays& s, const PlaneFrame& f) {
   std::size_t bad = 0, all = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     ClassScores sc{};
     sc[0] = s.scores[i];
     const glm::vec3 p(s.positions[i]);
-    const long u = std::lround(kCam.fx * p.x / p.z + kCam.cx),
-               v = std::lround(kCam.fy * p.y / p.z + kCam.cy);
-    if (u < 0 || v < 0 || u >= static_cast<long>(kW) || v >= static_cast<long>(kH)) continue;
+    const double x = kCam.fx * p.x / p.z + kCam.cx;
+    const long v = std::lround(kCam.fy * p.y / p.z + kCam.cy);
+    if (v < 0 || v >= static_cast<long>(kH)) continue;
+    bool inside = false, right = false;
+    for (const double dx : {-0.01, 0.01}) {
+      const long u = std::lround(x + dx);
+      if (u < 0 || u >= static_cast<long>(kW)) continue;
+      inside = true;
+      right = right || f.labels[static_cast<std::size_t>(v) * kW + static_cast<std::size_t>(u)] ==
+                           argmax_class(sc, 1);
+    }
+    if (!inside) continue;
     ++all;
-    bad += f.labels[static_cast<std::size_t>(v) * kW + static_cast<std::size_t>(u)] !=
-           argmax_class(sc, 1);
+    bad += !right;
   }
   return static_cast<double>(bad) / static_cast<double>(std::max<std::size_t>(all, 1));
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "semsuper/tracker/quaternion.h"
 #include "semsuper/tracker/semantics.h"
 #include "semsuper/tracker/solver.h"
 
@@ -294,4 +295,81 @@ TEST_CASE("solver: the same-pairs accept test compares only the residuals both e
   // The whole costs would say the opposite: b's entering pairs make it look worse.
   CHECK(b.total() > a.total());
   CHECK(cb < ca);
+}
+
+TEST_CASE("solver: unit rotations: a rotation step is judged by what it does to the data",
+          "[solver]") {
+  // Eight points rotated 20 degrees about z by the global transform (rows on block 0 only).
+  // The rotation term's linear model misses the |dq|^2 a rotation step adds to |q|; with the
+  // trial's quaternions scaled to unit length (the warp's rotation unchanged) that growth is
+  // gone: no rejected trial is one that lowered the data cost, and the fit converges. Without
+  // it the same steps are rejected for the rotation term alone.
+  const auto g = small_graph();
+  std::vector<glm::dvec3> points, targets;
+  const double a = 20.0 * 3.14159265358979 / 180.0;
+  const glm::dvec4 truth(0, 0, std::sin(a / 2), std::cos(a / 2));
+  for (int i = 0; i < 8; ++i) {
+    const glm::dvec3 p(0.02 * std::cos(i), 0.02 * std::sin(1.7 * i), 0.1 + 0.01 * (i % 3));
+    points.push_back(p);
+    targets.push_back(tracker::rotate(truth, p));
+  }
+  struct Run {
+    tracker::SolveOutcome out;
+    std::uint32_t evaluations = 0;
+  };
+  auto run = [&](bool unit) {
+    tracker::SolverParams sp;
+    sp.optimiser = tracker::SolverParams::Optimiser::lm;  // its accept test is what is shown
+    sp.unit_rotations = unit;
+    sp.rot_weight = 10.0;
+    sp.min_correspondences = 0;
+    Run r;
+    auto evaluate = [&](const tracker::DeformationParams& x) {
+      ++r.evaluations;
+      tracker::TermEvaluation t;
+      t.row_count = static_cast<std::uint32_t>(3 * points.size());
+      t.rows.assign(std::size_t{t.row_count} * tracker::kIcpRowFloats, 0.0f);
+      const glm::dvec4 q(x.x[0], x.x[1], x.x[2], x.x[3]);
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const glm::dvec3 res = tracker::rotate(q, points[i]) - targets[i];
+        glm::dvec3 J[4];
+        tracker::rotate_jacobian(q, points[i], J);
+        for (int c = 0; c < 3; ++c) {
+          float* row = &t.rows[(3 * i + c) * tracker::kIcpRowFloats];
+          row[0] = static_cast<float>(res[c]);
+          row[1] = 1.0f;
+          for (int k = 0; k < 4; ++k) row[8 + k] = static_cast<float>(J[k][c]);
+          t.cost += res[c] * res[c];
+        }
+      }
+      t.count = t.row_count;
+      tracker::Evaluation e;
+      e.terms.push_back(std::move(t));
+      e.regulariser_cost = tracker::regulariser_cost(g, x, sp);
+      return e;
+    };
+    r.out = tracker::solve_deformation(g, sp, evaluate);
+    return r;
+  };
+  const Run unit = run(true), plain = run(false);
+  // Rejected trials that lowered the data cost by more than rounding (once converged, trials
+  // differ by 1e-30).
+  auto rejected_with_better_data = [](const Run& r) {
+    int n = 0;
+    for (const auto& t : r.out.trials)
+      if (!t.accepted && t.trial_term_costs.at(0) < t.term_costs.at(0) - 1e-9 * r.out.cost_before)
+        ++n;
+    return n;
+  };
+  INFO("evaluations: unit " << unit.evaluations << ", plain " << plain.evaluations);
+  CHECK(unit.out.at_solution.terms[0].cost < 1e-12 * unit.out.cost_before);
+  CHECK(rejected_with_better_data(unit) == 0);
+  // Without: every trial lowers the data cost and is rejected for the rotation term's growth,
+  // and the frame ends where it began.
+  CHECK(rejected_with_better_data(plain) >= 5);
+  CHECK(plain.out.at_solution.terms[0].cost > 0.5 * plain.out.cost_before);
+  const double* q = unit.out.x.x.data();
+  CHECK(std::abs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] - 1.0) < 1e-12);
+  // The fitted rotation is the true one (up to the sign of q).
+  CHECK(std::abs(std::abs(q[2] * truth.z + q[3] * truth.w) - 1.0) < 1e-6);
 }

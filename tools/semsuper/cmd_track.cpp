@@ -194,11 +194,20 @@ void print_trace(const FrameHookData& h) {
   const auto& r = *h.result;
   std::printf("trace frame %lld: %s, %u evaluations\n", static_cast<long long>(h.id),
               tracker::status_name(r.status), r.evaluations);
-  for (const auto& t : r.trace)
-    std::printf(
-        "  it %u  mu %.3g  cost %.6g -> %.6g  predicted decrease %.3g  pairs %u  cg %u  %s\n",
-        t.iteration, t.mu, t.cost, t.trial_cost, t.predicted_decrease, t.correspondences,
-        t.cg_iterations, t.accepted ? "accepted" : "rejected");
+  // The tracker's term order, then the regularisers (Evaluation::term_costs).
+  static constexpr const char* kNames[] = {"icp", "morph", "render", "flow", "reg"};
+  for (const auto& t : r.trace) {
+    std::printf("  it %u  mu %.3g  cost %.6g -> %.6g  predicted decrease %.3g  pairs %u  cg %u  %s",
+                t.iteration, t.mu, t.cost, t.trial_cost, t.predicted_decrease, t.correspondences,
+                t.cg_iterations, t.accepted ? "accepted" : "rejected");
+    const std::size_t n = std::min(t.term_costs.size(), t.trial_term_costs.size());
+    for (std::size_t k = 0; k < n; ++k) {
+      if (t.term_costs[k] == 0.0 && t.trial_term_costs[k] == 0.0) continue;
+      const char* name = k + 1 == n ? "reg" : k < 4 ? kNames[k] : "term";
+      std::printf("  %s %+.2g", name, t.trial_term_costs[k] - t.term_costs[k]);
+    }
+    std::printf("\n");
+  }
 }
 
 // A dataset folder: its depth maps, or stereo matching when it has right images and no depth
@@ -973,7 +982,7 @@ Command track_command() {
   options.push_back({"trace", "",
                      "print every solver trial per frame: iteration, damping mu, cost before and "
                      "after, the linear model's predicted decrease, ICP pairs, CG iterations, "
-                     "accepted",
+                     "accepted, and each term's change of cost: icp, morph, render, flow, reg",
                      ""});
   for (auto& o : cli::device_options()) options.push_back(o);
   return {{"track", "track a dataset (native or Python-SuPer layout) or a ROS bag",

@@ -169,6 +169,8 @@ const std::vector<Entry>& table() {
       number("solver.arap_weight", &P::solver, &S::arap_weight, "as-rigid-as-possible (0: off)"),
       number("solver.face_weight", &P::solver, &S::face_weight, "face-area term (0: off)"),
       number("solver.rot_weight", &P::solver, &S::rot_weight, "quaternion normalisation (0: off)"),
+      boolean("solver.unit_rotations", &P::solver, &S::unit_rotations,
+              "scale each trial's quaternions to unit length (the warp uses q/|q|)"),
       number("solver.icp_max_distance_m", &P::solver, &S::icp_max_distance_m,
              "reject correspondences farther"),
       number("solver.icp_max_normal_angle_rad", &P::solver, &S::icp_max_normal_angle_rad,

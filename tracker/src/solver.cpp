@@ -121,6 +121,15 @@ std::vector<GpuNode> DeformationParams::gpu_nodes(const EdGraph& graph) const {
   return out;
 }
 
+void DeformationParams::normalise_rotations() {
+  for (std::size_t b = 0; b < x.size() / kBlock; ++b) {
+    double* q = &x[b * kBlock];
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (n > 0 && std::isfinite(n))
+      for (int a = 0; a < 4; ++a) q[a] /= n;
+  }
+}
+
 bool DeformationParams::finite() const {
   return std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); });
 }
@@ -344,6 +353,13 @@ double Evaluation::total() const {
   return regularisers_after < terms.size() ? t : t + regulariser_cost;
 }
 
+std::vector<double> Evaluation::term_costs() const {
+  std::vector<double> c;
+  for (const auto& t : terms) c.push_back(t.cost);
+  c.push_back(regulariser_cost);
+  return c;
+}
+
 std::pair<double, double> same_pair_costs(const Evaluation& a, const Evaluation& b) {
   double ca = 0, cb = 0;
   const std::size_t terms = std::min(a.terms.size(), b.terms.size());
@@ -474,6 +490,7 @@ SolveOutcome solve_deformation(
       DeformationParams trial = x;
       if (ok)
         for (std::size_t i = 0; i < delta.size(); ++i) trial.x[i] += delta[i];
+      if (ok && sp.unit_rotations) trial.normalise_rotations();
       if (!ok || !trial.finite()) {
         mu *= 10;
         moved = false;  // the same system, more damping
@@ -484,7 +501,8 @@ SolveOutcome solve_deformation(
                         next.total() <= (1 + sp.gn_max_growth) * cur.total() &&
                         next.correspondences() >= sp.min_correspondences;
       out.trials.push_back({it, mu, cur.total(), next.total(), ne.predicted_decrease(mu, delta),
-                            next.correspondences(), ne.last_iterations(), keep});
+                            next.correspondences(), ne.last_iterations(), keep, cur.term_costs(),
+                            next.term_costs()});
       if (!keep) {
         mu *= 10;
         moved = false;
@@ -513,6 +531,7 @@ SolveOutcome solve_deformation(
       }
       DeformationParams trial = x;
       for (std::size_t i = 0; i < delta.size(); ++i) trial.x[i] += delta[i];
+      if (sp.unit_rotations) trial.normalise_rotations();
       if (!trial.finite()) {
         reject();
         continue;
@@ -525,7 +544,9 @@ SolveOutcome solve_deformation(
                          ne.predicted_decrease(mu, delta),
                          next.correspondences(),
                          ne.last_iterations(),
-                         false};
+                         false,
+                         cur.term_costs(),
+                         next.term_costs()};
       // The costs the accept test compares: every pair each found, or the pairs both have.
       const auto [before, after] = sp.accept == SolverParams::Accept::same_pairs
                                        ? same_pair_costs(cur, next)

@@ -27,6 +27,11 @@ struct SolverParams {
   double rot_weight = 1.0;                   ///< (1 - q.q) per node
   double icp_max_distance_m = 0.0025;        ///< reject correspondences farther than this
   double icp_max_normal_angle_rad = 0.7854;  ///< reject when the normals differ by more (45 deg)
+  /// Each trial's quaternions are scaled to unit length. The warp rotates by q/|q|, so this
+  /// changes no data term or ARAP residual, only the rotation term, whose linear model misses
+  /// the |dq|^2 a rotation step adds to |q|: without it LM rejected good steps for that growth
+  /// alone (docs/performance.md, "Unit rotations").
+  bool unit_rotations = true;
   /// Solve for the global rigid transform T_g beside the nodes. The nodes alone can express
   /// any rigid motion (ARAP does not see one), so T_g makes the normal equations singular but
   /// for the damping.
@@ -34,8 +39,10 @@ struct SolverParams {
   /// lm: Levenberg-Marquardt, every trial re-evaluated and accepted when the cost falls (the
   /// re-associated pairs make that test noisy); gauss_newton: a fixed number of damped steps
   /// (SurfelWarp, DynamicFusion), one evaluation each, a step undone only when the cost grows
-  /// by more than gn_max_growth.
-  enum class Optimiser { lm, adam, gauss_newton } optimiser = Optimiser::lm;
+  /// by more than gn_max_growth. Gauss-Newton is the default since trials keep unit
+  /// quaternions (unit_rotations): as accurate as LM over three draws of each preset at 6
+  /// evaluations a frame instead of ~15 (docs/performance.md); `lm` is SuPer's solver.
+  enum class Optimiser { lm, adam, gauss_newton } optimiser = Optimiser::gauss_newton;
   /// LM accepts a trial when the cost falls: over every pair each evaluation found (all), or
   /// over the residuals both evaluations have (same_pairs: pairs entering or leaving at the
   /// association thresholds do not decide).

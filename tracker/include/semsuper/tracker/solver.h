@@ -28,6 +28,8 @@ struct DeformationParams {
   /// GPU node table for the current parameters on the graph's rest positions.
   std::vector<GpuNode> gpu_nodes(const EdGraph& graph) const;
   bool finite() const;
+  /// Every block's quaternion scaled to unit length (its rotation unchanged).
+  void normalise_rotations();
 };
 
 /// Block-sparse symmetric J^T J (upper blocks) and J^T r, in double.
@@ -113,6 +115,8 @@ struct Evaluation {
   /// historical order (ICP, morph, regularisers, render) so runs stay bit-identical.
   std::size_t regularisers_after = static_cast<std::size_t>(-1);
   double total() const;
+  /// terms[k].cost for each term, then regulariser_cost.
+  std::vector<double> term_costs() const;
   /// The correspondences that decide whether a frame can be tracked: terms[0]'s count (ICP).
   std::uint32_t correspondences() const { return terms.empty() ? 0 : terms[0].count; }
 };
@@ -132,6 +136,9 @@ struct SolverTrial {
   std::uint32_t correspondences = 0;  ///< at x + delta
   std::uint32_t cg_iterations = 0;
   bool accepted = false;
+  /// Each term's cost (the tracker's term order) and last the regularisers', at x and at
+  /// x + delta: which term a rejected step made worse (`track --trace`).
+  std::vector<double> term_costs, trial_term_costs;
 };
 
 /// What the loop did: the solution's evaluation and the trials.
