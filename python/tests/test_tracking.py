@@ -122,3 +122,16 @@ def test_gil_released_while_tracking(tiny, device):
     t.join()
     during = [x for x in ticks if start < x < end]
     assert len(during) > 5, "the other thread did not run while the tracker worked"
+
+
+def test_a_point_whose_surfel_is_deleted_moves_on(tiny, device):
+    # Surfels unseen for one frame are deleted and none is stable, so points lose their surfel
+    # often (44 predictions frozen and invisible over these 6 frames when a lost point stayed
+    # where it was). Each moves on with the surviving surfel nearest where its surfel last was.
+    run = semsuper.track_dataset(tiny, params={"fusion.unseen_frames_before_delete": 1,
+                                               "fusion.stable_confidence": 1e9}, device=device)
+    visible = run["predicted"]["visible"]
+    bound = np.maximum.accumulate(visible, axis=0)  # from the frame a point was first predicted
+    assert bound[-1].sum() > 10
+    assert np.array_equal(visible, bound), "a bound point lost its surfel and stayed lost"
+    assert len(run["results"]) == 6 and run["results"][-1].status == "tracked"

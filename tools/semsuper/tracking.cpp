@@ -183,6 +183,7 @@ TrackFollower::TrackFollower(const io::Tracks& gt) {
   bound_.assign(gt.point_count, -1);
   first_seen_.assign(gt.point_count, glm::vec2(0));
   seen_.assign(gt.point_count, false);
+  last_position_.assign(gt.point_count, std::nullopt);
 }
 
 void TrackFollower::update(const tracker::Tracker& tr, const io::Tracks& gt, std::int64_t id) {
@@ -212,7 +213,31 @@ void TrackFollower::update(const tracker::Tracker& tr, const io::Tracks& gt, std
       if (at_bind[k]) offset_[which[k]] = px[k] - *at_bind[k];
     }
   }
-  const auto now = tr.project(bound_);
+  auto now = tr.project(bound_);
+  // A point whose surfel was deleted (fusion drops unstable surfels unseen for a while, e.g. a
+  // duplicate that lost its pixels to a neighbour) moves on with the surfel nearest where the
+  // lost one last was, in 3-D, the prediction continuing from its last pixel.
+  std::vector<glm::vec3> lost_at;
+  std::vector<std::size_t> lost;
+  for (std::size_t p = 0; p < gt.point_count; ++p)
+    if (bound_[p] >= 0 && !now[p] && last_position_[p]) {
+      lost_at.push_back(*last_position_[p]);
+      lost.push_back(p);
+    }
+  if (!lost.empty()) {
+    const auto ids = tr.nearest_surfels(lost_at, 0.003f * tr.params().scene_scale);
+    const auto at = tr.project(ids);
+    for (std::size_t k = 0; k < lost.size(); ++k)
+      if (at[k] && !pred_.frame_ids.empty()) {
+        const auto& last = pred_.at(pred_.frame_ids.size() - 1, lost[k]);
+        bound_[lost[k]] = ids[k];
+        offset_[lost[k]] = glm::vec2(last.x, last.y) - *at[k];
+        now[lost[k]] = at[k];
+      }
+  }
+  const auto where = tr.positions(bound_);
+  for (std::size_t p = 0; p < gt.point_count; ++p)
+    if (where[p]) last_position_[p] = where[p];
   pred_.frame_ids.push_back(id);
   still_.frame_ids.push_back(id);
   for (std::size_t p = 0; p < gt.point_count; ++p) {
@@ -221,7 +246,7 @@ void TrackFollower::update(const tracker::Tracker& tr, const io::Tracks& gt, std
       e.x = now[p]->x + offset_[p].x;
       e.y = now[p]->y + offset_[p].y;
       e.visible = true;
-    } else if (bound_[p] >= 0 && pred_.frame_ids.size() > 1) {  // surfel deleted: keep the last
+    } else if (bound_[p] >= 0 && pred_.frame_ids.size() > 1) {  // lost, none near: keep the last
       e = pred_.at(pred_.frame_ids.size() - 2, p);
       e.visible = false;
     }  // never bound: missing (invisible at (0, 0)), no prediction to score

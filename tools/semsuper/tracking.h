@@ -69,9 +69,11 @@ std::vector<std::uint8_t> excluded_pixels(std::span<const std::uint8_t> labels,
 /// Ground-truth points followed through a run, as `track` writes them to tracks.json: on each
 /// labelled frame a point first visible there is bound to the model's nearest surfel
 /// (Tracker::bind, 1 cm at the scene scale), and every bound point is predicted at its surfel's
-/// projection plus the sub-pixel offset it had when bound; a deleted surfel keeps its last
-/// position, invisible; a point never bound is missing. The no-motion baseline keeps each point
-/// where it was first seen.
+/// projection plus the sub-pixel offset it had when bound. When that surfel is deleted the point
+/// moves on with the surviving surfel nearest the lost one's last 3-D position (within 3 mm at
+/// the scene scale), its prediction continuing from the last pixel; with none that near it
+/// keeps its last position, invisible. A point never bound is missing. The no-motion baseline keeps
+/// each point where it was first seen.
 class TrackFollower {
  public:
   explicit TrackFollower(const io::Tracks& ground_truth);
@@ -90,6 +92,7 @@ class TrackFollower {
   std::vector<std::int64_t> bound_;
   std::vector<glm::vec2> first_seen_, offset_;
   std::vector<bool> seen_;  // the ground truth has shown the point at least once
+  std::vector<std::optional<glm::vec3>> last_position_;  // of the bound surfel, last frame
 };
 
 struct TrackingRun {

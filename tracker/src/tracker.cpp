@@ -429,6 +429,40 @@ std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
   return ids;
 }
 
+std::vector<std::optional<glm::vec3>> Tracker::positions(std::span<const std::int64_t> ids) const {
+  const Impl& m = *impl_;
+  const auto pos = m.model.positions.download();
+  std::vector<std::optional<glm::vec3>> out;
+  for (auto id : ids) {
+    const auto it = std::lower_bound(m.model.ids.begin(), m.model.ids.end(), id);
+    if (id < 0 || it == m.model.ids.end() || *it != id)
+      out.emplace_back(std::nullopt);
+    else
+      out.emplace_back(glm::vec3(pos[static_cast<std::size_t>(it - m.model.ids.begin())]));
+  }
+  return out;
+}
+
+std::vector<std::int64_t> Tracker::nearest_surfels(std::span<const glm::vec3> points,
+                                                   float max_distance_m) const {
+  const Impl& m = *impl_;
+  const auto pos = m.model.positions.download();
+  std::vector<std::int64_t> ids;
+  for (const auto& p : points) {
+    std::int64_t best = -1;
+    float best_d = max_distance_m;
+    for (std::size_t i = 0; i < m.model.ids.size() && i < pos.size(); ++i) {
+      const float d = glm::length(glm::vec3(pos[i]) - p);
+      if (d <= best_d) {
+        best_d = d;
+        best = m.model.ids[i];
+      }
+    }
+    ids.push_back(best);
+  }
+  return ids;
+}
+
 std::vector<std::int64_t> Tracker::surfel_ids() const {
   return impl_->model.ids;
 }
