@@ -2,7 +2,8 @@
 # topics' stamps jittered by 4 ms, record order shuffled, the depth of frame 12 missing) is
 # tracked by `semsuper track BAG` with the same tracks and tool poses as the folder without frame
 # 12; `convert` writes a folder that tracks the same; a stereo bag (no depth topic) gets depth
-# from the camera infos' baseline like the folder's stereo depth; a corrupt bag, a missing topic
+# from the camera infos' baseline like the folder's stereo depth, and `depth BAG` writes the
+# folder's depth maps; a corrupt bag, a missing topic
 # and a bag without camera info are one line each naming the bag and the reason.
 source "$(dirname "$0")/common.sh"
 skip_without_device
@@ -97,6 +98,42 @@ grep -q "depth from stereo: the camera infos' projection matrices, baseline 5.0"
 "$SEMSUPER" track "$work/s12" --out "$work/rsf" --depth stereo >"$work/tsf" 2>&1 \
   || { cat "$work/tsf"; fail "track stereo folder failed"; }
 same_tracks "$work/rsb/tracks.json" "$work/rsf/tracks.json" 0.01
+# `depth BAG`: the stereo depth of the bag's frames equals `depth` of the folder it was written
+# from (frame 12, dropped from the bag, aside).
+"$SEMSUPER" depth "$work/s.bag" --out "$work/dsb" --classes "$work/s/classes.json" --disparity --disparity-format pfm \
+  >"$work/dsbl" 2>&1 || { cat "$work/dsbl"; fail "depth BAG failed"; }
+grep -q "20 left images, 19 frames matched" "$work/dsbl" || { cat "$work/dsbl"; fail "depth BAG: match report"; }
+"$SEMSUPER" depth "$work/s" --out "$work/dsf" --disparity --disparity-format pfm \
+  >"$work/dsfl" 2>&1 || { cat "$work/dsfl"; fail "depth folder failed"; }
+python3 - "$work/dsb" "$work/dsf" <<'PY' || fail "depth BAG differs from depth of the folder"
+import json, os, re, struct, sys
+a, b = sys.argv[1:3]
+def pfm(f):
+    with open(f, "rb") as h:
+        kind, size, scale = (h.readline().strip() for _ in range(3))
+        w, hgt = map(int, size.split())
+        n = w * hgt
+        return struct.unpack(("<" if float(scale) < 0 else ">") + f"{n}f", h.read(4 * n))
+fa = sorted(os.listdir(f"{a}/depth"))
+fb = sorted(os.listdir(f"{b}/depth"))
+assert len(fa) == 19 and "000012.exr" not in fa and set(fa) <= set(fb), (fa, fb)
+for f in fa:
+    da, db = pfm(f"{a}/disparity/{f[:-4]}.pfm"), pfm(f"{b}/disparity/{f[:-4]}.pfm")
+    assert da == db, f"disparity of frame {f} differs"
+    assert sum(v > 0 for v in da) > len(da) // 4, f"frame {f}: little disparity"
+    # The depth maps byte for byte, but for the EXR header's capDate (the second written).
+    ea, eb = (re.sub(rb"capDate\0string\0.{4}\d{4}:\d\d:\d\d \d\d:\d\d:\d\d", b"", open(f"{d}/depth/{f}", "rb").read(), count=1, flags=re.S)
+              for d in (a, b))
+    assert ea == eb, f"depth of frame {f} differs"
+ja, jb = (json.load(open(f"{d}/depth.json")) for d in (a, b))
+assert abs(ja["baseline_m"] - jb["baseline_m"]) < 1e-12 and ja["fx"] == jb["fx"], (ja, jb)
+assert "bag" in ja and not ja["rectified_here"]
+va = {e["id"]: e["valid_fraction"] for e in ja["frames"]}
+vb = {e["id"]: e["valid_fraction"] for e in jb["frames"]}
+assert all(va[k] == vb[k] for k in va), "valid fractions differ"
+print(f"depth BAG: {len(fa)} frames as the folder's")
+PY
+
 
 # Segmentation as class ids (mono8) and raw left images: read, one-hot.
 "$WRITE_TEST_BAG" "$work/d" "$work/l.bag" --labels >/dev/null || fail "write_test_bag --labels failed"

@@ -217,6 +217,36 @@ std::optional<io::Tracks> bag_ground_truth(const rosio::BagRecording& r, const c
 
 }  // namespace
 
+namespace {
+
+// The stereo calibration of a recording's camera infos (its images are rectified on reading, so
+// the matcher rectifies nothing).
+stereo::StereoCalibration bag_calibration(const rosio::BagRecording& r, const fs::path& bag) {
+  if (!r.has_right())
+    throw io::IoError(bag, r.has_depth() ? "--depth stereo needs a right image topic"
+                                         : "has no depth topic and no right image topic for "
+                                           "stereo depth");
+  if (!r.camera().baseline_m)
+    throw io::IoError(bag,
+                      "has right images but no baseline (no right camera info; or give "
+                      "--camera FILE with baseline_m)");
+  auto calib = stereo::calibration_from_camera(r.camera(), bag);
+  calib.disparity_offset_px = r.disparity_offset_px();
+  calib.description = "the camera infos' projection matrices, baseline " +
+                      std::to_string(*r.camera().baseline_m * 1000.0) + " mm";
+  return calib;
+}
+
+void print_match(const rosio::BagRecording& r, const fs::path& bag, const cli::Args& args) {
+  std::printf("semsuper: %s: %zu left images, %zu frames matched within %.3f s, %zu dropped%s\n",
+              bag.c_str(), r.left_messages(), r.frame_count(),
+              args.get_double("sync-tolerance", 0.015), r.dropped_frames(),
+              r.rectified() ? "; images rectified by the camera infos" : "");
+  print_reports(r, stdout);
+}
+
+}  // namespace
+
 TrackInput open_bag_input(const fs::path& bag, const cli::Args& args,
                           const stereo::SgbmParams& sgbm, const std::string& depth_mode) {
   auto owner = std::make_shared<BagOwner>(
@@ -226,18 +256,7 @@ TrackInput open_bag_input(const fs::path& bag, const cli::Args& args,
   in.name = bag.string();
   const bool stereo = depth_mode == "stereo" || (depth_mode == "auto" && !r.has_depth());
   if (stereo) {
-    if (!r.has_right())
-      throw io::IoError(bag, r.has_depth() ? "--depth stereo needs a right image topic"
-                                           : "has no depth topic and no right image topic for "
-                                             "stereo depth");
-    if (!r.camera().baseline_m)
-      throw io::IoError(bag,
-                        "has right images but no baseline (no right camera info; or give "
-                        "--camera FILE with baseline_m)");
-    auto calib = stereo::calibration_from_camera(r.camera(), bag);
-    calib.disparity_offset_px = r.disparity_offset_px();
-    calib.description = "the camera infos' projection matrices, baseline " +
-                        std::to_string(*r.camera().baseline_m * 1000.0) + " mm";
+    auto calib = bag_calibration(r, bag);
     in.stereo = calib.description;
     owner->matcher.emplace(std::move(calib), sgbm);
   } else if (!r.has_depth()) {
@@ -257,11 +276,26 @@ TrackInput open_bag_input(const fs::path& bag, const cli::Args& args,
   s.ground_truth = bag_ground_truth(r, args);
   if (auto k = bag_kinematics(r, args))
     in.tool_run.emplace(std::move(*k), r.camera(), r.classes(), tool_params_from(args));
-  std::printf("semsuper: %s: %zu left images, %zu frames matched within %.3f s, %zu dropped%s\n",
-              bag.c_str(), r.left_messages(), r.frame_count(),
-              args.get_double("sync-tolerance", 0.015), r.dropped_frames(),
-              r.rectified() ? "; images rectified by the camera infos" : "");
-  print_reports(r, stdout);
+  print_match(r, bag, args);
+  in.owner = owner;
+  return in;
+}
+
+StereoBagInput open_stereo_bag(const fs::path& bag, const cli::Args& args) {
+  auto owner = std::make_shared<rosio::BagRecording>(
+      rosio::BagRecording::open(bag, recording_options(args)));
+  const auto& r = *owner;
+  StereoBagInput in;
+  in.calibration = bag_calibration(r, bag);
+  in.rectified = r.rectified();
+  auto& s = in.source;
+  s.camera = r.camera();
+  s.classes = r.classes();
+  s.count = r.frame_count();
+  const rosio::BagRecording* o = owner.get();
+  s.frame_id = [o](std::size_t i) { return o->frame_id(i); };
+  s.load = [o](std::size_t i) { return o->load(i); };
+  print_match(r, bag, args);
   in.owner = owner;
   return in;
 }

@@ -25,6 +25,9 @@ TrackInput open_bag_input(const std::filesystem::path& bag, const cli::Args&,
                           const stereo::SgbmParams&, const std::string&) {
   no_ros(bag);
 }
+StereoBagInput open_stereo_bag(const std::filesystem::path& bag, const cli::Args&) {
+  no_ros(bag);
+}
 int check_bag(const std::filesystem::path& bag, const cli::Args&) {
   no_ros(bag);
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <sstream>
 
 #include "commands.h"
@@ -11,6 +13,8 @@
 #include "semsuper/io/image_io.h"
 #include "semsuper/io/json_writer.h"
 #include "stereo_options.h"
+#include "track_input.h"
+#include "tracking.h"
 
 namespace semsuper::tools {
 
@@ -226,45 +230,85 @@ int run_pair(const cli::Args& args, const fs::path& out) {
   return cli::kOk;
 }
 
+// The stereo frames `depth` reads: a dataset folder (rectified here when its pairs are raw) or a
+// ROS bag (rectified on reading by its camera infos).
+struct StereoFrames {
+  std::string name, kind;  ///< the folder or bag; "dataset" or "bag" (depth.json's key)
+  FrameSource source;
+  stereo::StereoCalibration calibration;
+  bool rectified_here = false;                ///< the images are rectified: DIR gets them too
+  std::function<fs::path(std::size_t)> file;  ///< frame i's file, for messages
+  std::shared_ptr<void> owner;
+};
+
+StereoFrames stereo_frames(const fs::path& input, const cli::Args& args) {
+  StereoFrames in;
+  in.name = input.string();
+  if (is_bag_path(input)) {
+    auto b = open_stereo_bag(input, args);
+    in.kind = "bag";
+    in.source = std::move(b.source);
+    in.calibration = std::move(b.calibration);
+    in.rectified_here = b.rectified;
+    in.file = [input](std::size_t) { return input; };
+    in.owner = std::move(b.owner);
+    return in;
+  }
+  auto sd = std::make_shared<stereo::StereoDataset>(stereo::open_stereo_dataset(
+      input, dataset_options_from(args), calibration_files_from(args), image_state_from(args)));
+  const io::Dataset* d = &sd->dataset;
+  in.kind = "dataset";
+  in.name = d->root().string();
+  in.source.camera = d->camera();
+  in.source.classes = d->classes();
+  in.source.count = d->frame_count();
+  in.source.load = [d](std::size_t i) { return d->load(i); };
+  in.source.frame_id = [d](std::size_t i) { return d->frame_id(i); };
+  in.calibration = sd->calibration;
+  in.rectified_here = sd->calibration.rectify;
+  in.file = [d](std::size_t i) { return d->rgb_file(i); };
+  in.owner = sd;
+  return in;
+}
+
 int run_depth(const cli::Args& args) {
   const auto out_opt = args.get("out");
   if (!out_opt) throw cli::UsageError("--out DIR is required");
   const fs::path out = *out_opt;
   if (args.positionals().empty()) return run_pair(args, out);
   if (args.positionals().size() != 1 || args.get("left") || args.get("right"))
-    throw cli::UsageError("give a dataset folder or --left and --right, not both");
-  const auto sd = stereo::open_stereo_dataset(args.positionals()[0], dataset_options_from(args),
-                                              calibration_files_from(args), image_state_from(args));
-  const auto& dataset = sd.dataset;
-  const stereo::StereoDepth matcher(sd.calibration, sgbm_params_from(args));
+    throw cli::UsageError("give a dataset folder or bag, or --left and --right, not both");
+  const auto in = stereo_frames(args.positionals()[0], args);
+  const auto& src = in.source;
+  const stereo::StereoDepth matcher(in.calibration, sgbm_params_from(args));
   const bool write_disparity = args.flag("disparity");
   const auto ext = disparity_ext(args);
   const std::size_t limit = std::min<std::size_t>(
-      dataset.frame_count(), static_cast<std::size_t>(args.get_int(
-                                 "frames", static_cast<long long>(dataset.frame_count()))));
-  std::printf("semsuper depth: %s, %zu frames, %ux%u, %s\n", dataset.root().c_str(), limit,
-              dataset.camera().width, dataset.camera().height, sd.calibration.description.c_str());
-  io::write_camera_json(out / "camera.json", dataset.camera());
+      src.count,
+      static_cast<std::size_t>(args.get_int("frames", static_cast<long long>(src.count))));
+  const auto& cam = src.camera;
+  std::printf("semsuper depth: %s, %zu frames, %ux%u, %s\n", in.name.c_str(), limit, cam.width,
+              cam.height, in.calibration.description.c_str());
+  io::write_camera_json(out / "camera.json", cam);
   io::JsonWriter j;
-  j.begin_object().key("dataset").value(dataset.root().string());
-  j.key("calibration").value(sd.calibration.description);
-  j.key("baseline_m").value(sd.calibration.baseline_m).key("fx").value(sd.calibration.left.fx);
-  j.key("rectified_here").value(sd.calibration.rectify);
+  j.begin_object().key(in.kind).value(in.name);
+  j.key("calibration").value(in.calibration.description);
+  j.key("baseline_m").value(in.calibration.baseline_m).key("fx").value(in.calibration.left.fx);
+  j.key("rectified_here").value(in.rectified_here);
   write_params(j, matcher.params());
   j.key("frames").begin_array();
   Progress progress("depth", static_cast<std::uint32_t>(limit));
   std::vector<double> valid, ms;
-  const auto& cam = dataset.camera();
   for (std::size_t i = 0; i < limit; ++i) {
-    io::Frame f = dataset.load(i);
+    io::Frame f = src.load(i);
     stereo::DisparityStats stats;
-    const auto d = matcher.process(f, dataset.classes(), dataset.rgb_file(i), &stats);
+    const auto d = matcher.process(f, src.classes, in.file(i), &stats);
     const std::string id = frame_name(f.id);
     io::write_image(out / "depth" / (id + ".exr"), plane(cam.width, cam.height, f.depth_m));
     if (write_disparity)
       io::write_image(out / "disparity" / (id + ext), plane(cam.width, cam.height, d),
                       io::PixelType::f32);
-    if (sd.calibration.rectify) {  // the rectified images, so DIR is a dataset of its own
+    if (in.rectified_here) {  // the rectified images, so DIR is a dataset of its own
       io::write_image(out / "rgb" / (id + ".png"), f.rgb);
       io::write_image(out / "right" / (id + ".png"), *f.right);
       if (!f.labels.empty()) {
@@ -286,7 +330,7 @@ int run_depth(const cli::Args& args) {
     progress.update(static_cast<std::uint32_t>(i + 1));
   }
   j.end_array().end_object();
-  if (sd.calibration.rectify) io::write_class_table(out / "classes.json", dataset.classes());
+  if (in.rectified_here) io::write_class_table(out / "classes.json", src.classes);
   io::write_text_file(out / "depth.json", j.str() + "\n");
   std::sort(valid.begin(), valid.end());
   std::sort(ms.begin(), ms.end());
@@ -301,6 +345,11 @@ int run_depth(const cli::Args& args) {
 Command depth_command() {
   auto options = dataset_options();
   for (auto& o : stereo_options()) options.push_back(o);
+  // A bag's stereo topics (its depth, joint and track options do not apply).
+  for (auto& o : bag_options())
+    if (o.name != "depth-topic" && o.name != "joints-topic" && o.name != "kinematics" &&
+        o.name != "tracks")
+      options.push_back(o);
   options.push_back({"out", "DIR", "output folder (required)", ""});
   options.push_back({"left", "FILE", "bare pair: the left rectified image", ""});
   options.push_back({"right", "FILE", "bare pair: the right rectified image", ""});
@@ -317,7 +366,8 @@ Command depth_command() {
                      "(Middlebury full size 1, KITTI 1/256)",
                      "1"});
   return {{"depth", "depth maps from stereo pairs (OpenCV SGBM, left-right check)",
-           "semsuper depth DATA --out DIR [options]\n       semsuper depth --left L.png --right "
+           "semsuper depth DATA|RECORDING.bag --out DIR [options]\n       semsuper depth --left "
+           "L.png --right "
            "R.png --out DIR [--calibration FILE] [--ground-truth GT.png]",
            "DATA: a dataset with right images (right/<frame>.png, or Python-SuPer's *-right.png) "
            "and a calibration: stereo.yml (or .yaml/.xml/.json, or intrinsics.yml + "
@@ -327,7 +377,11 @@ Command depth_command() {
            "frame: valid fraction, left-right rejections, time). Raw pairs are rectified first "
            "and DIR then also holds the rectified rgb/, right/, semantics/ and mask/, so it is a "
            "dataset of its own (ground-truth tracks are not transformed). Pixels of tool-role "
-           "classes and masked pixels get no depth.\n\nA bare pair (--left/--right, rectified) "
+           "classes and masked pixels get no depth. RECORDING.bag: a ROS 1 bag with a right "
+           "image topic and camera infos, its frames matched (and rectified by the camera "
+           "infos) as `track` reads them, the baseline from the right camera info's P "
+           "(docs/ros.md); DIR holds the rectified rgb/ and right/ too when they were "
+           "rectified.\n\nA bare pair (--left/--right, rectified) "
            "writes DIR/disparity.exr and, with a calibration, DIR/depth.exr; --ground-truth "
            "scores it (end-point error, fraction off by more than 3 px). Calibration units: "
            "pixels for intrinsics; T, P2, Q and baseline in metres unless the file says "

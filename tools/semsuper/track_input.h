@@ -34,6 +34,16 @@ std::vector<cli::Option> bag_options();
 /// Throws io::IoError naming the bag (or, without ROS support, saying so).
 TrackInput open_bag_input(const std::filesystem::path& bag, const cli::Args& args,
                           const stereo::SgbmParams& sgbm, const std::string& depth_mode);
+/// `semsuper depth BAG`: the bag's frames (left, right; rectified on reading when the camera
+/// infos say so) and the stereo calibration of its camera infos (which rectifies nothing more).
+/// Throws io::IoError naming the bag: no right image topic, no baseline.
+struct StereoBagInput {
+  FrameSource source;  ///< its load() reads from `owner`; no ground truth
+  stereo::StereoCalibration calibration;
+  bool rectified = false;  ///< the images are rectified on reading
+  std::shared_ptr<void> owner;
+};
+StereoBagInput open_stereo_bag(const std::filesystem::path& bag, const cli::Args& args);
 /// `semsuper check BAG` and `semsuper convert BAG --out DIR`.
 int check_bag(const std::filesystem::path& bag, const cli::Args& args);
 int convert_bag(const std::filesystem::path& bag, const cli::Args& args);
