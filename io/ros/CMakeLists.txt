@@ -5,7 +5,8 @@
 # gone), so the code that includes ROS headers is a C++17 library of its own (the "bridge",
 # bridge/), which hands over plain data (include/semsuper/rosio/bag_file.h) and must not link
 # semsuper::io (that would make it C++20).
-add_library(semsuper_ros1_bridge STATIC bridge/bag_file.cpp bridge/node_io.cpp)
+add_library(semsuper_ros1_bridge STATIC bridge/bag_file.cpp bridge/compressed_depth.cpp
+                                        bridge/node_io.cpp)
 set_target_properties(semsuper_ros1_bridge PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
 target_include_directories(semsuper_ros1_bridge PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(semsuper_ros1_bridge PUBLIC semsuper::ros1 opencv_core PRIVATE opencv_imgcodecs)

@@ -1,6 +1,7 @@
 // semsuper::rosio without a bag: time matching (sync.h) and message conversions (messages.h).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 
 #include "semsuper/rosio/messages.h"
 #include "semsuper/rosio/sync.h"
@@ -108,4 +109,63 @@ TEST_CASE("messages: camera infos, baseline from the right P, rectification") {
   std::fill(l.P, l.P + 12, 0.0);
   std::fill(l.K, l.K + 9, 0.0);
   CHECK_THROWS_WITH(rosio::camera_from_info(l), Catch::Contains("focal length"));
+}
+
+TEST_CASE("compressedDepth: the codec's PNG variant, 32FC1 inverse depth and 16UC1 as is") {
+  // 32FC1: depths from 3 cm to 37 cm, none (NaN, 0) and one beyond depth_max.
+  cv::Mat z(7, 5, CV_32FC1);
+  for (int k = 0; k < 35; ++k) z.at<float>(k) = 0.03f + 0.01f * static_cast<float>(k);
+  z.at<float>(0) = std::nanf("");
+  z.at<float>(1) = 0.0f;
+  z.at<float>(2) = 12.0f;
+  std::string format;
+  const auto data = rosio::encode_compressed_depth(z, 10.0, 40.0, format);
+  CHECK(format == "32FC1; compressedDepth png");
+  REQUIRE(data.size() > 12);
+  std::int32_t kind = -1;
+  float A = 0, B = 0;
+  std::memcpy(&kind, data.data(), 4);
+  std::memcpy(&A, data.data() + 4, 4);
+  std::memcpy(&B, data.data() + 8, 4);
+  CHECK(kind == 0);  // inverse depth
+  CHECK(A == 40.0f * 41.0f);
+  CHECK(B == Approx(1.0f - A / 10.0f));
+  CHECK(data[12] == 0x89);  // the PNG signature follows the 12-byte header
+  CHECK(rosio::is_compressed_depth_format(format));
+  CHECK_FALSE(rosio::is_compressed_depth_format("bgr8; png compressed bgr8"));
+  const auto d = rosio::decode_compressed_depth(format, data);
+  CHECK(d.encoding == "32FC1");
+  REQUIRE(d.mat.type() == CV_32FC1);
+  REQUIRE(d.mat.size() == z.size());
+  for (int k = 0; k < 3; ++k) CHECK(std::isnan(d.mat.at<float>(k)));  // none, 0, beyond max
+  for (int k = 3; k < 35; ++k) {
+    const float want = z.at<float>(k), got = d.mat.at<float>(k);
+    // One quantisation step of inverse depth: z^2 / A (the encoder truncates: never nearer).
+    CHECK(got >= want * (1.0f - 1e-6f));
+    CHECK(got - want <= 1.01f * want * want / A + 1e-7f);
+  }
+  const auto m = rosio::to_depth_m(d, 0.001);
+  CHECK(m[0] == 0.0f);
+  CHECK(m[20] == Approx(z.at<float>(20)).margin(1e-4));
+
+  // 16UC1 (millimetres): the PNG is the depth, exactly.
+  cv::Mat mm(3, 4, CV_16UC1);
+  for (int k = 0; k < 12; ++k) mm.at<std::uint16_t>(k) = static_cast<std::uint16_t>(40 + 17 * k);
+  const auto raw = rosio::encode_compressed_depth(mm, 10.0, 40.0, format);
+  CHECK(format == "16UC1; compressedDepth png");
+  const auto r = rosio::decode_compressed_depth(format, raw);
+  REQUIRE(r.mat.type() == CV_16UC1);
+  CHECK(cv::countNonZero(r.mat != mm) == 0);
+  CHECK(rosio::to_depth_m(r, 0.001)[1] == Approx(0.057));
+
+  // What the codec does not read, and what it cannot write.
+  CHECK_THROWS_WITH(rosio::decode_compressed_depth("32FC1; compressedDepth rvl", data),
+                    Catch::Contains("RVL"));
+  CHECK_THROWS_WITH(rosio::decode_compressed_depth("8UC1; compressedDepth png", data),
+                    Catch::Contains("'8UC1' is not supported"));
+  CHECK_THROWS_WITH(rosio::decode_compressed_depth(format, std::vector<std::uint8_t>(12, 0)),
+                    Catch::Contains("12-byte header"));
+  cv::Mat near(1, 1, CV_32FC1, cv::Scalar(0.01f));
+  CHECK_THROWS_WITH(rosio::encode_compressed_depth(near, 10.0, 40.0, format),
+                    Catch::Contains("below the quantisation's range"));
 }

@@ -3,10 +3,13 @@
 //
 //   write_test_bag DATA OUT.bag [--compressed-left] [--labels] [--no-camera-info]
 //                  [--drop TOPIC:FRAME]... [--jitter-ms MS] [--stereo] [--no-depth]
-//                  [--in-order]
+//                  [--in-order] [--compressed-depth] [--quantised-depth]
 //
 // Topics (semsuper's defaults): /stereo/left/image_raw (rgb8, or PNG on .../compressed),
-// /stereo/right/image_raw (--stereo), /stereo/left|right/camera_info, /stereo/depth (32FC1 m),
+// /stereo/right/image_raw (--stereo), /stereo/left|right/camera_info, /stereo/depth (32FC1 m;
+// --compressed-depth: /stereo/depth/compressedDepth, the codec's inverse depth with depth_max
+// 10 m and depth_quantization 40, which reaches down to 2.5 cm; --quantised-depth: raw 32FC1
+// on /stereo/depth quantised as that codec does, computed here on its own),
 // /stereo/left/segmentation (32FC<classes> probabilities, or mono8 class ids with --labels),
 // /PSM1/measured_js (kinematics/joints.csv). Frame i is stamped 1000 s + i / 30 s; every other
 // topic's stamp is offset by up to --jitter-ms (alternating sign), and the record times are
@@ -17,6 +20,7 @@
 #include <cstdio>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <random>
 #include <set>
 #include <string>
@@ -63,7 +67,7 @@ int main(int argc, char** argv) try {
   }
   const fs::path data = argv[1], out = argv[2];
   bool compressed = false, labels = false, camera_info = true, stereo = false, depth = true,
-       in_order = false;
+       in_order = false, compressed_depth = false, quantised_depth = false;
   double jitter_ms = 0;
   std::set<std::pair<std::string, std::int64_t>> drop;
   for (int i = 3; i < argc; ++i) {
@@ -80,6 +84,10 @@ int main(int argc, char** argv) try {
       depth = false;
     else if (a == "--in-order")
       in_order = true;
+    else if (a == "--compressed-depth")
+      compressed_depth = true;
+    else if (a == "--quantised-depth")
+      quantised_depth = true;
     else if (a == "--jitter-ms" && i + 1 < argc)
       jitter_ms = std::stod(argv[++i]);
     else if (a == "--drop" && i + 1 < argc) {
@@ -141,9 +149,27 @@ int main(int argc, char** argv) try {
       add("/stereo/left/image_raw", f.id, t, raw(rgb, "rgb8"));
     }
     if (stereo && f.right) add("/stereo/right/image_raw", f.id, t - j, raw(rgb8(*f.right), "rgb8"));
-    if (depth && !f.depth_m.empty())
-      add("/stereo/depth", f.id, t + j,
-          raw(cv::Mat(H, W, CV_32FC1, const_cast<float*>(f.depth_m.data())).clone(), "32FC1"));
+    if (depth && !f.depth_m.empty()) {
+      cv::Mat z = cv::Mat(H, W, CV_32FC1, const_cast<float*>(f.depth_m.data())).clone();
+      if (quantised_depth) {
+        // compressed_depth_image_transport's inverse depth (depth_max 10, depth_quantization 40):
+        // q = (uint16) (A / z + B) in float, read back as A / (q - B); q = 0 is no depth (NaN).
+        const float A = 40.0f * 41.0f, B = 1.0f - A / 10.0f;
+        for (int k = 0; k < W * H; ++k) {
+          float& v = z.at<float>(k);
+          v = v > 0 && v < 10.0f
+                  ? A / (static_cast<float>(static_cast<std::uint16_t>(A / v + B)) - B)
+                  : std::numeric_limits<float>::quiet_NaN();
+        }
+      }
+      if (compressed_depth)
+        add("/stereo/depth/compressedDepth", f.id, t + j,
+            [z](BagWriter& b, const std::string& topic, const BagWriter::Stamp& s) {
+              b.compressed_depth(topic, s, z, 10.0, 40.0);
+            });
+      else
+        add("/stereo/depth", f.id, t + j, raw(z, "32FC1"));
+    }
     if (!f.probabilities.empty()) {
       if (labels) {
         add("/stereo/left/segmentation", f.id, t - j,

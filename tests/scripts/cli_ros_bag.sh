@@ -1,7 +1,8 @@
 # ROS bags (docs/ros.md): the tiny scene written as a bag (left images PNG-compressed, the other
 # topics' stamps jittered by 4 ms, record order shuffled, the depth of frame 12 missing) is
 # tracked by `semsuper track BAG` with the same tracks and tool poses as the folder without frame
-# 12; `convert` writes a folder that tracks the same; a stereo bag (no depth topic) gets depth
+# 12; `convert` writes a folder that tracks the same; the depth as compressedDepth tracks as the
+# raw depth quantised by that codec; a stereo bag (no depth topic) gets depth
 # from the camera infos' baseline like the folder's stereo depth, and `depth BAG` writes the
 # folder's depth maps; a corrupt bag, a missing topic
 # and a bag without camera info are one line each naming the bag and the reason.
@@ -77,6 +78,33 @@ grep -q "19 frames (1 dropped), depth/, semantics/, kinematics/joints.csv (19 fr
 "$SEMSUPER" track "$work/c" --out "$work/rc" >"$work/tc" 2>&1 || { cat "$work/tc"; fail "track converted failed"; }
 same_tracks "$work/rc/tracks.json" "$work/rf/tracks.json" 0.01
 
+# compressedDepth: the depth topic as image_transport's depth codec (inverse depth quantised to
+# 16 bits, /stereo/depth/compressedDepth) tracks as the raw depth quantised as the codec does,
+# and near the raw depth itself.
+"$WRITE_TEST_BAG" "$work/d" "$work/cd.bag" --compressed-left --compressed-depth --jitter-ms 4 \
+  --drop /stereo/depth/compressedDepth:12 >/dev/null || fail "write_test_bag --compressed-depth failed"
+"$WRITE_TEST_BAG" "$work/d" "$work/q.bag" --compressed-left --quantised-depth --jitter-ms 4 \
+  --drop /stereo/depth:12 >/dev/null || fail "write_test_bag --quantised-depth failed"
+"$SEMSUPER" check "$work/cd.bag" --classes "$work/d/classes.json" >"$work/cdc" 2>&1 \
+  || { cat "$work/cdc"; fail "check compressedDepth BAG failed"; }
+grep -q "depth .*/stereo/depth/compressedDepth (sensor_msgs/CompressedImage" "$work/cdc" \
+  || { cat "$work/cdc"; fail "check: the compressedDepth topic is not the depth"; }
+"$SEMSUPER" track "$work/cd.bag" --out "$work/rcd" "${bagargs[@]}" >"$work/tcd" 2>&1 \
+  || { cat "$work/tcd"; fail "track compressedDepth BAG failed"; }
+"$SEMSUPER" track "$work/q.bag" --out "$work/rq" "${bagargs[@]}" >"$work/tq" 2>&1 \
+  || { cat "$work/tq"; fail "track quantised-depth BAG failed"; }
+same_tracks "$work/rcd/tracks.json" "$work/rq/tracks.json" 0.01
+# Against the unquantised depth (steps of z^2 / A, 5 um at 9 cm, always farther): the tracks move
+# apart a little over the run, a fraction of a pixel in the median.
+python3 - "$work/rcd/tracks.json" "$work/rb/tracks.json" <<'PY' || fail "compressedDepth tracks far from the raw depth's"
+import json, sys
+a, b = ({(e["frame"], e["point"]): e for e in json.load(open(f))["tracks"]} for f in sys.argv[1:3])
+d = sorted(max(abs(e["x"] - b[k]["x"]), abs(e["y"] - b[k]["y"])) for k, e in a.items()
+           if e["visible"] and b[k]["visible"])
+print(f"compressedDepth against raw depth: median {d[len(d) // 2]:.3f} px, worst {d[-1]:.2f} px")
+assert len(d) > 500 and d[len(d) // 2] <= 0.5, (len(d), d[len(d) // 2])
+PY
+
 # Stereo: no depth topic, a right topic and camera info; depth by SGBM from the camera infos'
 # baseline, as the folder's stereo depth from camera.json's baseline_m.
 "$SEMSUPER" synth --out "$work/s" --preset tiny --stereo-baseline-mm 5 >/dev/null 2>&1 || fail "synth stereo"
@@ -133,7 +161,6 @@ vb = {e["id"]: e["valid_fraction"] for e in jb["frames"]}
 assert all(va[k] == vb[k] for k in va), "valid fractions differ"
 print(f"depth BAG: {len(fa)} frames as the folder's")
 PY
-
 
 # Segmentation as class ids (mono8) and raw left images: read, one-hot.
 "$WRITE_TEST_BAG" "$work/d" "$work/l.bag" --labels >/dev/null || fail "write_test_bag --labels failed"

@@ -41,7 +41,9 @@ std::vector<cli::Option> bag_options() {
       {"camera-info-topic", "TOPIC", "ROS bag: the left camera info (K, D, R, P)", t.left_info},
       {"right-camera-info-topic", "TOPIC",
        "ROS bag: the right camera info (its P gives the baseline)", t.right_info},
-      {"depth-topic", "TOPIC", "ROS bag: depth image (32FC1 metres or 16UC1 mm), used when present",
+      {"depth-topic", "TOPIC",
+       "ROS bag: depth image (32FC1 metres or 16UC1 mm; TOPIC/compressedDepth, "
+       "image_transport's depth codec, is used when TOPIC is absent), used when present",
        t.depth},
       {"segmentation-topic", "TOPIC",
        "ROS bag: segmentation (class ids mono8 / mono16, or scores 32FC<classes>), used when "

@@ -112,6 +112,7 @@ DecodedImage BagFile::image(const std::string& topic, std::size_t k) const {
   const auto type = list[k].getDataType();
   if (type == "sensor_msgs/CompressedImage") {
     const auto p = impl_->get<sensor_msgs::CompressedImage>(topic, k);
+    if (is_compressed_depth_format(p->format)) return decode_compressed_depth(p->format, p->data);
     try {
       const auto c = cv_bridge::toCvCopy(*p);
       if (c->image.empty()) throw std::runtime_error("nothing decoded");
@@ -173,6 +174,14 @@ void BagWriter::compressed_png(const std::string& topic, const Stamp& s, const c
   m.header = header(s);
   m.format = "bgr8; png compressed bgr8";
   cv::imencode(".png", bgr, m.data);
+  impl_->bag.write(topic, ros::Time(s.record_s), m);
+}
+
+void BagWriter::compressed_depth(const std::string& topic, const Stamp& s, const cv::Mat& depth,
+                                 double depth_max_m, double quantization) {
+  sensor_msgs::CompressedImage m;
+  m.header = header(s);
+  m.data = encode_compressed_depth(depth, depth_max_m, quantization, m.format);
   impl_->bag.write(topic, ros::Time(s.record_s), m);
 }
 

@@ -65,12 +65,18 @@ double stamp_of(const std_msgs::Header& h) {
 
 void RosNode::on_image(const std::string& topic, std::function<void(double, DecodedImage)> callback,
                        std::uint32_t queue) {
-  const bool compressed =
-      topic.size() > 11 && topic.compare(topic.size() - 11, 11, "/compressed") == 0;
-  if (compressed) {
+  const auto ends_with = [&](const std::string& tail) {
+    return topic.size() > tail.size() &&
+           topic.compare(topic.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  if (ends_with("/compressed") || ends_with("/compressedDepth")) {
     impl_->subs.push_back(impl_->nh->subscribe<sensor_msgs::CompressedImage>(
         topic, queue, [callback](const sensor_msgs::CompressedImageConstPtr& m) {
           try {
+            if (is_compressed_depth_format(m->format)) {
+              callback(stamp_of(m->header), decode_compressed_depth(m->format, m->data));
+              return;
+            }
             const auto c = cv_bridge::toCvCopy(*m);
             callback(stamp_of(m->header), {c->image, c->encoding});
           } catch (const std::exception& e) {

@@ -127,14 +127,16 @@ BagRecording BagRecording::open(const fs::path& file, const RecordingOptions& op
       return std::find(options.topics.given.begin(), options.topics.given.end(), t) !=
              options.topics.given.end();
     };
-    // Resolves a role's topic (or its NAME/compressed sibling) and checks its type; an absent
-    // optional topic leaves the stream unused.
+    // Resolves a role's topic (or its image_transport sibling NAME/compressed, for depth
+    // NAME/compressedDepth) and checks its type; an absent optional topic leaves the stream
+    // unused.
     const auto resolve = [&](Stream& s, const std::string& role, const std::string& name,
-                             bool required, std::vector<std::string> allowed) {
+                             bool required, std::vector<std::string> allowed,
+                             const char* sibling = "/compressed") {
       s.role = role;
       if (name.empty()) return;
       std::string topic = name;
-      if (!types.count(topic) && types.count(name + "/compressed")) topic = name + "/compressed";
+      if (!types.count(topic) && types.count(name + sibling)) topic = name + sibling;
       if (!types.count(topic)) {
         if (required || given(name))
           throw io::IoError(
@@ -153,7 +155,7 @@ BagRecording BagRecording::open(const fs::path& file, const RecordingOptions& op
     const auto& t = options.topics;
     resolve(r->left, "left image", t.left, true, {kImage, kCompressed});
     resolve(r->right, "right image", t.right, false, {kImage, kCompressed});
-    resolve(r->depth, "depth", t.depth, false, {kImage});
+    resolve(r->depth, "depth", t.depth, false, {kImage, kCompressed}, "/compressedDepth");
     resolve(r->segmentation, "segmentation", t.segmentation, false, {kImage, kCompressed});
     for (const auto& j : t.joints) {
       Stream s;

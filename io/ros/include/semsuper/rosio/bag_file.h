@@ -40,6 +40,24 @@ struct MessageStamp {
   double record_s = 0;
 };
 
+/// Whether a sensor_msgs/CompressedImage format names image_transport's compressedDepth codec
+/// ("32FC1; compressedDepth png", "16UC1; compressedDepth").
+bool is_compressed_depth_format(const std::string& format);
+/// Decodes a compressedDepth message (compressed_depth_image_transport's PNG variant): `data` is
+/// a 12-byte ConfigHeader {int32 format (0: inverse depth); float depthParam[2] = A, B} and a
+/// 16-bit PNG. Encoding 16UC1 (or mono16): the PNG is the depth as recorded (REP 118: mm).
+/// 32FC1: the PNG holds the quantised inverse depth q = A / z + B, decoded as z = A / (q - B)
+/// metres, NaN where q = 0 (no depth). Throws std::runtime_error with the reason (RVL, another
+/// encoding, a short or undecodable message).
+DecodedImage decode_compressed_depth(const std::string& format,
+                                     const std::vector<std::uint8_t>& data);
+/// The codec's encoder (the tests' bags): 32FC1 metres quantised as the publisher does with its
+/// parameters depth_max (m; beyond it no depth) and depth_quantization (A = q (q + 1), B = 1 -
+/// A / depth_max; the value truncated to 16 bits), or 16UC1 as it is. Sets `format`. Throws
+/// std::runtime_error for a depth too near for 16 bits (below A / (65535 - B)).
+std::vector<std::uint8_t> encode_compressed_depth(const cv::Mat& depth, double depth_max_m,
+                                                  double quantization, std::string& format);
+
 /// A bag opened for reading. Every failure is a std::runtime_error with rosbag's reason.
 class BagFile {
  public:
@@ -52,7 +70,8 @@ class BagFile {
   std::map<std::string, std::string> topics() const;
   /// The stamps of a topic's messages, in record order (indexes message k of the topic).
   std::vector<MessageStamp> stamps(const std::string& topic) const;
-  /// Message k of a topic, decoded (sensor_msgs/Image by cv_bridge, CompressedImage by OpenCV).
+  /// Message k of a topic, decoded (sensor_msgs/Image by cv_bridge, CompressedImage by OpenCV;
+  /// a compressedDepth one by decode_compressed_depth).
   DecodedImage image(const std::string& topic, std::size_t k) const;
   std::optional<CameraInfoData> first_camera_info(const std::string& topic) const;
   JointData joints(const std::string& topic, std::size_t k) const;
@@ -78,6 +97,9 @@ class BagWriter {
              const std::string& encoding);
   /// A PNG-compressed image (sensor_msgs/CompressedImage, format "png"); `bgr` 8-bit.
   void compressed_png(const std::string& topic, const Stamp& s, const cv::Mat& bgr);
+  /// A compressedDepth image (encode_compressed_depth) of 32FC1 metres or 16UC1 depth.
+  void compressed_depth(const std::string& topic, const Stamp& s, const cv::Mat& depth,
+                        double depth_max_m, double quantization);
   void camera_info(const std::string& topic, const Stamp& s, const CameraInfoData& info);
   void joints(const std::string& topic, const Stamp& s, const JointData& joints);
   void close();

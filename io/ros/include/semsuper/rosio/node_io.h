@@ -36,7 +36,8 @@ class RosNode {
   RosNode(const RosNode&) = delete;
   RosNode& operator=(const RosNode&) = delete;
 
-  /// Image topics: sensor_msgs/CompressedImage when the name ends in /compressed, else Image.
+  /// Image topics: sensor_msgs/CompressedImage when the name ends in /compressed or
+  /// /compressedDepth (the format decides the codec), else Image.
   /// Callbacks run on the spinner thread (start()); `queue`: roscpp's subscriber queue.
   void on_image(const std::string& topic,
                 std::function<void(double stamp_s, DecodedImage image)> callback,
