@@ -1,11 +1,13 @@
 // Test helper (C++17, like the ROS bridge): records the live node's published points.
 //
-//   record_points TOPIC COUNT OUT.csv [TIMEOUT_S]
+//   record_points TOPIC COUNT OUT.csv [TIMEOUT_S] [--panel TOPIC PANEL.csv]
 //
 // Subscribes to TOPIC (sensor_msgs/PointCloud2 with x y z u v id visible), writes
 // "stamp,id,u,v,visible,x,y,z" per point of each message, and exits 0 after COUNT messages, 1
-// on the timeout (default 600 s).
+// on the timeout (default 600 s). --panel: also records the sensor_msgs/Image messages of a
+// topic as "stamp,width,height,encoding,step,mean" (mean: of every byte).
 #include <ros/ros.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 
@@ -14,12 +16,27 @@
 
 int main(int argc, char** argv) {
   if (argc < 4) {
-    std::fprintf(stderr, "usage: record_points TOPIC COUNT OUT.csv [TIMEOUT_S]\n");
+    std::fprintf(stderr,
+                 "usage: record_points TOPIC COUNT OUT.csv [TIMEOUT_S] [--panel TOPIC "
+                 "PANEL.csv]\n");
     return 2;
   }
   const std::string topic = argv[1], out = argv[3];
   const int count = std::stoi(argv[2]);
-  const double timeout = argc > 4 ? std::stod(argv[4]) : 600.0;
+  double timeout = 600.0;
+  std::string panel_topic, panel_out;
+  for (int i = 4; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--panel" && i + 2 < argc) {
+      panel_topic = argv[++i];
+      panel_out = argv[++i];
+    } else if (i == 4) {
+      timeout = std::stod(a);
+    } else {
+      std::fprintf(stderr, "record_points: unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
   int rargc = 0;
   ros::init(rargc, nullptr, "record_points", ros::init_options::AnonymousName);
   const auto start = ros::WallTime::now();
@@ -32,6 +49,22 @@ int main(int argc, char** argv) {
   std::fprintf(f, "stamp,id,u,v,visible,x,y,z\n");
   int received = 0;
   ros::NodeHandle nh;
+  std::FILE* pf = nullptr;
+  ros::Subscriber panel_sub;
+  if (!panel_topic.empty()) {
+    pf = std::fopen(panel_out.c_str(), "w");
+    if (!pf) return 1;
+    std::fprintf(pf, "stamp,width,height,encoding,step,mean\n");
+    panel_sub = nh.subscribe<sensor_msgs::Image>(
+        panel_topic, 100, [&](const sensor_msgs::ImageConstPtr& m) {
+          double sum = 0;
+          for (const auto b : m->data) sum += b;
+          std::fprintf(pf, "%.6f,%u,%u,%s,%u,%.3f\n", m->header.stamp.toSec(), m->width, m->height,
+                       m->encoding.c_str(), m->step,
+                       m->data.empty() ? 0.0 : sum / static_cast<double>(m->data.size()));
+          std::fflush(pf);
+        });
+  }
   const auto sub = nh.subscribe<sensor_msgs::PointCloud2>(
       topic, 100, [&](const sensor_msgs::PointCloud2ConstPtr& c) {
         sensor_msgs::PointCloud2ConstIterator<float> x(*c, "x"), y(*c, "y"), z(*c, "z"), u(*c, "u"),
@@ -53,6 +86,12 @@ int main(int argc, char** argv) {
     ros::spinOnce();
     ros::WallDuration(0.01).sleep();
   }
+  // Panels published with the last clouds may still be on their way.
+  for (int k = 0; pf && k < 100; ++k) {
+    ros::spinOnce();
+    ros::WallDuration(0.01).sleep();
+  }
   std::fclose(f);
+  if (pf) std::fclose(pf);
   return received >= count ? 0 : 1;
 }

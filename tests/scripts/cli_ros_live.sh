@@ -1,7 +1,8 @@
 # The live node (docs/ros.md): roscore on 127.0.0.1 with a free port of its own, `semsuper ros
-# --drop off`, the tiny scene's bag played by `rosbag play`, and a recorder of ~points; the
-# published points (pixels) equal `semsuper track BAG`'s tracks, their 3-D positions move with
-# them, and every frame was tracked. No assertion on speed.
+# --drop off`, the tiny scene's bag played by `rosbag play`, and a recorder of ~points and
+# ~panel; the published points (pixels) equal `semsuper track BAG`'s tracks, their 3-D
+# positions move with them, every frame was tracked, and the panel arrives every
+# --render-every frames. No assertion on speed.
 source "$(dirname "$0")/common.sh"
 skip_without_device
 [ -n "${WRITE_TEST_BAG:-}" ] && [ -n "${RECORD_POINTS:-}" ] || fail "WRITE_TEST_BAG / RECORD_POINTS not set"
@@ -25,10 +26,12 @@ export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_IP=127.0.0.1 ROS_HOSTNAME=127
 export ROS_HOME="$work/ros" ROS_LOG_DIR="$work/ros/log"
 roscore -p "$port" >"$work/roscore.log" 2>&1 &
 pids+=($!)
-"$RECORD_POINTS" /semsuper/points 20 "$work/points.csv" 600 >"$work/rec.log" 2>&1 &
+"$RECORD_POINTS" /semsuper/points 20 "$work/points.csv" 600 --panel /semsuper/panel "$work/panel.csv" \
+  >"$work/rec.log" 2>&1 &
 rec=$!
 pids+=($rec)
-"$SEMSUPER" ros --drop off --frames 20 --master-timeout 120 --model-every 1 --out "$work/live" "${args[@]}" \
+"$SEMSUPER" ros --drop off --frames 20 --master-timeout 120 --model-every 1 --render-every 5 \
+  --out "$work/live" "${args[@]}" \
   >"$work/node.log" 2>&1 &
 node=$!
 pids+=($node)
@@ -44,18 +47,28 @@ rosbag play -q --delay 3 "$work/live.bag" >"$work/play.log" 2>&1 || { cat "$work
 wait "$node" || { cat "$work/node.log"; fail "semsuper ros failed"; }
 wait "$rec" || { cat "$work/rec.log"; fail "the recorder did not get 20 point clouds"; }
 grep -q "20 frames tracked, 0 dropped, 0 failed" "$work/node.log" || { cat "$work/node.log"; fail "node summary"; }
-python3 - "$work/points.csv" "$work/rb/tracks.json" "$work/d/camera.json" "$work/live/live.json" <<'PY' || fail "published points differ from track's"
+python3 - "$work/points.csv" "$work/rb/tracks.json" "$work/d/camera.json" "$work/live/live.json" \
+  "$work/panel.csv" <<'PY' || fail "published points differ from track's"
 import csv, json, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 t = json.load(open(sys.argv[2]))
 cam = json.load(open(sys.argv[3]))
 live = json.load(open(sys.argv[4]))
+panels = list(csv.DictReader(open(sys.argv[5])))
 ref = {(e["frame"], e["point"]): e for e in t["tracks"]}
-frames = {round((float(r["stamp"]) - 1000) * 30) for r in rows}
+frame_of = lambda r: round((float(r["stamp"]) - 1000) * 30)
+frames = {frame_of(r) for r in rows}
 assert frames == set(range(20)), sorted(frames)
+# ~panel: every 5th frame, the 3 x 2 tiles of the camera's size, rgb8, not blank.
+assert sorted(frame_of(p) for p in panels) == [0, 5, 10, 15], [frame_of(p) for p in panels]
+for p in panels:
+    w, h = int(p["width"]), int(p["height"])
+    assert (w, h) == (3 * cam["width"], 2 * cam["height"]), (w, h)
+    assert p["encoding"] == "rgb8" and int(p["step"]) == 3 * w, p
+    assert float(p["mean"]) > 10, p
 worst, worst3d, visible, offsets = 0.0, 0.0, 0, {}
 for r in rows:
-    f = round((float(r["stamp"]) - 1000) * 30)
+    f = frame_of(r)
     e = ref[(f, int(r["id"]))]
     assert bool(int(r["visible"])) == e["visible"], (f, r["id"])
     if not e["visible"]:

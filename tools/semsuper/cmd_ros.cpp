@@ -17,7 +17,10 @@
 #include <sstream>
 #include <thread>
 
+#include <opencv2/imgproc.hpp>
+
 #include "commands.h"
+#include "render_output.h"
 #include "semsuper/engine/context.h"
 #include "semsuper/io/error.h"
 #include "semsuper/io/json_writer.h"
@@ -280,6 +283,11 @@ int run_ros(const cli::Args& args) {
   if (const auto t = args.get("tracks")) gt = io::read_tracks(*t);
   std::optional<fs::path> out;
   if (const auto o = args.get("out")) out = *o;
+  const auto render_every = args.get_int("render-every", 1);
+  if (render_every < 0) throw cli::UsageError("--render-every must be 0 (never) or more");
+  const auto orbit_yaw = static_cast<float>(args.get_double("orbit-yaw", 35.0));
+  const auto orbit_pitch = static_cast<float>(args.get_double("orbit-pitch", 20.0));
+  if (std::abs(orbit_pitch) >= 89.0f) throw cli::UsageError("--orbit-pitch must be within +-89");
 
   // Declared before the node: its callbacks (on the spinner thread) fill them until it is gone.
   // Camera infos arrive on their own topics; the first one fixes the camera.
@@ -348,6 +356,7 @@ int run_ros(const cli::Args& args) {
   std::optional<stereo::StereoDepth> stereo_matcher;
   std::optional<TrackFollower> follower;
   std::optional<ToolRun> tool_run;
+  std::optional<PanelRenderer> panels;
   io::CameraInfo cam;
   std::vector<bool> tool = tool_classes(classes);
   std::vector<double> latency_ms, track_ms;
@@ -460,7 +469,15 @@ int run_ros(const cli::Args& args) {
       std::vector<rosio::PublishedPoint> points;
       const auto snap = tr->snapshot();
       const auto ids = tr->surfel_ids();
-      if (follower && gt->frame_index(f.id) >= 0) {
+      const auto place = [&](std::int64_t b, rosio::PublishedPoint& q) {  // its surfel, x y z
+        const auto it = std::lower_bound(ids.begin(), ids.end(), b);
+        if (b >= 0 && it != ids.end() && *it == b) {
+          const auto& pos = snap.positions[static_cast<std::size_t>(it - ids.begin())];
+          q.x = pos.x, q.y = pos.y, q.z = pos.z;
+        }
+      };
+      const bool labelled = follower && gt->frame_index(f.id) >= 0;
+      if (labelled) {
         follower->update(*tr, *gt, f.id);
         const auto& pred = follower->predicted();
         const std::size_t row = pred.frame_ids.size() - 1;
@@ -472,16 +489,11 @@ int run_ros(const cli::Args& args) {
           q.u = static_cast<float>(e.x);
           q.v = static_cast<float>(e.y);
           q.visible = e.visible;
-          const auto b = follower->bound()[p];
-          const auto it = std::lower_bound(ids.begin(), ids.end(), b);
-          if (b >= 0 && it != ids.end() && *it == b) {
-            const auto& pos = snap.positions[static_cast<std::size_t>(it - ids.begin())];
-            q.x = pos.x, q.y = pos.y, q.z = pos.z;
-          }
+          place(follower->bound()[p], q);
           points.push_back(q);
         }
-        node.publish_points(ready->left.stamp_s, frame_id, points);
       }
+      if (labelled) node.publish_points(ready->left.stamp_s, frame_id, points);
       if (model_every > 0 && (tracked - 1) % static_cast<std::size_t>(model_every) == 0) {
         std::vector<rosio::ModelPoint> model;
         const std::size_t step = std::max<std::size_t>(
@@ -525,6 +537,31 @@ int run_ros(const cli::Args& args) {
             node.publish_transform(ready->left.stamp_s, frame_id, "semsuper_tool_tip", T);
           }
         }
+      }
+      // The panel of `track --render`, while ~panel has a subscriber.
+      if (render_every > 0 && (tracked - 1) % static_cast<std::size_t>(render_every) == 0 &&
+          node.panel_wanted()) {
+        if (!panels) panels.emplace(context, cam, classes, orbit_yaw, orbit_pitch);
+        FrameHookData h;
+        h.index = tracked - 1;
+        h.id = f.id;
+        h.frame = &f;
+        h.tracker = tr.get();
+        h.result = &result;
+        if (labelled) {
+          const auto gf = static_cast<std::size_t>(gt->frame_index(f.id));
+          const auto& pred = follower->predicted();
+          for (std::size_t p = 0; p < gt->point_count; ++p) {
+            h.truth.push_back(gt->at(gf, p));
+            h.predicted.push_back(pred.at(pred.frame_ids.size() - 1, p));
+          }
+        }
+        std::optional<tracker::SurfelArrays> tool_surfels;
+        if (tool_run) tool_surfels = tool_run->surfels(f.id, tracker::class_groups_for(C));
+        const auto images = panels->render(h, tool_surfels ? &*tool_surfels : nullptr);
+        cv::Mat rgb;
+        cv::cvtColor(images.panel, rgb, cv::COLOR_BGR2RGB);
+        node.publish_panel(ready->left.stamp_s, frame_id, rgb);
       }
       const double latency = ms_since(ready->arrived);
       latency_ms.push_back(latency);
@@ -607,6 +644,12 @@ Command ros_command() {
        {"frames", "N", "exit after N tracked frames (0: run until SIGINT)", "0"},
        {"model-every", "N", "publish the model (~model) every N tracked frames (0: never)", "5"},
        {"model-points", "N", "at most N surfels in ~model (evenly subsampled)", "20000"},
+       {"render-every", "N",
+        "publish ~panel (sensor_msgs/Image rgb8: the panel of track --render) every N tracked "
+        "frames while it has a subscriber; 0: never",
+        "1"},
+       {"orbit-yaw", "DEG", "the panel's virtual camera: turn around the model", "35"},
+       {"orbit-pitch", "DEG", "the panel's virtual camera: tilt", "20"},
        {"frame-id", "NAME", "the camera's tf frame in the published headers", "camera"},
        {"node-name", "NAME", "the ROS node name", "semsuper"},
        {"master-timeout", "S", "wait this long for the ROS master", "10"},
@@ -621,10 +664,12 @@ Command ros_command() {
            "states), matches them by header stamp within --sync-tolerance, tracks each frame and "
            "publishes ~points (sensor_msgs/PointCloud2: x y z in the camera frame, u v pixels, "
            "id, visible; with --tracks), ~markers (visualization_msgs/MarkerArray), ~model "
-           "(PointCloud2 x y z rgb label, every --model-every frames), ~status and /diagnostics "
-           "(diagnostic_msgs: frame, status, latency, timings, drops) and, with --kinematics, the "
-           "tool tip through tf2 (semsuper_tool_tip). Tracker parameters may also be ROS "
-           "parameters of the node, by the dotted names of --help-params with '/' for '.' "
+           "(PointCloud2 x y z rgb label, every --model-every frames), ~panel (sensor_msgs/Image "
+           "rgb8, the panel of track --render, every --render-every frames while subscribed), "
+           "~status and /diagnostics (diagnostic_msgs: frame, status, latency, timings, drops) "
+           "and, with --kinematics, the tool tip through tf2 (semsuper_tool_tip). Tracker "
+           "parameters may also be ROS parameters of the node, by the dotted names of "
+           "--help-params with '/' for '.' "
            "(rosparam set /semsuper/solver/arap_weight 5, or a rosparam YAML of nested groups "
            "under the node's name), applied after the command line. SIGINT ends the node.",
            options, 0},

@@ -175,26 +175,23 @@ RunRenderOptions render_options_from(const cli::Args& args, const fs::path& dir)
   return o;
 }
 
-struct RunRenderer::Impl {
-  RunRenderOptions options;
+struct PanelRenderer::Impl {
   io::CameraInfo camera;
   io::ClassTable classes;
   tracker::Palette palette;
   tracker::SplatRenderer renderer;
+  float orbit_yaw_deg, orbit_pitch_deg;
   std::optional<tracker::RenderView> orbit;
   float depth_lo = 0, depth_hi = 0;
-  VideoSink panel_video, overlay_video;
-  std::size_t rendered = 0;
 
-  Impl(engine::Context& ctx, const io::CameraInfo& cam, const io::ClassTable& cls,
-       RunRenderOptions o)
-      : options(std::move(o)),
-        camera(cam),
+  Impl(engine::Context& ctx, const io::CameraInfo& cam, const io::ClassTable& cls, float yaw,
+       float pitch)
+      : camera(cam),
         classes(cls),
         palette(palette_of(cls)),
         renderer(ctx, cam.width, cam.height),
-        panel_video(options.dir / "panel.mp4", 10.0),
-        overlay_video(options.dir / "overlay.mp4", 10.0) {}
+        orbit_yaw_deg(yaw),
+        orbit_pitch_deg(pitch) {}
 
   cv::Mat depth_tile(const std::vector<float>& depth) {
     if (depth_hi <= depth_lo) {  // the colour range of the whole run, from its first frame
@@ -247,10 +244,11 @@ struct RunRenderer::Impl {
   }
 };
 
-RunRenderer::RunRenderer(engine::Context& context, const io::CameraInfo& camera,
-                         const io::ClassTable& classes, RunRenderOptions options)
-    : impl_(std::make_unique<Impl>(context, camera, classes, std::move(options))) {}
-RunRenderer::~RunRenderer() = default;
+PanelRenderer::PanelRenderer(engine::Context& context, const io::CameraInfo& camera,
+                             const io::ClassTable& classes, float orbit_yaw_deg,
+                             float orbit_pitch_deg)
+    : impl_(std::make_unique<Impl>(context, camera, classes, orbit_yaw_deg, orbit_pitch_deg)) {}
+PanelRenderer::~PanelRenderer() = default;
 
 namespace {
 
@@ -271,46 +269,38 @@ void append_surfels(tracker::SurfelArrays& to, const tracker::SurfelArrays& extr
 
 }  // namespace
 
-void RunRenderer::frame(const FrameHookData& d, const tracker::SurfelArrays* extra) {
+PanelRenderer::Images PanelRenderer::render(const FrameHookData& d,
+                                            const tracker::SurfelArrays* extra) {
   auto& m = *impl_;
-  if (m.options.every > 1 && d.index % m.options.every != 0) return;
   auto surfels = d.tracker->snapshot();
   const auto cam = intrinsics_of(m.camera);
   if (!m.orbit && surfels.size() > 0) {  // a virtual camera around the first model's centre
     glm::dvec3 c(0);
     for (const auto& p : surfels.positions) c += glm::dvec3(p);
     const glm::vec3 target(c / static_cast<double>(surfels.size()));
-    m.orbit = tracker::RenderView::orbit(cam, target, glm::length(target), m.options.orbit_yaw_deg,
-                                         m.options.orbit_pitch_deg);
+    m.orbit = tracker::RenderView::orbit(cam, target, glm::length(target), m.orbit_yaw_deg,
+                                         m.orbit_pitch_deg);
   }
   if (extra && extra->size() > 0) append_surfels(surfels, *extra);
-  const auto model = m.renderer.render(surfels, tracker::RenderView{cam}, m.palette);
-  const auto orbit = m.orbit ? m.renderer.render(surfels, *m.orbit, m.palette) : model;
-  char name[32];
-  std::snprintf(name, sizeof name, "%06lld", static_cast<long long>(d.id));
-  const auto& dir = m.options.dir;
-  // Sequences are written with fast PNG compression (zlib was a fifth of a rendered frame).
-  auto sequence = [&](const char* folder, const io::ImageF& img) {
-    io::write_image(dir / folder / (std::string(name) + ".png"), img, io::PixelType::u8, 2);
-  };
+  Images out;
+  out.model = m.renderer.render(surfels, tracker::RenderView{cam}, m.palette);
+  out.orbit = m.orbit ? m.renderer.render(surfels, *m.orbit, m.palette) : out.model;
   // Without semantics every surfel is the 'none' class, whose headlight shading over noisy
   // normals reads as grey noise: the semantic views show the model's colour instead, and say so.
   const bool semantic = !d.frame->labels.empty() || !d.frame->probabilities.empty();
+  out.semantic = semantic;
   const auto semantic_view = [&](const tracker::SplatImages& s) {
     return semantic ? semantic_of(s) : colour_of(s);
   };
-  if (m.options.views) {
-    sequence("model", colour_of(model));
-    sequence("semantic", semantic_view(model));
-    sequence("orbit", semantic_view(orbit));
-  }
-  if (m.options.channels) write_render_channels(dir / "channels", name, model);
-
-  const cv::Mat overlay = m.overlay_tile(d);
-  sequence("overlay", from_bgr(overlay));
-  cv::Mat tiles[6] = {
-      overlay.clone(),          m.depth_tile(d.frame->depth_m), m.segmentation_tile(*d.frame),
-      to_bgr(colour_of(model)), to_bgr(semantic_view(model)),   to_bgr(semantic_view(orbit))};
+  char name[32];
+  std::snprintf(name, sizeof name, "%06lld", static_cast<long long>(d.id));
+  out.overlay = m.overlay_tile(d);
+  cv::Mat tiles[6] = {out.overlay.clone(),
+                      m.depth_tile(d.frame->depth_m),
+                      m.segmentation_tile(*d.frame),
+                      to_bgr(colour_of(out.model)),
+                      to_bgr(semantic_view(out.model)),
+                      to_bgr(semantic_view(out.orbit))};
   const char* names[6] = {"input + tracks",
                           "depth",
                           semantic ? "segmentation" : "input (no semantics)",
@@ -319,15 +309,59 @@ void RunRenderer::frame(const FrameHookData& d, const tracker::SurfelArrays* ext
                           semantic ? "virtual view" : "virtual view (colour)"};
   for (int k = 0; k < 6; ++k) caption(tiles[k], names[k]);
   caption(tiles[0], std::string("input + tracks  frame ") + name);
-  cv::Mat top, bottom, panel;
+  cv::Mat top, bottom;
   cv::hconcat(std::vector<cv::Mat>{tiles[0], tiles[1], tiles[2]}, top);
   cv::hconcat(std::vector<cv::Mat>{tiles[3], tiles[4], tiles[5]}, bottom);
-  cv::vconcat(top, bottom, panel);
-  const io::ImageF panel_image = from_bgr(panel);
+  cv::vconcat(top, bottom, out.panel);
+  return out;
+}
+
+struct RunRenderer::Impl {
+  RunRenderOptions options;
+  PanelRenderer panels;
+  VideoSink panel_video, overlay_video;
+  std::size_t rendered = 0;
+
+  Impl(engine::Context& ctx, const io::CameraInfo& cam, const io::ClassTable& cls,
+       RunRenderOptions o)
+      : options(std::move(o)),
+        panels(ctx, cam, cls, options.orbit_yaw_deg, options.orbit_pitch_deg),
+        panel_video(options.dir / "panel.mp4", 10.0),
+        overlay_video(options.dir / "overlay.mp4", 10.0) {}
+};
+
+RunRenderer::RunRenderer(engine::Context& context, const io::CameraInfo& camera,
+                         const io::ClassTable& classes, RunRenderOptions options)
+    : impl_(std::make_unique<Impl>(context, camera, classes, std::move(options))) {}
+RunRenderer::~RunRenderer() = default;
+
+void RunRenderer::frame(const FrameHookData& d, const tracker::SurfelArrays* extra) {
+  auto& m = *impl_;
+  if (m.options.every > 1 && d.index % m.options.every != 0) return;
+  const auto images = m.panels.render(d, extra);
+  char name[32];
+  std::snprintf(name, sizeof name, "%06lld", static_cast<long long>(d.id));
+  const auto& dir = m.options.dir;
+  // Sequences are written with fast PNG compression (zlib was a fifth of a rendered frame).
+  auto sequence = [&](const char* folder, const io::ImageF& img) {
+    io::write_image(dir / folder / (std::string(name) + ".png"), img, io::PixelType::u8, 2);
+  };
+  const auto semantic_view = [&](const tracker::SplatImages& s) {
+    return images.semantic ? semantic_of(s) : colour_of(s);
+  };
+  if (m.options.views) {
+    sequence("model", colour_of(images.model));
+    sequence("semantic", semantic_view(images.model));
+    sequence("orbit", semantic_view(images.orbit));
+  }
+  if (m.options.channels) write_render_channels(dir / "channels", name, images.model);
+  const io::ImageF overlay = from_bgr(images.overlay);
+  sequence("overlay", overlay);
+  const io::ImageF panel_image = from_bgr(images.panel);
   sequence("panel", panel_image);
   if (m.options.video) {
     m.panel_video.add(panel_image);
-    m.overlay_video.add(from_bgr(overlay));
+    m.overlay_video.add(overlay);
   }
   ++m.rendered;
 }

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 #include "semsuper/engine/context.h"
 #include "semsuper/io/camera_file.h"
 #include "semsuper/io/image_io.h"
@@ -62,6 +64,31 @@ struct RunRenderOptions {
 /// --render, --render-every, --render-video, --render-channels, --orbit-yaw, --orbit-pitch.
 std::vector<cli::Option> render_options();
 RunRenderOptions render_options_from(const cli::Args& args, const std::filesystem::path& dir);
+
+/// The per-frame panel of the paper's Fig. 1 in memory: input + tracks | depth | segmentation /
+/// model | semantic | virtual view (the tracked tool drawn in the last three), six captioned
+/// tiles of the camera's size (3 W x 2 H), 8-bit BGR. What `track --render` writes
+/// (RunRenderer) and `semsuper ros` publishes (~panel).
+class PanelRenderer {
+ public:
+  PanelRenderer(engine::Context& context, const io::CameraInfo& camera,
+                const io::ClassTable& classes, float orbit_yaw_deg = 35.0f,
+                float orbit_pitch_deg = 20.0f);
+  ~PanelRenderer();
+  struct Images {
+    cv::Mat panel;    ///< 3 W x 2 H, CV_8UC3 BGR
+    cv::Mat overlay;  ///< the input with ground-truth and predicted tracks, W x H BGR
+    tracker::SplatImages model, orbit;  ///< the tracking view and the virtual view
+    bool semantic = false;              ///< the frame has semantics (else the views show colour)
+  };
+  /// Renders frame `data`; `extra` (the tracked tool, ToolRun::surfels) is drawn with the
+  /// model's surfels in the model, semantic and virtual views.
+  Images render(const FrameHookData& data, const tracker::SurfelArrays* extra = nullptr);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 /// `track --render`: per rendered frame, panel/<id>.png (input + tracks | depth | segmentation /
 /// model | semantic | virtual view, the tracked tool drawn in the last three), overlay/<id>.png

@@ -239,6 +239,10 @@ void RosNode::publish_model(double stamp_s, const std::string& frame_id,
   impl_->model.publish(c);
 }
 
+bool RosNode::panel_wanted() const {
+  return impl_->panel.getNumSubscribers() > 0;
+}
+
 void RosNode::publish_panel(double stamp_s, const std::string& frame_id, const cv::Mat& rgb8) {
   std_msgs::Header h;
   h.stamp = ros::Time(stamp_s);

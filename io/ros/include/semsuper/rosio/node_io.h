@@ -62,6 +62,8 @@ class RosNode {
                       const std::vector<PublishedPoint>& points);
   void publish_model(double stamp_s, const std::string& frame_id,
                      const std::vector<ModelPoint>& points);
+  /// Whether ~panel has a subscriber (the panel is rendered only then).
+  bool panel_wanted() const;
   void publish_panel(double stamp_s, const std::string& frame_id, const cv::Mat& rgb8);
   /// level 0 OK, 1 WARN, 2 ERROR; values as key-value pairs.
   void publish_status(double stamp_s, int level, const std::string& message,
