@@ -1,8 +1,9 @@
 # The live node (docs/ros.md): roscore on 127.0.0.1 with a free port of its own, `semsuper ros
 # --drop off`, the tiny scene's bag played by `rosbag play`, and a recorder of ~points and
-# ~panel; the published points (pixels) equal `semsuper track BAG`'s tracks, their 3-D
-# positions move with them, every frame was tracked, and the panel arrives every
-# --render-every frames. No assertion on speed.
+# ~panel that adds a point on ~add_points after five frames; the published points (pixels)
+# equal `semsuper track BAG`'s tracks, their 3-D positions move with them, every frame was
+# tracked, the added point appears with a fresh id where it was added and moves with the
+# tissue around it, and the panel arrives every --render-every frames. No assertion on speed.
 source "$(dirname "$0")/common.sh"
 skip_without_device
 [ -n "${WRITE_TEST_BAG:-}" ] && [ -n "${RECORD_POINTS:-}" ] || fail "WRITE_TEST_BAG / RECORD_POINTS not set"
@@ -21,13 +22,26 @@ args=(--classes "$work/d/classes.json" --tracks "$work/d/tracks.json" --segmenta
 "$SEMSUPER" track "$work/live.bag" --out "$work/rb" "${args[@]}" >"$work/tb" 2>&1 \
   || { cat "$work/tb"; fail "track BAG failed"; }
 
+# The point to add: where a ground-truth point visible from frame 4 on is in frame 5.
+read -r near add_u add_v fresh < <(python3 - "$work/rb/tracks.json" <<'PY'
+import json, sys
+t = json.load(open(sys.argv[1]))
+e = {(x["frame"], x["point"]): x for x in t["tracks"]}
+ids = sorted({x["point"] for x in t["tracks"]})
+ok = [p for p in ids if all(e[(f, p)]["visible"] for f in range(4, 20))]
+assert ok, "no point visible from frame 4 on"
+p = ok[len(ok) // 2]
+print(p, e[(5, p)]["x"], e[(5, p)]["y"], max(ids) + 1)
+PY
+)
+[ -n "$fresh" ] || fail "no point to add"
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_IP=127.0.0.1 ROS_HOSTNAME=127.0.0.1
 export ROS_HOME="$work/ros" ROS_LOG_DIR="$work/ros/log"
 roscore -p "$port" >"$work/roscore.log" 2>&1 &
 pids+=($!)
 "$RECORD_POINTS" /semsuper/points 20 "$work/points.csv" 600 --panel /semsuper/panel "$work/panel.csv" \
-  >"$work/rec.log" 2>&1 &
+  --add /semsuper/add_points 5 "$add_u" "$add_v" >"$work/rec.log" 2>&1 &
 rec=$!
 pids+=($rec)
 "$SEMSUPER" ros --drop off --frames 20 --master-timeout 120 --model-every 1 --render-every 5 \
@@ -47,14 +61,16 @@ rosbag play -q --delay 3 "$work/live.bag" >"$work/play.log" 2>&1 || { cat "$work
 wait "$node" || { cat "$work/node.log"; fail "semsuper ros failed"; }
 wait "$rec" || { cat "$work/rec.log"; fail "the recorder did not get 20 point clouds"; }
 grep -q "20 frames tracked, 0 dropped, 0 failed" "$work/node.log" || { cat "$work/node.log"; fail "node summary"; }
+grep -q "semsuper ros: point $fresh added at" "$work/node.log" || { cat "$work/node.log" "$work/rec.log"; fail "the point was not added"; }
 python3 - "$work/points.csv" "$work/rb/tracks.json" "$work/d/camera.json" "$work/live/live.json" \
-  "$work/panel.csv" <<'PY' || fail "published points differ from track's"
+  "$work/panel.csv" "$near" "$add_u" "$add_v" "$fresh" <<'PY' || fail "published points differ from track's"
 import csv, json, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 t = json.load(open(sys.argv[2]))
 cam = json.load(open(sys.argv[3]))
 live = json.load(open(sys.argv[4]))
 panels = list(csv.DictReader(open(sys.argv[5])))
+near, add_u, add_v, fresh = int(sys.argv[6]), float(sys.argv[7]), float(sys.argv[8]), sys.argv[9]
 ref = {(e["frame"], e["point"]): e for e in t["tracks"]}
 frame_of = lambda r: round((float(r["stamp"]) - 1000) * 30)
 frames = {frame_of(r) for r in rows}
@@ -66,9 +82,33 @@ for p in panels:
     assert (w, h) == (3 * cam["width"], 2 * cam["height"]), (w, h)
     assert p["encoding"] == "rgb8" and int(p["step"]) == 3 * w, p
     assert float(p["mean"]) > 10, p
+# The added point: from the frame after it was sent on, first where it was added, then with the
+# ground-truth point it was added on (the same tissue), its 3-D position projecting to its pixel.
+mine = sorted(((frame_of(r), r) for r in rows if r["id"] == fresh), key=lambda m: m[0])
+at = {f: r for f, r in mine}
+first = mine[0][0] if mine else None
+assert mine and 5 <= first <= 15 and sorted(at) == list(range(first, 20)), sorted(at)
+assert all(int(r["visible"]) for _, r in mine), "the added point is invisible"
+u0, v0 = float(at[first]["u"]), float(at[first]["v"])
+assert abs(u0 - add_u) < 1e-3 and abs(v0 - add_v) < 1e-3, (u0, v0, add_u, add_v)
+ours = {(frame_of(r), r["id"]): r for r in rows}
+rel = lambda f: (float(at[f]["u"]) - float(ours[(f, str(near))]["u"]),
+                 float(at[f]["v"]) - float(ours[(f, str(near))]["v"]))
+r0 = rel(first)
+drift = max(max(abs(rel(f)[0] - r0[0]), abs(rel(f)[1] - r0[1])) for f in at)
+moved = max(abs(float(at[f]["u"]) - u0) + abs(float(at[f]["v"]) - v0) for f in at)
+assert drift <= 0.5, f"the added point drifts {drift} px from the tissue around it"
+print(f"added point {fresh}: from frame {first}, moved {moved:.2f} px, {drift:.3f} px off its neighbour")
 worst, worst3d, visible, offsets = 0.0, 0.0, 0, {}
 for r in rows:
     f = frame_of(r)
+    x, y, z = float(r["x"]), float(r["y"]), float(r["z"])
+    if r["id"] == fresh:
+        assert z > 0, (f, z)
+        d = (float(r["u"]) - (cam["fx"] * x / z + cam["cx"]), float(r["v"]) - (cam["fy"] * y / z + cam["cy"]))
+        o = offsets.setdefault(r["id"], d)
+        worst3d = max(worst3d, abs(d[0] - o[0]), abs(d[1] - o[1]))
+        continue
     e = ref[(f, int(r["id"]))]
     assert bool(int(r["visible"])) == e["visible"], (f, r["id"])
     if not e["visible"]:

@@ -221,6 +221,89 @@ double median_of(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
+// Points added while running (~add_points): each binds, after the next tracked frame, to the
+// surfel seen at its pixel (Tracker::bind, as a ground-truth point binds) and is then predicted
+// as the --tracks points are: its surfel's projection plus the sub-pixel offset it had when
+// bound. add() runs on the spinner thread, the rest on the tracking loop's.
+class AddedPoints {
+ public:
+  explicit AddedPoints(std::uint32_t first_id) : next_id_(first_id) {}
+  void add(float u, float v) {
+    std::lock_guard lock(mutex_);
+    pending_.emplace_back(u, v);
+  }
+  /// Binds the pending points to `tr`'s model after frame `frame` was tracked; one line per
+  /// point for the log (added, or why not).
+  std::vector<std::string> bind(const tracker::Tracker& tr, const io::CameraInfo& cam,
+                                std::int64_t frame) {
+    std::vector<glm::vec2> px;
+    {
+      std::lock_guard lock(mutex_);
+      px.swap(pending_);
+    }
+    std::vector<std::string> lines;
+    std::vector<glm::vec2> inside;
+    char buf[160];
+    for (const auto& p : px) {
+      if (p.x >= 0 && p.y >= 0 && p.x < static_cast<float>(cam.width) &&
+          p.y < static_cast<float>(cam.height)) {
+        inside.push_back(p);
+        continue;
+      }
+      std::snprintf(buf, sizeof buf, "~add_points: (%.2f, %.2f) lies outside the %ux%u image", p.x,
+                    p.y, cam.width, cam.height);
+      lines.emplace_back(buf);
+    }
+    if (inside.empty()) return lines;
+    const auto ids = tr.bind(inside, 0.01f * tr.params().scene_scale);
+    const auto at_bind = tr.project(ids);
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      if (ids[k] < 0 || !at_bind[k]) {
+        std::snprintf(buf, sizeof buf, "~add_points: no surfel at (%.2f, %.2f) on frame %lld",
+                      inside[k].x, inside[k].y, static_cast<long long>(frame));
+        lines.emplace_back(buf);
+        continue;
+      }
+      points_.push_back({next_id_++, ids[k], inside[k] - *at_bind[k]});
+      std::snprintf(buf, sizeof buf, "point %u added at (%.2f, %.2f) on frame %lld",
+                    points_.back().id, inside[k].x, inside[k].y, static_cast<long long>(frame));
+      lines.emplace_back(buf);
+    }
+    return lines;
+  }
+  /// The added points' pixels after a tracked frame (invisible where the surfel does not
+  /// project); their surfels in `surfels`, for the caller's x y z.
+  std::vector<rosio::PublishedPoint> predict(const tracker::Tracker& tr,
+                                             std::vector<std::int64_t>& surfels) const {
+    surfels.clear();
+    for (const auto& p : points_) surfels.push_back(p.surfel);
+    const auto now = tr.project(surfels);
+    std::vector<rosio::PublishedPoint> out;
+    for (std::size_t k = 0; k < points_.size(); ++k) {
+      rosio::PublishedPoint q;
+      q.id = points_[k].id;
+      if (now[k]) {
+        q.u = now[k]->x + points_[k].offset.x;
+        q.v = now[k]->y + points_[k].offset.y;
+        q.visible = true;
+      }
+      out.push_back(q);
+    }
+    return out;
+  }
+
+ private:
+  struct Point {
+    std::uint32_t id;
+    std::int64_t surfel;
+    glm::vec2 offset;
+  };
+  std::mutex mutex_;
+  std::vector<glm::vec2> pending_;
+  std::vector<Point> points_;
+  std::uint32_t next_id_;
+};
+
 // Node options that are not tracker parameters when given as ROS parameters.
 tracker::TrackerParams node_params(const cli::Args& args, const rosio::RosNode& node,
                                    std::string& method) {
@@ -288,6 +371,14 @@ int run_ros(const cli::Args& args) {
   const auto orbit_yaw = static_cast<float>(args.get_double("orbit-yaw", 35.0));
   const auto orbit_pitch = static_cast<float>(args.get_double("orbit-pitch", 20.0));
   if (std::abs(orbit_pitch) >= 89.0f) throw cli::UsageError("--orbit-pitch must be within +-89");
+  // Added points take ids after the ground truth's.
+  std::uint32_t first_added_id = 0;
+  if (gt) {
+    first_added_id = static_cast<std::uint32_t>(gt->point_count);
+    for (const auto id : gt->point_ids)
+      first_added_id = std::max(first_added_id, static_cast<std::uint32_t>(id + 1));
+  }
+  AddedPoints added(first_added_id);
 
   // Declared before the node: its callbacks (on the spinner thread) fill them until it is gone.
   // Camera infos arrive on their own topics; the first one fixes the camera.
@@ -336,6 +427,7 @@ int run_ros(const cli::Args& args) {
   }
   for (const auto& j : joint_topics)
     node.on_joints(j, [&](double s, rosio::JointData d) { matcher.add_joints(s, std::move(d)); });
+  node.on_add_point([&](double, float u, float v) { added.add(u, v); });
   node.advertise();
   struct sigaction a {};
   a.sa_handler = on_ros_stop;
@@ -465,7 +557,8 @@ int run_ros(const cli::Args& args) {
           tr->track({f.depth_m, f.rgb.pixels, excluded, f.labels, f.probabilities, classes_in});
       track_ms.push_back(ms_since(t0));
       ++tracked;
-      // The points: the ground truth's, bound and predicted as `track` does.
+      // The points: the ground truth's, bound and predicted as `track` does, on its labelled
+      // frames; the added ones on every frame.
       std::vector<rosio::PublishedPoint> points;
       const auto snap = tr->snapshot();
       const auto ids = tr->surfel_ids();
@@ -493,7 +586,17 @@ int run_ros(const cli::Args& args) {
           points.push_back(q);
         }
       }
-      if (labelled) node.publish_points(ready->left.stamp_s, frame_id, points);
+      for (const auto& line : added.bind(*tr, cam, f.id)) {
+        std::printf("semsuper ros: %s\n", line.c_str());
+        std::fflush(stdout);
+      }
+      std::vector<std::int64_t> added_surfels;
+      auto more = added.predict(*tr, added_surfels);
+      for (std::size_t k = 0; k < more.size(); ++k) {
+        place(added_surfels[k], more[k]);
+        points.push_back(more[k]);
+      }
+      if (labelled || !more.empty()) node.publish_points(ready->left.stamp_s, frame_id, points);
       if (model_every > 0 && (tracked - 1) % static_cast<std::size_t>(model_every) == 0) {
         std::vector<rosio::ModelPoint> model;
         const std::size_t step = std::max<std::size_t>(
@@ -667,8 +770,11 @@ Command ros_command() {
            "(PointCloud2 x y z rgb label, every --model-every frames), ~panel (sensor_msgs/Image "
            "rgb8, the panel of track --render, every --render-every frames while subscribed), "
            "~status and /diagnostics (diagnostic_msgs: frame, status, latency, timings, drops) "
-           "and, with --kinematics, the tool tip through tf2 (semsuper_tool_tip). Tracker "
-           "parameters may also be ROS parameters of the node, by the dotted names of "
+           "and, with --kinematics, the tool tip through tf2 (semsuper_tool_tip). Points to "
+           "follow may be added while it runs: a geometry_msgs/PointStamped on ~add_points with "
+           "x, y the pixel u, v binds on the next tracked frame to the surfel seen there and is "
+           "published on ~points from then on, with the next free id. Tracker parameters may "
+           "also be ROS parameters of the node, by the dotted names of "
            "--help-params with '/' for '.' "
            "(rosparam set /semsuper/solver/arap_weight 5, or a rosparam YAML of nested groups "
            "under the node's name), applied after the command line. SIGINT ends the node.",

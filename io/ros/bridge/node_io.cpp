@@ -5,6 +5,7 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <geometry_msgs/PointStamped.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -108,6 +109,14 @@ void RosNode::on_joints(const std::string& topic, std::function<void(double, Joi
   impl_->subs.push_back(impl_->nh->subscribe<sensor_msgs::JointState>(
       topic, 20, [callback](const sensor_msgs::JointStateConstPtr& p) {
         callback(stamp_of(p->header), {p->name, p->position});
+      }));
+}
+
+void RosNode::on_add_point(std::function<void(double, float, float)> callback) {
+  impl_->subs.push_back(impl_->pnh->subscribe<geometry_msgs::PointStamped>(
+      "add_points", 100, [callback](const geometry_msgs::PointStampedConstPtr& p) {
+        callback(stamp_of(p->header), static_cast<float>(p->point.x),
+                 static_cast<float>(p->point.y));
       }));
 }
 

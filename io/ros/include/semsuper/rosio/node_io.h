@@ -45,6 +45,9 @@ class RosNode {
   void on_camera_info(const std::string& topic, std::function<void(CameraInfoData info)> callback);
   void on_joints(const std::string& topic,
                  std::function<void(double stamp_s, JointData joints)> callback);
+  /// ~add_points (geometry_msgs/PointStamped: x, y = pixel u, v of the left image; z and the
+  /// frame id are ignored): points to follow from the next tracked frame on.
+  void on_add_point(std::function<void(double stamp_s, float u, float v)> callback);
   /// Starts the spinner thread.
   void start();
   /// False once ROS shuts down (master gone, rosnode kill).
