@@ -192,6 +192,8 @@ expect_one_line "no camera info" "noinfo.bag: has no camera info on /stereo/left
 # ... which --camera FILE replaces.
 "$SEMSUPER" check "$work/noinfo.bag" --camera "$work/d/camera.json" --classes "$work/d/classes.json" \
   >/dev/null 2>&1 || fail "--camera FILE does not replace the camera info"
+expect_one_line "depth BAG without right images" "a.bag: has no right image topic /stereo/right/image_raw" -- \
+  "$SEMSUPER" depth "$work/a.bag" --out "$work/rx" --classes "$work/d/classes.json"
 expect_one_line "wrong class count" "segmentation, message at stamp .*: score image has 4 channels" -- \
   "$SEMSUPER" check "$work/a.bag"
 rm -rf "$work"

@@ -287,6 +287,10 @@ StereoBagInput open_stereo_bag(const fs::path& bag, const cli::Args& args) {
   auto owner = std::make_shared<rosio::BagRecording>(
       rosio::BagRecording::open(bag, recording_options(args)));
   const auto& r = *owner;
+  if (!r.has_right())
+    throw io::IoError(bag, "has no right image topic " +
+                               args.get_or("right-topic", rosio::Topics{}.right) +
+                               " (stereo depth needs pairs; name it with --right-topic)");
   StereoBagInput in;
   in.calibration = bag_calibration(r, bag);
   in.rectified = r.rectified();

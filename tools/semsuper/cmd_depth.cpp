@@ -245,6 +245,10 @@ StereoFrames stereo_frames(const fs::path& input, const cli::Args& args) {
   StereoFrames in;
   in.name = input.string();
   if (is_bag_path(input)) {
+    if (args.get("calibration"))
+      throw cli::UsageError(
+          "a bag's calibration is its camera infos (--camera FILE replaces them), not "
+          "--calibration");
     auto b = open_stereo_bag(input, args);
     in.kind = "bag";
     in.source = std::move(b.source);
