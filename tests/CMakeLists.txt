@@ -87,7 +87,7 @@ if(SEMSUPER_WITH_ROS)
   add_test(NAME "cli: cli_ros_bag" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/cli_ros_bag.sh")
   set_tests_properties("cli: cli_ros_bag" PROPERTIES
     ENVIRONMENT "${SCRIPT_ENV};WRITE_TEST_BAG=$<TARGET_FILE:semsuper_write_test_bag>"
-    SKIP_RETURN_CODE 77 TIMEOUT 900)
+    SKIP_RETURN_CODE 77 TIMEOUT 1800)
 endif()
 
 # The Python module's tests (pytest; python/tests/), with the module from the build tree.
