@@ -1,8 +1,10 @@
 # ROS bags (docs/ros.md): the tiny scene written as a bag (left images PNG-compressed, the other
 # topics' stamps jittered by 4 ms, record order shuffled, the depth of frame 12 missing) is
 # tracked by `semsuper track BAG` with the same tracks and tool poses as the folder without frame
-# 12; `convert` writes a folder that tracks the same; a stereo bag (no depth topic) gets depth
-# from the camera infos' baseline like the folder's stereo depth; a corrupt bag, a missing topic
+# 12; `convert` writes a folder that tracks the same; the depth as compressedDepth tracks as the
+# raw depth quantised by that codec; a stereo bag (no depth topic) gets depth
+# from the camera infos' baseline like the folder's stereo depth, and `depth BAG` writes the
+# folder's depth maps; a corrupt bag, a missing topic
 # and a bag without camera info are one line each naming the bag and the reason.
 source "$(dirname "$0")/common.sh"
 skip_without_device
@@ -76,6 +78,33 @@ grep -q "19 frames (1 dropped), depth/, semantics/, kinematics/joints.csv (19 fr
 "$SEMSUPER" track "$work/c" --out "$work/rc" >"$work/tc" 2>&1 || { cat "$work/tc"; fail "track converted failed"; }
 same_tracks "$work/rc/tracks.json" "$work/rf/tracks.json" 0.01
 
+# compressedDepth: the depth topic as image_transport's depth codec (inverse depth quantised to
+# 16 bits, /stereo/depth/compressedDepth) tracks as the raw depth quantised as the codec does,
+# and near the raw depth itself.
+"$WRITE_TEST_BAG" "$work/d" "$work/cd.bag" --compressed-left --compressed-depth --jitter-ms 4 \
+  --drop /stereo/depth/compressedDepth:12 >/dev/null || fail "write_test_bag --compressed-depth failed"
+"$WRITE_TEST_BAG" "$work/d" "$work/q.bag" --compressed-left --quantised-depth --jitter-ms 4 \
+  --drop /stereo/depth:12 >/dev/null || fail "write_test_bag --quantised-depth failed"
+"$SEMSUPER" check "$work/cd.bag" --classes "$work/d/classes.json" >"$work/cdc" 2>&1 \
+  || { cat "$work/cdc"; fail "check compressedDepth BAG failed"; }
+grep -q "depth .*/stereo/depth/compressedDepth (sensor_msgs/CompressedImage" "$work/cdc" \
+  || { cat "$work/cdc"; fail "check: the compressedDepth topic is not the depth"; }
+"$SEMSUPER" track "$work/cd.bag" --out "$work/rcd" "${bagargs[@]}" >"$work/tcd" 2>&1 \
+  || { cat "$work/tcd"; fail "track compressedDepth BAG failed"; }
+"$SEMSUPER" track "$work/q.bag" --out "$work/rq" "${bagargs[@]}" >"$work/tq" 2>&1 \
+  || { cat "$work/tq"; fail "track quantised-depth BAG failed"; }
+same_tracks "$work/rcd/tracks.json" "$work/rq/tracks.json" 0.01
+# Against the unquantised depth (steps of z^2 / A, 5 um at 9 cm, always farther): the tracks move
+# apart a little over the run, a fraction of a pixel in the median.
+python3 - "$work/rcd/tracks.json" "$work/rb/tracks.json" <<'PY' || fail "compressedDepth tracks far from the raw depth's"
+import json, sys
+a, b = ({(e["frame"], e["point"]): e for e in json.load(open(f))["tracks"]} for f in sys.argv[1:3])
+d = sorted(max(abs(e["x"] - b[k]["x"]), abs(e["y"] - b[k]["y"])) for k, e in a.items()
+           if e["visible"] and b[k]["visible"])
+print(f"compressedDepth against raw depth: median {d[len(d) // 2]:.3f} px, worst {d[-1]:.2f} px")
+assert len(d) > 500 and d[len(d) // 2] <= 0.5, (len(d), d[len(d) // 2])
+PY
+
 # Stereo: no depth topic, a right topic and camera info; depth by SGBM from the camera infos'
 # baseline, as the folder's stereo depth from camera.json's baseline_m.
 "$SEMSUPER" synth --out "$work/s" --preset tiny --stereo-baseline-mm 5 >/dev/null 2>&1 || fail "synth stereo"
@@ -97,6 +126,41 @@ grep -q "depth from stereo: the camera infos' projection matrices, baseline 5.0"
 "$SEMSUPER" track "$work/s12" --out "$work/rsf" --depth stereo >"$work/tsf" 2>&1 \
   || { cat "$work/tsf"; fail "track stereo folder failed"; }
 same_tracks "$work/rsb/tracks.json" "$work/rsf/tracks.json" 0.01
+# `depth BAG`: the stereo depth of the bag's frames equals `depth` of the folder it was written
+# from (frame 12, dropped from the bag, aside).
+"$SEMSUPER" depth "$work/s.bag" --out "$work/dsb" --classes "$work/s/classes.json" --disparity --disparity-format pfm \
+  >"$work/dsbl" 2>&1 || { cat "$work/dsbl"; fail "depth BAG failed"; }
+grep -q "20 left images, 19 frames matched" "$work/dsbl" || { cat "$work/dsbl"; fail "depth BAG: match report"; }
+"$SEMSUPER" depth "$work/s" --out "$work/dsf" --disparity --disparity-format pfm \
+  >"$work/dsfl" 2>&1 || { cat "$work/dsfl"; fail "depth folder failed"; }
+python3 - "$work/dsb" "$work/dsf" <<'PY' || fail "depth BAG differs from depth of the folder"
+import json, os, re, struct, sys
+a, b = sys.argv[1:3]
+def pfm(f):
+    with open(f, "rb") as h:
+        kind, size, scale = (h.readline().strip() for _ in range(3))
+        w, hgt = map(int, size.split())
+        n = w * hgt
+        return struct.unpack(("<" if float(scale) < 0 else ">") + f"{n}f", h.read(4 * n))
+fa = sorted(os.listdir(f"{a}/depth"))
+fb = sorted(os.listdir(f"{b}/depth"))
+assert len(fa) == 19 and "000012.exr" not in fa and set(fa) <= set(fb), (fa, fb)
+for f in fa:
+    da, db = pfm(f"{a}/disparity/{f[:-4]}.pfm"), pfm(f"{b}/disparity/{f[:-4]}.pfm")
+    assert da == db, f"disparity of frame {f} differs"
+    assert sum(v > 0 for v in da) > len(da) // 4, f"frame {f}: little disparity"
+    # The depth maps byte for byte, but for the EXR header's capDate (the second written).
+    ea, eb = (re.sub(rb"capDate\0string\0.{4}\d{4}:\d\d:\d\d \d\d:\d\d:\d\d", b"", open(f"{d}/depth/{f}", "rb").read(), count=1, flags=re.S)
+              for d in (a, b))
+    assert ea == eb, f"depth of frame {f} differs"
+ja, jb = (json.load(open(f"{d}/depth.json")) for d in (a, b))
+assert abs(ja["baseline_m"] - jb["baseline_m"]) < 1e-12 and ja["fx"] == jb["fx"], (ja, jb)
+assert "bag" in ja and not ja["rectified_here"]
+va = {e["id"]: e["valid_fraction"] for e in ja["frames"]}
+vb = {e["id"]: e["valid_fraction"] for e in jb["frames"]}
+assert all(va[k] == vb[k] for k in va), "valid fractions differ"
+print(f"depth BAG: {len(fa)} frames as the folder's")
+PY
 
 # Segmentation as class ids (mono8) and raw left images: read, one-hot.
 "$WRITE_TEST_BAG" "$work/d" "$work/l.bag" --labels >/dev/null || fail "write_test_bag --labels failed"
@@ -128,6 +192,8 @@ expect_one_line "no camera info" "noinfo.bag: has no camera info on /stereo/left
 # ... which --camera FILE replaces.
 "$SEMSUPER" check "$work/noinfo.bag" --camera "$work/d/camera.json" --classes "$work/d/classes.json" \
   >/dev/null 2>&1 || fail "--camera FILE does not replace the camera info"
+expect_one_line "depth BAG without right images" "a.bag: has no right image topic /stereo/right/image_raw" -- \
+  "$SEMSUPER" depth "$work/a.bag" --out "$work/rx" --classes "$work/d/classes.json"
 expect_one_line "wrong class count" "segmentation, message at stamp .*: score image has 4 channels" -- \
   "$SEMSUPER" check "$work/a.bag"
 rm -rf "$work"

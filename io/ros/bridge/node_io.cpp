@@ -5,6 +5,7 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <geometry_msgs/PointStamped.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -65,12 +66,18 @@ double stamp_of(const std_msgs::Header& h) {
 
 void RosNode::on_image(const std::string& topic, std::function<void(double, DecodedImage)> callback,
                        std::uint32_t queue) {
-  const bool compressed =
-      topic.size() > 11 && topic.compare(topic.size() - 11, 11, "/compressed") == 0;
-  if (compressed) {
+  const auto ends_with = [&](const std::string& tail) {
+    return topic.size() > tail.size() &&
+           topic.compare(topic.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  if (ends_with("/compressed") || ends_with("/compressedDepth")) {
     impl_->subs.push_back(impl_->nh->subscribe<sensor_msgs::CompressedImage>(
         topic, queue, [callback](const sensor_msgs::CompressedImageConstPtr& m) {
           try {
+            if (is_compressed_depth_format(m->format)) {
+              callback(stamp_of(m->header), decode_compressed_depth(m->format, m->data));
+              return;
+            }
             const auto c = cv_bridge::toCvCopy(*m);
             callback(stamp_of(m->header), {c->image, c->encoding});
           } catch (const std::exception& e) {
@@ -102,6 +109,14 @@ void RosNode::on_joints(const std::string& topic, std::function<void(double, Joi
   impl_->subs.push_back(impl_->nh->subscribe<sensor_msgs::JointState>(
       topic, 20, [callback](const sensor_msgs::JointStateConstPtr& p) {
         callback(stamp_of(p->header), {p->name, p->position});
+      }));
+}
+
+void RosNode::on_add_point(std::function<void(double, float, float)> callback) {
+  impl_->subs.push_back(impl_->pnh->subscribe<geometry_msgs::PointStamped>(
+      "add_points", 100, [callback](const geometry_msgs::PointStampedConstPtr& p) {
+        callback(stamp_of(p->header), static_cast<float>(p->point.x),
+                 static_cast<float>(p->point.y));
       }));
 }
 
@@ -231,6 +246,10 @@ void RosNode::publish_model(double stamp_s, const std::string& frame_id,
     ++x, ++y, ++z, ++rgb, ++label;
   }
   impl_->model.publish(c);
+}
+
+bool RosNode::panel_wanted() const {
+  return impl_->panel.getNumSubscribers() > 0;
 }
 
 void RosNode::publish_panel(double stamp_s, const std::string& frame_id, const cv::Mat& rgb8) {

@@ -36,7 +36,8 @@ class RosNode {
   RosNode(const RosNode&) = delete;
   RosNode& operator=(const RosNode&) = delete;
 
-  /// Image topics: sensor_msgs/CompressedImage when the name ends in /compressed, else Image.
+  /// Image topics: sensor_msgs/CompressedImage when the name ends in /compressed or
+  /// /compressedDepth (the format decides the codec), else Image.
   /// Callbacks run on the spinner thread (start()); `queue`: roscpp's subscriber queue.
   void on_image(const std::string& topic,
                 std::function<void(double stamp_s, DecodedImage image)> callback,
@@ -44,6 +45,9 @@ class RosNode {
   void on_camera_info(const std::string& topic, std::function<void(CameraInfoData info)> callback);
   void on_joints(const std::string& topic,
                  std::function<void(double stamp_s, JointData joints)> callback);
+  /// ~add_points (geometry_msgs/PointStamped: x, y = pixel u, v of the left image; z and the
+  /// frame id are ignored): points to follow from the next tracked frame on.
+  void on_add_point(std::function<void(double stamp_s, float u, float v)> callback);
   /// Starts the spinner thread.
   void start();
   /// False once ROS shuts down (master gone, rosnode kill).
@@ -61,6 +65,8 @@ class RosNode {
                       const std::vector<PublishedPoint>& points);
   void publish_model(double stamp_s, const std::string& frame_id,
                      const std::vector<ModelPoint>& points);
+  /// Whether ~panel has a subscriber (the panel is rendered only then).
+  bool panel_wanted() const;
   void publish_panel(double stamp_s, const std::string& frame_id, const cv::Mat& rgb8);
   /// level 0 OK, 1 WARN, 2 ERROR; values as key-value pairs.
   void publish_status(double stamp_s, int level, const std::string& message,
