@@ -153,7 +153,8 @@ const std::vector<Entry>& table() {
       number("bilateral_sigma_range_m", &P::bilateral_sigma_range_m, "bilateral: depth sigma"),
       boolean("exclude_tool", &P::exclude_tool, "pixels of tool-role classes are not tissue"),
       boolean("fuse", &P::fuse, "fuse frames into the model"),
-      number("solver.max_iterations", &P::solver, &S::max_iterations, "LM iterations per frame"),
+      number("solver.max_iterations", &P::solver, &S::max_iterations,
+             "LM iterations per frame; Gauss-Newton, the default, takes --steps"),
       number("solver.initial_damping", &P::solver, &S::initial_damping,
              "Marquardt mu relative to diag(J^T J)"),
       number("solver.damping_factor", &P::solver, &S::damping_factor, "mu change on reject/accept"),
@@ -190,7 +191,7 @@ const std::vector<Entry>& table() {
       number("solver.cg_max_iterations", &P::solver, &S::cg_max_iterations,
              "conjugate-gradient iterations per step at most"),
       number("solver.gn_iterations", &P::solver, &S::gn_iterations,
-             "gauss-newton: steps per frame (one evaluation each)"),
+             "gauss-newton: steps per frame, one evaluation each"),
       number("solver.gn_min_step_m", &P::solver, &S::gn_min_step_m,
              "gauss-newton: stop when no node's translation step is larger (0: never)"),
       number("solver.gn_max_growth", &P::solver, &S::gn_max_growth,
@@ -338,6 +339,7 @@ const std::vector<ParamAlias>& param_aliases() {
   static const std::vector<ParamAlias> aliases = [] {
     std::vector<ParamAlias> a = {
         {"iterations", "solver.max_iterations", "N"},
+        {"steps", "solver.gn_iterations", "N"},
         {"max-correspondences", "solver.max_correspondences", "N"},
         {"arap", "solver.arap_weight", "W"},
         {"face", "solver.face_weight", "W"},
