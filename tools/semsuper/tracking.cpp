@@ -213,7 +213,8 @@ void TrackFollower::update(const tracker::Tracker& tr, const io::Tracks& gt, std
       if (at_bind[k]) offset_[which[k]] = px[k] - *at_bind[k];
     }
   }
-  auto now = tr.project(bound_);
+  auto where = tr.positions(bound_);  // one download for the projections and last positions
+  auto now = tr.project(where);
   // A point whose surfel was deleted (fusion drops unstable surfels unseen for a while, e.g. a
   // duplicate that lost its pixels to a neighbour) moves on with the surfel nearest where the
   // lost one last was, in 3-D, the prediction continuing from its last pixel.
@@ -226,16 +227,17 @@ void TrackFollower::update(const tracker::Tracker& tr, const io::Tracks& gt, std
     }
   if (!lost.empty()) {
     const auto ids = tr.nearest_surfels(lost_at, 0.003f * tr.params().scene_scale);
-    const auto at = tr.project(ids);
+    const auto found = tr.positions(ids);
+    const auto at = tr.project(found);
     for (std::size_t k = 0; k < lost.size(); ++k)
       if (at[k] && !pred_.frame_ids.empty()) {
         const auto& last = pred_.at(pred_.frame_ids.size() - 1, lost[k]);
         bound_[lost[k]] = ids[k];
         offset_[lost[k]] = glm::vec2(last.x, last.y) - *at[k];
         now[lost[k]] = at[k];
+        where[lost[k]] = found[k];
       }
   }
-  const auto where = tr.positions(bound_);
   for (std::size_t p = 0; p < gt.point_count; ++p)
     if (where[p]) last_position_[p] = where[p];
   pred_.frame_ids.push_back(id);

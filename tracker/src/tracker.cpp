@@ -468,19 +468,18 @@ std::vector<std::int64_t> Tracker::surfel_ids() const {
 }
 
 std::vector<std::optional<glm::vec2>> Tracker::project(std::span<const std::int64_t> ids) const {
-  const Impl& m = *impl_;
-  const auto pos = m.model.positions.download();
+  return project(positions(ids));
+}
+
+std::vector<std::optional<glm::vec2>> Tracker::project(
+    std::span<const std::optional<glm::vec3>> points) const {
+  const auto& c = impl_->cam;
   std::vector<std::optional<glm::vec2>> out;
-  for (auto id : ids) {
-    const auto it =
-        std::lower_bound(m.model.ids.begin(), m.model.ids.end(), id);  // ids stay sorted
-    if (id < 0 || it == m.model.ids.end() || *it != id) {
+  for (const auto& q : points)
+    if (q)
+      out.emplace_back(glm::vec2(c.fx * q->x / q->z + c.cx, c.fy * q->y / q->z + c.cy));
+    else
       out.emplace_back(std::nullopt);
-      continue;
-    }
-    const glm::vec3 q(pos[static_cast<std::size_t>(it - m.model.ids.begin())]);
-    out.emplace_back(glm::vec2(m.cam.fx * q.x / q.z + m.cam.cx, m.cam.fy * q.y / q.z + m.cam.cy));
-  }
   return out;
 }
 

@@ -94,6 +94,9 @@ class Tracker {
   std::vector<std::int64_t> bind(std::span<const glm::vec2> pixels, float max_distance_m) const;
   /// Current pixel positions of bound surfels; nullopt where the surfel was deleted.
   std::vector<std::optional<glm::vec2>> project(std::span<const std::int64_t> ids) const;
+  /// Camera-frame points (m) as pixels through the tracker's camera; nullopt stays nullopt.
+  std::vector<std::optional<glm::vec2>> project(
+      std::span<const std::optional<glm::vec3>> points) const;
   /// Current camera-frame positions (m) of surfels; nullopt where the surfel was deleted.
   std::vector<std::optional<glm::vec3>> positions(std::span<const std::int64_t> ids) const;
   /// The surfel nearest each point in 3-D within max_distance_m (stable ids, -1: none).
