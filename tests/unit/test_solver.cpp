@@ -373,3 +373,145 @@ TEST_CASE("solver: unit rotations: a rotation step is judged by what it does to 
   // The fitted rotation is the true one (up to the sign of q).
   CHECK(std::abs(std::abs(q[2] * truth.z + q[3] * truth.w) - 1.0) < 1e-6);
 }
+
+namespace {
+
+// Solver rows in icp_terms' layout (r, weight, ids, T_g and four node segments) over `nodes`
+// nodes: each row's four ids near a random node (repeats included, as for a surfel skinned to
+// fewer than four distinct nodes), every seventh row invalid (weight 0).
+std::vector<float> random_solver_rows(std::uint32_t count, std::uint32_t nodes, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0, 1);
+  std::uniform_int_distribution<std::uint32_t> pick(0, nodes - 1), near(0, 2);
+  std::vector<float> rows(std::size_t{count} * tracker::kIcpRowFloats, 0.0f);
+  for (std::uint32_t i = 0; i < count; ++i) {
+    float* r = &rows[std::size_t{i} * tracker::kIcpRowFloats];
+    r[0] = n(rng);
+    r[1] = i % 7 == 3 ? 0.0f : 1.0f;
+    const std::uint32_t base = pick(rng);
+    for (int k = 0; k < 4; ++k)
+      r[4 + k] = std::bit_cast<float>(std::min(nodes - 1, base + near(rng)));
+    for (int c = 0; c < kBlock; ++c) r[8 + c] = n(rng);
+    for (int k = 0; k < 4; ++k)
+      for (int c = 0; c < kBlock; ++c) r[16 + 8 * k + c] = n(rng);
+  }
+  return rows;
+}
+
+// A square grid of side x side nodes `spacing` apart with 8-neighbour edges (the shape of the
+// trackers' graphs), for the regularisers.
+tracker::EdGraph grid_graph(int side, float spacing) {
+  tracker::EdGraph g;
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x)
+      g.positions.emplace_back(spacing * static_cast<float>(x), spacing * static_cast<float>(y),
+                               0.1f + 0.2f * spacing * static_cast<float>(x % 3));
+  auto id = [&](int x, int y) { return static_cast<std::uint32_t>(y * side + x); };
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) {
+      if (x + 1 < side) g.edges.push_back({id(x, y), id(x + 1, y)});
+      if (y + 1 < side) g.edges.push_back({id(x, y), id(x, y + 1)});
+      if (x + 1 < side && y + 1 < side) g.edges.push_back({id(x, y), id(x + 1, y + 1)});
+      if (x > 0 && y + 1 < side) g.edges.push_back({id(x, y), id(x - 1, y + 1)});
+    }
+  g.radius.assign(g.size(), spacing);
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("normal equations: rows added on two threads sum as the rows one at a time", "[solver]") {
+  // add_rows splits the rows between two threads and adds the halves; the system must be the
+  // one add_residual builds row by row (repeated ids merged, invalid rows skipped), and the
+  // same on every run.
+  constexpr std::uint32_t kNodes = 30, kRows = 3 * tracker::NormalEquations::kParallelRows;
+  const auto rows = random_solver_rows(kRows, kNodes, 11);
+  tracker::NormalEquations threaded(kNodes + 1), single(kNodes + 1);
+  threaded.add_rows(rows, kRows);
+  for (std::uint32_t i = 0; i < kRows; ++i) {
+    const float* r = &rows[std::size_t{i} * tracker::kIcpRowFloats];
+    if (r[1] == 0.0f) continue;
+    std::uint32_t blocks[5] = {0};
+    std::vector<double> jac(5 * kBlock);
+    for (int c = 0; c < kBlock; ++c) jac[static_cast<std::size_t>(c)] = r[8 + c];
+    for (int k = 0; k < 4; ++k) {
+      blocks[1 + k] = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
+      for (int c = 0; c < kBlock; ++c)
+        jac[static_cast<std::size_t>((1 + k) * kBlock + c)] = r[16 + 8 * k + c];
+    }
+    single.add_residual(r[0], blocks, jac);
+  }
+  const auto &ga = threaded.gradient(), &gb = single.gradient();
+  REQUIRE(ga.size() == gb.size());
+  double scale = 0;
+  for (double v : gb) scale = std::max(scale, std::abs(v));
+  REQUIRE(scale > 1);
+  for (std::size_t i = 0; i < ga.size(); ++i) CHECK(std::abs(ga[i] - gb[i]) < 1e-12 * scale);
+  tracker::NormalEquations again(kNodes + 1);
+  again.add_rows(rows, kRows);
+  CHECK(again.gradient() == ga);  // bit for bit
+  // The same matrix: the same damped step (CG to a tight tolerance on both).
+  threaded.set_cg(1e-12, 2000);
+  single.set_cg(1e-12, 2000);
+  std::vector<double> da, db;
+  REQUIRE(threaded.solve(1e-2, da));
+  REQUIRE(single.solve(1e-2, db));
+  double step = 0;
+  for (double v : db) step = std::max(step, std::abs(v));
+  for (std::size_t i = 0; i < da.size(); ++i) CHECK(std::abs(da[i] - db[i]) < 1e-8 * step);
+
+  // A row naming a node the system does not have is an error, not a write out of bounds.
+  auto bad = rows;
+  bad[std::size_t{5} * tracker::kIcpRowFloats + 6] = std::bit_cast<float>(kNodes + 3);
+  tracker::NormalEquations other(kNodes + 1);
+  CHECK_THROWS_AS(other.add_rows(bad, kRows), std::out_of_range);
+}
+
+TEST_CASE("normal equations: two-level CG solves the same step in a third of the iterations",
+          "[solver]") {
+  // A 20 x 20 grid held by ARAP and the rotation term, with data rows on every node: the shape
+  // of a tracker's system. Jacobi-preconditioned CG is slow on the graph Laplacian's smooth
+  // modes; the coarse space (rigid groups of nodes, plus T_g) removes them.
+  const auto graph = grid_graph(20, 0.005f);
+  tracker::SolverParams weights;
+  const auto params = perturbed(graph.size(), 7);
+  // Point-to-plane-like rows: the normal (0, 0, 1) on the translations, weak on the rotations.
+  auto rows = random_solver_rows(2000, static_cast<std::uint32_t>(graph.size()), 13);
+  for (std::size_t i = 0; i < 2000; ++i) {
+    float* r = &rows[i * tracker::kIcpRowFloats];
+    for (int k = 0; k < 5; ++k) {
+      float* seg = k == 0 ? r + 8 : r + 16 + 8 * (k - 1);
+      for (int c = 0; c < 4; ++c) seg[c] *= 0.002f;
+      seg[4] = seg[5] = 0.0f;
+      seg[6] = 0.25f;
+    }
+  }
+  auto build = [&](tracker::NormalEquations& ne) {
+    ne.add_rows(rows, 2000);
+    ne.add_regularisers(graph, params, weights);
+    ne.set_cg(1e-8, 2000);
+  };
+  tracker::NormalEquations jacobi(graph.size() + 1), two_level(graph.size() + 1);
+  build(jacobi);
+  build(two_level);
+  const auto space = tracker::coarse_space(graph, 4 * graph.mean_edge_length());
+  CHECK(space.count > 10);  // T_g and the groups
+  CHECK(space.count < graph.size() / 8);
+  two_level.set_coarse_space(space);
+  std::vector<double> dj, dt;
+  REQUIRE(jacobi.solve(1e-3, dj));
+  REQUIRE(two_level.solve(1e-3, dt));
+  INFO("CG iterations: Jacobi " << jacobi.last_iterations() << ", two-level "
+                                << two_level.last_iterations());
+  CHECK(two_level.last_iterations() < jacobi.last_iterations() / 3);  // 51 of 182
+  double step = 0;
+  for (double v : dj) step = std::max(step, std::abs(v));
+  REQUIRE(step > 0);
+  for (std::size_t i = 0; i < dj.size(); ++i) CHECK(std::abs(dj[i] - dt[i]) < 1e-5 * step);
+  // A coarse space that does not fit the system (another graph) is ignored, not read.
+  tracker::NormalEquations other(5);
+  other.add_residual(1.0, std::vector<std::uint32_t>{0, 4}, std::vector<double>(2 * kBlock, 1.0));
+  other.set_coarse_space(space);
+  std::vector<double> d;
+  CHECK(other.solve(1e-3, d));
+}

@@ -190,6 +190,9 @@ const std::vector<Entry>& table() {
              "relative residual at which the step's conjugate gradients stop"),
       number("solver.cg_max_iterations", &P::solver, &S::cg_max_iterations,
              "conjugate-gradient iterations per step at most"),
+      number("solver.coarse_cell_edges", &P::solver, &S::coarse_cell_edges,
+             "CG preconditioner: nodes in cubes of this many edge lengths solved as rigid "
+             "groups, added to Jacobi (0: Jacobi alone)"),
       number("solver.gn_iterations", &P::solver, &S::gn_iterations,
              "gauss-newton: steps per frame, one evaluation each"),
       number("solver.gn_min_step_m", &P::solver, &S::gn_min_step_m,

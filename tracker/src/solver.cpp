@@ -1,19 +1,27 @@
 #include "semsuper/tracker/solver.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <stdexcept>
+#include <string>
+#include <thread>
 
 #include "semsuper/tracker/quaternion.h"
 
 namespace semsuper::tracker {
 
 namespace {
+using Clock = std::chrono::steady_clock;
 using dvec3 = glm::dvec3;
 using dvec4 = glm::dvec4;
 
@@ -137,7 +145,62 @@ bool DeformationParams::finite() const {
 struct NormalEquations::Assembled {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (a, b), a <= b
   std::vector<double> values;  // 49 per pair, row-major; diagonal blocks without their diagonal
+  Eigen::MatrixXd coarse;      // P^T A P of the same blocks (coarse space set), without diag_
+  std::vector<std::int64_t> diagonal;  // per block: its (b, b) entry of `pairs`, -1 if none
 };
+
+CoarseSpace coarse_space(const EdGraph& graph, double cell_m) {
+  CoarseSpace c;
+  const std::size_t blocks = graph.size() + 1;
+  c.aggregate.assign(blocks, 0);
+  c.prolongation.assign(blocks * kBlock * kBlock, 0.0);
+  for (int i = 0; i < kBlock; ++i) c.prolongation[i * kBlock + i] = 1.0;  // T_g: itself
+  c.count = 1;
+  if (graph.size() == 0 || !(cell_m > 0)) return c;
+  // Cubes of the node positions, numbered in the order their first node comes.
+  glm::vec3 lo = graph.positions[0];
+  for (const auto& p : graph.positions) lo = glm::min(lo, p);
+  std::unordered_map<std::uint64_t, std::uint32_t> cube;
+  std::vector<glm::dvec3> centre;
+  std::vector<std::uint32_t> members;
+  for (std::size_t j = 0; j < graph.size(); ++j) {
+    const glm::dvec3 f = glm::floor(glm::dvec3(graph.positions[j] - lo) / cell_m);
+    const std::uint64_t key = (static_cast<std::uint64_t>(f.x) << 42) |
+                              (static_cast<std::uint64_t>(f.y) << 21) |
+                              static_cast<std::uint64_t>(f.z);
+    const auto [it, inserted] = cube.try_emplace(key, c.count);
+    if (inserted) {
+      ++c.count;
+      centre.emplace_back(0.0);
+      members.push_back(0);
+    }
+    c.aggregate[1 + j] = it->second;
+    centre[it->second - 1] += glm::dvec3(graph.positions[j]);
+    ++members[it->second - 1];
+  }
+  for (std::size_t k = 0; k < centre.size(); ++k) centre[k] /= members[k];
+  // Columns: rotation vector w (q_xyz += w / 2, b += w x (g - centre)), q_w, translation.
+  for (std::size_t j = 0; j < graph.size(); ++j) {
+    double* P = &c.prolongation[(1 + j) * kBlock * kBlock];
+    const glm::dvec3 d = glm::dvec3(graph.positions[j]) - centre[c.aggregate[1 + j] - 1];
+    for (int i = 0; i < 3; ++i) P[i * kBlock + i] = 0.5;
+    P[3 * kBlock + 3] = 1.0;
+    // w x d = -[d]x w: rows b_x, b_y, b_z of the columns w_x, w_y, w_z.
+    P[4 * kBlock + 1] = d.z;
+    P[4 * kBlock + 2] = -d.y;
+    P[5 * kBlock + 0] = -d.z;
+    P[5 * kBlock + 2] = d.x;
+    P[6 * kBlock + 0] = d.y;
+    P[6 * kBlock + 1] = -d.x;
+    for (int i = 0; i < 3; ++i) P[(4 + i) * kBlock + 4 + i] = 1.0;
+  }
+  return c;
+}
+
+void NormalEquations::set_coarse_space(CoarseSpace space) {
+  coarse_ = std::move(space);
+  assembled_ = false;
+}
 
 NormalEquations::NormalEquations(std::size_t blocks)
     : blocks_(blocks), g_(blocks * kBlock, 0.0), a_(std::make_unique<Assembled>()) {
@@ -217,15 +280,60 @@ void NormalEquations::add_residual(double r, std::span<const std::uint32_t> bloc
 }
 
 void NormalEquations::add_rows(std::span<const float> rows, std::uint32_t row_count) {
+  assembled_ = false;
+  if (rows.size() < std::size_t{row_count} * kIcpRowFloats)
+    throw std::invalid_argument("solver rows: " + std::to_string(row_count) + " rows in " +
+                                std::to_string(rows.size()) + " floats");
+  // Two threads, each over half the rows into its own blocks; the second half is then added
+  // to the first, in a fixed order, so the sums do not depend on the threads' timing.
+  const std::uint32_t half = row_count / 2;
+  if (row_count < kParallelRows || std::thread::hardware_concurrency() < 2) {
+    add_row_range(rows, 0, row_count);
+    return;
+  }
+  if (!other_half_) other_half_ = std::make_unique<NormalEquations>(blocks_);
+  other_half_->clear();
+  std::exception_ptr failed;
+  std::thread second([&] {
+    try {
+      other_half_->add_row_range(rows, half, row_count);
+    } catch (...) {
+      failed = std::current_exception();
+    }
+  });
+  try {
+    add_row_range(rows, 0, half);
+  } catch (...) {
+    second.join();
+    throw;
+  }
+  second.join();
+  if (failed) std::rethrow_exception(failed);
+  for (std::size_t k = 0; k < other_half_->keys_.size(); ++k) {
+    const auto [a, b] = other_half_->keys_[k];
+    double* B = block(a, b);
+    const double* from = &other_half_->data_[k * kBlock * kBlock];
+    for (int i = 0; i < kBlock * kBlock; ++i) B[i] += from[i];
+  }
+  for (std::size_t i = 0; i < g_.size(); ++i) g_[i] += other_half_->g_[i];
+}
+
+void NormalEquations::add_row_range(std::span<const float> rows, std::uint32_t begin,
+                                    std::uint32_t end) {
+  assembled_ = false;
   double jac[5 * kBlock];
   std::uint32_t blocks[5];
-  for (std::uint32_t row = 0; row < row_count; ++row) {
+  for (std::uint32_t row = begin; row < end; ++row) {
     const float* r = &rows[std::size_t{row} * kIcpRowFloats];
     if (r[1] == 0.0f) continue;
     blocks[0] = 0;
     for (int c = 0; c < 7; ++c) jac[c] = r[8 + c];
     for (int k = 0; k < 4; ++k) {
       blocks[1 + k] = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
+      if (blocks[1 + k] >= blocks_)
+        throw std::out_of_range("solver row " + std::to_string(row) + " names node " +
+                                std::to_string(blocks[1 + k] - 1) + " of " +
+                                std::to_string(blocks_ - 1));
       for (int c = 0; c < 7; ++c) jac[(1 + k) * kBlock + c] = r[16 + 8 * k + c];
     }
     add_residual(r[0], blocks, jac);
@@ -277,6 +385,26 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     }
     for (const std::uint32_t b : fixed_)
       for (int c = 0; c < kBlock; ++c) diag_[b * kBlock + c] = 1.0;
+    a_->diagonal.assign(blocks_, -1);
+    for (std::size_t k = 0; k < a_->pairs.size(); ++k)
+      if (a_->pairs[k].first == a_->pairs[k].second)
+        a_->diagonal[a_->pairs[k].first] = static_cast<std::int64_t>(k);
+    if (coarse_.count > 0 && coarse_.aggregate.size() == blocks_) {
+      // P^T A P without the diagonal, block by block: the damping is added per solve.
+      using M7 = Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>;
+      a_->coarse.setZero(kBlock * coarse_.count, kBlock * coarse_.count);
+      for (std::size_t k = 0; k < a_->pairs.size(); ++k) {
+        const auto [a, b] = a_->pairs[k];
+        const M7 m = Eigen::Map<const M7>(&coarse_.prolongation[a * kB2]).transpose() *
+                     Eigen::Map<const M7>(&a_->values[k * kB2]) *
+                     Eigen::Map<const M7>(&coarse_.prolongation[b * kB2]);
+        const Eigen::Index ia = kBlock * coarse_.aggregate[a], ib = kBlock * coarse_.aggregate[b];
+        a_->coarse.block<kBlock, kBlock>(ia, ib) += m;
+        if (a != b) a_->coarse.block<kBlock, kBlock>(ib, ia) += m.transpose();
+      }
+    } else {
+      a_->coarse.resize(0, 0);
+    }
     assembled_ = true;
   }
   // Marquardt damping, with a floor so parameters no term sees stay put.
@@ -302,16 +430,66 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
         y.segment<kBlock>(b * kBlock).noalias() += B.transpose() * x.segment<kBlock>(a * kBlock);
     }
   };
-  // Conjugate gradients with a Jacobi preconditioner, step for step as Eigen's
-  // ConjugateGradient (block-Jacobi and incomplete Cholesky were slower: docs/performance.md).
+  // Preconditioned conjugate gradients, step for step as Eigen's ConjugateGradient: Jacobi, or
+  // with a coarse space block-Jacobi plus the coarse solve (incomplete Cholesky was slower, and
+  // block-Jacobi alone did not cut iterations: docs/performance.md).
   Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
   last_iterations_ = 0;
   const double rhs_norm2 = rhs.squaredNorm();
   if (rhs_norm2 > 0) {
     const Eigen::VectorXd inv_d = d.cwiseInverse();
+    // With a coarse space (additive two-level): z = B^-1 r + P (P^T (A + damping) P)^-1 P^T r,
+    // B the damped 7x7 diagonal blocks.
+    using M7 = Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>;
+    Eigen::LLT<Eigen::MatrixXd> coarse;
+    const bool two_level = a_->coarse.rows() > 0;
+    if (two_level) {
+      Eigen::MatrixXd c = a_->coarse;
+      for (std::size_t b = 0; b < blocks_; ++b) {
+        const Eigen::Map<const M7> P(&coarse_.prolongation[b * kB2]);
+        const Eigen::Index ib = kBlock * coarse_.aggregate[b];
+        c.block<kBlock, kBlock>(ib, ib) +=
+            P.transpose() * d.segment<kBlock>(kBlock * b).asDiagonal() * P;
+      }
+      coarse.compute(c);
+    }
+    const bool use_coarse = two_level && coarse.info() == Eigen::Success;
+    Eigen::VectorXd rc(use_coarse ? a_->coarse.rows() : 0);
+    // B^-1 per block (Jacobi where a block does not factorise).
+    std::vector<M7> block_inverse(use_coarse ? blocks_ : 0);
+    for (std::size_t b = 0; b < block_inverse.size(); ++b) {
+      M7 m = M7::Zero();
+      if (a_->diagonal[b] >= 0) m = Eigen::Map<const M7>(&a_->values[a_->diagonal[b] * kB2]);
+      m.diagonal() += d.segment<kBlock>(kBlock * b);
+      Eigen::LLT<M7> llt(m);
+      if (llt.info() == Eigen::Success)
+        block_inverse[b] = llt.solve(M7::Identity());
+      else
+        block_inverse[b] = inv_d.segment<kBlock>(kBlock * b).asDiagonal();
+    }
+    auto precondition = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
+      if (!use_coarse) {
+        z = inv_d.cwiseProduct(r);
+        return;
+      }
+      for (std::size_t b = 0; b < blocks_; ++b)
+        z.segment<kBlock>(kBlock * b).noalias() = block_inverse[b] * r.segment<kBlock>(kBlock * b);
+      rc.setZero();
+      for (std::size_t b = 0; b < blocks_; ++b)
+        rc.segment<kBlock>(kBlock * coarse_.aggregate[b]).noalias() +=
+            Eigen::Map<const M7>(&coarse_.prolongation[b * kB2]).transpose() *
+            r.segment<kBlock>(kBlock * b);
+      coarse.solveInPlace(rc);
+      for (std::size_t b = 0; b < blocks_; ++b)
+        z.segment<kBlock>(kBlock * b).noalias() +=
+            Eigen::Map<const M7>(&coarse_.prolongation[b * kB2]) *
+            rc.segment<kBlock>(kBlock * coarse_.aggregate[b]);
+    };
     const double threshold =
         std::max(cg_tolerance_ * cg_tolerance_ * rhs_norm2, std::numeric_limits<double>::min());
-    Eigen::VectorXd r = rhs, z = inv_d.cwiseProduct(r), p = z, t(static_cast<Eigen::Index>(n));
+    Eigen::VectorXd r = rhs, z(static_cast<Eigen::Index>(n)), t(static_cast<Eigen::Index>(n));
+    precondition(r, z);
+    Eigen::VectorXd p = z;
     double rz = r.dot(z);
     std::uint32_t i = 0;
     if (r.squaredNorm() >= threshold)
@@ -321,7 +499,7 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
         x += alpha * p;
         r -= alpha * t;
         if (r.squaredNorm() < threshold) break;
-        z = inv_d.cwiseProduct(r);
+        precondition(r, z);
         const double rz_old = rz;
         rz = r.dot(z);
         p = z + (rz / rz_old) * p;
@@ -409,7 +587,6 @@ std::pair<double, double> same_pair_costs(const Evaluation& a, const Evaluation&
 }
 
 namespace {
-using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
@@ -447,6 +624,8 @@ SolveOutcome solve_deformation(
   NormalEquations ne(graph.size() + 1);
   if (!sp.global_transform) ne.fix_block(0);
   ne.set_cg(sp.cg_tolerance, sp.cg_max_iterations);
+  if (sp.coarse_cell_edges > 0)
+    ne.set_coarse_space(coarse_space(graph, sp.coarse_cell_edges * graph.mean_edge_length()));
   double mu = sp.initial_damping, nu = 2.0;
   const bool gain = sp.damping == SolverParams::Damping::gain;
   auto reject = [&] {

@@ -51,10 +51,14 @@ struct SolverParams {
   /// gauss_newton stops early when no translation step (T_g, nodes) exceeds this (a length,
   /// scaled with the scene; 0: always gn_iterations steps).
   double gn_min_step_m = 0.0;
-  /// The step's linear solve (conjugate gradients, Jacobi preconditioner): relative residual
+  /// The step's linear solve (preconditioned conjugate gradients): relative residual
   /// tolerance and iteration cap. A damped step needs descent, not exactness.
   double cg_tolerance = 1e-5;
   std::uint32_t cg_max_iterations = 200;
+  /// Two-level preconditioner: graph nodes grouped in cubes of this many mean edge lengths move
+  /// as rigid bodies in a coarse solve added to block-Jacobi (0: Jacobi alone). Halves the CG
+  /// iterations on lab (84 -> 41 a solve) at equal accuracy (docs/performance.md).
+  double coarse_cell_edges = 6.0;
   double gn_max_growth = 0.5;        ///< relative
   double adam_learning_rate = 2e-4;  ///< adam mode (the paper used SGD on autograd)
 };

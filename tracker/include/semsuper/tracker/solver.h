@@ -32,6 +32,21 @@ struct DeformationParams {
   void normalise_rotations();
 };
 
+/// The coarse space of a two-level preconditioner: block b's 7 parameters move with coarse
+/// block `aggregate[b]` through `prolongation` (49 per block, row-major, fine x coarse).
+struct CoarseSpace {
+  std::vector<std::uint32_t> aggregate;
+  std::vector<double> prolongation;
+  std::uint32_t count = 0;  ///< coarse blocks
+};
+
+/// The graph's nodes grouped by cubes of `cell_m`, each group moving as one rigid body (a
+/// translation, a small rotation about the group's centre, and the quaternions' common w);
+/// T_g (block 0) is a group of its own. CG with a Jacobi preconditioner alone needs ~90
+/// iterations on `lab` because ARAP is a graph Laplacian whose smooth modes Jacobi cannot reach
+/// (docs/performance.md); the coarse solve removes them.
+CoarseSpace coarse_space(const EdGraph& graph, double cell_m);
+
 /// Block-sparse symmetric J^T J (upper blocks) and J^T r, in double.
 class NormalEquations {
  public:
@@ -40,8 +55,11 @@ class NormalEquations {
   NormalEquations(NormalEquations&&) noexcept;
   NormalEquations& operator=(NormalEquations&&) noexcept;
   void clear();
-  /// Adds solver rows in icp_terms' layout (every term's; invalid rows are skipped).
+  /// Adds solver rows in icp_terms' layout (every term's; invalid rows are skipped), on two
+  /// threads from kParallelRows rows. Throws std::out_of_range for a row naming a node the
+  /// system does not have.
   void add_rows(std::span<const float> rows, std::uint32_t row_count);
+  static constexpr std::uint32_t kParallelRows = 4096;
   /// Adds ARAP, face and rotation terms at `params`; returns their cost (sum of squares).
   double add_regularisers(const EdGraph& graph, const DeformationParams& params,
                           const SolverParams& weights);
@@ -54,6 +72,9 @@ class NormalEquations {
     cg_tolerance_ = tolerance;
     cg_max_iterations_ = max_iterations;
   }
+  /// A two-level preconditioner for solve() (CoarseSpace); an empty space gives Jacobi alone.
+  /// Kept across clear().
+  void set_coarse_space(CoarseSpace space);
   /// The decrease of the cost sum r^2 that the linear model predicts for a step `delta` solved
   /// at damping `mu`: -2 g.delta - delta.A.delta = -g.delta + mu delta.D.delta (>= 0).
   double predicted_decrease(double mu, std::span<const double> delta) const;
@@ -68,6 +89,8 @@ class NormalEquations {
 
  private:
   double* block(std::uint32_t a, std::uint32_t b);  // a <= b
+  void add_row_range(std::span<const float> rows, std::uint32_t begin, std::uint32_t end);
+  std::unique_ptr<NormalEquations> other_half_;  // add_rows' second thread's blocks
   std::size_t blocks_;
   // Where block (a, b) is stored: a blocks x blocks table up to kDenseIndexBlocks (16 MB), a
   // hash map beyond.
@@ -83,6 +106,7 @@ class NormalEquations {
   std::unique_ptr<Assembled> a_;
   bool assembled_ = false;
   std::vector<double> diag_;
+  CoarseSpace coarse_;
   std::uint32_t last_iterations_ = 0;
   double cg_tolerance_ = 1e-5;
   std::uint32_t cg_max_iterations_ = 200;
