@@ -508,10 +508,48 @@ TEST_CASE("normal equations: two-level CG solves the same step in a third of the
   for (double v : dj) step = std::max(step, std::abs(v));
   REQUIRE(step > 0);
   for (std::size_t i = 0; i < dj.size(); ++i) CHECK(std::abs(dj[i] - dt[i]) < 1e-5 * step);
+  // A large graph gets larger cubes: the dense coarse matrix stays small.
+  const auto big = grid_graph(80, 0.005f);
+  const auto capped = tracker::coarse_space(big, 6 * big.mean_edge_length());
+  CHECK(capped.count <= tracker::kMaxCoarseGroups + 1);
+  CHECK(capped.count > tracker::kMaxCoarseGroups / 4);
   // A coarse space that does not fit the system (another graph) is ignored, not read.
   tracker::NormalEquations other(5);
   other.add_residual(1.0, std::vector<std::uint32_t>{0, 4}, std::vector<double>(2 * kBlock, 1.0));
   other.set_coarse_space(space);
   std::vector<double> d;
   CHECK(other.solve(1e-3, d));
+}
+
+TEST_CASE("solver: a warm start repeats a share of the last frame's step", "[solver]") {
+  // The last frame: T_g and node 0 rotated 20 degrees about z and moved; node 1 unmoved. The
+  // graph has gained a node since.
+  auto last = tracker::DeformationParams::identity(2);
+  const double half = 0.5 * 20.0 * 3.14159265358979 / 180.0;
+  for (std::size_t b : {std::size_t{0}, std::size_t{1}}) {
+    double* v = &last.x[b * kBlock];
+    v[2] = -std::sin(half);  // the sign of q does not matter
+    v[3] = -std::cos(half);
+    v[4] = 0.002;
+    v[6] = -0.001;
+  }
+  const auto same = tracker::warm_start(last, 3, 1.0);
+  REQUIRE(same.nodes() == 3);
+  for (std::size_t b : {std::size_t{0}, std::size_t{1}}) {
+    const double* v = &same.x[b * kBlock];
+    CHECK(v[2] == Approx(std::sin(half)));
+    CHECK(v[3] == Approx(std::cos(half)));
+    CHECK(v[4] == Approx(0.002));
+    CHECK(v[6] == Approx(-0.001));
+  }
+  const auto halfway = tracker::warm_start(last, 3, 0.5);
+  const double* v = &halfway.x[kBlock];
+  CHECK(v[2] == Approx(std::sin(0.5 * half)));  // 10 degrees
+  CHECK(v[3] == Approx(std::cos(0.5 * half)));
+  CHECK(v[4] == Approx(0.001));
+  const auto id = tracker::DeformationParams::identity(3);
+  for (std::size_t b : {std::size_t{2}, std::size_t{3}})  // unmoved, and the new node
+    for (int a = 0; a < kBlock; ++a)
+      CHECK(halfway.x[b * kBlock + a] == Approx(id.x[b * kBlock + a]).margin(1e-15));
+  CHECK(tracker::warm_start(last, 3, 0.0).x == id.x);
 }

@@ -21,6 +21,8 @@ std::string TrackerParams::validate() const {
     return "solver.cg_max_iterations must be in 1..100000";
   if (!(solver.coarse_cell_edges >= 0 && solver.coarse_cell_edges <= 1000))
     return "solver.coarse_cell_edges must be in 0..1000";
+  if (!(solver.warm_start >= 0 && solver.warm_start <= 1))
+    return "solver.warm_start must be in 0..1";
   if (solver.gn_iterations < 1 || solver.gn_iterations > 1000)
     return "solver.gn_iterations must be in 1..1000";
   if (!(solver.gn_min_step_m >= 0 && std::isfinite(solver.gn_min_step_m)))

@@ -142,6 +142,29 @@ bool DeformationParams::finite() const {
   return std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); });
 }
 
+DeformationParams warm_start(const DeformationParams& last, std::size_t nodes, double share) {
+  DeformationParams x = DeformationParams::identity(nodes);
+  if (!(share > 0)) return x;
+  for (std::size_t b = 0; b < std::min(last.x.size() / kBlock, nodes + 1); ++b) {
+    const double* v = &last.x[b * kBlock];
+    double* o = &x.x[b * kBlock];
+    // q = (sin(a/2) axis, cos(a/2)) -> the same axis at share x a.
+    const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+    if (n > 0 && std::isfinite(n)) {
+      const double s = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) / n;
+      const double angle = 2.0 * std::atan2(s, std::abs(v[3]) / n);
+      const double sign = v[3] < 0 ? -1.0 : 1.0;
+      if (s > 1e-15) {
+        const double k = std::sin(0.5 * share * angle) / s;
+        for (int a = 0; a < 3; ++a) o[a] = sign * k * v[a] / n;
+        o[3] = std::cos(0.5 * share * angle);
+      }
+    }
+    for (int a = 4; a < kBlock; ++a) o[a] = share * v[a];
+  }
+  return x;
+}
+
 struct NormalEquations::Assembled {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (a, b), a <= b
   std::vector<double> values;  // 49 per pair, row-major; diagonal blocks without their diagonal
@@ -157,17 +180,26 @@ CoarseSpace coarse_space(const EdGraph& graph, double cell_m) {
   for (int i = 0; i < kBlock; ++i) c.prolongation[i * kBlock + i] = 1.0;  // T_g: itself
   c.count = 1;
   if (graph.size() == 0 || !(cell_m > 0)) return c;
-  // Cubes of the node positions, numbered in the order their first node comes.
+  // Cubes of the node positions, numbered in the order their first node comes; larger cubes
+  // while there are more than kMaxCoarseGroups (the coarse matrix is dense).
   glm::vec3 lo = graph.positions[0];
   for (const auto& p : graph.positions) lo = glm::min(lo, p);
+  auto cube_of = [&](const glm::vec3& p) {
+    const glm::dvec3 f = glm::floor(glm::dvec3(p - lo) / cell_m);
+    return (static_cast<std::uint64_t>(f.x) << 42) | (static_cast<std::uint64_t>(f.y) << 21) |
+           static_cast<std::uint64_t>(f.z);
+  };
   std::unordered_map<std::uint64_t, std::uint32_t> cube;
+  for (;; cell_m *= 1.5) {
+    cube.clear();
+    for (const auto& p : graph.positions) cube.try_emplace(cube_of(p), 0);
+    if (cube.size() <= kMaxCoarseGroups) break;
+  }
+  cube.clear();
   std::vector<glm::dvec3> centre;
   std::vector<std::uint32_t> members;
   for (std::size_t j = 0; j < graph.size(); ++j) {
-    const glm::dvec3 f = glm::floor(glm::dvec3(graph.positions[j] - lo) / cell_m);
-    const std::uint64_t key = (static_cast<std::uint64_t>(f.x) << 42) |
-                              (static_cast<std::uint64_t>(f.y) << 21) |
-                              static_cast<std::uint64_t>(f.z);
+    const std::uint64_t key = cube_of(graph.positions[j]);
     const auto [it, inserted] = cube.try_emplace(key, c.count);
     if (inserted) {
       ++c.count;
@@ -608,12 +640,12 @@ struct Adam {
 };
 }  // namespace
 
-SolveOutcome solve_deformation(
-    const EdGraph& graph, const SolverParams& sp,
-    const std::function<Evaluation(const DeformationParams&)>& evaluate) {
+SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& sp,
+                               const std::function<Evaluation(const DeformationParams&)>& evaluate,
+                               const DeformationParams* start) {
   SolveOutcome out;
   DeformationParams& x = out.x;
-  x = DeformationParams::identity(graph.size());
+  x = start && start->nodes() == graph.size() ? *start : DeformationParams::identity(graph.size());
   Evaluation cur = evaluate(x);
   out.cost_before = cur.total();
   if (cur.correspondences() < sp.min_correspondences) {

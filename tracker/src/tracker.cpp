@@ -76,6 +76,7 @@ struct Tracker::Impl {
   Fusion fusion;
   std::vector<std::unique_ptr<EnergyTerm>> terms;  // TermIndex order
   std::size_t frame = 0;
+  DeformationParams last_step;  // the last tracked frame's deformation (solver.warm_start)
 
   Impl(engine::Context& c, const CameraIntrinsics& k, const TrackerParams& p)
       : ctx(c),
@@ -235,7 +236,16 @@ struct Tracker::Impl {
       r.wall_ms["readback"] += ms_since(t0);
       return e;
     };
-    SolveOutcome out = solve_deformation(model.graph, params.solver, evaluate);
+    // A frame starts from a share of the last tracked frame's deformation; one that had too
+    // few correspondences there starts again from identity. A frame not tracked leaves the
+    // next one without a warm start.
+    const DeformationParams start =
+        warm_start(last_step, model.graph.size(), params.solver.warm_start);
+    const bool warm = !last_step.x.empty() && params.solver.warm_start > 0;
+    last_step = {};
+    SolveOutcome out = solve_deformation(model.graph, params.solver, evaluate, &start);
+    if (warm && !out.enough_correspondences)
+      out = solve_deformation(model.graph, params.solver, evaluate);
     const Evaluation& e = out.at_solution;
     r.cost_before = out.cost_before;
     r.correspondences = e.correspondences();
@@ -264,6 +274,7 @@ struct Tracker::Impl {
       r.status = FrameStatus::non_finite;
       return false;
     }
+    last_step = x;
     return true;
   }
 
@@ -364,10 +375,12 @@ FrameResult Tracker::track(const FrameInput& in) {
       r.status = FrameStatus::no_valid_pixels;
     } else {
       m.fusion.initialise(m.model, f.maps, sem, m.class_count, in.rgb, in.labels);
+      m.last_step = {};
       r.status = FrameStatus::initialised;
     }
   } else if (!any_valid) {
     r.status = FrameStatus::no_valid_pixels;
+    m.last_step = {};
   } else {
     auto t0 = Clock::now();
     DeformationParams x;

@@ -45,7 +45,9 @@ struct CoarseSpace {
 /// T_g (block 0) is a group of its own. CG with a Jacobi preconditioner alone needs ~90
 /// iterations on `lab` because ARAP is a graph Laplacian whose smooth modes Jacobi cannot reach
 /// (docs/performance.md); the coarse solve removes them.
+/// At most kMaxCoarseGroups groups: larger cubes where `cell_m` would give more.
 CoarseSpace coarse_space(const EdGraph& graph, double cell_m);
+inline constexpr std::size_t kMaxCoarseGroups = 64;
 
 /// Block-sparse symmetric J^T J (upper blocks) and J^T r, in double.
 class NormalEquations {
@@ -178,7 +180,14 @@ struct SolveOutcome {
 
 /// Levenberg-Marquardt (or Adam) over the 7 (n + 1) parameters from identity: builds the normal
 /// equations from `evaluate`'s rows and the regularisers, and calls `evaluate` once per trial.
+/// `start`: where the frame's solve begins (its size the graph's), else identity.
 SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& params,
-                               const std::function<Evaluation(const DeformationParams&)>& evaluate);
+                               const std::function<Evaluation(const DeformationParams&)>& evaluate,
+                               const DeformationParams* start = nullptr);
+
+/// The start of a frame's solve for solver.warm_start = `share`: that share of the last
+/// frame's step per block (its translation scaled, its rotation's angle scaled), identity for
+/// nodes the graph gained since.
+DeformationParams warm_start(const DeformationParams& last, std::size_t nodes, double share);
 
 }  // namespace semsuper::tracker

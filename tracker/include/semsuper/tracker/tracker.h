@@ -49,6 +49,7 @@ struct FrameResult {
   std::uint32_t lm_iterations = 0;
   std::uint32_t evaluations =
       0;  ///< runs of the ICP (and morph) kernels: iterations + rejected steps + 1
+  /// The energy where the frame's solve started (the warm start, solver.warm_start) and ended.
   double cost_before = 0, cost_after = 0;
   std::uint32_t correspondences = 0;
   std::size_t surfels = 0, nodes = 0;
