@@ -198,7 +198,8 @@ const std::vector<Entry>& table() {
       number("solver.gn_min_step_m", &P::solver, &S::gn_min_step_m,
              "gauss-newton: stop when no node's translation step is larger (0: never)"),
       number("solver.warm_start", &P::solver, &S::warm_start,
-             "start each frame from this share of the last frame's deformation (0: identity)"),
+             "with the flow term, start each frame from this share of the last frame's "
+             "deformation (0: identity)"),
       number("solver.gn_max_growth", &P::solver, &S::gn_max_growth,
              "gauss-newton: a step raising the cost by more than this share is undone"),
       choice("solver.damping", &P::solver, &S::damping,

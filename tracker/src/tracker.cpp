@@ -236,12 +236,13 @@ struct Tracker::Impl {
       r.wall_ms["readback"] += ms_since(t0);
       return e;
     };
-    // A frame starts from a share of the last tracked frame's deformation; one that had too
-    // few correspondences there starts again from identity. A frame not tracked leaves the
-    // next one without a warm start.
-    const DeformationParams start =
-        warm_start(last_step, model.graph.size(), params.solver.warm_start);
-    const bool warm = !last_step.x.empty() && params.solver.warm_start > 0;
+    // With the flow term a frame starts from a share of the last tracked frame's deformation;
+    // one that had too few correspondences there starts again from identity. A frame not
+    // tracked leaves the next one without a warm start. Without flow nothing sees the motion
+    // along the surface that the warm start repeats, and it stays (docs/performance.md).
+    const double share = params.flow.weight > 0 ? params.solver.warm_start : 0.0;
+    const DeformationParams start = warm_start(last_step, model.graph.size(), share);
+    const bool warm = !last_step.x.empty() && share > 0;
     last_step = {};
     SolveOutcome out = solve_deformation(model.graph, params.solver, evaluate, &start);
     if (warm && !out.enough_correspondences)

@@ -60,10 +60,12 @@ struct SolverParams {
   /// iterations on lab (84 -> 41 a solve) at equal accuracy (docs/performance.md).
   double coarse_cell_edges = 6.0;
   double gn_max_growth = 0.5;        ///< relative
-  /// A frame's solve starts from this share of the last frame's deformation (its T_g and node
-  /// steps again, rotations by that share of their angle) instead of from identity (0). Tissue
-  /// moves smoothly, so five steps from there end nearer: at 0.5, three draws of each preset
-  /// 1.37 -> 1.29 px (lab), 2.86 -> 2.75, 2.38 -> 2.30; at 1 (constant velocity) lab diverged
+  /// With the flow term on, a frame's solve starts from this share of the last frame's
+  /// deformation (its T_g and node steps again, rotations by that share of their angle) instead
+  /// of from identity (0). Tissue moves smoothly, so five steps from there end nearer: at 0.5,
+  /// three draws of each preset 1.37 -> 1.29 px (lab), 2.86 -> 2.75, 2.38 -> 2.30; at 1
+  /// (constant velocity) lab diverged. Without flow the start's motion along the surface is
+  /// seen by no term and stays: SuPer's lab 3.92 -> 5.17 px, so it is not used there
   /// (docs/performance.md).
   double warm_start = 0.5;
   double adam_learning_rate = 2e-4;  ///< adam mode (the paper used SGD on autograd)
