@@ -150,6 +150,14 @@ cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uin
   return out;
 }
 
+// std::lround(v) (half away from zero) for |v| < 2^31, inline: the consistency check calls it
+// twice a pixel, and the library call was most of its time. v - trunc(v) is exact in float.
+inline long round_half_away(float v) {
+  const long t = static_cast<long>(v);
+  const float frac = v - static_cast<float>(t);
+  return t + (frac >= 0.5f ? 1 : 0) - (frac <= -0.5f ? 1 : 0);
+}
+
 }  // namespace
 
 struct OpticalFlow::Impl {
@@ -220,18 +228,23 @@ FlowMap OpticalFlow::compute(std::span<const float> prev, std::span<const float>
   const float t2 = params.consistency_px * params.consistency_px;
   std::vector<std::uint32_t> row_valid(h, 0);
   cv::parallel_for_(cv::Range(0, static_cast<int>(h)), [&](const cv::Range& rows) {
+    // The target (x, y) + f must land in the image: x + f > -0.5 and < w - 0.5 is what
+    // lround(x + f) in [0, w) means, and keeps round_half_away in its range.
+    const float max_x = static_cast<float>(w) - 0.5f, max_y = static_cast<float>(h) - 0.5f;
     for (int y = rows.start; y < rows.end; ++y) {
       const cv::Vec2f* frow = fwd.ptr<cv::Vec2f>(y);
       for (std::uint32_t x = 0; x < w; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * w + x;
         const cv::Vec2f f = frow[x];
+        const float depth = prev_depth_m[i];
         glm::vec4& t = out.texels[i];
-        t = glm::vec4(f[0], f[1], prev_depth_m[i], 0.0f);
-        if (!(prev_depth_m[i] > 0.0f) || !std::isfinite(f[0]) || !std::isfinite(f[1])) continue;
+        t = glm::vec4(f[0], f[1], depth, 0.0f);
+        if (!(depth > 0.0f)) continue;
         if (!prev_excluded.empty() && prev_excluded[i]) continue;
-        const long qx = std::lround(static_cast<float>(x) + f[0]),
-                   qy = std::lround(static_cast<float>(y) + f[1]);
-        if (qx < 0 || qy < 0 || qx >= static_cast<long>(w) || qy >= static_cast<long>(h)) continue;
+        const float px = static_cast<float>(x) + f[0], py = static_cast<float>(y) + f[1];
+        // Also false for NaN; an infinite flow fails one side.
+        if (!(px > -0.5f && px < max_x && py > -0.5f && py < max_y)) continue;
+        const long qx = round_half_away(px), qy = round_half_away(py);
         const std::size_t j = static_cast<std::size_t>(qy) * w + static_cast<std::size_t>(qx);
         if (!cur_excluded.empty() && cur_excluded[j]) continue;
         const cv::Vec2f g = bwd.ptr<cv::Vec2f>(static_cast<int>(qy))[qx];
