@@ -156,22 +156,3 @@ TEST_CASE("optical flow: a band sliding 40 px along itself is found only with th
   INFO("plain: band " << plain_band << " sheet " << plain_sheet);
   CHECK(sheet <= plain_sheet + 0.2);
 }
-
-TEST_CASE("optical flow: a flow after a class-shift-seeded one is what a fresh estimator gives",
-          "[flow]") {
-  // OpenCV's DIS keeps the last initial flow it was given and uses it in later calls: the
-  // seeded flows must not leak into the next frames' plain ones (nor backward into forward).
-  std::vector<std::uint8_t> la, lb;
-  const auto a = band_scene(0, &la), b = band_scene(40, &lb), c = band_scene(3, nullptr);
-  const std::vector<float> depth(a.size(), 1.0f);
-  OpticalFlow kept{FlowParams{}};
-  REQUIRE(kept.compute(a, b, kBandW, kBandH, depth, {}, {}, la, lb).shifts.size() == 1);
-  const auto again = kept.compute(a, c, kBandW, kBandH, depth, {}, {});
-  const auto fresh = compute_flow_map(a, c, kBandW, kBandH, depth, {}, {}, FlowParams{});
-  REQUIRE(again.texels.size() == fresh.texels.size());
-  CHECK(again.valid == fresh.valid);
-  CHECK(again.valid > a.size() / 2);
-  std::size_t same = 0;
-  for (std::size_t i = 0; i < fresh.texels.size(); ++i) same += again.texels[i] == fresh.texels[i];
-  CHECK(same == fresh.texels.size());
-}

@@ -108,10 +108,8 @@ std::vector<ClassShift> class_shifts(const cv::Mat& a, const cv::Mat& b,
 
 // The flow with its candidates: per pixel the one whose warped `b` matches `a` best (absolute
 // difference over a 9x9 window): plain flow, flow seeded by the class shifts, the class shift.
-// `dis` for the plain flow, `seeded_dis` for the seeded one (OpticalFlow::Impl).
 cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uint8_t> la,
-                    const std::vector<ClassShift>& shifts, float sign, cv::DISOpticalFlow* dis,
-                    cv::DISOpticalFlow* seeded_dis) {
+                    const std::vector<ClassShift>& shifts, float sign, cv::DISOpticalFlow* dis) {
   const cv::Mat plain = flow_of(a, b, dis);
   cv::Mat shift(a.size(), CV_32FC2, cv::Scalar(0, 0));
   for (int y = 0; y < a.rows; ++y)
@@ -120,7 +118,7 @@ cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uin
       for (const auto& s : shifts)
         if (s.label == c) shift.at<cv::Vec2f>(y, x) = cv::Vec2f(sign * s.dx, sign * s.dy);
     }
-  const cv::Mat seeded = flow_of(a, b, seeded_dis, shift.clone());
+  const cv::Mat seeded = flow_of(a, b, dis, shift.clone());
   cv::Mat af;
   a.convertTo(af, CV_32F);
   auto cost = [&](const cv::Mat& f) {
@@ -164,25 +162,21 @@ inline long round_half_away(float v) {
 
 struct OpticalFlow::Impl {
   FlowParams params;
-  // DIS estimators (null: Farneback): plain, and seeded with an initial flow. OpenCV's DIS
-  // keeps the last initial flow it was given and uses it in every later call as candidates, so
-  // a plain flow after a seeded one would not be plain; the plain estimator is never given one,
-  // and the seeded one is given a new one every call.
-  cv::Ptr<cv::DISOpticalFlow> plain, seeded;
-  cv::Size size;  // of the images the estimators have seen
+  cv::Ptr<cv::DISOpticalFlow> dis;  // null: Farneback
+  cv::Size size;                    // of the images `dis` has seen
 
-  // OpenCV's DIS also keeps state from the first image size it sees (a call at another size
-  // after it differs from a fresh estimator's by pixels): a new size gets new estimators.
-  void prepare(cv::Size images) {
-    if (params.method != FlowParams::Method::dis) return;
-    if (!plain || images != size)
-      for (auto* d : {&plain, &seeded})
-        *d = cv::DISOpticalFlow::create(params.preset == FlowParams::Preset::ultrafast
-                                            ? cv::DISOpticalFlow::PRESET_ULTRAFAST
-                                            : (params.preset == FlowParams::Preset::fast
-                                                   ? cv::DISOpticalFlow::PRESET_FAST
-                                                   : cv::DISOpticalFlow::PRESET_MEDIUM));
+  // OpenCV's DIS keeps state from the first image size it sees (a call at another size after
+  // it differs from a fresh estimator's by pixels): a new size gets a new estimator.
+  cv::DISOpticalFlow* estimator(cv::Size images) {
+    if (params.method != FlowParams::Method::dis) return nullptr;
+    if (!dis || images != size)
+      dis = cv::DISOpticalFlow::create(params.preset == FlowParams::Preset::ultrafast
+                                           ? cv::DISOpticalFlow::PRESET_ULTRAFAST
+                                           : (params.preset == FlowParams::Preset::fast
+                                                  ? cv::DISOpticalFlow::PRESET_FAST
+                                                  : cv::DISOpticalFlow::PRESET_MEDIUM));
     size = images;
+    return dis.get();
   }
 };
 
@@ -218,18 +212,17 @@ FlowMap OpticalFlow::compute(std::span<const float> prev, std::span<const float>
         blank(b) ? "blank image: no optical flow" : "blank previous image: no optical flow";
     return out;
   }
-  Impl& est = *impl_;
-  est.prepare(a.size());
+  cv::DISOpticalFlow* dis = impl_->estimator(a.size());
   const bool labelled =
       params.class_shift_px > 0 && prev_labels.size() == n && cur_labels.size() == n;
   if (labelled) out.shifts = class_shifts(a, b, prev_labels, cur_labels, params.class_shift_px);
   cv::Mat fwd, bwd;
   if (out.shifts.empty()) {
-    fwd = flow_of(a, b, est.plain.get());
-    bwd = flow_of(b, a, est.plain.get());
+    fwd = flow_of(a, b, dis);
+    bwd = flow_of(b, a, dis);
   } else {
-    fwd = seeded_flow(a, b, prev_labels, out.shifts, 1.0f, est.plain.get(), est.seeded.get());
-    bwd = seeded_flow(b, a, cur_labels, out.shifts, -1.0f, est.plain.get(), est.seeded.get());
+    fwd = seeded_flow(a, b, prev_labels, out.shifts, 1.0f, dis);
+    bwd = seeded_flow(b, a, cur_labels, out.shifts, -1.0f, dis);
   }
   // Rows in parallel (OpenCV's pool), each counting its own valid pixels.
   const float t2 = params.consistency_px * params.consistency_px;
