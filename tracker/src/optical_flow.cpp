@@ -106,24 +106,19 @@ std::vector<ClassShift> class_shifts(const cv::Mat& a, const cv::Mat& b,
   return out;
 }
 
-// The class shifts as a flow field over `la`'s classes (0 elsewhere), `sign` -1 for the
-// backward flow.
-cv::Mat shift_field(cv::Size size, std::span<const std::uint8_t> la,
-                    const std::vector<ClassShift>& shifts, float sign) {
-  cv::Mat shift(size, CV_32FC2, cv::Scalar(0, 0));
-  for (int y = 0; y < size.height; ++y)
-    for (int x = 0; x < size.width; ++x) {
-      const std::uint8_t c = la[static_cast<std::size_t>(y) * size.width + x];
+// The flow with its candidates: per pixel the one whose warped `b` matches `a` best (absolute
+// difference over a 9x9 window): plain flow, flow seeded by the class shifts, the class shift.
+cv::Mat seeded_flow(const cv::Mat& a, const cv::Mat& b, std::span<const std::uint8_t> la,
+                    const std::vector<ClassShift>& shifts, float sign, cv::DISOpticalFlow* dis) {
+  const cv::Mat plain = flow_of(a, b, dis);
+  cv::Mat shift(a.size(), CV_32FC2, cv::Scalar(0, 0));
+  for (int y = 0; y < a.rows; ++y)
+    for (int x = 0; x < a.cols; ++x) {
+      const std::uint8_t c = la[static_cast<std::size_t>(y) * a.cols + x];
       for (const auto& s : shifts)
         if (s.label == c) shift.at<cv::Vec2f>(y, x) = cv::Vec2f(sign * s.dx, sign * s.dy);
     }
-  return shift;
-}
-
-// Per pixel the candidate whose warped `b` matches `a` best (absolute difference over a 9x9
-// window): the plain flow, the flow seeded by the class shifts, the class shift.
-cv::Mat best_of(const cv::Mat& a, const cv::Mat& b, const cv::Mat& plain, const cv::Mat& seeded,
-                const cv::Mat& shift) {
+  const cv::Mat seeded = flow_of(a, b, dis, shift.clone());
   cv::Mat af;
   a.convertTo(af, CV_32F);
   auto cost = [&](const cv::Mat& f) {
@@ -167,25 +162,21 @@ inline long round_half_away(float v) {
 
 struct OpticalFlow::Impl {
   FlowParams params;
-  // Two DIS estimators (null: Farneback), so that the forward and the backward flow run at
-  // once. OpenCV's DIS keeps the last initial flow it was given and uses it as candidates in
-  // every later call; the tracker relies on that memory (docs/flow.md), so both estimators are
-  // kept where one estimator was, which is given every seeded call.
-  std::array<cv::Ptr<cv::DISOpticalFlow>, 2> dis;
-  cv::Size size;  // of the images `dis` has seen
+  cv::Ptr<cv::DISOpticalFlow> dis;  // null: Farneback
+  cv::Size size;                    // of the images `dis` has seen
 
-  // OpenCV's DIS also keeps state from the first image size it sees (a call at another size
-  // after it differs from a fresh estimator's by pixels): a new size gets new estimators.
-  void prepare(cv::Size images) {
-    if (params.method != FlowParams::Method::dis) return;
-    if (!dis[0] || images != size)
-      for (auto& d : dis)
-        d = cv::DISOpticalFlow::create(params.preset == FlowParams::Preset::ultrafast
+  // OpenCV's DIS keeps state from the first image size it sees (a call at another size after
+  // it differs from a fresh estimator's by pixels): a new size gets a new estimator.
+  cv::DISOpticalFlow* estimator(cv::Size images) {
+    if (params.method != FlowParams::Method::dis) return nullptr;
+    if (!dis || images != size)
+      dis = cv::DISOpticalFlow::create(params.preset == FlowParams::Preset::ultrafast
                                            ? cv::DISOpticalFlow::PRESET_ULTRAFAST
                                            : (params.preset == FlowParams::Preset::fast
                                                   ? cv::DISOpticalFlow::PRESET_FAST
                                                   : cv::DISOpticalFlow::PRESET_MEDIUM));
     size = images;
+    return dis.get();
   }
 };
 
@@ -221,44 +212,17 @@ FlowMap OpticalFlow::compute(std::span<const float> prev, std::span<const float>
         blank(b) ? "blank image: no optical flow" : "blank previous image: no optical flow";
     return out;
   }
-  Impl& est = *impl_;
-  est.prepare(a.size());
-  cv::DISOpticalFlow* const dis[2] = {est.dis[0].get(), est.dis[1].get()};
+  cv::DISOpticalFlow* dis = impl_->estimator(a.size());
   const bool labelled =
       params.class_shift_px > 0 && prev_labels.size() == n && cur_labels.size() == n;
-  // The plain flows both ways and the class shifts are independent: one task each on OpenCV's
-  // pool. The calls inside a task run serially (OpenCV does not nest parallel loops), which on
-  // two cores beats DIS's own parallel loops, too fine to gain. The results do not change.
+  if (labelled) out.shifts = class_shifts(a, b, prev_labels, cur_labels, params.class_shift_px);
   cv::Mat fwd, bwd;
-  cv::parallel_for_(cv::Range(0, 3), [&](const cv::Range& tasks) {
-    for (int k = tasks.start; k < tasks.end; ++k) {
-      if (k == 0 && labelled)
-        out.shifts = class_shifts(a, b, prev_labels, cur_labels, params.class_shift_px);
-      if (k == 1) fwd = flow_of(a, b, dis[0]);
-      if (k == 2) bwd = flow_of(b, a, dis[1]);
-    }
-  });
-  if (!out.shifts.empty()) {
-    // What one estimator gave in the order forward plain, forward seeded, backward plain,
-    // backward seeded: the backward plain flow starts from the forward seed (computed again on
-    // estimator 0), and both estimators are left with the backward seed.
-    const cv::Mat fshift = shift_field(a.size(), prev_labels, out.shifts, 1.0f),
-                  bshift = shift_field(a.size(), cur_labels, out.shifts, -1.0f);
-    cv::Mat fseeded, bseeded;
-    cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& tasks) {
-      for (int k = tasks.start; k < tasks.end; ++k) {
-        if (k == 0) {
-          fseeded = flow_of(a, b, dis[0], fshift.clone());
-          if (dis[0]) {
-            bwd = flow_of(b, a, dis[0]);
-            (void)flow_of(b, a, dis[0], bshift.clone());
-          }
-          fwd = best_of(a, b, fwd, fseeded, fshift);
-        }
-        if (k == 1) bseeded = flow_of(b, a, dis[1], bshift.clone());
-      }
-    });
-    bwd = best_of(b, a, bwd, bseeded, bshift);
+  if (out.shifts.empty()) {
+    fwd = flow_of(a, b, dis);
+    bwd = flow_of(b, a, dis);
+  } else {
+    fwd = seeded_flow(a, b, prev_labels, out.shifts, 1.0f, dis);
+    bwd = seeded_flow(b, a, cur_labels, out.shifts, -1.0f, dis);
   }
   // Rows in parallel (OpenCV's pool), each counting its own valid pixels.
   const float t2 = params.consistency_px * params.consistency_px;

@@ -34,9 +34,8 @@ struct FlowMap {
 /// of both images (255: none) and `params.class_shift_px` > 0, a class whose region moved that
 /// far seeds the flow with its shift (flow.class_shift_px).
 ///
-/// Keeps its DIS estimators between calls of one image size (a fresh one allocates its buffers
-/// on its first call), so a tracker holds one for the run. The forward flow, the backward flow
-/// and the class shifts run at once on OpenCV's pool.
+/// Keeps its DIS estimator between calls of one image size (a fresh one allocates its buffers
+/// on its first call), so a tracker holds one for the run.
 class OpticalFlow {
  public:
   explicit OpticalFlow(const FlowParams& params);
