@@ -59,7 +59,7 @@ struct SolverParams {
   /// as rigid bodies in a coarse solve added to block-Jacobi (0: Jacobi alone). Halves the CG
   /// iterations on lab (84 -> 41 a solve) at equal accuracy (docs/performance.md).
   double coarse_cell_edges = 6.0;
-  double gn_max_growth = 0.5;        ///< relative
+  double gn_max_growth = 0.5;  ///< relative
   /// With the flow term on, a frame's solve starts from this share of the last frame's
   /// deformation (its T_g and node steps again, rotations by that share of their angle) instead
   /// of from identity (0). Tissue moves smoothly, so five steps from there end nearer: at 0.5,
