@@ -23,7 +23,7 @@ layout(set = 0, binding = 2, std430) readonly buffer Weights { vec4 weights[]; }
 layout(set = 0, binding = 3, std430) readonly buffer Nodes { EdNode nodes[]; };
 layout(set = 0, binding = 4, std430) readonly buffer Affine { EdAffine affine[]; };
 layout(set = 0, binding = 5, std430) readonly buffer Grad { vec4 grad[]; };
-layout(set = 0, binding = 6, std430) writeonly buffer Rows { float rows[]; };
+layout(set = 0, binding = 6, std430) writeonly buffer Rows { vec4 rows[]; };
 
 layout(push_constant) uniform Push { RenderRowsParams p; };
 
@@ -32,9 +32,8 @@ layout(push_constant) uniform Push { RenderRowsParams p; };
 void main() {
   const uint k = gl_GlobalInvocationID.x;
   if (k >= p.row_count) return;
-  const uint base = k * ROW;
   const uint s = k * p.stride;
-  clear_row(base);
+  clear_row(k);
   if (s >= p.surfel_count) return;
   const vec3 g = grad[s].xyz;
   const float len = length(g);
@@ -48,5 +47,5 @@ void main() {
   if (!(pw.z > 1e-4)) return;
   const float sqrt_lambda = p.sqrt_alpha * p.sqrt_kappa * p.camera.intrinsics.x / pw.z;
   const float r = p.sqrt_alpha * p.sqrt_alpha * len / (2.0 * sqrt_lambda);
-  write_row(base, r, sqrt_lambda * g / len, p.global.q, x, y, ids, w);
+  write_row(k, r, 0.0, sqrt_lambda * g / len, p.global.q, x, y, ids, w);
 }

@@ -27,7 +27,7 @@ layout(set = 0, binding = 2, std430) readonly buffer Weights { vec4 weights[]; }
 SS_NODE_TABLE(3, Nodes, EdNode, nodes)
 SS_NODE_TABLE(4, Affine, EdAffine, affine)
 layout(set = 0, binding = 5, rgba32f) uniform readonly image2D flow_map;
-layout(set = 0, binding = 6, std430) writeonly buffer Rows { float rows[]; };
+layout(set = 0, binding = 6, std430) writeonly buffer Rows { vec4 rows[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Partials { float partials[]; };
 
 layout(push_constant) uniform Push { FlowTermsParams p; };
@@ -44,7 +44,7 @@ void main() {
   acc[1] = 0.0;
   const uint s = sample_index * p.stride;
   if (sample_index < p.row_count) {
-    const uint base = 2u * sample_index * ROW;
+    const uint row = 2u * sample_index;
     bool wrote = false;
     if (s < p.surfel_count) {
       const vec3 x = positions[s].xyz;
@@ -69,8 +69,8 @@ void main() {
               const float sw = p.sqrt_weight * huber;
               const float ru = sw * pw.z / K.x * e.x;
               const float rv = sw * pw.z / K.y * e.y;
-              write_row(base, ru, sw * vec3(1.0, 0.0, (K.z - t.x) / K.x), p.global.q, x, y, ids, w);
-              write_row(base + ROW, rv, sw * vec3(0.0, 1.0, (K.w - t.y) / K.y), p.global.q, x, y, ids, w);
+              write_row(row, ru, 0.0, sw * vec3(1.0, 0.0, (K.z - t.x) / K.x), p.global.q, x, y, ids, w);
+              write_row(row + 1, rv, 0.0, sw * vec3(0.0, 1.0, (K.w - t.y) / K.y), p.global.q, x, y, ids, w);
               acc[0] = ru * ru + rv * rv;
               acc[1] = 1.0;
               wrote = true;
@@ -80,8 +80,8 @@ void main() {
       }
     }
     if (!wrote) {  // invalid rows: only the flag is read
-      rows[base + 1] = 0.0;
-      rows[base + ROW + 1] = 0.0;
+      invalid_row(row);
+      invalid_row(row + 1);
     }
   }
   reduce_workgroup(acc, gl_WorkGroupID.x);

@@ -29,7 +29,7 @@ layout(set = 0, binding = 3, std430) readonly buffer Weights { vec4 weights[]; }
 SS_NODE_TABLE(4, Nodes, EdNode, nodes)
 layout(set = 0, binding = 5, rgba32f) uniform readonly image2D observed_points;
 layout(set = 0, binding = 6, rgba32f) uniform readonly image2D observed_normals;
-layout(set = 0, binding = 7, std430) writeonly buffer Rows { float rows[]; };
+layout(set = 0, binding = 7, std430) writeonly buffer Rows { vec4 rows[]; };
 layout(set = 0, binding = 8, std430) writeonly buffer Partials { float partials[]; };
 SS_NODE_TABLE(9, Affine, EdAffine, affine)
 layout(set = 0, binding = 10, std430) readonly buffer SurfelScores { vec4 surfel_scores[]; };
@@ -69,8 +69,7 @@ void main() {
   acc[1] = 0.0;
   const uint s = row * p.stride;
   if (row < p.row_count) {
-    const uint base = row * ROW;
-    clear_row(base);
+    invalid_row(row);  // until a pair is found
     if (s < p.surfel_count) {
       const vec3 x = positions[s].xyz;
       const vec3 nrm = normals[s].xyz;
@@ -102,7 +101,7 @@ void main() {
               if (rho >= 0.0) {
                 const float scale = p.sqrt_weight * sqrt(rho);
                 const float r = scale * dot(no, pw - po);
-                write_row(base, r, scale * no, p.global.q, x, y, ids, w);
+                write_row(row, r, 0.0, scale * no, p.global.q, x, y, ids, w);
                 acc[0] = r * r;
                 acc[1] = 1.0;
               }

@@ -37,7 +37,7 @@ layout(set = 0, binding = 6, std430) readonly buffer Labels { uint labels[]; };
 layout(set = 0, binding = 7, std430) readonly buffer Excluded { uint excluded[]; };
 layout(set = 0, binding = 8, rgba32ui) uniform readonly uimage2D nearest0;  // classes 0-3
 layout(set = 0, binding = 9, rgba32ui) uniform readonly uimage2D nearest1;  // classes 4-7
-layout(set = 0, binding = 10, std430) writeonly buffer Rows { float rows[]; };
+layout(set = 0, binding = 10, std430) writeonly buffer Rows { vec4 rows[]; };
 layout(set = 0, binding = 11, std430) writeonly buffer Partials { float partials[]; };
 layout(set = 0, binding = 12, rgba32f) uniform readonly image2D observed_points;
 layout(set = 0, binding = 13, std430) readonly buffer FrameScores { vec4 frame_scores[]; };
@@ -105,11 +105,10 @@ void main() {
                 const float sw = p.sqrt_weight * (p.soft_labels != 0u ? sqrt(max(s_own * (1.0 - s_obs), 0.0)) : 1.0);
                 const float ru = sw * pw.z / K.x * d.x;
                 const float rv = sw * pw.z / K.y * d.y;
-                const uint base = 2 * atomicAdd(row_pairs, 1u) * ROW;  // < 2 * row_count rows
-                write_row(base, ru, sw * vec3(1.0, 0.0, -pw.x / pw.z), p.global.q, x, y, ids, w);
-                write_row(base + ROW, rv, sw * vec3(0.0, 1.0, -pw.y / pw.z), p.global.q, x, y, ids, w);
-                rows[base + 2] = uintBitsToFloat(sample_index);
-                rows[base + ROW + 2] = uintBitsToFloat(sample_index);
+                const uint row = 2 * atomicAdd(row_pairs, 1u);  // < 2 * row_count
+                const float tag = uintBitsToFloat(sample_index);
+                write_row(row, ru, tag, sw * vec3(1.0, 0.0, -pw.x / pw.z), p.global.q, x, y, ids, w);
+                write_row(row + 1, rv, tag, sw * vec3(0.0, 1.0, -pw.y / pw.z), p.global.q, x, y, ids, w);
                 acc[0] = ru * ru + rv * rv;
                 acc[1] = 1.0;
               }
