@@ -15,6 +15,14 @@ float splat_radius(vec4 K, float radius, float z) {
   return max(radius, 0.75 * z / min(K.x, K.y));
 }
 
+// How far (pixels) from its centre's projection a disc (centre c in the camera frame, radius r)
+// can project. A disc point p = c + e, |e| <= r, projects at an offset f (e.xy - t e.z) / p.z
+// with t = c.xy / c.z, and |e.xy - t e.z| <= r sqrt(1 + |t|^2), p.z >= c.z - r.
+float splat_reach(vec4 K, vec3 c, float r, float near_m) {
+  const vec2 t = c.xy / c.z;
+  return max(K.x, K.y) * r * sqrt(1.0 + dot(t, t)) / max(c.z - r, near_m);
+}
+
 // Depth at pixel `pix` of the disc (centre c, unit normal n, radius r, camera frame): the pixel
 // ray meets the disc's plane at z; false when it misses the disc or sees it edge-on.
 bool disc_depth(vec4 K, vec2 pix, vec3 c, vec3 n, float r, out float z) {

@@ -48,12 +48,12 @@ void main() {
   const vec3 n = view_direction(p.view_row0, p.view_row1, p.view_row2, normals[s].xyz);
   if (!(c.z > p.near_m) || !(positions[s].w > 0.0)) return;
   const float r = splat_radius(K, positions[s].w, c.z);
-  // The disc projects inside a circle of f r / (z - r) pixels around its centre's projection.
-  const float reach = min(p.max_splat_px, max(K.x, K.y) * r / max(c.z - r, p.near_m));
+  const float reach = min(p.max_splat_px, splat_reach(K, c, r, p.near_m));
   const vec2 centre = vec2(K.x * c.x / c.z + K.z, K.y * c.y / c.z + K.w);
-  const int R = int(ceil(reach));
-  const ivec2 lo = max(ivec2(round(centre)) - R, ivec2(0));
-  const ivec2 hi = min(ivec2(round(centre)) + R, ivec2(int(p.camera.width) - 1, int(p.camera.height) - 1));
+  // Only the pixels within reach of the centre: ~9-16 a disc instead of the 25-49 of a square
+  // around the rounded centre (the splat cost is per pixel visited and atomic).
+  const ivec2 lo = max(ivec2(ceil(centre - reach)), ivec2(0));
+  const ivec2 hi = min(ivec2(floor(centre + reach)), ivec2(int(p.camera.width) - 1, int(p.camera.height) - 1));
   for (int y = lo.y; y <= hi.y; ++y)
     for (int x = lo.x; x <= hi.x; ++x) {
       float z;

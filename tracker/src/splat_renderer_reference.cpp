@@ -32,6 +32,12 @@ glm::vec3 view_direction(const ViewRows& m, const glm::vec3& n) {
 float splat_radius(const glm::vec4& K, float radius, float z) {
   return std::max(radius, 0.75f * z / std::min(K.x, K.y));
 }
+// A disc point p = c + e, |e| <= r, projects at an offset f (e.xy - t e.z) / p.z from the
+// centre's projection, t = c.xy / c.z; |e.xy - t e.z| <= r sqrt(1 + |t|^2) and p.z >= c.z - r.
+float splat_reach(const glm::vec4& K, const glm::vec3& c, float r, float near_m) {
+  const glm::vec2 t = glm::vec2(c) / c.z;
+  return std::max(K.x, K.y) * r * std::sqrt(1.0f + glm::dot(t, t)) / std::max(c.z - r, near_m);
+}
 bool disc_depth(const glm::vec4& K, const glm::vec2& pix, const glm::vec3& c, const glm::vec3& n,
                 float r, float& z) {
   const glm::vec3 d((pix.x - K.z) / K.x, (pix.y - K.w) / K.y, 1.0f);
@@ -103,16 +109,14 @@ SplatImages splat_render_reference(const RenderView& view, const SplatSettings& 
       const glm::vec3 nn = view_direction(m, glm::vec3(surfels.normals[s]));
       if (!(c.z > settings.near_m) || !(surfels.positions[s].w > 0.0f)) continue;
       const float r = splat_radius(K, surfels.positions[s].w, c.z);
-      const float reach = std::min(settings.max_splat_px,
-                                   std::max(K.x, K.y) * r / std::max(c.z - r, settings.near_m));
+      const float reach = std::min(settings.max_splat_px, splat_reach(K, c, r, settings.near_m));
       const glm::vec2 centre(K.x * c.x / c.z + K.z, K.y * c.y / c.z + K.w);
-      const int R = static_cast<int>(std::ceil(reach));
-      // GLSL round() may round halves either way; std::round away from zero (ties are rare).
-      const int cx = static_cast<int>(std::round(centre.x)),
-                cy = static_cast<int>(std::round(centre.y));
-      const int x0 = std::max(cx - R, 0), y0 = std::max(cy - R, 0);
-      const int x1 = std::min(cx + R, static_cast<int>(cam.width) - 1),
-                y1 = std::min(cy + R, static_cast<int>(cam.height) - 1);
+      const int x0 = std::max(static_cast<int>(std::ceil(centre.x - reach)), 0),
+                y0 = std::max(static_cast<int>(std::ceil(centre.y - reach)), 0);
+      const int x1 = std::min(static_cast<int>(std::floor(centre.x + reach)),
+                              static_cast<int>(cam.width) - 1),
+                y1 = std::min(static_cast<int>(std::floor(centre.y + reach)),
+                              static_cast<int>(cam.height) - 1);
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) {
           float z;
