@@ -79,6 +79,8 @@ const std::vector<EnvironmentVariable>& environment_variables() {
        "~/.cache/semsuper)"},
       {"SEMSUPER_SYNC_DISPATCH",
        "1 (debug): wait after every dispatch, so a device fault names its kernel"},
+      {"SEMSUPER_PROFILE_KERNELS",
+       "1: GPU time of every dispatch, summed per kernel (bench writes median_kernel_ms)"},
   };
   return vars;
 }
@@ -99,6 +101,7 @@ VKAPI_ATTR VkBool32 VKAPI_CALL debug_callback(VkDebugUtilsMessageSeverityFlagBit
 Context::Context(const ContextOptions& options) {
   wait_after_each_dispatch_ =
       options.wait_after_each_dispatch || env_flag("SEMSUPER_SYNC_DISPATCH");
+  profile_kernels_ = options.profile_kernels || env_flag("SEMSUPER_PROFILE_KERNELS");
   try {
     create_instance(options);
     select_device(options);

@@ -1,5 +1,6 @@
 #include "semsuper/engine/recorder.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "semsuper/engine/context.h"
@@ -32,6 +33,10 @@ Recorder::Recorder(Context& context, std::uint32_t max_stages)
     query_info.queryType = VK_QUERY_TYPE_TIMESTAMP;
     query_info.queryCount = 2 * max_stages_;
     SEMSUPER_VK(vkCreateQueryPool(device, &query_info, nullptr, &query_pool_));
+    if (context.profile_kernels()) {
+      query_info.queryCount = 2 * kMaxProfiledDispatches;
+      SEMSUPER_VK(vkCreateQueryPool(device, &query_info, nullptr, &kernel_pool_));
+    }
   }
 }
 
@@ -42,6 +47,7 @@ Recorder::~Recorder() {
   }
   for (auto pool : descriptor_pools_) vkDestroyDescriptorPool(device, pool, nullptr);
   if (query_pool_) vkDestroyQueryPool(device, query_pool_, nullptr);
+  if (kernel_pool_) vkDestroyQueryPool(device, kernel_pool_, nullptr);
   if (pool_) vkDestroyCommandPool(device, pool_, nullptr);
 }
 
@@ -62,8 +68,11 @@ void Recorder::begin() {
   stage_times_.clear();
   stage_open_ = false;
   dispatch_count_ = 0;
+  kernel_names_.clear();
+  kernel_times_.clear();
   begin_command_buffer();
   if (query_pool_) vkCmdResetQueryPool(cmd_, query_pool_, 0, 2 * max_stages_);
+  if (kernel_pool_) vkCmdResetQueryPool(cmd_, kernel_pool_, 0, 2 * kMaxProfiledDispatches);
 }
 
 VkDescriptorSet Recorder::allocate_set(VkDescriptorSetLayout layout) {
@@ -158,7 +167,14 @@ void Recorder::dispatch_raw(const Kernel& kernel, std::initializer_list<Resource
                           nullptr);
   if (params_bytes > 0)
     vkCmdPushConstants(cmd_, kernel.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0, params_bytes, params);
+  const bool timed = kernel_pool_ && kernel_names_.size() < kMaxProfiledDispatches;
+  const auto q = static_cast<std::uint32_t>(2 * kernel_names_.size());
+  if (timed) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, kernel_pool_, q);
   vkCmdDispatch(cmd_, groups[0], groups[1], groups[2]);
+  if (timed) {
+    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, kernel_pool_, q + 1);
+    kernel_names_.push_back(kernel.name());
+  }
   ++dispatch_count_;
   if (context_.wait_after_each_dispatch()) flush_for_debug();
 }
@@ -239,6 +255,22 @@ void Recorder::submit_and_wait() {
     for (std::size_t i = 0; i < stage_names_.size(); ++i)
       stage_times_.push_back(
           {stage_names_[i], static_cast<double>(ticks[2 * i + 1] - ticks[2 * i]) * period_ms});
+  }
+  if (!kernel_names_.empty()) {
+    std::vector<std::uint64_t> ticks(2 * kernel_names_.size());
+    SEMSUPER_VK(vkGetQueryPoolResults(
+        context_.device(), kernel_pool_, 0, static_cast<std::uint32_t>(ticks.size()),
+        ticks.size() * sizeof(std::uint64_t), ticks.data(), sizeof(std::uint64_t),
+        VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+    const double period_ms = context_.info().limits.timestamp_period_ns * 1e-6;
+    for (std::size_t i = 0; i < kernel_names_.size(); ++i) {
+      const double ms = static_cast<double>(ticks[2 * i + 1] - ticks[2 * i]) * period_ms;
+      auto it = std::find_if(kernel_times_.begin(), kernel_times_.end(),
+                             [&](const StageTime& t) { return t.name == kernel_names_[i]; });
+      if (it == kernel_times_.end()) kernel_times_.push_back({kernel_names_[i], ms});
+      else it->gpu_ms += ms;
+    }
+    kernel_names_.clear();
   }
 }
 

@@ -378,7 +378,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
     run.predicted = pred;
     run.no_motion = still;
   }
-  std::map<std::string, std::vector<double>> wall, gpu;
+  std::map<std::string, std::vector<double>> wall, gpu, kernel;
   std::vector<double> total, host, device, dispatches, surfels;
   for (std::size_t i = 0; i < run.frames.size(); ++i) {
     // Initialising frames are not tracking frames; unreadable ones were not timed.
@@ -386,6 +386,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
       continue;
     const auto& f = run.frames[i];
     for (const auto& [k, v] : f.wall_ms) wall[k].push_back(v);
+    for (const auto& [k, v] : f.kernel_gpu_ms) kernel[k].push_back(v);
     double gpu_sum = 0;
     for (const auto& [k, v] : f.gpu_ms) {
       gpu[k].push_back(v);
@@ -401,6 +402,7 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   }
   for (auto& [k, v] : wall) run.median_wall_ms[k] = median(v);
   for (auto& [k, v] : gpu) run.median_gpu_ms[k] = median(v);
+  for (auto& [k, v] : kernel) run.median_kernel_ms[k] = median(v);
   // No tracked frame has no time per frame (NaN, written as null), not 0 ms.
   run.median_frame_ms = total.empty() ? std::nan("") : median(total);
   run.median_host_ms = host.empty() ? std::nan("") : median(host);
@@ -529,6 +531,11 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   j.key("median_gpu_ms").begin_object();
   for (const auto& [k, v] : run.median_gpu_ms) j.key(k).value(v);
   j.end_object();
+  if (!run.median_kernel_ms.empty()) {  // SEMSUPER_PROFILE_KERNELS=1
+    j.key("median_kernel_ms").begin_object();
+    for (const auto& [k, v] : run.median_kernel_ms) j.key(k).value(v);
+    j.end_object();
+  }
   if (run.predicted) {
     j.key("reprojection_error_px").begin_object();
     j.key("mean")

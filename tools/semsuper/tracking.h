@@ -117,6 +117,7 @@ struct TrackingRun {
   };
   std::vector<FrameError> per_frame_error;
   std::map<std::string, double> median_wall_ms, median_gpu_ms;
+  std::map<std::string, double> median_kernel_ms;  ///< with SEMSUPER_PROFILE_KERNELS=1
   double median_frame_ms = 0;
   /// Medians over tracked frames: the frame's wall time less its GPU timestamps (host share),
   /// the timestamps' sum, dispatches, surfels.

@@ -134,6 +134,7 @@ ClassScores FrameSemantics::at(std::size_t i, std::uint32_t groups,
 
 void collect_gpu(const engine::Recorder& rec, FrameResult& r) {
   for (const auto& st : rec.stage_times()) r.gpu_ms[st.name] += st.gpu_ms;
+  for (const auto& k : rec.kernel_times()) r.kernel_gpu_ms[k.name] += k.gpu_ms;
   r.dispatches += rec.dispatch_count();
 }
 

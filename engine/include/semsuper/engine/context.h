@@ -27,6 +27,9 @@ struct ContextOptions {
   /// Debug switch: submit and wait after every dispatch, so a fault points at its kernel
   /// (also enabled by SEMSUPER_SYNC_DISPATCH=1).
   bool wait_after_each_dispatch = false;
+  /// Profiling switch: a GPU timestamp before and after every dispatch, summed per kernel
+  /// (Recorder::kernel_times; `bench --kernels`; also enabled by SEMSUPER_PROFILE_KERNELS=1).
+  bool profile_kernels = false;
 };
 
 /// An environment variable the engine reads (`semsuper --help` and the README list them).
@@ -89,6 +92,7 @@ class Context {
 
   bool validation_enabled() const { return validation_enabled_; }
   bool wait_after_each_dispatch() const { return wait_after_each_dispatch_; }
+  bool profile_kernels() const { return profile_kernels_; }
   /// Validation warnings and errors collected since creation or the last clear.
   std::vector<std::string> validation_messages() const;
   void clear_validation_messages();
@@ -130,6 +134,7 @@ class Context {
   std::vector<std::string> available_devices_;
   bool validation_enabled_ = false;
   bool wait_after_each_dispatch_ = false;
+  bool profile_kernels_ = false;
 
   friend VKAPI_ATTR VkBool32 VKAPI_CALL debug_callback(VkDebugUtilsMessageSeverityFlagBitsEXT,
                                                        VkDebugUtilsMessageTypeFlagsEXT,

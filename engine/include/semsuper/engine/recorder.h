@@ -76,6 +76,10 @@ class Recorder {
   void submit_and_wait();
 
   const std::vector<StageTime>& stage_times() const { return stage_times_; }
+  /// With Context::profile_kernels: GPU time per kernel name over the last submission, in the
+  /// order the kernels were first dispatched (the first kMaxProfiledDispatches dispatches).
+  const std::vector<StageTime>& kernel_times() const { return kernel_times_; }
+  static constexpr std::uint32_t kMaxProfiledDispatches = 1024;
   std::uint32_t dispatch_count() const { return dispatch_count_; }
 
  private:
@@ -95,6 +99,9 @@ class Recorder {
   bool recording_ = false;
   std::vector<StageTime> stage_times_;
   std::uint32_t dispatch_count_ = 0;
+  VkQueryPool kernel_pool_ = VK_NULL_HANDLE;  // profile_kernels: 2 timestamps a dispatch
+  std::vector<std::string> kernel_names_;
+  std::vector<StageTime> kernel_times_;
 };
 
 }  // namespace semsuper::engine

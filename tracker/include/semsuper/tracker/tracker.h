@@ -64,6 +64,8 @@ struct FrameResult {
   std::string flow_problem;               ///< why this frame had no flow (empty: it had)
   std::map<std::string, double> wall_ms;  ///< host wall clock per stage
   std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
+  /// GPU time per kernel (summed over dispatches); only with SEMSUPER_PROFILE_KERNELS=1.
+  std::map<std::string, double> kernel_gpu_ms;
   std::uint32_t dispatches = 0;
   /// Every LM trial (or Adam step) of the solve: damping, costs, pairs, accepted
   /// (`semsuper track --trace` prints it).
