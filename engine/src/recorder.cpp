@@ -267,8 +267,10 @@ void Recorder::submit_and_wait() {
       const double ms = static_cast<double>(ticks[2 * i + 1] - ticks[2 * i]) * period_ms;
       auto it = std::find_if(kernel_times_.begin(), kernel_times_.end(),
                              [&](const StageTime& t) { return t.name == kernel_names_[i]; });
-      if (it == kernel_times_.end()) kernel_times_.push_back({kernel_names_[i], ms});
-      else it->gpu_ms += ms;
+      if (it == kernel_times_.end())
+        kernel_times_.push_back({kernel_names_[i], ms});
+      else
+        it->gpu_ms += ms;
     }
     kernel_names_.clear();
   }

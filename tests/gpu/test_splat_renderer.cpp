@@ -75,11 +75,14 @@ Comparison compare(const SplatImages& a, const SplatImages& b) {
     if (a.index[i] == kNoSurfel) continue;
     ++c.hits;
     c.max_depth_diff = std::max(c.max_depth_diff, std::abs(a.depth[i] - b.depth[i]));
+    const bool full = !a.semantic.empty() && !b.semantic.empty();  // not colour_only
     for (int k = 0; k < 4; ++k) {
       c.max_shade_diff = std::max({c.max_shade_diff, std::abs(a.colour[i][k] - b.colour[i][k]),
-                                   std::abs(a.semantic[i][k] - b.semantic[i][k]),
-                                   std::abs(a.normal_depth[i][k] - b.normal_depth[i][k]),
                                    std::abs(a.attributes[i][k] - b.attributes[i][k])});
+      if (full)
+        c.max_shade_diff =
+            std::max({c.max_shade_diff, std::abs(a.semantic[i][k] - b.semantic[i][k]),
+                      std::abs(a.normal_depth[i][k] - b.normal_depth[i][k])});
     }
   }
   return c;
@@ -170,6 +173,35 @@ TEST_CASE("splat renderer matches its reference on dense random surfel maps and 
       CHECK(a.attributes == b.attributes);
     }
     REQUIRE_NO_VALIDATION_MESSAGES();
+  }
+  SECTION("colour_only: index, depth, colour and label as in the full shading, nothing else") {
+    const auto cam = camera(160, 120);
+    SplatRenderer renderer(ctx, 160, 120);
+    SplatSettings lean;
+    lean.colour_only = true;
+    const auto view = RenderView::orbit(cam, {0, 0, 0.12f}, 0.13f, 35.0f, 20.0f);
+    const auto full = renderer.render(s, view, kPalette);
+    const auto a = renderer.render(s, view, kPalette, lean);
+    const auto ref = splat_render_reference(view, lean, s, kPalette);
+    REQUIRE_NO_VALIDATION_MESSAGES();
+    CHECK(a.semantic.empty());
+    CHECK(a.normal_depth.empty());
+    CHECK(ref.semantic.empty());
+    CHECK(a.index == full.index);
+    CHECK(a.depth == full.depth);
+    CHECK(a.colour == full.colour);
+    const auto c = compare(a, ref);
+    CHECK(c.index_mismatch <= a.index.size() / 1000);
+    CHECK(c.max_shade_diff < 1e-4f);
+    CHECK(c.max_depth_diff < 1e-6f);
+    std::size_t labelled = 0;
+    for (std::size_t i = 0; i < a.index.size(); ++i) {
+      REQUIRE(a.attributes[i].x == full.attributes[i].x);
+      if (a.index[i] == kNoSurfel) continue;
+      CHECK(a.attributes[i] == glm::vec4(full.attributes[i].x, 0.0f, 0.0f, 1.0f));
+      labelled += a.attributes[i].x < 255.0f;
+    }
+    CHECK(labelled > a.index.size() / 4);
   }
   SECTION("rendering is deterministic") {
     SplatRenderer renderer(ctx, 160, 120);

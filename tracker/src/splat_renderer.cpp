@@ -1,6 +1,7 @@
 // Wrappers of splat_depth.comp / splat_depth64.comp and splat_shade.comp.
 #include <semsuper/kernel_params.h>
 
+#include <bit>
 #include <stdexcept>
 #include <string>
 
@@ -98,6 +99,8 @@ void SplatRenderer::record(engine::Recorder& rec, const RenderView& view,
   q.view_row1 = p.view_row1;
   q.view_row2 = p.view_row2;
   q.class_groups = class_groups;
+  q.colour_only = settings.colour_only ? 1u : 0u;
+  colour_only_ = settings.colour_only;
   const engine::Buffer& sc = scores ? *scores : colours;  // unread without class groups
   rec.dispatch(
       shade_kernel_,
@@ -113,10 +116,16 @@ SplatImages SplatRenderer::download() const {
   out.height = height_;
   out.index = index_map_.download();
   out.colour = colour_.download();
-  out.semantic = semantic_.download();
-  out.normal_depth = normal_depth_.download();
   out.attributes = attributes_.download();
   out.depth.resize(out.index.size());
+  if (colour_only_) {  // the depth from the visibility pass: the same floats as normal_depth.w
+    const auto bits = depth_map_.download();
+    for (std::size_t i = 0; i < out.depth.size(); ++i)
+      out.depth[i] = out.index[i] == kNoSurfel ? 0.0f : std::bit_cast<float>(bits[i]);
+    return out;
+  }
+  out.semantic = semantic_.download();
+  out.normal_depth = normal_depth_.download();
   for (std::size_t i = 0; i < out.depth.size(); ++i)
     out.depth[i] = out.index[i] == kNoSurfel ? 0.0f : out.normal_depth[i].w;
   return out;

@@ -131,8 +131,10 @@ SplatImages splat_render_reference(const RenderView& view, const SplatSettings& 
   // splat_shade.
   out.depth.assign(n, 0.0f);
   out.colour.assign(n, glm::vec4(0));
-  out.semantic.assign(n, glm::vec4(0));
-  out.normal_depth.assign(n, glm::vec4(0));
+  if (!settings.colour_only) {
+    out.semantic.assign(n, glm::vec4(0));
+    out.normal_depth.assign(n, glm::vec4(0));
+  }
   out.attributes.assign(n, glm::vec4(0));
   const std::uint32_t G = surfels.class_groups;
   for (std::uint32_t y = 0; y < cam.height; ++y)
@@ -142,10 +144,6 @@ SplatImages splat_render_reference(const RenderView& view, const SplatSettings& 
       if (s == kNoSurfel) continue;
       float z;
       std::memcpy(&z, &depth_bits[i], sizeof z);
-      glm::vec3 nn = glm::normalize(view_direction(m, glm::vec3(surfels.normals[s])));
-      const glm::vec3 ray = glm::normalize(glm::vec3((static_cast<float>(x) - K.z) / K.x,
-                                                     (static_cast<float>(y) - K.w) / K.y, 1.0f));
-      if (glm::dot(nn, ray) > 0.0f) nn = -nn;
       std::uint32_t label = 255;
       if (G > 0) {
         float best = -1.0f;
@@ -158,10 +156,18 @@ SplatImages splat_render_reference(const RenderView& view, const SplatSettings& 
             }
         }
       }
-      const glm::vec3 base(palette[std::min(label, 8u)]);
-      const float light = 0.35f + 0.65f * std::abs(glm::dot(nn, ray));
       out.depth[i] = z;
       out.colour[i] = glm::vec4(glm::vec3(surfels.colours[s]), 1.0f);
+      if (settings.colour_only) {
+        out.attributes[i] = glm::vec4(static_cast<float>(label), 0.0f, 0.0f, 1.0f);
+        continue;
+      }
+      glm::vec3 nn = glm::normalize(view_direction(m, glm::vec3(surfels.normals[s])));
+      const glm::vec3 ray = glm::normalize(glm::vec3((static_cast<float>(x) - K.z) / K.x,
+                                                     (static_cast<float>(y) - K.w) / K.y, 1.0f));
+      if (glm::dot(nn, ray) > 0.0f) nn = -nn;
+      const glm::vec3 base(palette[std::min(label, 8u)]);
+      const float light = 0.35f + 0.65f * std::abs(glm::dot(nn, ray));
       out.semantic[i] = glm::vec4(base * light, 1.0f);
       out.normal_depth[i] = glm::vec4(nn, z);
       out.attributes[i] =

@@ -217,7 +217,7 @@ struct SplatShadeParams {
   SS_VEC_ALIGN vec4 view_row1;
   SS_VEC_ALIGN vec4 view_row2;
   uint class_groups;  // 0: no scores (label 255, the palette's last entry)
-  uint pad0;
+  uint colour_only;   // 1: only colour and the label (attributes.x) are written
   uint pad1;
   uint pad2;
 };

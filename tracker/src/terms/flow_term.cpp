@@ -83,9 +83,11 @@ class FlowTerm final : public EnergyTerm {
     own_->begin();
     own_->begin_stage("flow_render");
     // The renderer's default discs: 2 px ones cost less (115 -> 70 ms) but tracked the whole of
-    // lab worse (1.73 -> 1.85 px; docs/flow.md).
-    renderer_->record(*own_, RenderView{f.camera}, SplatSettings{}, f.surfels.count,
-                      *f.surfels.positions, *f.surfels.normals, *f.surfels.colours,
+    // lab worse (1.73 -> 1.85 px; docs/flow.md). Only colour, label and depth are used.
+    SplatSettings settings;
+    settings.colour_only = true;
+    renderer_->record(*own_, RenderView{f.camera}, settings, f.surfels.count, *f.surfels.positions,
+                      *f.surfels.normals, *f.surfels.colours,
                       f.surfels.class_groups > 0 ? f.surfels.scores : nullptr,
                       f.surfels.class_groups, Palette{});
     own_->end_stage();

@@ -40,6 +40,9 @@ struct RenderView {
 struct SplatSettings {
   float max_splat_px = 16.0f;  ///< footprint half-width cap (larger discs are clipped)
   float near_m = 0.002f;       ///< nearer surfels or disc points are not drawn
+  /// Only index, depth, colour and the label (attributes: label, 0, 0, 1): semantic and
+  /// normal_depth come back empty. For the flow term's reference image (half the shading).
+  bool colour_only = false;
 };
 
 /// Class colours (linear 0-1) for labels 0..7, then the colour of surfels without scores.
@@ -87,6 +90,7 @@ class SplatRenderer {
   engine::Context* context_;
   std::uint32_t width_, height_;
   bool one_pass_;
+  bool colour_only_ = false;  // of the last record()
   engine::Kernel depth_kernel_, shade_kernel_;
   engine::TypedBuffer<std::uint32_t> depth_map_, index_map_;
   engine::TypedBuffer<std::uint64_t> packed_;  ///< one_pass: (depth bits << 32 | index)
