@@ -1,6 +1,7 @@
 // The optical-flow term: flow_terms against its CPU reference and its Jacobian against central
 // differences; the tracker follows a texture sliding along a plane (invisible to point-to-plane
-// ICP) with the term and not without it; a blank frame is reported and tracking goes on.
+// ICP) with the term and not without it; a blank frame is reported and tracking goes on; a frame
+// whose warm start loses every ICP pair solves again from identity.
 #include <catch2/catch.hpp>
 #include <glm/geometric.hpp>
 
@@ -231,5 +232,50 @@ TEST_CASE(
   params.flow.source = FlowParams::Source::frame;
   const auto frame = follow(params, 3);
   CHECK(frame.back() < 0.5);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: a frame whose warm start loses every ICP pair solves again from identity",
+          "[tracker][flow]") {
+  // The plane steps 2 mm away, then back. The second frame's warm start repeats half of the
+  // first step (1 mm on top of the 2 mm), which puts every surfel more than the 2.5 mm ICP
+  // threshold from the plane: no pairs. From identity (2 mm) the frame tracks.
+  auto& ctx = test::gpu();
+  auto params = method_preset("super");
+  params.fuse = false;
+  params.flow.weight = kPresetFlowWeight;
+  params.solver.warm_start = 0.5;
+  params.solver.icp_max_distance_m = 0.0025;
+  Tracker tr(ctx, kCam, params);
+  std::vector<FrameResult> results;
+  std::vector<float> mean_z;
+  std::vector<std::int64_t> ids;
+  for (const float z : {0.100f, 0.102f, 0.100f}) {
+    auto f = sliding_plane(0.0f);
+    std::fill(f.depth.begin(), f.depth.end(), z);
+    results.push_back(tr.track({f.depth, f.rgb, {}, {}, {}, 0}));
+    if (ids.empty()) {
+      std::vector<glm::vec2> px;
+      for (float y = 30; y <= 90; y += 15)
+        for (float x = 30; x <= 130; x += 20) px.emplace_back(x, y);
+      ids = tr.bind(px, 0.005f);
+    }
+    double sum = 0;
+    std::size_t n = 0;
+    for (const auto& p : tr.positions(ids))
+      if (p) {
+        sum += p->z;
+        ++n;
+      }
+    REQUIRE(n == ids.size());
+    mean_z.push_back(static_cast<float>(sum / static_cast<double>(n)));
+  }
+  INFO("model depth after each frame: " << mean_z[0] << ", " << mean_z[1] << ", " << mean_z[2]);
+  REQUIRE(results[1].status == FrameStatus::tracked);
+  // The first step was followed far enough that half of it again exceeds the threshold.
+  REQUIRE(mean_z[1] + 0.5f * (mean_z[1] - mean_z[0]) - 0.100f > 0.0026f);
+  CHECK(results[2].status == FrameStatus::tracked);
+  CHECK(results[2].correspondences > 1000);
+  CHECK(std::abs(mean_z[2] - 0.100f) < 0.0003f);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
