@@ -231,6 +231,18 @@ CoarseSpace coarse_space(const EdGraph& graph, double cell_m) {
 void NormalEquations::set_coarse_space(CoarseSpace space) {
   coarse_ = std::move(space);
   assembled_ = false;
+  prolongation_.clear();
+  prolongation_begin_.assign(1, 0);
+  if (coarse_.aggregate.size() != blocks_ ||
+      coarse_.prolongation.size() != blocks_ * kBlock * kBlock)
+    return;  // does not fit this system: solve() ignores it
+  for (std::size_t b = 0; b < blocks_; ++b) {
+    for (std::uint8_t i = 0; i < kBlock; ++i)
+      for (std::uint8_t j = 0; j < kBlock; ++j)
+        if (const double v = coarse_.prolongation[(b * kBlock + i) * kBlock + j]; v != 0.0)
+          prolongation_.push_back({i, j, v});
+    prolongation_begin_.push_back(static_cast<std::uint32_t>(prolongation_.size()));
+  }
 }
 
 NormalEquations::NormalEquations(std::size_t blocks)
@@ -420,15 +432,24 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     for (std::size_t k = 0; k < a_->pairs.size(); ++k)
       if (a_->pairs[k].first == a_->pairs[k].second)
         a_->diagonal[a_->pairs[k].first] = static_cast<std::int64_t>(k);
-    if (coarse_.count > 0 && coarse_.aggregate.size() == blocks_) {
-      // P^T A P without the diagonal, block by block: the damping is added per solve.
+    if (coarse_.count > 0 && prolongation_begin_.size() == blocks_ + 1) {
+      // P^T A P without the diagonal, block by block (over the non-zeros of P): the damping is
+      // added per solve.
       using M7 = Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>;
       a_->coarse.setZero(kBlock * coarse_.count, kBlock * coarse_.count);
       for (std::size_t k = 0; k < a_->pairs.size(); ++k) {
         const auto [a, b] = a_->pairs[k];
-        const M7 m = Eigen::Map<const M7>(&coarse_.prolongation[a * kB2]).transpose() *
-                     Eigen::Map<const M7>(&a_->values[k * kB2]) *
-                     Eigen::Map<const M7>(&coarse_.prolongation[b * kB2]);
+        const double* B = &a_->values[k * kB2];
+        M7 bp = M7::Zero();  // B P_b
+        for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
+          const auto& p = prolongation_[e];
+          for (int i = 0; i < kBlock; ++i) bp(i, p.col) += B[i * kBlock + p.row] * p.value;
+        }
+        M7 m = M7::Zero();  // P_a^T B P_b
+        for (std::uint32_t e = prolongation_begin_[a]; e < prolongation_begin_[a + 1]; ++e) {
+          const auto& p = prolongation_[e];
+          m.row(p.col) += p.value * bp.row(p.row);
+        }
         const Eigen::Index ia = kBlock * coarse_.aggregate[a], ib = kBlock * coarse_.aggregate[b];
         a_->coarse.block<kBlock, kBlock>(ia, ib) += m;
         if (a != b) a_->coarse.block<kBlock, kBlock>(ib, ia) += m.transpose();
@@ -476,11 +497,14 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     const bool two_level = a_->coarse.rows() > 0;
     if (two_level) {
       Eigen::MatrixXd c = a_->coarse;
-      for (std::size_t b = 0; b < blocks_; ++b) {
-        const Eigen::Map<const M7> P(&coarse_.prolongation[b * kB2]);
+      for (std::size_t b = 0; b < blocks_; ++b) {  // + P^T D P
         const Eigen::Index ib = kBlock * coarse_.aggregate[b];
-        c.block<kBlock, kBlock>(ib, ib) +=
-            P.transpose() * d.segment<kBlock>(kBlock * b).asDiagonal() * P;
+        for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e)
+          for (std::uint32_t f = prolongation_begin_[b]; f < prolongation_begin_[b + 1]; ++f) {
+            const auto &p = prolongation_[e], &q = prolongation_[f];
+            if (p.row == q.row)
+              c(ib + p.col, ib + q.col) += p.value * d[kBlock * b + p.row] * q.value;
+          }
       }
       coarse.compute(c);
     }
@@ -506,15 +530,21 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
       for (std::size_t b = 0; b < blocks_; ++b)
         z.segment<kBlock>(kBlock * b).noalias() = block_inverse[b] * r.segment<kBlock>(kBlock * b);
       rc.setZero();
-      for (std::size_t b = 0; b < blocks_; ++b)
-        rc.segment<kBlock>(kBlock * coarse_.aggregate[b]).noalias() +=
-            Eigen::Map<const M7>(&coarse_.prolongation[b * kB2]).transpose() *
-            r.segment<kBlock>(kBlock * b);
+      for (std::size_t b = 0; b < blocks_; ++b) {  // P^T r
+        const Eigen::Index ib = kBlock * coarse_.aggregate[b];
+        for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
+          const auto& p = prolongation_[e];
+          rc[ib + p.col] += p.value * r[kBlock * b + p.row];
+        }
+      }
       coarse.solveInPlace(rc);
-      for (std::size_t b = 0; b < blocks_; ++b)
-        z.segment<kBlock>(kBlock * b).noalias() +=
-            Eigen::Map<const M7>(&coarse_.prolongation[b * kB2]) *
-            rc.segment<kBlock>(kBlock * coarse_.aggregate[b]);
+      for (std::size_t b = 0; b < blocks_; ++b) {  // + P rc
+        const Eigen::Index ib = kBlock * coarse_.aggregate[b];
+        for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
+          const auto& p = prolongation_[e];
+          z[kBlock * b + p.row] += p.value * rc[ib + p.col];
+        }
+      }
     };
     const double threshold =
         std::max(cg_tolerance_ * cg_tolerance_ * rhs_norm2, std::numeric_limits<double>::min());

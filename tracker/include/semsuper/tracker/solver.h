@@ -109,6 +109,14 @@ class NormalEquations {
   bool assembled_ = false;
   std::vector<double> diag_;
   CoarseSpace coarse_;
+  // The non-zeros of each block's prolongation (13 of 49 for a node, 7 for T_g): block b's are
+  // [prolongation_begin_[b], prolongation_begin_[b + 1]). The coarse products skip the zeros.
+  struct ProlongationEntry {
+    std::uint8_t row, col;
+    double value;
+  };
+  std::vector<ProlongationEntry> prolongation_;
+  std::vector<std::uint32_t> prolongation_begin_;
   std::uint32_t last_iterations_ = 0;
   double cg_tolerance_ = 1e-5;
   std::uint32_t cg_max_iterations_ = 200;
