@@ -17,6 +17,11 @@
 // probability that the surfel is of class y and the pixel is not (1 for one-hot labels). Rows use icp_terms' 48-float layout,
 // sample k writing rows 2k and 2k + 1. CPU reference: morph_terms_reference in
 // tracker/src/semantic_reference.cpp (rows in sample order).
+// Whether a sample is deep inside depends on the frame and the unwarped model only, not on the
+// evaluation: the first evaluation of a frame marks the others (mark: candidates[k] = 1 for
+// sample k) and the later ones visit only those (listed: candidates holds their indices), so
+// they pay for a few thousand invocations instead of every sample (lavapipe's cost is per
+// invocation even for one that returns at once).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "common.glsl"
@@ -42,6 +47,7 @@ layout(set = 0, binding = 11, std430) writeonly buffer Partials { float partials
 layout(set = 0, binding = 12, rgba32f) uniform readonly image2D observed_points;
 layout(set = 0, binding = 13, std430) readonly buffer FrameScores { vec4 frame_scores[]; };
 layout(set = 0, binding = 14, std430) buffer RowCount { uint row_pairs; };  // zeroed by the host
+layout(set = 0, binding = 15, std430) buffer Candidates { uint candidates[]; };
 
 layout(push_constant) uniform Push { MorphParams p; };
 
@@ -51,12 +57,12 @@ layout(push_constant) uniform Push { MorphParams p; };
 #include "jacobian_rows.glsl"
 
 void main() {
-  const uint sample_index = gl_GlobalInvocationID.x;
   float acc[REDUCE_WIDTH];
   acc[0] = 0.0;
   acc[1] = 0.0;
-  const uint s = sample_index * p.stride;
-  if (sample_index < p.row_count) {
+  if (gl_GlobalInvocationID.x < p.row_count) {
+    const uint sample_index = p.listed != 0u ? candidates[gl_GlobalInvocationID.x] : gl_GlobalInvocationID.x;
+    const uint s = sample_index * p.stride;
     if (s < p.surfel_count) {
       const uint G = p.class_groups;
       vec4 si[MAX_CLASS_GROUPS];
@@ -70,13 +76,14 @@ void main() {
       // own class with no boundary of it within the map's reach, skip the warp (a step beyond
       // the reach in one frame is not followed; the next frame catches it).
       bool deep_inside = false;
-      if (x.z > 1e-4) {
+      if (p.listed == 0u && x.z > 1e-4) {
         const ivec2 q0 = ivec2(round(vec2(K.x * x.x / x.z + K.z, K.y * x.y / x.z + K.w)));
         if (q0.x >= 0 && q0.y >= 0 && q0.x < int(p.camera.width) && q0.y < int(p.camera.height)) {
           const uint seed0 = label < 4u ? imageLoad(nearest0, q0)[label] : imageLoad(nearest1, q0)[label - 4u];
           deep_inside = seed0 == NO_SEED && labels[uint(q0.y) * p.camera.width + uint(q0.x)] == label;
         }
       }
+      if (p.mark != 0u) candidates[sample_index] = deep_inside ? 0u : 1u;
       if (!deep_inside) {
       const uvec4 ids = node_ids[s];
       const vec4 w = weights[s];

@@ -13,6 +13,48 @@
 
 namespace semsuper::tracker {
 
+namespace {
+
+// Deep inside its region before the warp (projected onto its own class, no boundary of the
+// class within the maps' reach): no deformation in this frame can give it a term.
+bool deep_inside(const CameraIntrinsics& cam, const glm::vec4& position, std::uint32_t label,
+                 std::span<const std::uint32_t> labels,
+                 std::span<const std::vector<glm::uvec4>> nearest) {
+  const glm::vec3 x0(position);
+  if (!(x0.z > 1e-4f)) return false;
+  const long u0 = std::lround(cam.fx * x0.x / x0.z + cam.cx),
+             v0 = std::lround(cam.fy * x0.y / x0.z + cam.cy);
+  if (u0 < 0 || v0 < 0 || u0 >= static_cast<long>(cam.width) || v0 >= static_cast<long>(cam.height))
+    return false;
+  const std::size_t p0 = static_cast<std::size_t>(v0) * cam.width + static_cast<std::size_t>(u0);
+  return nearest[label / 4][p0][static_cast<int>(label % 4)] == kNoSeed && labels[p0] == label;
+}
+
+std::uint32_t label_of(const SurfelArrays& surfels, std::uint32_t i) {
+  const std::uint32_t G = surfels.class_groups;
+  ClassScores si{};
+  for (std::uint32_t g = 0; g < G; ++g) si[g] = surfels.scores[std::size_t{i} * G + g];
+  return argmax_class(si, G);
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> morph_candidates_reference(
+    const CameraIntrinsics& cam, const SurfelArrays& surfels, std::span<const std::uint32_t> labels,
+    std::span<const std::vector<glm::uvec4>> nearest, std::uint32_t stride) {
+  const std::uint32_t G = surfels.class_groups;
+  if (G == 0 || G > kMaxClassGroups || nearest.size() < G ||
+      surfels.scores.size() != surfels.size() * G || stride == 0)
+    throw std::invalid_argument("morph_candidates_reference: needs scores and one map per group");
+  const auto count = static_cast<std::uint32_t>(surfels.size());
+  std::vector<std::uint32_t> out;
+  for (std::uint32_t k = 0; k < (count + stride - 1) / stride; ++k)
+    if (!deep_inside(cam, surfels.positions[k * stride], label_of(surfels, k * stride), labels,
+                     nearest))
+      out.push_back(k);
+  return out;
+}
+
 TermRows morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
                                std::span<const GpuNode> nodes, const SurfelArrays& surfels,
                                std::span<const std::uint32_t> labels,
@@ -34,20 +76,7 @@ TermRows morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
     ClassScores si{};
     for (std::uint32_t g = 0; g < G; ++g) si[g] = surfels.scores[std::size_t{i} * G + g];
     const std::uint32_t label = argmax_class(si, G);
-    // Deep inside its region before the warp (no boundary of its class within the maps'
-    // reach): skipped, as the kernel does.
-    const glm::vec3 x0(surfels.positions[i]);
-    if (x0.z > 1e-4f) {
-      const long u0 = std::lround(cam.fx * x0.x / x0.z + cam.cx),
-                 v0 = std::lround(cam.fy * x0.y / x0.z + cam.cy);
-      if (u0 >= 0 && v0 >= 0 && u0 < static_cast<long>(cam.width) &&
-          v0 < static_cast<long>(cam.height)) {
-        const std::size_t p0 =
-            static_cast<std::size_t>(v0) * cam.width + static_cast<std::size_t>(u0);
-        if (nearest[label / 4][p0][static_cast<int>(label % 4)] == kNoSeed && labels[p0] == label)
-          continue;
-      }
-    }
+    if (deep_inside(cam, surfels.positions[i], label, labels, nearest)) continue;
     glm::vec3 pw, nw, y;
     warp_surfel(global, nodes, surfels.positions[i], surfels.normals[i], surfels.node_ids[i],
                 surfels.weights[i], pw, nw, &y);

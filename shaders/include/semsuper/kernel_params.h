@@ -113,8 +113,8 @@ struct MorphParams {
   float edge_offset_px;  // the target: this far from the boundary pixel's centre, towards q
   uint soft_labels;      // 1: weight by s_i(y) (1 - s_o(y))
   float max_offset_px;   // farther from its region than this, a surfel is mislabelled: no term
-  uint pad1;
-  uint pad2;
+  uint listed;           // 1: invocation k evaluates sample candidates[k] (row_count of them)
+  uint mark;             // 1 (listed 0): candidates[k] = 1 where sample k is not deep inside
 };
 
 // flow_terms: optical-flow correspondence rows, 2 per sample (u then v).

@@ -1,5 +1,7 @@
 // The semantic morphing loss (paper eq. 6): per frame the nearest boundary pixel of every class
-// (nearest_boundary), per evaluation morph_terms.
+// (nearest_boundary), per evaluation morph_terms: the frame's first evaluation marks the
+// samples that are not deep inside their region, the later ones visit only those.
+#include <algorithm>
 #include <cmath>
 
 #include "energy_term.h"
@@ -30,6 +32,7 @@ class MorphTerm final : public EnergyTerm {
   bool active(const TermFrame& f) const override { return weight_ > 0 && f.maps.class_groups > 0; }
 
   void prepare(engine::Recorder& rec, const TermFrame& f, FrameResult&) override {
+    listed_ = false;  // this frame's candidates are marked by its first evaluation
     if (!active(f) || f.index == 0) return;  // frame 0 initialises: nothing to solve
     if (!nearest_)
       nearest_ =
@@ -41,18 +44,39 @@ class MorphTerm final : public EnergyTerm {
 
   void record(engine::Recorder& rec, const TermFrame& f, const NodeTables& nodes) override {
     const std::uint32_t stride = f.stride_for(max_samples_);
-    const std::uint32_t samples = MorphTermsKernel::sample_count(f.surfels.count, stride);
-    groups_ = kernel_.group_count(samples);
-    ensure(ctx_, rows_, std::size_t{2} * samples * kIcpRowFloats);
-    ensure(ctx_, partials_, std::size_t{groups_} * 2);
+    samples_ = MorphTermsKernel::sample_count(f.surfels.count, stride);
+    MorphSamples visit;
+    if (listed_) {
+      visit.list = &list_.buffer();
+      visit.listed = listed_count_;
+    } else {
+      ensure(ctx_, marks_, samples_);
+      visit.mark = &marks_.buffer();
+    }
+    marking_ = !listed_;
+    const std::uint32_t n = listed_ ? listed_count_ : samples_;
+    groups_ = kernel_.group_count(n);
+    ensure(ctx_, rows_, std::size_t{2} * std::max(n, 1u) * kIcpRowFloats);
+    ensure(ctx_, partials_, std::size_t{std::max(groups_, 1u)} * 2);
     rec.begin_stage("morph_terms");
     kernel_.record(rec, f.camera, f.surfels, nodes, f.maps, nearest_->result(0),
                    nearest_->result(f.surfels.class_groups > 1 ? 1 : 0), stride, settings_,
-                   rows_.buffer(), partials_.buffer(), row_pairs_.buffer());
+                   rows_.buffer(), partials_.buffer(), row_pairs_.buffer(), visit);
     rec.end_stage();
   }
 
   TermEvaluation collect() override {
+    if (marking_) {  // the candidates for the frame's later evaluations, in sample order
+      const auto marks = marks_.download();
+      std::vector<std::uint32_t> list;
+      for (std::uint32_t k = 0; k < samples_; ++k)
+        if (marks[k] != 0) list.push_back(k);
+      listed_count_ = static_cast<std::uint32_t>(list.size());
+      ensure(ctx_, list_, std::max<std::size_t>(list.size(), 1));
+      if (!list.empty()) list_.upload(list);
+      listed_ = true;
+      marking_ = false;
+    }
     TermEvaluation e = from_partials(partials_, groups_);
     // Only the pairs written, sorted by sample: deterministic whatever the atomic order.
     const std::uint32_t pairs = row_pairs_.download()[0];
@@ -72,8 +96,9 @@ class MorphTerm final : public EnergyTerm {
   MorphSettings settings_;
   std::unique_ptr<NearestBoundaryKernel> nearest_;  // sized by the first frame it prepares
   engine::TypedBuffer<float> rows_, partials_;
-  engine::TypedBuffer<std::uint32_t> row_pairs_;
-  std::uint32_t groups_ = 0;
+  engine::TypedBuffer<std::uint32_t> row_pairs_, marks_, list_;
+  std::uint32_t groups_ = 0, samples_ = 0, listed_count_ = 0;
+  bool listed_ = false, marking_ = false;  // the list holds this frame's candidates; marks due
 };
 
 }  // namespace

@@ -41,6 +41,23 @@ TermRows morph_terms_reference(const CameraIntrinsics& camera, const Rigid& glob
                                std::span<const std::vector<glm::uvec4>> nearest,
                                std::uint32_t stride, const MorphSettings& settings);
 
+/// The samples not deep inside their class region before the warp (ascending): those whose
+/// unwarped projection lies outside the image, on another class, or within the nearest-boundary
+/// maps' reach of their class's boundary. Only they can give rows, whatever the deformation.
+std::vector<std::uint32_t> morph_candidates_reference(
+    const CameraIntrinsics& camera, const SurfelArrays& surfels,
+    std::span<const std::uint32_t> labels, std::span<const std::vector<glm::uvec4>> nearest,
+    std::uint32_t stride);
+
+/// Which samples a morph_terms dispatch visits: every one (mark, if set, receives one uint per
+/// sample: 1 for the candidates of morph_candidates_reference, 0 for the others), or the
+/// `listed` ones whose indices (ascending) `list` holds.
+struct MorphSamples {
+  const engine::Buffer* mark = nullptr;
+  const engine::Buffer* list = nullptr;
+  std::uint32_t listed = 0;
+};
+
 class MorphTermsKernel {
  public:
   static constexpr std::uint32_t kLocalSize = 256;
@@ -55,12 +72,13 @@ class MorphTermsKernel {
   /// and scores, and the nearest-boundary maps (nearest1 may be nearest0 with at most 4
   /// classes). rows: >= 2 * samples * kIcpRowFloats floats, written compactly (see
   /// morph_terms.comp); row_pairs: one uint, zeroed here, then the number of row pairs written;
-  /// partials: >= 2 * group_count floats.
+  /// partials: >= 2 * group_count floats (of the samples visited: `samples.listed` with a
+  /// list). The rows are the same whether a sample was visited through the list or not.
   void record(engine::Recorder& rec, const CameraIntrinsics& camera, const SurfelBuffers& surfels,
               const NodeTables& nodes, const FrameMaps& frame, const engine::Image& nearest0,
               const engine::Image& nearest1, std::uint32_t stride, const MorphSettings& settings,
               const engine::Buffer& rows, const engine::Buffer& partials,
-              const engine::Buffer& row_pairs) const;
+              const engine::Buffer& row_pairs, const MorphSamples& samples = {}) const;
   /// The written rows, sorted by sample index (host side of the compact layout).
   static std::vector<float> sorted_rows(std::vector<float> rows, std::uint32_t row_pairs);
 
