@@ -17,10 +17,12 @@ struct SolverParams {
   /// How mu changes: "gain" (Nielsen: by the ratio of actual to predicted decrease, doubling
   /// steps on reject; fewer rejected steps) or "fixed" (SuPer's factor).
   enum class Damping { gain, fixed } damping = Damping::gain;
-  double min_relative_decrease = 1e-4;        ///< stop when the cost falls by less than this
-  std::uint32_t max_rejections = 5;           ///< rejected trials in a row that end a frame
-  std::uint32_t min_correspondences = 50;     ///< fewer: the frame is reported, the model kept
-  std::uint32_t max_correspondences = 30000;  ///< ICP rows per iteration (surfels are strided)
+  double min_relative_decrease = 1e-4;     ///< stop when the cost falls by less than this
+  std::uint32_t max_rejections = 5;        ///< rejected trials in a row that end a frame
+  std::uint32_t min_correspondences = 50;  ///< fewer: the frame is reported, the model kept
+  /// ICP rows per iteration (surfels are strided). 20000 rather than 30000: as accurate over
+  /// three draws of each preset and a third less ICP work (docs/results.md, "Tuning values").
+  std::uint32_t max_correspondences = 20000;
   double icp_weight = 1.0;
   double arap_weight = 10.0;                 ///< as-rigid-as-possible between graph neighbours
   double face_weight = 1.0;                  ///< (A - A0) / sqrt(A0) per graph triangle
