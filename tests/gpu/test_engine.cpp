@@ -135,6 +135,39 @@ TEST_CASE("named stages get GPU timestamps, and many dispatches go in one submit
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
+TEST_CASE("profile_kernels: every dispatch timed, summed per kernel", "[engine]") {
+  test::gpu();  // skip early without a device
+  engine::ContextOptions o;
+  o.profile_kernels = true;
+  engine::Context ctx(o);
+  if (!ctx.info().limits.timestamps) SUCCEED("device has no timestamps");
+  REQUIRE(ctx.profile_kernels());
+  tracker::PartialSumsKernel four(ctx, 4), two(ctx, 2);
+  std::vector<float> data(4 * 100000, 1.0f);
+  engine::TypedBuffer<float> rows(ctx, std::span<const float>(data));
+  engine::TypedBuffer<float> partials(ctx, 4 * four.group_count(100000));
+  engine::Recorder rec(ctx);
+  for (int repeat = 0; repeat < 2; ++repeat) {  // the times are those of the last submission
+    rec.begin();
+    for (int i = 0; i < 3; ++i) four.record(rec, rows.buffer(), 100000, partials.buffer());
+    two.record(rec, rows.buffer(), 100000, partials.buffer());
+    rec.submit_and_wait();
+    REQUIRE(rec.kernel_times().size() == 1);  // both are the kernel partial_sums
+    CHECK(rec.kernel_times()[0].name == "partial_sums");
+    CHECK(rec.kernel_times()[0].gpu_ms > 0.0);
+    CHECK(rec.kernel_times()[0].gpu_ms < 60000.0);
+  }
+  // Without the switch nothing is timed per kernel.
+  engine::Recorder plain(test::gpu());
+  plain.begin();
+  tracker::PartialSumsKernel other(test::gpu(), 4);
+  engine::TypedBuffer<float> rows2(test::gpu(), std::span<const float>(data));
+  engine::TypedBuffer<float> partials2(test::gpu(), 4 * other.group_count(100000));
+  other.record(plain, rows2.buffer(), 100000, partials2.buffer());
+  plain.submit_and_wait();
+  CHECK(plain.kernel_times().empty() == !test::gpu().profile_kernels());
+}
+
 TEST_CASE("the validation layer is live: misuse is reported", "[engine]") {
   auto& ctx = test::gpu();
   REQUIRE(ctx.validation_enabled());

@@ -28,7 +28,8 @@ struct ContextOptions {
   /// (also enabled by SEMSUPER_SYNC_DISPATCH=1).
   bool wait_after_each_dispatch = false;
   /// Profiling switch: a GPU timestamp before and after every dispatch, summed per kernel
-  /// (Recorder::kernel_times; `bench --kernels`; also enabled by SEMSUPER_PROFILE_KERNELS=1).
+  /// (Recorder::kernel_times; `bench` writes median_kernel_ms; also enabled by
+  /// SEMSUPER_PROFILE_KERNELS=1).
   bool profile_kernels = false;
 };
 
