@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "semsuper/tracker/ed_graph.h"
 #include "semsuper/tracker/nearest_boundary.h"
 #include "semsuper/tracker/partial_sums.h"
 #include "semsuper/tracker/preprocess.h"
@@ -146,4 +147,37 @@ TEST_CASE("jump flood step sequence is 1+JFA", "[reference][semantic]") {
   CHECK(semsuper::tracker::jump_flood_steps(16, 9) == std::vector<int>{1, 8, 4, 2, 1});
   // Limited reach (the morph term's 5 px + 1): N = 8.
   CHECK(semsuper::tracker::jump_flood_steps(640, 480, 6) == std::vector<int>{1, 4, 2, 1});
+}
+
+TEST_CASE("node index: nodes flung far apart or not finite neither fail nor change the skinning",
+          "[reference]") {
+  // Skinning: the 4 nearest nodes within reach_factor x their radius, weights exp(-d / r).
+  tracker::EdGraph g;
+  for (int i = 0; i < 6; ++i) {
+    g.positions.emplace_back(0.005f * static_cast<float>(i % 3), 0.005f * static_cast<float>(i / 3),
+                             0.1f);
+    g.radius.push_back(0.005f);
+  }
+  const glm::vec3 p(0.004f, 0.002f, 0.1f);
+  const auto near = tracker::NodeIndex(g, 3.0).skin(p);
+  REQUIRE(near.valid);
+  float sum = 0;
+  for (float w : near.weights) sum += w;
+  CHECK(sum == Approx(1.0f));
+  CHECK(near.nodes[0] == 1);  // (0.005, 0, 0.1): 1.4 mm away, the nearest
+  // A diverged solve: nodes kilometres away (a dense grid over that extent would need ~1e17
+  // cells: std::bad_alloc), and one not finite. The skinning near the others is the same.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const glm::vec3 far :
+       {glm::vec3(1e4f, -1e4f, 1e4f), glm::vec3(-3e7f, 2e7f, 0.1f), glm::vec3(nan, 0.0f, 0.1f)}) {
+    g.positions.push_back(far);
+    g.radius.push_back(0.005f);
+  }
+  const tracker::NodeIndex index(g, 3.0);
+  const auto again = index.skin(p);
+  REQUIRE(again.valid);
+  CHECK(again.nodes == near.nodes);
+  CHECK(again.weights == near.weights);
+  CHECK(!index.skin(glm::vec3(5.0f, 5.0f, 5.0f)).valid);  // nothing within reach there
+  CHECK(index.skin(glm::vec3(1e4f, -1e4f, 1e4f)).nodes[0] == 6);
 }

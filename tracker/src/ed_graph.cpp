@@ -136,27 +136,26 @@ EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, s
   return best;
 }
 
+std::uint64_t NodeIndex::cell_key(const glm::vec3& c) {
+  // 21 bits an axis; coordinates beyond +-2^20 cells (or not finite) share the border cells,
+  // where the exact distance test still decides.
+  constexpr double kHalf = 1 << 20;
+  std::uint64_t key = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double v = std::isfinite(c[a]) ? std::floor(static_cast<double>(c[a])) : kHalf - 1;
+    key = (key << 21) | static_cast<std::uint64_t>(std::clamp(v, -kHalf, kHalf - 1) + kHalf);
+  }
+  return key;
+}
+
 NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor)
     : graph_(graph), reach_factor_(reach_factor) {
   float max_radius = 1e-4f;
-  for (float r : graph.radius) max_radius = std::max(max_radius, r);
+  for (float r : graph.radius)
+    if (std::isfinite(r)) max_radius = std::max(max_radius, r);
   cell_ = static_cast<float>(reach_factor) * max_radius;
-  if (graph.positions.empty()) return;
-  glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
-  for (const auto& p : graph.positions) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
-  origin_ = lo;
-  for (int a = 0; a < 3; ++a) dims_[a] = std::max(1, static_cast<int>((hi[a] - lo[a]) / cell_) + 1);
-  cells_.resize(static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2]);
-  for (std::uint32_t i = 0; i < graph.positions.size(); ++i) {
-    const glm::vec3 c = (graph.positions[i] - origin_) / cell_;
-    const int x = std::clamp(static_cast<int>(c.x), 0, dims_[0] - 1),
-              y = std::clamp(static_cast<int>(c.y), 0, dims_[1] - 1),
-              z = std::clamp(static_cast<int>(c.z), 0, dims_[2] - 1);
-    cells_[(static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x].push_back(i);
-  }
+  for (std::uint32_t i = 0; i < graph.positions.size(); ++i)
+    cells_[cell_key(graph.positions[i] / cell_)].push_back(i);
 }
 
 std::vector<std::size_t> grow_ed_graph(EdGraph& g, std::span<const glm::vec4> points,
@@ -220,16 +219,15 @@ Skinning NodeIndex::skin(const glm::vec3& p, int label,
   // The 4 nearest nodes among the 27 cells around p (cell size = the largest reach).
   std::array<std::pair<float, std::uint32_t>, 4> best;
   best.fill({std::numeric_limits<float>::infinity(), 0});
-  const glm::vec3 c = (p - origin_) / cell_;
-  const int cx = static_cast<int>(std::floor(c.x)), cy = static_cast<int>(std::floor(c.y)),
-            cz = static_cast<int>(std::floor(c.z));
-  for (int z = cz - 1; z <= cz + 1; ++z)
-    for (int y = cy - 1; y <= cy + 1; ++y)
-      for (int x = cx - 1; x <= cx + 1; ++x) {
-        if (x < 0 || y < 0 || z < 0 || x >= dims_[0] || y >= dims_[1] || z >= dims_[2]) continue;
-        for (auto j : cells_[(static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x]) {
+  const glm::vec3 c = glm::floor(p / cell_);
+  for (int z = -1; z <= 1; ++z)
+    for (int y = -1; y <= 1; ++y)
+      for (int x = -1; x <= 1; ++x) {
+        const auto cell = cells_.find(cell_key(c + glm::vec3(x, y, z) + 0.5f));
+        if (cell == cells_.end()) continue;
+        for (auto j : cell->second) {
           const float d = glm::length(p - graph_.positions[j]);
-          if (d > static_cast<float>(reach_factor_) * graph_.radius[j]) continue;
+          if (!(d <= static_cast<float>(reach_factor_) * graph_.radius[j])) continue;
           if (by_class && graph_.labels[j] != label) continue;
           // Insert keeping ascending (distance, index): deterministic under ties.
           std::pair<float, std::uint32_t> cand{d, j};

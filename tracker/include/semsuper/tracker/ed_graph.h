@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "semsuper/tracker/params.h"
@@ -75,12 +76,14 @@ class NodeIndex {
                 const std::function<float(std::uint32_t)>& affinity = {}) const;
 
  private:
+  // Cells of the largest reach, hashed: memory goes with the node count, not with the graph's
+  // extent (a dense grid over nodes that a diverging solve had flung far apart asked for more
+  // memory than there is: std::bad_alloc).
+  static std::uint64_t cell_key(const glm::vec3& cell);
   const EdGraph& graph_;
   double reach_factor_;
   float cell_;
-  glm::vec3 origin_{0};
-  std::array<int, 3> dims_{1, 1, 1};
-  std::vector<std::vector<std::uint32_t>> cells_;
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
 };
 
 }  // namespace semsuper::tracker
