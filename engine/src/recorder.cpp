@@ -245,32 +245,33 @@ void Recorder::submit_and_wait() {
   context_.submit_and_wait(cmd_);
 
   stage_times_.clear();
-  if (query_pool_ && !stage_names_.empty()) {
-    std::vector<std::uint64_t> ticks(2 * stage_names_.size());
+  // Each interval's length in ms: `count` (begin, end) timestamp pairs from `pool`.
+  auto intervals = [&](VkQueryPool pool, std::size_t count) {
+    std::vector<std::uint64_t> ticks(2 * count);
     SEMSUPER_VK(vkGetQueryPoolResults(
-        context_.device(), query_pool_, 0, static_cast<std::uint32_t>(ticks.size()),
+        context_.device(), pool, 0, static_cast<std::uint32_t>(ticks.size()),
         ticks.size() * sizeof(std::uint64_t), ticks.data(), sizeof(std::uint64_t),
         VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
     const double period_ms = context_.info().limits.timestamp_period_ns * 1e-6;
+    std::vector<double> ms(count);
+    for (std::size_t i = 0; i < count; ++i)
+      ms[i] = static_cast<double>(ticks[2 * i + 1] - ticks[2 * i]) * period_ms;
+    return ms;
+  };
+  if (query_pool_ && !stage_names_.empty()) {
+    const auto ms = intervals(query_pool_, stage_names_.size());
     for (std::size_t i = 0; i < stage_names_.size(); ++i)
-      stage_times_.push_back(
-          {stage_names_[i], static_cast<double>(ticks[2 * i + 1] - ticks[2 * i]) * period_ms});
+      stage_times_.push_back({stage_names_[i], ms[i]});
   }
   if (!kernel_names_.empty()) {
-    std::vector<std::uint64_t> ticks(2 * kernel_names_.size());
-    SEMSUPER_VK(vkGetQueryPoolResults(
-        context_.device(), kernel_pool_, 0, static_cast<std::uint32_t>(ticks.size()),
-        ticks.size() * sizeof(std::uint64_t), ticks.data(), sizeof(std::uint64_t),
-        VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-    const double period_ms = context_.info().limits.timestamp_period_ns * 1e-6;
+    const auto ms = intervals(kernel_pool_, kernel_names_.size());
     for (std::size_t i = 0; i < kernel_names_.size(); ++i) {
-      const double ms = static_cast<double>(ticks[2 * i + 1] - ticks[2 * i]) * period_ms;
       auto it = std::find_if(kernel_times_.begin(), kernel_times_.end(),
                              [&](const StageTime& t) { return t.name == kernel_names_[i]; });
       if (it == kernel_times_.end())
-        kernel_times_.push_back({kernel_names_[i], ms});
+        kernel_times_.push_back({kernel_names_[i], ms[i]});
       else
-        it->gpu_ms += ms;
+        it->gpu_ms += ms[i];
     }
     kernel_names_.clear();
   }
