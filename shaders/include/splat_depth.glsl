@@ -50,8 +50,8 @@ void main() {
   const float r = splat_radius(K, positions[s].w, c.z);
   const float reach = min(p.max_splat_px, splat_reach(K, c, r, p.near_m));
   const vec2 centre = vec2(K.x * c.x / c.z + K.z, K.y * c.y / c.z + K.w);
-  // Only the pixels within reach of the centre: ~9-16 a disc instead of the 25-49 of a square
-  // around the rounded centre (the splat cost is per pixel visited and atomic).
+  // Only the pixels within reach of the exact centre, not a square around the rounded one (the
+  // splat cost is per pixel visited and atomic).
   const ivec2 lo = max(ivec2(ceil(centre - reach)), ivec2(0));
   const ivec2 hi = min(ivec2(floor(centre + reach)), ivec2(int(p.camera.width) - 1, int(p.camera.height) - 1));
   for (int y = lo.y; y <= hi.y; ++y)

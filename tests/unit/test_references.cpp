@@ -165,8 +165,9 @@ TEST_CASE("node index: nodes flung far apart or not finite neither fail nor chan
   for (float w : near.weights) sum += w;
   CHECK(sum == Approx(1.0f));
   CHECK(near.nodes[0] == 1);  // (0.005, 0, 0.1): 1.4 mm away, the nearest
-  // A diverged solve: nodes kilometres away (a dense grid over that extent would need ~1e17
-  // cells: std::bad_alloc), and one not finite. The skinning near the others is the same.
+  // A diverged solve: nodes thousands of kilometres away (a dense grid of 15 mm cells over that
+  // extent would need ~1e24 cells: std::bad_alloc), and one not finite. The skinning near the
+  // others is the same.
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (const glm::vec3 far :
        {glm::vec3(1e4f, -1e4f, 1e4f), glm::vec3(-3e7f, 2e7f, 0.1f), glm::vec3(nan, 0.0f, 0.1f)}) {

@@ -5,6 +5,7 @@
 
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "semsuper/tracker/quaternion.h"
@@ -519,6 +520,22 @@ TEST_CASE("normal equations: two-level CG solves the same step in a third of the
   other.set_coarse_space(space);
   std::vector<double> d;
   CHECK(other.solve(1e-3, d));
+}
+
+TEST_CASE("coarse space: nodes flung far apart or not finite still give at most 64 groups",
+          "[solver]") {
+  auto graph = grid_graph(10, 0.005f);
+  const double cell = 6 * graph.mean_edge_length();
+  const auto plain = tracker::coarse_space(graph, cell);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  graph.positions[3] = glm::vec3(3e7f, -2e7f, 1e4f);  // a diverged solve's nodes
+  graph.positions[7] = glm::vec3(nan, 0.0f, 0.1f);
+  const auto flung = tracker::coarse_space(graph, cell);
+  CHECK(flung.count <= tracker::kMaxCoarseGroups + 1);
+  CHECK(flung.count >= 2);
+  REQUIRE(flung.aggregate.size() == graph.size() + 1);
+  for (const auto a : flung.aggregate) CHECK(a < flung.count);
+  CHECK(plain.count > 2);  // the unperturbed grid has several groups
 }
 
 TEST_CASE("solver: a warm start repeats a share of the last frame's step", "[solver]") {

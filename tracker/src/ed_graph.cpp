@@ -1,5 +1,6 @@
 #include "semsuper/tracker/ed_graph.h"
 
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 #include <algorithm>
@@ -136,14 +137,13 @@ EdGraph build_ed_graph(std::span<const glm::vec4> points, std::uint32_t width, s
   return best;
 }
 
-std::uint64_t NodeIndex::cell_key(const glm::vec3& c) {
-  // 21 bits an axis; coordinates beyond +-2^20 cells (or not finite) share the border cells,
-  // where the exact distance test still decides.
+std::uint64_t grid_cell_key(const glm::dvec3& cell) {
   constexpr double kHalf = 1 << 20;
   std::uint64_t key = 0;
   for (int a = 0; a < 3; ++a) {
-    const double v = std::isfinite(c[a]) ? std::floor(static_cast<double>(c[a])) : kHalf - 1;
-    key = (key << 21) | static_cast<std::uint64_t>(std::clamp(v, -kHalf, kHalf - 1) + kHalf);
+    const double v = cell[a];
+    const double c = std::isfinite(v) ? std::clamp(v, -kHalf, kHalf - 1) : kHalf - 1;
+    key = (key << 21) | static_cast<std::uint64_t>(c + kHalf);
   }
   return key;
 }
@@ -155,7 +155,7 @@ NodeIndex::NodeIndex(const EdGraph& graph, double reach_factor)
     if (std::isfinite(r)) max_radius = std::max(max_radius, r);
   cell_ = static_cast<float>(reach_factor) * max_radius;
   for (std::uint32_t i = 0; i < graph.positions.size(); ++i)
-    cells_[cell_key(graph.positions[i] / cell_)].push_back(i);
+    cells_[grid_cell_key(glm::floor(glm::dvec3(graph.positions[i]) / double{cell_}))].push_back(i);
 }
 
 std::vector<std::size_t> grow_ed_graph(EdGraph& g, std::span<const glm::vec4> points,
@@ -219,11 +219,11 @@ Skinning NodeIndex::skin(const glm::vec3& p, int label,
   // The 4 nearest nodes among the 27 cells around p (cell size = the largest reach).
   std::array<std::pair<float, std::uint32_t>, 4> best;
   best.fill({std::numeric_limits<float>::infinity(), 0});
-  const glm::vec3 c = glm::floor(p / cell_);
+  const glm::dvec3 c = glm::floor(glm::dvec3(p) / double{cell_});
   for (int z = -1; z <= 1; ++z)
     for (int y = -1; y <= 1; ++y)
       for (int x = -1; x <= 1; ++x) {
-        const auto cell = cells_.find(cell_key(c + glm::vec3(x, y, z) + 0.5f));
+        const auto cell = cells_.find(grid_cell_key(c + glm::dvec3(x, y, z)));
         if (cell == cells_.end()) continue;
         for (auto j : cell->second) {
           const float d = glm::length(p - graph_.positions[j]);

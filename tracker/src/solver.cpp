@@ -184,9 +184,7 @@ CoarseSpace coarse_space(const EdGraph& graph, double cell_m) {
   glm::vec3 lo = graph.positions[0];
   for (const auto& p : graph.positions) lo = glm::min(lo, p);
   auto cube_of = [&](const glm::vec3& p) {
-    const glm::dvec3 f = glm::floor(glm::dvec3(p - lo) / cell_m);
-    return (static_cast<std::uint64_t>(f.x) << 42) | (static_cast<std::uint64_t>(f.y) << 21) |
-           static_cast<std::uint64_t>(f.z);
+    return grid_cell_key(glm::floor(glm::dvec3(p - lo) / cell_m));
   };
   std::unordered_map<std::uint64_t, std::uint32_t> cube;
   for (;; cell_m *= 1.5) {

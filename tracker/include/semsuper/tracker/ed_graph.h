@@ -66,6 +66,12 @@ struct Skinning {
 };
 
 /// Nearest-node queries on a uniform grid over the node positions.
+/// A hash key for a grid cell given by its integer coordinates (floor(p / size) per axis): 21
+/// bits an axis. Cells beyond +-2^20, or not finite, share the border cells: the key only
+/// prunes, callers decide by exact distances (NodeIndex) or accept a coarser grouping
+/// (coarse_space).
+std::uint64_t grid_cell_key(const glm::dvec3& cell);
+
 class NodeIndex {
  public:
   NodeIndex(const EdGraph& graph, double reach_factor);
@@ -79,7 +85,6 @@ class NodeIndex {
   // Cells of the largest reach, hashed: memory goes with the node count, not with the graph's
   // extent (a dense grid over nodes that a diverging solve had flung far apart asked for more
   // memory than there is: std::bad_alloc).
-  static std::uint64_t cell_key(const glm::vec3& cell);
   const EdGraph& graph_;
   double reach_factor_;
   float cell_;
