@@ -422,12 +422,13 @@ tracker::EdGraph grid_graph(int side, float spacing) {
 }  // namespace
 
 TEST_CASE("normal equations: rows added on two threads sum as the rows one at a time", "[solver]") {
-  // add_rows splits the rows between two threads and adds the halves; the system must be the
-  // one add_residual builds row by row (repeated ids merged, invalid rows skipped), and the
-  // same on every run.
+  // add_rows sums rows grouped by their nodes and shares the blocks between two threads by
+  // block row. The system is the one add_residual builds row by row (repeated ids merged,
+  // invalid rows skipped) up to rounding, and bit for bit the same over one span of rows or
+  // several, whichever split the last build chose, and on every run.
   constexpr std::uint32_t kNodes = 30, kRows = 3 * tracker::NormalEquations::kParallelRows;
   const auto rows = random_solver_rows(kRows, kNodes, 11);
-  tracker::NormalEquations threaded(kNodes + 1), single(kNodes + 1);
+  tracker::NormalEquations threaded(kNodes + 1), single(kNodes + 1), split(kNodes + 1);
   threaded.add_rows(rows, kRows);
   for (std::uint32_t i = 0; i < kRows; ++i) {
     const float* r = &rows[std::size_t{i} * tracker::kIcpRowFloats];
@@ -442,30 +443,67 @@ TEST_CASE("normal equations: rows added on two threads sum as the rows one at a 
     }
     single.add_residual(r[0], blocks, jac);
   }
-  const auto &ga = threaded.gradient(), &gb = single.gradient();
-  REQUIRE(ga.size() == gb.size());
+  // Three spans, in a second build: the first build's work moved the split.
+  split.add_rows(rows, kRows);
+  split.clear();
+  const std::span<const float> all(rows);
+  const std::uint32_t a = 1000, b = 5000;
+  const tracker::NormalEquations::Rows parts[] = {
+      {all.first(std::size_t{a} * tracker::kIcpRowFloats), a},
+      {all.subspan(std::size_t{a} * tracker::kIcpRowFloats), b - a},
+      {all.subspan(std::size_t{b} * tracker::kIcpRowFloats), kRows - b}};
+  split.add_rows(parts);
+  const auto& g = single.gradient();
   double scale = 0;
-  for (double v : gb) scale = std::max(scale, std::abs(v));
+  for (double v : g) scale = std::max(scale, std::abs(v));
   REQUIRE(scale > 1);
-  for (std::size_t i = 0; i < ga.size(); ++i) CHECK(std::abs(ga[i] - gb[i]) < 1e-12 * scale);
+  const auto& gt = threaded.gradient();
+  for (std::size_t i = 0; i < g.size(); ++i) CHECK(std::abs(gt[i] - g[i]) < 1e-12 * scale);
+  CHECK(split.gradient() == gt);  // bit for bit
   tracker::NormalEquations again(kNodes + 1);
   again.add_rows(rows, kRows);
-  CHECK(again.gradient() == ga);  // bit for bit
-  // The same matrix: the same damped step (CG to a tight tolerance on both).
-  threaded.set_cg(1e-12, 2000);
-  single.set_cg(1e-12, 2000);
-  std::vector<double> da, db;
-  REQUIRE(threaded.solve(1e-2, da));
-  REQUIRE(single.solve(1e-2, db));
+  CHECK(again.gradient() == gt);
+  // The same matrix: the same damped step (CG to a tight tolerance), bit for bit among the
+  // add_rows systems.
+  std::vector<double> dt, ds, dp;
+  for (auto* ne : {&threaded, &single, &split}) ne->set_cg(1e-12, 2000);
+  REQUIRE(threaded.solve(1e-2, dt));
+  REQUIRE(single.solve(1e-2, ds));
+  REQUIRE(split.solve(1e-2, dp));
   double step = 0;
-  for (double v : db) step = std::max(step, std::abs(v));
-  for (std::size_t i = 0; i < da.size(); ++i) CHECK(std::abs(da[i] - db[i]) < 1e-8 * step);
+  for (double v : ds) step = std::max(step, std::abs(v));
+  REQUIRE(step > 0);
+  for (std::size_t i = 0; i < ds.size(); ++i) CHECK(std::abs(dt[i] - ds[i]) < 1e-8 * step);
+  CHECK(dp == dt);
 
   // A row naming a node the system does not have is an error, not a write out of bounds.
   auto bad = rows;
   bad[std::size_t{5} * tracker::kIcpRowFloats + 6] = std::bit_cast<float>(kNodes + 3);
   tracker::NormalEquations other(kNodes + 1);
   CHECK_THROWS_AS(other.add_rows(bad, kRows), std::out_of_range);
+}
+
+TEST_CASE("normal equations: add_terms is the regularisers, then the rows", "[solver]") {
+  // add_terms runs the regularisers on the second thread while the first groups the rows: the
+  // system must be that of add_regularisers, then add_rows, bit for bit, with its cost.
+  const auto graph = grid_graph(10, 0.005f);
+  const tracker::SolverParams weights;
+  const auto params = perturbed(graph.size(), 3);
+  const std::uint32_t kRows = 3 * tracker::NormalEquations::kParallelRows;
+  const auto rows = random_solver_rows(kRows, static_cast<std::uint32_t>(graph.size()), 5);
+  tracker::NormalEquations both(graph.size() + 1), apart(graph.size() + 1);
+  const tracker::NormalEquations::Rows all{rows, kRows};
+  const double cost = both.add_terms(std::span(&all, 1), graph, params, weights);
+  const double expected = apart.add_regularisers(graph, params, weights);
+  apart.add_rows(rows, kRows);
+  CHECK(cost == expected);
+  CHECK(cost > 0);
+  CHECK(both.gradient() == apart.gradient());
+  std::vector<double> da, db;
+  REQUIRE(both.solve(1e-2, da));
+  REQUIRE(apart.solve(1e-2, db));
+  CHECK(da == db);
+  CHECK(both.last_iterations() > 0);
 }
 
 TEST_CASE("normal equations: two-level CG solves the same step in a third of the iterations",

@@ -6,11 +6,17 @@
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <exception>
+#include <functional>
+#include <latch>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -244,11 +250,14 @@ void NormalEquations::set_coarse_space(CoarseSpace space) {
 }
 
 NormalEquations::NormalEquations(std::size_t blocks)
-    : blocks_(blocks), g_(blocks * kBlock, 0.0), a_(std::make_unique<Assembled>()) {
-  if (blocks <= kDenseIndexBlocks)
-    dense_.assign(blocks * blocks, -1);
-  else
-    index_.reserve(blocks * 32);
+    : blocks_(blocks),
+      work_(blocks, 0),
+      g_(blocks * kBlock, 0.0),
+      a_(std::make_unique<Assembled>()),
+      groups_(std::make_unique<GroupTable>()) {
+  if (blocks <= kDenseIndexBlocks) dense_.assign(blocks * blocks, -1);
+  // T_g (row 0) meets every data row: it alone is about a third of the work.
+  split_ = static_cast<std::uint32_t>(std::max<std::size_t>(1, blocks / 4));
 }
 NormalEquations::~NormalEquations() = default;
 NormalEquations::NormalEquations(NormalEquations&&) noexcept = default;
@@ -261,31 +270,44 @@ void NormalEquations::fix_block(std::uint32_t b) {
 
 void NormalEquations::clear() {
   assembled_ = false;
-  if (!dense_.empty())
-    for (const auto& [a, b] : keys_) dense_[std::size_t{a} * blocks_ + b] = -1;
-  index_.clear();
-  data_.clear();
-  keys_.clear();
+  for (Part& part : parts_) {
+    if (!dense_.empty())
+      for (const auto& [a, b] : part.keys) dense_[std::size_t{a} * blocks_ + b] = -1;
+    part.index.clear();
+    part.data.clear();
+    part.keys.clear();
+  }
+  // The next build's split halves this build's work (the rows of one frame's builds meet the
+  // same blocks). Where the split falls changes no sum: each block is summed in one part.
+  const std::uint64_t total = std::accumulate(work_.begin(), work_.end(), std::uint64_t{0});
+  if (total > 0) {
+    std::uint64_t sum = 0;
+    std::uint32_t s = 0;
+    while (s < blocks_ && 2 * (sum + work_[s]) <= total) sum += work_[s++];
+    split_ = std::max<std::uint32_t>(1, s);
+    std::fill(work_.begin(), work_.end(), 0);
+  }
   std::fill(g_.begin(), g_.end(), 0.0);
 }
 
 double* NormalEquations::block(std::uint32_t a, std::uint32_t b) {
+  Part& part = parts_[owner(a)];
   if (!dense_.empty()) {  // a table of every pair: no hashing on the hot path
     std::int32_t& slot = dense_[std::size_t{a} * blocks_ + b];
     if (slot < 0) {
-      slot = static_cast<std::int32_t>(keys_.size());
-      keys_.emplace_back(a, b);
-      data_.resize(data_.size() + kBlock * kBlock, 0.0);
+      slot = static_cast<std::int32_t>(part.keys.size());
+      part.keys.emplace_back(a, b);
+      part.data.resize(part.data.size() + kBlock * kBlock, 0.0);
     }
-    return &data_[static_cast<std::size_t>(slot) * kBlock * kBlock];
+    return &part.data[static_cast<std::size_t>(slot) * kBlock * kBlock];
   }
   const std::uint64_t key = (static_cast<std::uint64_t>(a) << 32) | b;
-  auto [it, inserted] = index_.try_emplace(key, keys_.size());
+  auto [it, inserted] = part.index.try_emplace(key, part.keys.size());
   if (inserted) {
-    keys_.emplace_back(a, b);
-    data_.resize(data_.size() + kBlock * kBlock, 0.0);
+    part.keys.emplace_back(a, b);
+    part.data.resize(part.data.size() + kBlock * kBlock, 0.0);
   }
-  return &data_[it->second * kBlock * kBlock];
+  return &part.data[it->second * kBlock * kBlock];
 }
 
 void NormalEquations::add_residual(double r, std::span<const std::uint32_t> blocks,
@@ -320,64 +342,224 @@ void NormalEquations::add_residual(double r, std::span<const std::uint32_t> bloc
     }
 }
 
-void NormalEquations::add_rows(std::span<const float> rows, std::uint32_t row_count) {
+// Rows by their four node ids (sorted), in an open-addressing table kept across calls; a
+// slot is empty unless its stamp is the call's.
+struct NormalEquations::GroupTable {
+  struct Slot {
+    std::array<std::uint32_t, 4> key;
+    std::uint32_t group, stamp = 0;
+  };
+  std::vector<Slot> slots;
+  std::uint32_t stamp = 0;
+  std::vector<std::uint32_t> group_of, count;  // per valid row, per group
+  std::vector<const float*> valid;
+};
+
+void NormalEquations::group_rows(std::span<const Rows> terms) {
+  GroupTable& t = *groups_;
+  t.valid.clear();
+  t.group_of.clear();
+  t.count.clear();
+  // At most half full: a table of four times the last call's groups (small enough for the
+  // cache), grown and the call restarted when the rows have more.
+  const std::size_t capacity = std::bit_ceil(std::max<std::size_t>(1024, 4 * group_begin_.size()));
+  if (t.slots.size() < capacity) t.slots.assign(capacity, {});
+  if (++t.stamp == 0) {
+    t.slots.assign(t.slots.size(), {});
+    t.stamp = 1;
+  }
+  const std::size_t mask = t.slots.size() - 1;
+  std::uint32_t row_index = 0;
+  for (const Rows& term : terms)
+    for (std::uint32_t row = 0; row < term.count; ++row, ++row_index) {
+      const float* r = &term.rows[std::size_t{row} * kIcpRowFloats];
+      if (r[1] == 0.0f) continue;
+      std::array<std::uint32_t, 4> key;
+      for (int k = 0; k < 4; ++k) {
+        key[k] = std::bit_cast<std::uint32_t>(r[4 + k]);
+        if (key[k] >= blocks_ - 1)
+          throw std::out_of_range("solver row " + std::to_string(row_index) + " names node " +
+                                  std::to_string(key[k]) + " of " + std::to_string(blocks_ - 1));
+      }
+      auto order = [&](int i, int j) {  // a sorting network over the four
+        if (key[i] > key[j]) std::swap(key[i], key[j]);
+      };
+      order(0, 1), order(2, 3), order(0, 2), order(1, 3), order(1, 2);
+      std::uint64_t h = 0;
+      for (const std::uint32_t id : key) h = (h ^ id) * 0x9E3779B97F4A7C15ull;
+      std::size_t s = (h >> 32) & mask;
+      while (t.slots[s].stamp == t.stamp && t.slots[s].key != key) s = (s + 1) & mask;
+      GroupTable::Slot& slot = t.slots[s];
+      if (slot.stamp != t.stamp) {
+        if (2 * (t.count.size() + 1) > t.slots.size()) {
+          group_begin_.assign(2 * t.slots.size(), 0);  // sizes the next table
+          group_rows(terms);
+          return;
+        }
+        slot = {key, static_cast<std::uint32_t>(t.count.size()), t.stamp};
+        t.count.push_back(0);
+      }
+      ++t.count[slot.group];
+      t.group_of.push_back(slot.group);
+      t.valid.push_back(r);
+    }
+  group_begin_.assign(t.count.size() + 1, 0);
+  for (std::size_t g = 0; g < t.count.size(); ++g)
+    group_begin_[g + 1] = group_begin_[g] + t.count[g];
+  row_order_.resize(t.valid.size());
+  for (std::size_t g = 0; g < t.count.size(); ++g) t.count[g] = group_begin_[g];  // next free
+  for (std::size_t i = 0; i < t.valid.size(); ++i)
+    row_order_[t.count[t.group_of[i]]++] = t.valid[i];
+}
+
+void NormalEquations::add_rows(std::span<const Rows> terms) {
+  add_rows_after(terms, {});
+}
+
+double NormalEquations::add_terms(std::span<const Rows> terms, const EdGraph& graph,
+                                  const DeformationParams& params, const SolverParams& weights) {
+  double cost = 0;
+  add_rows_after(terms, [&] { cost = add_regularisers(graph, params, weights); });
+  return cost;
+}
+
+void NormalEquations::add_rows_after(std::span<const Rows> terms,
+                                     const std::function<void()>& first) {
   assembled_ = false;
-  if (rows.size() < std::size_t{row_count} * kIcpRowFloats)
-    throw std::invalid_argument("solver rows: " + std::to_string(row_count) + " rows in " +
-                                std::to_string(rows.size()) + " floats");
-  // Two threads, each over half the rows into its own blocks; the second half is then added
-  // to the first, in a fixed order, so the sums do not depend on the threads' timing.
-  const std::uint32_t half = row_count / 2;
-  if (row_count < kParallelRows || std::thread::hardware_concurrency() < 2) {
-    add_row_range(rows, 0, row_count);
+  std::size_t total = 0;
+  for (const Rows& t : terms) {
+    if (t.rows.size() < std::size_t{t.count} * kIcpRowFloats)
+      throw std::invalid_argument("solver rows: " + std::to_string(t.count) + " rows in " +
+                                  std::to_string(t.rows.size()) + " floats");
+    total += t.count;
+  }
+  if (total < kParallelRows || std::thread::hardware_concurrency() < 2 || split_ >= blocks_) {
+    if (first) first();
+    group_rows(terms);
+    add_row_part(0);
+    add_row_part(1);
     return;
   }
-  if (!other_half_) other_half_ = std::make_unique<NormalEquations>(blocks_);
-  other_half_->clear();
+  // The second thread runs `first` while this one groups the rows; then each adds its part.
   std::exception_ptr failed;
+  std::atomic<bool> abandon = false;
+  std::latch first_done(1), grouped(1);
   std::thread second([&] {
     try {
-      other_half_->add_row_range(rows, half, row_count);
+      if (first) first();
+      first_done.count_down();
+      grouped.wait();
+      if (!abandon) add_row_part(1);
     } catch (...) {
       failed = std::current_exception();
+      first_done.count_down();  // at most once: a throw after it comes from add_row_part
     }
   });
   try {
-    add_row_range(rows, 0, half);
+    group_rows(terms);
+  } catch (...) {
+    abandon = true;
+    grouped.count_down();
+    second.join();
+    throw;
+  }
+  grouped.count_down();
+  first_done.wait();
+  try {
+    if (!failed) add_row_part(0);
   } catch (...) {
     second.join();
     throw;
   }
   second.join();
   if (failed) std::rethrow_exception(failed);
-  for (std::size_t k = 0; k < other_half_->keys_.size(); ++k) {
-    const auto [a, b] = other_half_->keys_[k];
-    double* B = block(a, b);
-    const double* from = &other_half_->data_[k * kBlock * kBlock];
-    for (int i = 0; i < kBlock * kBlock; ++i) B[i] += from[i];
-  }
-  for (std::size_t i = 0; i < g_.size(); ++i) g_[i] += other_half_->g_[i];
 }
 
-void NormalEquations::add_row_range(std::span<const float> rows, std::uint32_t begin,
-                                    std::uint32_t end) {
-  assembled_ = false;
-  double jac[5 * kBlock];
-  std::uint32_t blocks[5];
-  for (std::uint32_t row = begin; row < end; ++row) {
-    const float* r = &rows[std::size_t{row} * kIcpRowFloats];
-    if (r[1] == 0.0f) continue;
-    blocks[0] = 0;
-    for (int c = 0; c < 7; ++c) jac[c] = r[8 + c];
+namespace {
+// One group's sums: kMaxIds blocks (T_g and up to 4 nodes), their 7 x 7 products padded to 8
+// columns, as two 4-double vectors (GCC / Clang vector extensions; two SSE2 registers each
+// where AVX is not there), so that the inner loop is whole vectors.
+constexpr int kMaxIds = 5;
+using V4 = double __attribute__((vector_size(32)));
+struct GroupSums {
+  V4 jtj[kMaxIds][kMaxIds][kBlock][2];
+  V4 jtr[kMaxIds][2];
+};
+
+// The group's rows into `sums` for the block rows i with own[i] (and columns k >= i): each
+// row's segments (repeated nodes merged) s_i, then s_i s_k^T and s_i r.
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_t* ids, int n,
+               const bool* own, GroupSums& sums) {
+  for (std::uint32_t q = 0; q < count; ++q) {
+    const float* r = rows[q];
+    V4 seg[kMaxIds][2];
+    for (int i = 0; i < n; ++i) seg[i][0] = seg[i][1] = V4{0, 0, 0, 0};
+    seg[0][0] = V4{r[8], r[9], r[10], r[11]};
+    seg[0][1] = V4{r[12], r[13], r[14], 0};
     for (int k = 0; k < 4; ++k) {
-      blocks[1 + k] = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
-      if (blocks[1 + k] >= blocks_)
-        throw std::out_of_range("solver row " + std::to_string(row) + " names node " +
-                                std::to_string(blocks[1 + k] - 1) + " of " +
-                                std::to_string(blocks_ - 1));
-      for (int c = 0; c < 7; ++c) jac[(1 + k) * kBlock + c] = r[16 + 8 * k + c];
+      const std::uint32_t id = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
+      int m = 1;
+      while (ids[m] != id) ++m;
+      const float* j = r + 16 + 8 * k;
+      seg[m][0] += V4{j[0], j[1], j[2], j[3]};
+      seg[m][1] += V4{j[4], j[5], j[6], 0};
     }
-    add_residual(r[0], blocks, jac);
+    const double res = r[0];
+    for (int i = 0; i < n; ++i) {
+      if (!own[i]) continue;
+      sums.jtr[i][0] += seg[i][0] * res;
+      sums.jtr[i][1] += seg[i][1] * res;
+      double si[kBlock];
+      std::memcpy(si, &seg[i][0], sizeof si);
+      for (int k = i; k < n; ++k)
+        for (int a = 0; a < kBlock; ++a) {
+          sums.jtj[i][k][a][0] += si[a] * seg[k][0];
+          sums.jtj[i][k][a][1] += si[a] * seg[k][1];
+        }
+    }
+  }
+}
+}  // namespace
+
+void NormalEquations::add_row_part(int part) {
+  GroupSums sums;
+  for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
+    const float* const* rows = &row_order_[group_begin_[g]];
+    const std::uint32_t count = group_begin_[g + 1] - group_begin_[g];
+    // The group's blocks, ascending: T_g, then its distinct nodes.
+    std::uint32_t ids[kMaxIds] = {0};
+    int n = 1;
+    for (int k = 0; k < 4; ++k) {
+      const std::uint32_t id = 1 + std::bit_cast<std::uint32_t>(rows[0][4 + k]);
+      if (std::find(ids + 1, ids + n, id) == ids + n) ids[n++] = id;
+    }
+    for (int i = 2; i < n; ++i)  // insertion sort of the (at most 4) nodes
+      for (int j = i; j > 1 && ids[j - 1] > ids[j]; --j) std::swap(ids[j - 1], ids[j]);
+    bool own[kMaxIds], any = false;
+    for (int i = 0; i < n; ++i) any |= own[i] = owner(ids[i]) == part;
+    if (!any) continue;
+    constexpr V4 zero{0, 0, 0, 0};
+    for (int i = 0; i < n; ++i) {
+      if (!own[i]) continue;
+      sums.jtr[i][0] = sums.jtr[i][1] = zero;
+      for (int k = i; k < n; ++k)
+        for (int a = 0; a < kBlock; ++a) sums.jtj[i][k][a][0] = sums.jtj[i][k][a][1] = zero;
+    }
+    sum_group(rows, count, ids, n, own, sums);
+    for (int i = 0; i < n; ++i) {
+      if (!own[i]) continue;
+      for (int c = 0; c < kBlock; ++c) g_[ids[i] * kBlock + c] += sums.jtr[i][c / 4][c % 4];
+      // The work of a block: its rows' products plus its scatter (about 4 rows' worth).
+      work_[ids[i]] += (std::uint64_t{count} + 4) * static_cast<std::uint64_t>(n - i);
+      for (int k = i; k < n; ++k) {
+        double* B = block(ids[i], ids[k]);
+        for (int a = 0; a < kBlock; ++a)
+          for (int b = 0; b < kBlock; ++b) B[a * kBlock + b] += sums.jtj[i][k][a][b / 4][b % 4];
+      }
+    }
   }
 }
 
@@ -411,11 +593,22 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     diag_.assign(n, 0.0);
     a_->pairs.clear();
     a_->values.clear();
-    for (std::size_t k = 0; k < keys_.size(); ++k) {
-      const auto [a, b] = keys_[k];
-      if (fixed(a) || fixed(b)) continue;
-      a_->pairs.push_back(keys_[k]);
-      a_->values.insert(a_->values.end(), &data_[k * kB2], &data_[k * kB2] + kB2);
+    // In (a, b) order: the product below then walks x and y forward.
+    struct Stored {
+      std::pair<std::uint32_t, std::uint32_t> key;
+      const double* values;
+    };
+    std::vector<Stored> stored;
+    for (const Part& part : parts_)
+      for (std::size_t k = 0; k < part.keys.size(); ++k)
+        if (!fixed(part.keys[k].first) && !fixed(part.keys[k].second))
+          stored.push_back({part.keys[k], &part.data[k * kB2]});
+    std::sort(stored.begin(), stored.end(),
+              [](const Stored& x, const Stored& y) { return x.key < y.key; });
+    for (const auto& [key, values] : stored) {
+      const auto [a, b] = key;
+      a_->pairs.push_back(key);
+      a_->values.insert(a_->values.end(), values, values + kB2);
       if (a == b) {
         double* B = &a_->values[a_->values.size() - kB2];
         for (int c = 0; c < kBlock; ++c) {
@@ -700,9 +893,9 @@ SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& sp,
     if (moved) {
       const auto t0 = Clock::now();
       ne.clear();
-      for (const auto& term : cur.terms)
-        if (term.row_count > 0) ne.add_rows(term.rows, term.row_count);
-      ne.add_regularisers(graph, x, sp);
+      std::vector<NormalEquations::Rows> rows;
+      for (const auto& term : cur.terms) rows.push_back({term.rows, term.row_count});
+      ne.add_terms(rows, graph, x, sp);
       out.normal_equations_ms += ms_since(t0);
     }
     moved = true;

@@ -57,11 +57,25 @@ class NormalEquations {
   NormalEquations(NormalEquations&&) noexcept;
   NormalEquations& operator=(NormalEquations&&) noexcept;
   void clear();
-  /// Adds solver rows in icp_terms' layout (every term's; invalid rows are skipped), on two
-  /// threads from kParallelRows rows. Throws std::out_of_range for a row naming a node the
-  /// system does not have.
-  void add_rows(std::span<const float> rows, std::uint32_t row_count);
+  /// Solver rows in icp_terms' layout: `count` rows of kIcpRowFloats floats.
+  struct Rows {
+    std::span<const float> rows;
+    std::uint32_t count = 0;
+  };
+  /// Adds solver rows (every term's; invalid rows are skipped). From kParallelRows rows in all,
+  /// two threads share the work by block row: each sums the blocks (a, b) of its rows a, in
+  /// row order, so the sums are those of one thread, bit for bit. Throws std::out_of_range for
+  /// a row naming a node the system does not have.
+  void add_rows(std::span<const Rows> terms);
+  void add_rows(std::span<const float> rows, std::uint32_t row_count) {
+    const Rows one{rows, row_count};
+    add_rows(std::span<const Rows>(&one, 1));
+  }
   static constexpr std::uint32_t kParallelRows = 4096;
+  /// add_regularisers, then add_rows, the regularisers on the second thread while the first
+  /// groups the rows; returns the regularisers' cost.
+  double add_terms(std::span<const Rows> terms, const EdGraph& graph,
+                   const DeformationParams& params, const SolverParams& weights);
   /// Adds ARAP, face and rotation terms at `params`; returns their cost (sum of squares).
   double add_regularisers(const EdGraph& graph, const DeformationParams& params,
                           const SolverParams& weights);
@@ -91,21 +105,38 @@ class NormalEquations {
 
  private:
   double* block(std::uint32_t a, std::uint32_t b);  // a <= b
-  void add_row_range(std::span<const float> rows, std::uint32_t begin, std::uint32_t end);
-  std::unique_ptr<NormalEquations> other_half_;  // add_rows' second thread's blocks
+  // add_rows' valid rows grouped by their four nodes (rows with the same nodes meet the same
+  // blocks): group k is row_order_[group_begin_[k], group_begin_[k + 1]), in row order.
+  void group_rows(std::span<const Rows> terms);
+  // add_rows, after `first` (if any) has added its residuals.
+  void add_rows_after(std::span<const Rows> terms, const std::function<void()>& first);
+  // Adds the groups' blocks (a, b) and gradient entries of the block rows a that `part` owns.
+  void add_row_part(int part);
+  int owner(std::uint32_t a) const { return a < split_ ? 0 : 1; }
   std::size_t blocks_;
-  // Where block (a, b) is stored: a blocks x blocks table up to kDenseIndexBlocks (16 MB), a
-  // hash map beyond.
+  // The stored blocks, in two parts by block row: part 0 rows [0, split_), part 1 the rest, so
+  // that two threads add rows without sharing a block.
+  struct Part {
+    std::unordered_map<std::uint64_t, std::size_t> index;  // beyond kDenseIndexBlocks
+    std::vector<double> data;                              // 49 per stored block, row-major
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> keys;
+  };
+  Part parts_[2];
+  std::uint32_t split_ = 1;
+  std::vector<std::uint64_t> work_;  // per block row: blocks added by add_rows since clear()
+  // Where block (a, b) is stored in its part: a blocks x blocks table up to kDenseIndexBlocks
+  // (16 MB), the parts' hash maps beyond.
   static constexpr std::size_t kDenseIndexBlocks = 2048;
   std::vector<std::int32_t> dense_;
-  std::unordered_map<std::uint64_t, std::size_t> index_;
-  std::vector<double> data_;  // 49 per stored block, row-major
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> keys_;
   std::vector<double> g_;
   std::vector<std::uint32_t> fixed_;
   // Assembled by solve(): the blocks it uses, with their undamped diagonal kept aside.
   struct Assembled;
   std::unique_ptr<Assembled> a_;
+  std::vector<const float*> row_order_;
+  std::vector<std::uint32_t> group_begin_;
+  struct GroupTable;
+  std::unique_ptr<GroupTable> groups_;
   bool assembled_ = false;
   std::vector<double> diag_;
   CoarseSpace coarse_;
