@@ -506,6 +506,36 @@ TEST_CASE("normal equations: add_terms is the regularisers, then the rows", "[so
   CHECK(both.last_iterations() > 0);
 }
 
+TEST_CASE("normal equations: CG on two threads solves the step CG on one does", "[solver]") {
+  // A system past kParallelBlocks blocks: the product's halves are summed on two threads.
+  const auto graph = grid_graph(20, 0.005f);
+  const tracker::SolverParams weights;
+  const auto params = perturbed(graph.size(), 9);
+  const auto rows = random_solver_rows(6000, static_cast<std::uint32_t>(graph.size()), 17);
+  const tracker::NormalEquations::Rows all{rows, 6000};
+  tracker::NormalEquations two(graph.size() + 1), one(graph.size() + 1);
+  one.set_parallel(false);
+  for (auto* ne : {&two, &one}) {
+    ne->add_terms(std::span(&all, 1), graph, params, weights);
+    ne->set_coarse_space(tracker::coarse_space(graph, 4 * graph.mean_edge_length()));
+    ne->set_cg(1e-10, 2000);
+  }
+  std::vector<double> d2, d1, again;
+  REQUIRE(two.solve(1e-3, d2));
+  REQUIRE(one.solve(1e-3, d1));
+  REQUIRE(two.solve(1e-3, again));
+  CHECK(again == d2);  // bit for bit on every run
+  CHECK(two.gradient() == one.gradient());
+  double step = 0, diff = 0;
+  for (std::size_t i = 0; i < d1.size(); ++i) {
+    step = std::max(step, std::abs(d1[i]));
+    diff = std::max(diff, std::abs(d2[i] - d1[i]));
+  }
+  REQUIRE(step > 0);
+  CHECK(diff < 1e-7 * step);
+  CHECK(two.last_iterations() > 10);
+}
+
 TEST_CASE("normal equations: two-level CG solves the same step in a third of the iterations",
           "[solver]") {
   // A 20 x 20 grid held by ARAP and the rotation term, with data rows on every node: the shape

@@ -433,7 +433,8 @@ void NormalEquations::add_rows_after(std::span<const Rows> terms,
                                   std::to_string(t.rows.size()) + " floats");
     total += t.count;
   }
-  if (total < kParallelRows || std::thread::hardware_concurrency() < 2 || split_ >= blocks_) {
+  if (!parallel_ || total < kParallelRows || std::thread::hardware_concurrency() < 2 ||
+      split_ >= blocks_) {
     if (first) first();
     group_rows(terms);
     add_row_part(0);
@@ -581,6 +582,60 @@ double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
   return cost;
 }
 
+namespace {
+// A second thread for the halves of a loop's steps: run(f) calls f(1) there and f(0) here and
+// returns when both are done. Between calls it spins (a CG iteration is ~0.1 ms: waking a
+// sleeping thread would cost as much), yielding now and then; it ends with the object.
+class TwoThreads {
+ public:
+  explicit TwoThreads(bool parallel) {
+    if (parallel) thread_ = std::thread([this] { serve(); });
+  }
+  ~TwoThreads() {
+    if (!thread_.joinable()) return;
+    stop_.store(true, std::memory_order_release);
+    thread_.join();
+  }
+  TwoThreads(const TwoThreads&) = delete;
+  TwoThreads& operator=(const TwoThreads&) = delete;
+  template <class F>
+  void run(F&& f) {
+    if (!thread_.joinable()) {
+      f(0);
+      f(1);
+      return;
+    }
+    task_ = std::forward<F>(f);
+    const std::uint64_t call = posted_.fetch_add(1, std::memory_order_acq_rel) + 1;
+    f(0);
+    for (unsigned spin = 0; done_.load(std::memory_order_acquire) != call; ++spin)
+      if (spin % 256 == 255) std::this_thread::yield();
+  }
+
+ private:
+  void serve() {
+    std::uint64_t seen = 0;
+    for (unsigned spin = 0;; ++spin) {
+      const std::uint64_t call = posted_.load(std::memory_order_acquire);
+      if (call != seen) {
+        task_(1);
+        seen = call;
+        done_.store(call, std::memory_order_release);
+        spin = 0;
+      } else if (stop_.load(std::memory_order_acquire)) {
+        return;
+      } else if (spin % 256 == 255) {
+        std::this_thread::yield();
+      }
+    }
+  }
+  std::function<void(int)> task_;
+  std::atomic<std::uint64_t> posted_ = 0, done_ = 0;
+  std::atomic<bool> stop_ = false;
+  std::thread thread_;
+};
+}  // namespace
+
 bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   const std::size_t n = blocks_ * kBlock;
   constexpr std::size_t kB2 = kBlock * kBlock;
@@ -663,15 +718,45 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   using Block = Eigen::Map<const Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>>;
   const auto& pairs = a_->pairs;
   const double* values = a_->values.data();
-  auto apply = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y) {
-    y = d.cwiseProduct(x);
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
+  // On two threads from kParallelBlocks blocks: the first half of the pairs (by products)
+  // into y, the second into y1, then y += y1, the same sums on every run.
+  const bool parallel =
+      parallel_ && pairs.size() >= kParallelBlocks && std::thread::hardware_concurrency() > 1;
+  TwoThreads threads(parallel);
+  std::size_t half = 0;
+  {
+    std::size_t products = 0, total = 0;
+    for (const auto& [a, b] : pairs) total += a == b ? 1 : 2;
+    for (; half < pairs.size() && 2 * products < total; ++half)
+      products += pairs[half].first == pairs[half].second ? 1 : 2;
+  }
+  Eigen::VectorXd y1(static_cast<Eigen::Index>(n));
+  auto product = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y, std::size_t begin,
+                     std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
       const auto [a, b] = pairs[k];
       const Block B(values + k * kB2);
       y.segment<kBlock>(a * kBlock).noalias() += B * x.segment<kBlock>(b * kBlock);
       if (a != b)
         y.segment<kBlock>(b * kBlock).noalias() += B.transpose() * x.segment<kBlock>(a * kBlock);
     }
+  };
+  auto apply = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+    if (!parallel) {
+      y = d.cwiseProduct(x);
+      product(x, y, 0, pairs.size());
+      return;
+    }
+    threads.run([&](int part) {
+      if (part == 0) {
+        y = d.cwiseProduct(x);
+        product(x, y, 0, half);
+      } else {
+        y1.setZero();
+        product(x, y1, half, pairs.size());
+      }
+    });
+    y += y1;
   };
   // Preconditioned conjugate gradients, step for step as Eigen's ConjugateGradient: Jacobi, or
   // with a coarse space block-Jacobi plus the coarse solve (incomplete Cholesky was slower, and
@@ -718,17 +803,24 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
         z = inv_d.cwiseProduct(r);
         return;
       }
-      for (std::size_t b = 0; b < blocks_; ++b)
-        z.segment<kBlock>(kBlock * b).noalias() = block_inverse[b] * r.segment<kBlock>(kBlock * b);
-      rc.setZero();
-      for (std::size_t b = 0; b < blocks_; ++b) {  // P^T r
-        const Eigen::Index ib = kBlock * coarse_.aggregate[b];
-        for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
-          const auto& p = prolongation_[e];
-          rc[ib + p.col] += p.value * r[kBlock * b + p.row];
+      // The block-Jacobi half here, the coarse solve on the second thread.
+      threads.run([&](int part) {
+        if (part == 0) {
+          for (std::size_t b = 0; b < blocks_; ++b)
+            z.segment<kBlock>(kBlock * b).noalias() =
+                block_inverse[b] * r.segment<kBlock>(kBlock * b);
+          return;
         }
-      }
-      coarse.solveInPlace(rc);
+        rc.setZero();
+        for (std::size_t b = 0; b < blocks_; ++b) {  // P^T r
+          const Eigen::Index ib = kBlock * coarse_.aggregate[b];
+          for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
+            const auto& p = prolongation_[e];
+            rc[ib + p.col] += p.value * r[kBlock * b + p.row];
+          }
+        }
+        coarse.solveInPlace(rc);
+      });
       for (std::size_t b = 0; b < blocks_; ++b) {  // + P rc
         const Eigen::Index ib = kBlock * coarse_.aggregate[b];
         for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {

@@ -81,7 +81,12 @@ class NormalEquations {
                           const SolverParams& weights);
   /// Solves (A + mu diag(A)) delta = -g. Returns false when the solve fails. The matrix is
   /// assembled once after the last add; retries with another mu only change its diagonal.
+  /// From kParallelBlocks stored blocks CG runs on two threads.
   bool solve(double mu, std::vector<double>& delta);
+  static constexpr std::size_t kParallelBlocks = 2048;
+  /// Two threads for add_rows, add_terms and solve() where they are large enough (default);
+  /// false: one. The sums do not depend on it, except the rounding of CG's products.
+  void set_parallel(bool on) { parallel_ = on; }
   /// Keeps block `b` where it is: solve() gives it a zero step and decouples it.
   void fix_block(std::uint32_t b);
   void set_cg(double tolerance, std::uint32_t max_iterations) {
@@ -149,6 +154,7 @@ class NormalEquations {
   std::vector<ProlongationEntry> prolongation_;
   std::vector<std::uint32_t> prolongation_begin_;
   std::uint32_t last_iterations_ = 0;
+  bool parallel_ = true;
   double cg_tolerance_ = 1e-5;
   std::uint32_t cg_max_iterations_ = 200;
 };
