@@ -489,7 +489,8 @@ struct GroupSums {
 
 // The group's rows into `sums` for the block rows i with own[i] (and columns k >= i): each
 // row's segments (repeated nodes merged) s_i, then s_i s_k^T and s_i r.
-#if defined(__x86_64__) && defined(__GNUC__)
+// (Not under ThreadSanitizer: it instruments the clones' resolver, which runs before it starts.)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_THREAD__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_t* ids, int n,
@@ -583,55 +584,83 @@ double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
 }
 
 namespace {
-// A second thread for the halves of a loop's steps: run(f) calls f(1) there and f(0) here and
-// returns when both are done. Between calls it spins (a CG iteration is ~0.1 ms: waking a
-// sleeping thread would cost as much), yielding now and then; it ends with the object.
-class TwoThreads {
+// A helper thread for the chunks of a loop's steps: run(chunks, f) calls f(c) for each chunk c
+// once, on whichever thread claims it first, and returns when all are done. The caller claims
+// chunks too, so on a busy machine it runs them all rather than wait for a helper that got no
+// core (a helper that only spun made CG 3-6x slower with the other core busy); it waits only
+// for a chunk the helper has begun. Between steps the helper spins for up to kSpin (a CG
+// step's halves are ~0.05 ms apart), then sleeps on a futex (std::atomic::wait).
+class StepHelper {
  public:
-  explicit TwoThreads(bool parallel) {
+  explicit StepHelper(bool parallel) {
     if (parallel) thread_ = std::thread([this] { serve(); });
   }
-  ~TwoThreads() {
+  ~StepHelper() {
     if (!thread_.joinable()) return;
     stop_.store(true, std::memory_order_release);
+    claim_.store(++generation_ << 32, std::memory_order_release);  // no chunks: wakes it
+    claim_.notify_one();
     thread_.join();
   }
-  TwoThreads(const TwoThreads&) = delete;
-  TwoThreads& operator=(const TwoThreads&) = delete;
+  StepHelper(const StepHelper&) = delete;
+  StepHelper& operator=(const StepHelper&) = delete;
   template <class F>
-  void run(F&& f) {
+  void run(std::uint32_t chunks, F& f) {
     if (!thread_.joinable()) {
-      f(0);
-      f(1);
+      for (std::uint32_t c = 0; c < chunks; ++c) f(c);
       return;
     }
-    task_ = std::forward<F>(f);
-    const std::uint64_t call = posted_.fetch_add(1, std::memory_order_acq_rel) + 1;
-    f(0);
-    for (unsigned spin = 0; done_.load(std::memory_order_acquire) != call; ++spin)
-      if (spin % 256 == 255) std::this_thread::yield();
+    task_ = [](void* context, std::uint32_t c) { (*static_cast<F*>(context))(c); };
+    context_ = &f;
+    done_.store(0, std::memory_order_relaxed);
+    claim_.store((++generation_ << 32) | (std::uint64_t{chunks} << 16), std::memory_order_release);
+    claim_.notify_one();
+    work(generation_);
+    const auto start = Clock::now();
+    for (std::uint32_t d; (d = done_.load(std::memory_order_acquire)) != chunks;)
+      if (Clock::now() - start > kSpin) done_.wait(d, std::memory_order_acquire);
   }
 
  private:
+  static constexpr auto kSpin = std::chrono::microseconds(50);
+  // claim_: generation (32 bits), chunks (16), next chunk (16).
+  static std::uint32_t generation_of(std::uint64_t c) {
+    return static_cast<std::uint32_t>(c >> 32);
+  }
+  static std::uint32_t chunks_of(std::uint64_t c) { return (c >> 16) & 0xffff; }
+  static std::uint32_t next_of(std::uint64_t c) { return c & 0xffff; }
+  void work(std::uint64_t generation) {
+    std::uint64_t c = claim_.load(std::memory_order_acquire);
+    while (generation_of(c) == static_cast<std::uint32_t>(generation) && next_of(c) < chunks_of(c))
+      if (claim_.compare_exchange_weak(c, c + 1, std::memory_order_acq_rel,
+                                       std::memory_order_acquire)) {
+        task_(context_, next_of(c));  // task_ was written before the claimed generation
+        if (done_.fetch_add(1, std::memory_order_acq_rel) + 1 == chunks_of(c)) done_.notify_one();
+        c = claim_.load(std::memory_order_acquire);
+      }
+  }
   void serve() {
-    std::uint64_t seen = 0;
-    for (unsigned spin = 0;; ++spin) {
-      const std::uint64_t call = posted_.load(std::memory_order_acquire);
-      if (call != seen) {
-        task_(1);
-        seen = call;
-        done_.store(call, std::memory_order_release);
-        spin = 0;
+    std::uint32_t seen = 0;
+    auto idle = Clock::now();
+    for (;;) {
+      const std::uint64_t c = claim_.load(std::memory_order_acquire);
+      if (generation_of(c) != seen) {
+        seen = generation_of(c);
+        work(seen);
+        idle = Clock::now();
       } else if (stop_.load(std::memory_order_acquire)) {
         return;
-      } else if (spin % 256 == 255) {
-        std::this_thread::yield();
+      } else if (Clock::now() - idle > kSpin) {
+        claim_.wait(c, std::memory_order_acquire);
       }
     }
   }
-  std::function<void(int)> task_;
-  std::atomic<std::uint64_t> posted_ = 0, done_ = 0;
+  void (*task_)(void*, std::uint32_t) = nullptr;
+  void* context_ = nullptr;
+  std::atomic<std::uint64_t> claim_ = 0;
+  std::atomic<std::uint32_t> done_ = 0;
   std::atomic<bool> stop_ = false;
+  std::uint64_t generation_ = 0;  // the caller's
   std::thread thread_;
 };
 }  // namespace
@@ -718,19 +747,25 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   using Block = Eigen::Map<const Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>>;
   const auto& pairs = a_->pairs;
   const double* values = a_->values.data();
-  // On two threads from kParallelBlocks blocks: the first half of the pairs (by products)
-  // into y, the second into y1, then y += y1, the same sums on every run.
+  // On two threads from kParallelBlocks blocks: the pairs in kChunks runs of equal products,
+  // the first into y, the others each into its own vector, added to y in a fixed order, so
+  // the sums do not depend on which thread ran which run.
   const bool parallel =
       parallel_ && pairs.size() >= kParallelBlocks && std::thread::hardware_concurrency() > 1;
-  TwoThreads threads(parallel);
-  std::size_t half = 0;
+  StepHelper helper(parallel);
+  constexpr std::uint32_t kChunks = 4;
+  std::size_t chunk_begin[kChunks + 1] = {0};
   {
-    std::size_t products = 0, total = 0;
+    std::size_t total = 0, products = 0, k = 0;
     for (const auto& [a, b] : pairs) total += a == b ? 1 : 2;
-    for (; half < pairs.size() && 2 * products < total; ++half)
-      products += pairs[half].first == pairs[half].second ? 1 : 2;
+    for (std::uint32_t c = 1; c < kChunks; ++c) {
+      for (; k < pairs.size() && kChunks * products < c * total; ++k)
+        products += pairs[k].first == pairs[k].second ? 1 : 2;
+      chunk_begin[c] = k;
+    }
+    chunk_begin[kChunks] = pairs.size();
   }
-  Eigen::VectorXd y1(static_cast<Eigen::Index>(n));
+  std::vector<Eigen::VectorXd> partial(parallel ? kChunks : 0);
   auto product = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y, std::size_t begin,
                      std::size_t end) {
     for (std::size_t k = begin; k < end; ++k) {
@@ -747,16 +782,16 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
       product(x, y, 0, pairs.size());
       return;
     }
-    threads.run([&](int part) {
-      if (part == 0) {
+    auto chunk = [&](std::uint32_t c) {
+      Eigen::VectorXd& into = c == 0 ? y : partial[c];
+      if (c == 0)
         y = d.cwiseProduct(x);
-        product(x, y, 0, half);
-      } else {
-        y1.setZero();
-        product(x, y1, half, pairs.size());
-      }
-    });
-    y += y1;
+      else
+        into.setZero(static_cast<Eigen::Index>(n));
+      product(x, into, chunk_begin[c], chunk_begin[c + 1]);
+    };
+    helper.run(kChunks, chunk);
+    for (std::uint32_t c = 1; c < kChunks; ++c) y += partial[c];
   };
   // Preconditioned conjugate gradients, step for step as Eigen's ConjugateGradient: Jacobi, or
   // with a coarse space block-Jacobi plus the coarse solve (incomplete Cholesky was slower, and
@@ -803,9 +838,9 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
         z = inv_d.cwiseProduct(r);
         return;
       }
-      // The block-Jacobi half here, the coarse solve on the second thread.
-      threads.run([&](int part) {
-        if (part == 0) {
+      // Block-Jacobi and the coarse solve, one chunk each.
+      auto chunk = [&](std::uint32_t c) {
+        if (c == 0) {
           for (std::size_t b = 0; b < blocks_; ++b)
             z.segment<kBlock>(kBlock * b).noalias() =
                 block_inverse[b] * r.segment<kBlock>(kBlock * b);
@@ -820,7 +855,8 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
           }
         }
         coarse.solveInPlace(rc);
-      });
+      };
+      helper.run(2, chunk);
       for (std::size_t b = 0; b < blocks_; ++b) {  // + P rc
         const Eigen::Index ib = kBlock * coarse_.aggregate[b];
         for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
