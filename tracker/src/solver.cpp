@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "semsuper/tracker/quaternion.h"
+#include "step_helper.h"
 
 namespace semsuper::tracker {
 
@@ -583,88 +584,6 @@ double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
   return cost;
 }
 
-namespace {
-// A helper thread for the chunks of a loop's steps: run(chunks, f) calls f(c) for each chunk c
-// once, on whichever thread claims it first, and returns when all are done. The caller claims
-// chunks too, so on a busy machine it runs them all rather than wait for a helper that got no
-// core (a helper that only spun made CG 3-6x slower with the other core busy); it waits only
-// for a chunk the helper has begun. Between steps the helper spins for up to kSpin (a CG
-// step's halves are ~0.05 ms apart), then sleeps on a futex (std::atomic::wait).
-class StepHelper {
- public:
-  explicit StepHelper(bool parallel) {
-    if (parallel) thread_ = std::thread([this] { serve(); });
-  }
-  ~StepHelper() {
-    if (!thread_.joinable()) return;
-    stop_.store(true, std::memory_order_release);
-    claim_.store(++generation_ << 32, std::memory_order_release);  // no chunks: wakes it
-    claim_.notify_one();
-    thread_.join();
-  }
-  StepHelper(const StepHelper&) = delete;
-  StepHelper& operator=(const StepHelper&) = delete;
-  template <class F>
-  void run(std::uint32_t chunks, F& f) {
-    if (!thread_.joinable()) {
-      for (std::uint32_t c = 0; c < chunks; ++c) f(c);
-      return;
-    }
-    task_ = [](void* context, std::uint32_t c) { (*static_cast<F*>(context))(c); };
-    context_ = &f;
-    done_.store(0, std::memory_order_relaxed);
-    claim_.store((++generation_ << 32) | (std::uint64_t{chunks} << 16), std::memory_order_release);
-    claim_.notify_one();
-    work(generation_);
-    const auto start = Clock::now();
-    for (std::uint32_t d; (d = done_.load(std::memory_order_acquire)) != chunks;)
-      if (Clock::now() - start > kSpin) done_.wait(d, std::memory_order_acquire);
-  }
-
- private:
-  static constexpr auto kSpin = std::chrono::microseconds(50);
-  // claim_: generation (32 bits), chunks (16), next chunk (16).
-  static std::uint32_t generation_of(std::uint64_t c) {
-    return static_cast<std::uint32_t>(c >> 32);
-  }
-  static std::uint32_t chunks_of(std::uint64_t c) { return (c >> 16) & 0xffff; }
-  static std::uint32_t next_of(std::uint64_t c) { return c & 0xffff; }
-  void work(std::uint64_t generation) {
-    std::uint64_t c = claim_.load(std::memory_order_acquire);
-    while (generation_of(c) == static_cast<std::uint32_t>(generation) && next_of(c) < chunks_of(c))
-      if (claim_.compare_exchange_weak(c, c + 1, std::memory_order_acq_rel,
-                                       std::memory_order_acquire)) {
-        task_(context_, next_of(c));  // task_ was written before the claimed generation
-        if (done_.fetch_add(1, std::memory_order_acq_rel) + 1 == chunks_of(c)) done_.notify_one();
-        c = claim_.load(std::memory_order_acquire);
-      }
-  }
-  void serve() {
-    std::uint32_t seen = 0;
-    auto idle = Clock::now();
-    for (;;) {
-      const std::uint64_t c = claim_.load(std::memory_order_acquire);
-      if (generation_of(c) != seen) {
-        seen = generation_of(c);
-        work(seen);
-        idle = Clock::now();
-      } else if (stop_.load(std::memory_order_acquire)) {
-        return;
-      } else if (Clock::now() - idle > kSpin) {
-        claim_.wait(c, std::memory_order_acquire);
-      }
-    }
-  }
-  void (*task_)(void*, std::uint32_t) = nullptr;
-  void* context_ = nullptr;
-  std::atomic<std::uint64_t> claim_ = 0;
-  std::atomic<std::uint32_t> done_ = 0;
-  std::atomic<bool> stop_ = false;
-  std::uint64_t generation_ = 0;  // the caller's
-  std::thread thread_;
-};
-}  // namespace
-
 bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   const std::size_t n = blocks_ * kBlock;
   constexpr std::size_t kB2 = kBlock * kBlock;
@@ -752,7 +671,7 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   // the sums do not depend on which thread ran which run.
   const bool parallel =
       parallel_ && pairs.size() >= kParallelBlocks && std::thread::hardware_concurrency() > 1;
-  StepHelper helper(parallel);
+  detail::StepHelper helper(parallel);
   constexpr std::uint32_t kChunks = 4;
   std::size_t chunk_begin[kChunks + 1] = {0};
   {
