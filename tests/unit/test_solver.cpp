@@ -507,7 +507,8 @@ TEST_CASE("normal equations: add_terms is the regularisers, then the rows", "[so
 }
 
 TEST_CASE("normal equations: CG on two threads solves the step CG on one does", "[solver]") {
-  // A system past kParallelBlocks blocks: the product's halves are summed on two threads.
+  // A system past kParallelBlocks blocks: the product's chunks are summed on two threads, into
+  // vectors of their own added in a fixed order, so the step is one thread's bit for bit.
   const auto graph = grid_graph(20, 0.005f);
   const tracker::SolverParams weights;
   const auto params = perturbed(graph.size(), 9);
@@ -526,14 +527,9 @@ TEST_CASE("normal equations: CG on two threads solves the step CG on one does", 
   REQUIRE(two.solve(1e-3, again));
   CHECK(again == d2);  // bit for bit on every run
   CHECK(two.gradient() == one.gradient());
-  double step = 0, diff = 0;
-  for (std::size_t i = 0; i < d1.size(); ++i) {
-    step = std::max(step, std::abs(d1[i]));
-    diff = std::max(diff, std::abs(d2[i] - d1[i]));
-  }
-  REQUIRE(step > 0);
-  CHECK(diff < 1e-7 * step);
-  CHECK(two.last_iterations() > 10);
+  CHECK(d2 == d1);
+  CHECK(two.last_iterations() == one.last_iterations());
+  CHECK(two.last_iterations() > 10);  // (that the steps solve their systems: the tests below)
 }
 
 TEST_CASE("normal equations: two-level CG solves the same step in a third of the iterations",

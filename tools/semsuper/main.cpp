@@ -1,5 +1,9 @@
 // semsuper: command-line entry point. Every failure ends in one line on stderr and a non-zero
 // exit code: 1 failure, 2 wrong usage, 3 no usable Vulkan device.
+#if __has_include(<malloc.h>)
+#include <malloc.h>
+#endif
+
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -50,6 +54,13 @@ void print_overview(std::ostream& out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef M_TRIM_THRESHOLD
+  // A frame allocates and frees the same few-MB buffers (solver rows, normal equations) again
+  // and again; glibc's default returns them to the system and maps them afresh, and the page
+  // faults cost up to 9 ms a frame in a VM (docs/performance.md). Keep freed memory for reuse.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
   namespace cli = semsuper::cli;
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {

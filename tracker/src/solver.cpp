@@ -171,9 +171,31 @@ DeformationParams warm_start(const DeformationParams& last, std::size_t nodes, d
   return x;
 }
 
+namespace {
+// Four doubles (GCC / Clang vector extensions: one AVX register, two SSE2 ones where AVX is
+// not there), for the hot loops' whole-vector arithmetic.
+using V4 = double __attribute__((vector_size(32)));
+// Unaligned loads and stores (V4s by reference: by value they would change the ABI).
+inline void load4(V4& v, const double* p) {
+  std::memcpy(&v, p, sizeof v);
+}
+inline void store4(double* p, const V4& v) {
+  std::memcpy(p, &v, sizeof v);
+}
+}  // namespace
+
+// AVX2 / FMA clones of the hot loops, chosen at load time (x86-64 GCC / Clang). Not under
+// ThreadSanitizer: it instruments the clones' resolver, which runs before it starts.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_THREAD__)
+#define SEMSUPER_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SEMSUPER_VECTOR_CLONES
+#endif
+
 struct NormalEquations::Assembled {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (a, b), a <= b
   std::vector<double> values;  // 49 per pair, row-major; diagonal blocks without their diagonal
+  std::vector<double> padded;  // the same, each row padded to 8 (56 per pair): CG's product
   Eigen::MatrixXd coarse;      // P^T A P of the same blocks (coarse space set), without diag_
   std::vector<std::int64_t> diagonal;  // per block: its (b, b) entry of `pairs`, -1 if none
 };
@@ -256,7 +278,10 @@ NormalEquations::NormalEquations(std::size_t blocks)
       g_(blocks * kBlock, 0.0),
       a_(std::make_unique<Assembled>()),
       groups_(std::make_unique<GroupTable>()) {
-  if (blocks <= kDenseIndexBlocks) dense_.assign(blocks * blocks, -1);
+  if (blocks <= kDenseIndexBlocks)
+    dense_.assign(blocks * blocks, -1);
+  else
+    for (Part& part : parts_) part.index.reserve(blocks * 16);
   // T_g (row 0) meets every data row: it alone is about a third of the work.
   split_ = static_cast<std::uint32_t>(std::max<std::size_t>(1, blocks / 4));
 }
@@ -479,10 +504,8 @@ void NormalEquations::add_rows_after(std::span<const Rows> terms,
 
 namespace {
 // One group's sums: kMaxIds blocks (T_g and up to 4 nodes), their 7 x 7 products padded to 8
-// columns, as two 4-double vectors (GCC / Clang vector extensions; two SSE2 registers each
-// where AVX is not there), so that the inner loop is whole vectors.
+// columns, as two V4s, so that the inner loop is whole vectors.
 constexpr int kMaxIds = 5;
-using V4 = double __attribute__((vector_size(32)));
 struct GroupSums {
   V4 jtj[kMaxIds][kMaxIds][kBlock][2];
   V4 jtr[kMaxIds][2];
@@ -490,10 +513,7 @@ struct GroupSums {
 
 // The group's rows into `sums` for the block rows i with own[i] (and columns k >= i): each
 // row's segments (repeated nodes merged) s_i, then s_i s_k^T and s_i r.
-// (Not under ThreadSanitizer: it instruments the clones' resolver, which runs before it starts.)
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_THREAD__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+SEMSUPER_VECTOR_CLONES
 void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_t* ids, int n,
                const bool* own, GroupSums& sums) {
   for (std::uint32_t q = 0; q < count; ++q) {
@@ -584,6 +604,46 @@ double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
   return cost;
 }
 
+namespace {
+// y += A x over the stored pairs [begin, end) (sorted by a): y_a += B x_b and, off the
+// diagonal, y_b += B^T x_a. x, y and B's rows padded to 8, so that a row is two V4s; y_a's
+// rows are kept as vectors over a run of pairs with the same a and summed across at its end.
+SEMSUPER_VECTOR_CLONES
+void block_product(const double* padded, const std::pair<std::uint32_t, std::uint32_t>* pairs,
+                   std::size_t begin, std::size_t end, const double* x, double* y) {
+  for (std::size_t k = begin; k < end;) {
+    const std::uint32_t a = pairs[k].first;
+    const double* xa = x + std::size_t{a} * 8;
+    V4 acc[kBlock] = {};
+    for (; k < end && pairs[k].first == a; ++k) {
+      const std::uint32_t b = pairs[k].second;
+      const double* B = padded + k * kBlock * 8;
+      V4 xb0, xb1, yb0 = {}, yb1 = {};
+      load4(xb0, x + std::size_t{b} * 8);
+      load4(xb1, x + std::size_t{b} * 8 + 4);
+      for (int i = 0; i < kBlock; ++i) {
+        V4 r0, r1;
+        load4(r0, B + i * 8);
+        load4(r1, B + i * 8 + 4);
+        acc[i] += r0 * xb0 + r1 * xb1;
+        yb0 += xa[i] * r0;
+        yb1 += xa[i] * r1;
+      }
+      if (a != b) {
+        double* yb = y + std::size_t{b} * 8;
+        V4 y0, y1;
+        load4(y0, yb);
+        load4(y1, yb + 4);
+        store4(yb, y0 + yb0);
+        store4(yb + 4, y1 + yb1);
+      }
+    }
+    for (int i = 0; i < kBlock; ++i)
+      y[std::size_t{a} * 8 + i] += acc[i][0] + acc[i][1] + acc[i][2] + acc[i][3];
+  }
+}
+}  // namespace
+
 bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   const std::size_t n = blocks_ * kBlock;
   constexpr std::size_t kB2 = kBlock * kBlock;
@@ -651,6 +711,10 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     } else {
       a_->coarse.resize(0, 0);
     }
+    a_->padded.assign(a_->pairs.size() * kBlock * 8, 0.0);
+    for (std::size_t k = 0; k < a_->pairs.size(); ++k)
+      for (int i = 0; i < kBlock; ++i)
+        std::copy_n(&a_->values[k * kB2 + i * kBlock], kBlock, &a_->padded[(k * kBlock + i) * 8]);
     assembled_ = true;
   }
   // Marquardt damping, with a floor so parameters no term sees stay put.
@@ -663,12 +727,10 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     for (int c = 0; c < kBlock; ++c) rhs[b * kBlock + c] = 0.0;
   // y = A x over the 7x7 blocks (the upper ones stored; the lower ones are their transposes):
   // one index pair per 49 values, where a scalar sparse matrix reads one index per value.
-  using Block = Eigen::Map<const Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>>;
   const auto& pairs = a_->pairs;
-  const double* values = a_->values.data();
-  // On two threads from kParallelBlocks blocks: the pairs in kChunks runs of equal products,
-  // the first into y, the others each into its own vector, added to y in a fixed order, so
-  // the sums do not depend on which thread ran which run.
+  // The pairs in kChunks runs of equal products, each summed into its own vector and the
+  // vectors added to D x in a fixed order: on two threads from kParallelBlocks blocks, the
+  // same sums on one.
   const bool parallel =
       parallel_ && pairs.size() >= kParallelBlocks && std::thread::hardware_concurrency() > 1;
   detail::StepHelper helper(parallel);
@@ -684,33 +746,23 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     }
     chunk_begin[kChunks] = pairs.size();
   }
-  std::vector<Eigen::VectorXd> partial(parallel ? kChunks : 0);
-  auto product = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y, std::size_t begin,
-                     std::size_t end) {
-    for (std::size_t k = begin; k < end; ++k) {
-      const auto [a, b] = pairs[k];
-      const Block B(values + k * kB2);
-      y.segment<kBlock>(a * kBlock).noalias() += B * x.segment<kBlock>(b * kBlock);
-      if (a != b)
-        y.segment<kBlock>(b * kBlock).noalias() += B.transpose() * x.segment<kBlock>(a * kBlock);
-    }
-  };
+  // Sized here: a chunk must not allocate (nor throw) on the helper thread.
+  std::vector<double> x8(blocks_ * 8, 0.0), partial(kChunks * blocks_ * 8);
   auto apply = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y) {
-    if (!parallel) {
-      y = d.cwiseProduct(x);
-      product(x, y, 0, pairs.size());
-      return;
-    }
+    for (std::size_t b = 0; b < blocks_; ++b)
+      std::copy_n(&x[static_cast<Eigen::Index>(b * kBlock)], kBlock, &x8[b * 8]);
     auto chunk = [&](std::uint32_t c) {
-      Eigen::VectorXd& into = c == 0 ? y : partial[c];
-      if (c == 0)
-        y = d.cwiseProduct(x);
-      else
-        into.setZero(static_cast<Eigen::Index>(n));
-      product(x, into, chunk_begin[c], chunk_begin[c + 1]);
+      double* into = &partial[c * blocks_ * 8];
+      std::fill_n(into, blocks_ * 8, 0.0);
+      block_product(a_->padded.data(), pairs.data(), chunk_begin[c], chunk_begin[c + 1], x8.data(),
+                    into);
     };
     helper.run(kChunks, chunk);
-    for (std::uint32_t c = 1; c < kChunks; ++c) y += partial[c];
+    y = d.cwiseProduct(x);
+    for (std::uint32_t c = 0; c < kChunks; ++c)
+      for (std::size_t b = 0; b < blocks_; ++b)
+        for (int i = 0; i < kBlock; ++i)
+          y[static_cast<Eigen::Index>(b * kBlock + i)] += partial[(c * blocks_ + b) * 8 + i];
   };
   // Preconditioned conjugate gradients, step for step as Eigen's ConjugateGradient: Jacobi, or
   // with a coarse space block-Jacobi plus the coarse solve (incomplete Cholesky was slower, and

@@ -62,10 +62,11 @@ class NormalEquations {
     std::span<const float> rows;
     std::uint32_t count = 0;
   };
-  /// Adds solver rows (every term's; invalid rows are skipped). From kParallelRows rows in all,
-  /// two threads share the work by block row: each sums the blocks (a, b) of its rows a, in
-  /// row order, so the sums are those of one thread, bit for bit. Throws std::out_of_range for
-  /// a row naming a node the system does not have.
+  /// Adds solver rows (every term's; invalid rows are skipped). The rows on the same four
+  /// nodes are summed as a group, then added to their blocks; from kParallelRows rows in all two
+  /// threads share the blocks by block row. The sums do not depend on the threads, bit for bit,
+  /// and are add_residual's row by row up to rounding. Throws std::out_of_range for a row
+  /// naming a node the system does not have.
   void add_rows(std::span<const Rows> terms);
   void add_rows(std::span<const float> rows, std::uint32_t row_count) {
     const Rows one{rows, row_count};
@@ -128,7 +129,7 @@ class NormalEquations {
   };
   Part parts_[2];
   std::uint32_t split_ = 1;
-  std::vector<std::uint64_t> work_;  // per block row: blocks added by add_rows since clear()
+  std::vector<std::uint64_t> work_;  // per block row: add_rows' work since clear()
   // Where block (a, b) is stored in its part: a blocks x blocks table up to kDenseIndexBlocks
   // (16 MB), the parts' hash maps beyond.
   static constexpr std::size_t kDenseIndexBlocks = 2048;
