@@ -54,10 +54,9 @@ struct SolverParams {
   /// scaled with the scene; 0: always gn_iterations steps).
   double gn_min_step_m = 0.0;
   /// The step's linear solve (preconditioned conjugate gradients): relative residual
-  /// tolerance and iteration cap. A damped step needs descent, not exactness: 1e-4 instead of
-  /// 1e-5 is as accurate over three draws of each preset with 40 CG iterations a solve instead
-  /// of 50 (docs/performance.md).
-  double cg_tolerance = 1e-4;
+  /// tolerance and iteration cap. A damped step needs descent, not exactness; but at 1e-4 the
+  /// paper's SuPer row tracked worse (docs/performance.md, "CG tolerance").
+  double cg_tolerance = 1e-5;
   std::uint32_t cg_max_iterations = 200;
   /// Two-level preconditioner: graph nodes grouped in cubes of this many mean edge lengths move
   /// as rigid bodies in a coarse solve added to block-Jacobi (0: Jacobi alone). Halves the CG
