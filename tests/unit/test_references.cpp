@@ -181,4 +181,10 @@ TEST_CASE("node index: nodes flung far apart or not finite neither fail nor chan
   CHECK(again.weights == near.weights);
   CHECK(!index.skin(glm::vec3(5.0f, 5.0f, 5.0f)).valid);  // nothing within reach there
   CHECK(index.skin(glm::vec3(1e4f, -1e4f, 1e4f)).nodes[0] == 6);
+  // Past the key's range the neighbouring cells share a key: the lone node there is found
+  // once, with all the weight (not four times at a quarter).
+  const auto lone = index.skin(glm::vec3(-3e7f, 2e7f, 0.1f));
+  REQUIRE(lone.valid);
+  CHECK(lone.nodes[0] == 7);
+  CHECK(lone.weights[0] == Approx(1.0f));
 }

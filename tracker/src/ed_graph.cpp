@@ -4,6 +4,7 @@
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -220,10 +221,16 @@ Skinning NodeIndex::skin(const glm::vec3& p, int label,
   std::array<std::pair<float, std::uint32_t>, 4> best;
   best.fill({std::numeric_limits<float>::infinity(), 0});
   const glm::dvec3 c = glm::floor(glm::dvec3(p) / double{cell_});
+  std::array<std::uint64_t, 27> seen;  // neighbours past the key's range share a key: once each
+  std::size_t visited = 0;
   for (int z = -1; z <= 1; ++z)
     for (int y = -1; y <= 1; ++y)
       for (int x = -1; x <= 1; ++x) {
-        const auto cell = cells_.find(grid_cell_key(c + glm::dvec3(x, y, z)));
+        const std::uint64_t key = grid_cell_key(c + glm::dvec3(x, y, z));
+        if (std::find(seen.begin(), seen.begin() + visited, key) != seen.begin() + visited)
+          continue;
+        seen[visited++] = key;
+        const auto cell = cells_.find(key);
         if (cell == cells_.end()) continue;
         for (auto j : cell->second) {
           const float d = glm::length(p - graph_.positions[j]);

@@ -194,9 +194,10 @@ inline void store4(double* p, const V4& v) {
 
 struct NormalEquations::Assembled {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (a, b), a <= b
-  std::vector<double> values;  // 49 per pair, row-major; diagonal blocks without their diagonal
-  std::vector<double> padded;  // the same, each row padded to 8 (56 per pair): CG's product
-  Eigen::MatrixXd coarse;      // P^T A P of the same blocks (coarse space set), without diag_
+  // 56 per pair: the 7x7 block row-major, each row padded to 8 (CG's product reads a row as
+  // two vectors); diagonal blocks without their diagonal.
+  std::vector<double> values;
+  Eigen::MatrixXd coarse;  // P^T A P of the same blocks (coarse space set), without diag_
   std::vector<std::int64_t> diagonal;  // per block: its (b, b) entry of `pairs`, -1 if none
 };
 
@@ -472,14 +473,16 @@ void NormalEquations::add_rows_after(std::span<const Rows> terms,
   std::atomic<bool> abandon = false;
   std::latch first_done(1), grouped(1);
   std::thread second([&] {
+    bool signalled = false;  // first_done counts down once
     try {
       if (first) first();
+      signalled = true;
       first_done.count_down();
       grouped.wait();
       if (!abandon) add_row_part(1);
     } catch (...) {
       failed = std::current_exception();
-      first_done.count_down();  // at most once: a throw after it comes from add_row_part
+      if (!signalled) first_done.count_down();
     }
   });
   try {
@@ -575,7 +578,8 @@ void NormalEquations::add_row_part(int part) {
     for (int i = 0; i < n; ++i) {
       if (!own[i]) continue;
       for (int c = 0; c < kBlock; ++c) g_[ids[i] * kBlock + c] += sums.jtr[i][c / 4][c % 4];
-      // The work of a block: its rows' products plus its scatter (about 4 rows' worth).
+      // The work of a block: its rows' products plus its scatter, weighted as 4 rows (not
+      // tuned: with 0 to 24 the threads' times on lab rows stayed within 10-25 % of each other).
       work_[ids[i]] += (std::uint64_t{count} + 4) * static_cast<std::uint64_t>(n - i);
       for (int k = i; k < n; ++k) {
         double* B = block(ids[i], ids[k]);
@@ -648,6 +652,7 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
   const std::size_t n = blocks_ * kBlock;
   constexpr std::size_t kB2 = kBlock * kBlock;
   if (!assembled_) {
+    constexpr std::size_t kRow = 8, kStored = kBlock * kRow;  // a_->values' layout
     // The blocks the solve uses (those of fixed blocks dropped), copied contiguously with the
     // diagonal of the diagonal blocks moved into diag_ (the damping changes only that).
     auto fixed = [&](std::uint32_t b) {
@@ -655,7 +660,6 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     };
     diag_.assign(n, 0.0);
     a_->pairs.clear();
-    a_->values.clear();
     // In (a, b) order: the product below then walks x and y forward.
     struct Stored {
       std::pair<std::uint32_t, std::uint32_t> key;
@@ -668,17 +672,18 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
           stored.push_back({part.keys[k], &part.data[k * kB2]});
     std::sort(stored.begin(), stored.end(),
               [](const Stored& x, const Stored& y) { return x.key < y.key; });
-    for (const auto& [key, values] : stored) {
-      const auto [a, b] = key;
-      a_->pairs.push_back(key);
-      a_->values.insert(a_->values.end(), values, values + kB2);
-      if (a == b) {
-        double* B = &a_->values[a_->values.size() - kB2];
+    a_->values.assign(stored.size() * kStored, 0.0);
+    for (std::size_t k = 0; k < stored.size(); ++k) {
+      const auto [a, b] = stored[k].key;
+      a_->pairs.push_back(stored[k].key);
+      double* B = &a_->values[k * kStored];
+      for (int i = 0; i < kBlock; ++i)
+        std::copy_n(stored[k].values + i * kBlock, kBlock, B + i * kRow);
+      if (a == b)
         for (int c = 0; c < kBlock; ++c) {
-          diag_[a * kBlock + c] += B[c * kBlock + c];
-          B[c * kBlock + c] = 0.0;
+          diag_[a * kBlock + c] += B[c * kRow + c];
+          B[c * kRow + c] = 0.0;
         }
-      }
     }
     for (const std::uint32_t b : fixed_)
       for (int c = 0; c < kBlock; ++c) diag_[b * kBlock + c] = 1.0;
@@ -693,11 +698,11 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
       a_->coarse.setZero(kBlock * coarse_.count, kBlock * coarse_.count);
       for (std::size_t k = 0; k < a_->pairs.size(); ++k) {
         const auto [a, b] = a_->pairs[k];
-        const double* B = &a_->values[k * kB2];
+        const double* B = &a_->values[k * kStored];
         M7 bp = M7::Zero();  // B P_b
         for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
           const auto& p = prolongation_[e];
-          for (int i = 0; i < kBlock; ++i) bp(i, p.col) += B[i * kBlock + p.row] * p.value;
+          for (int i = 0; i < kBlock; ++i) bp(i, p.col) += B[i * kRow + p.row] * p.value;
         }
         M7 m = M7::Zero();  // P_a^T B P_b
         for (std::uint32_t e = prolongation_begin_[a]; e < prolongation_begin_[a + 1]; ++e) {
@@ -711,10 +716,6 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     } else {
       a_->coarse.resize(0, 0);
     }
-    a_->padded.assign(a_->pairs.size() * kBlock * 8, 0.0);
-    for (std::size_t k = 0; k < a_->pairs.size(); ++k)
-      for (int i = 0; i < kBlock; ++i)
-        std::copy_n(&a_->values[k * kB2 + i * kBlock], kBlock, &a_->padded[(k * kBlock + i) * 8]);
     assembled_ = true;
   }
   // Marquardt damping, with a floor so parameters no term sees stay put.
@@ -754,7 +755,7 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     auto chunk = [&](std::uint32_t c) {
       double* into = &partial[c * blocks_ * 8];
       std::fill_n(into, blocks_ * 8, 0.0);
-      block_product(a_->padded.data(), pairs.data(), chunk_begin[c], chunk_begin[c + 1], x8.data(),
+      block_product(a_->values.data(), pairs.data(), chunk_begin[c], chunk_begin[c + 1], x8.data(),
                     into);
     };
     helper.run(kChunks, chunk);
@@ -796,7 +797,9 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     std::vector<M7> block_inverse(use_coarse ? blocks_ : 0);
     for (std::size_t b = 0; b < block_inverse.size(); ++b) {
       M7 m = M7::Zero();
-      if (a_->diagonal[b] >= 0) m = Eigen::Map<const M7>(&a_->values[a_->diagonal[b] * kB2]);
+      if (a_->diagonal[b] >= 0)  // rows 8 apart (a_->values' padding)
+        m = Eigen::Map<const M7, 0, Eigen::OuterStride<8>>(
+            &a_->values[static_cast<std::size_t>(a_->diagonal[b]) * kBlock * 8]);
       m.diagonal() += d.segment<kBlock>(kBlock * b);
       Eigen::LLT<M7> llt(m);
       if (llt.info() == Eigen::Success)

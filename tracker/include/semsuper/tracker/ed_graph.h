@@ -65,13 +65,13 @@ struct Skinning {
   bool valid = false;
 };
 
-/// Nearest-node queries on a uniform grid over the node positions.
 /// A hash key for a grid cell given by its integer coordinates (floor(p / size) per axis): 21
 /// bits an axis. Cells beyond +-2^20, or not finite, share the border cells: the key only
 /// prunes, callers decide by exact distances (NodeIndex) or accept a coarser grouping
 /// (coarse_space).
 std::uint64_t grid_cell_key(const glm::dvec3& cell);
 
+/// Nearest-node queries on a uniform grid over the node positions.
 class NodeIndex {
  public:
   NodeIndex(const EdGraph& graph, double reach_factor);
