@@ -71,8 +71,11 @@ Buffer::Buffer(Context& context, VkDeviceSize size_bytes) : context_(&context), 
         req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, kHostAccess);
     SEMSUPER_VK(vkAllocateMemory(device, &alloc, nullptr, &memory_));
     SEMSUPER_VK(vkBindBufferMemory(device, buffer_, memory_, 0));
-    if ((context.memory_type_flags(alloc.memoryTypeIndex) & kHostAccess) == kHostAccess)
+    const VkMemoryPropertyFlags flags = context.memory_type_flags(alloc.memoryTypeIndex);
+    if ((flags & kHostAccess) == kHostAccess) {
       SEMSUPER_VK(vkMapMemory(device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
+      cached_ = (flags & VK_MEMORY_PROPERTY_HOST_CACHED_BIT) != 0;
+    }
   } catch (...) {
     release();
     throw;
@@ -88,7 +91,8 @@ Buffer::Buffer(Buffer&& other) noexcept
       buffer_(std::exchange(other.buffer_, VK_NULL_HANDLE)),
       memory_(std::exchange(other.memory_, VK_NULL_HANDLE)),
       size_(std::exchange(other.size_, 0)),
-      mapped_(std::exchange(other.mapped_, nullptr)) {}
+      mapped_(std::exchange(other.mapped_, nullptr)),
+      cached_(std::exchange(other.cached_, false)) {}
 
 Buffer& Buffer::operator=(Buffer&& other) noexcept {
   if (this != &other) {
@@ -98,6 +102,7 @@ Buffer& Buffer::operator=(Buffer&& other) noexcept {
     memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
     size_ = std::exchange(other.size_, 0);
     mapped_ = std::exchange(other.mapped_, nullptr);
+    cached_ = std::exchange(other.cached_, false);
   }
   return *this;
 }
@@ -109,6 +114,7 @@ void Buffer::release() noexcept {
   memory_ = VK_NULL_HANDLE;
   buffer_ = VK_NULL_HANDLE;
   mapped_ = nullptr;
+  cached_ = false;
 }
 
 void Buffer::upload_bytes(std::span<const std::byte> data, VkDeviceSize offset) {
@@ -126,10 +132,14 @@ void Buffer::upload_bytes(std::span<const std::byte> data, VkDeviceSize offset) 
   });
 }
 
+const std::byte* Buffer::host_view() const {
+  return cached_ && context_->read_in_place() ? static_cast<const std::byte*>(mapped_) : nullptr;
+}
+
 void Buffer::download_bytes(std::span<std::byte> data, VkDeviceSize offset) const {
   check_range(offset, data.size(), size_, "Buffer::download");
   if (data.empty()) return;
-  if (mapped_) {
+  if (cached_) {
     std::memcpy(data.data(), static_cast<const std::byte*>(mapped_) + offset, data.size());
     return;
   }

@@ -102,6 +102,7 @@ Context::Context(const ContextOptions& options) {
   wait_after_each_dispatch_ =
       options.wait_after_each_dispatch || env_flag("SEMSUPER_SYNC_DISPATCH");
   profile_kernels_ = options.profile_kernels || env_flag("SEMSUPER_PROFILE_KERNELS");
+  read_in_place_ = options.read_in_place;
   try {
     create_instance(options);
     select_device(options);

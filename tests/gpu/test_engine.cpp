@@ -62,6 +62,30 @@ TEST_CASE("typed buffers and images round-trip their contents", "[engine]") {
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
+TEST_CASE("host_view reads a buffer in place where its memory is host cached", "[engine]") {
+  auto& ctx = test::gpu();
+  const std::vector<float> data{1, 2, 3, 4, 5};
+  engine::TypedBuffer<float> buffer(ctx, std::span<const float>(data));
+  const auto view = buffer.host_view();
+  if (view.empty()) {
+    SUCCEED("this device's buffers are not host cached: every read is a copy");
+  } else {
+    CHECK(std::vector<float>(view.begin(), view.end()) == data);
+    buffer.upload(std::vector<float>{9}, 2);  // the view is the memory, not a copy
+    CHECK(view[2] == 9.0f);
+    engine::TypedBuffer<float> moved = std::move(buffer);
+    CHECK(moved.host_view().data() == view.data());
+    CHECK(buffer.host_view().empty());
+  }
+  engine::ContextOptions o;
+  o.read_in_place = false;
+  engine::Context copies(o);
+  engine::TypedBuffer<float> copied(copies, std::span<const float>(data));
+  CHECK(copied.host_view().empty());
+  CHECK(copied.download() == data);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
 TEST_CASE("buffers are move-only owners", "[engine]") {
   auto& ctx = test::gpu();
   engine::TypedBuffer<float> a(ctx, std::vector<float>{1, 2, 3});

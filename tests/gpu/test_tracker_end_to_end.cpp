@@ -27,8 +27,9 @@ struct Outcome {
 // `edit_depth(k, depth)` may change frame k's depth before tracking.
 using DepthEdit = std::function<void(std::uint32_t, std::vector<float>&)>;
 Outcome run(const synth::SynthParams& sp, std::optional<std::uint32_t> blank_frame = std::nullopt,
-            const tracker::TrackerParams& params = {}, const DepthEdit& edit_depth = {}) {
-  auto& ctx = test::gpu();
+            const tracker::TrackerParams& params = {}, const DepthEdit& edit_depth = {},
+            engine::Context* context = nullptr) {
+  auto& ctx = context ? *context : test::gpu();
   const synth::SceneGenerator gen(sp);
   const auto ci = gen.camera();
   const tracker::CameraIntrinsics cam = test::intrinsics_of(ci);
@@ -108,6 +109,34 @@ TEST_CASE("tracker: two runs on the same input give identical tracks", "[tracker
     CHECK(a.frames[k].surfels == b.frames[k].surfels);
     CHECK(a.frames[k].cost_after == b.frames[k].cost_after);
   }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+// Where the host maps the device's memory (lavapipe) the solver reads the terms' rows in place
+// while later evaluations write other buffers; Levenberg-Marquardt with the same-pairs test
+// keeps the most evaluations alive (the current one, each trial). A buffer reused too early
+// would change the tracks.
+TEST_CASE("tracker: rows read in place and rows copied give identical tracks", "[tracker][e2e]") {
+  auto p = synth::preset("tiny");
+  p.frames = 4;
+  tracker::TrackerParams params;
+  params.solver.optimiser = tracker::SolverParams::Optimiser::lm;
+  params.solver.accept = tracker::SolverParams::Accept::same_pairs;
+  params.flow.weight = 0.3;  // a second term with rows in place
+  engine::ContextOptions o;
+  o.read_in_place = false;
+  engine::Context copies(o);
+  const auto a = run(p, std::nullopt, params), b = run(p, std::nullopt, params, {}, &copies);
+  CHECK(a.predictions == b.predictions);
+  REQUIRE(a.frames.size() == b.frames.size());
+  std::uint32_t rejected = 0;
+  for (std::size_t k = 0; k < a.frames.size(); ++k) {
+    CHECK(a.frames[k].cost_after == b.frames[k].cost_after);
+    CHECK(a.frames[k].evaluations == b.frames[k].evaluations);
+    if (a.frames[k].evaluations > a.frames[k].lm_iterations + 1)  // iterations + rejections + 1
+      rejected += a.frames[k].evaluations - a.frames[k].lm_iterations - 1;
+  }
+  CHECK(rejected > 0);  // trials were rejected: the current evaluation outlived later ones
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 

@@ -903,11 +903,11 @@ std::pair<double, double> same_pair_costs(const Evaluation& a, const Evaluation&
     if (k == terms) break;
     const TermEvaluation &ta = a.terms[k], &tb = b.terms[k];
     auto row = [](const TermEvaluation& t, std::uint32_t i) {
-      return &t.rows[std::size_t{i} * kIcpRowFloats];
+      return &t.row_data()[std::size_t{i} * kIcpRowFloats];
     };
     if (ta.key == TermEvaluation::RowKey::none || ta.key != tb.key ||
-        ta.rows.size() < std::size_t{ta.row_count} * kIcpRowFloats ||
-        tb.rows.size() < std::size_t{tb.row_count} * kIcpRowFloats) {
+        ta.row_data().size() < std::size_t{ta.row_count} * kIcpRowFloats ||
+        tb.row_data().size() < std::size_t{tb.row_count} * kIcpRowFloats) {
       ca += ta.cost;
       cb += tb.cost;
     } else if (ta.key == TermEvaluation::RowKey::position) {
@@ -996,7 +996,7 @@ SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& sp,
       const auto t0 = Clock::now();
       ne.clear();
       std::vector<NormalEquations::Rows> rows;
-      for (const auto& term : cur.terms) rows.push_back({term.rows, term.row_count});
+      for (const auto& term : cur.terms) rows.push_back({term.row_data(), term.row_count});
       ne.add_terms(rows, graph, x, sp);
       out.normal_equations_ms += ms_since(t0);
     }

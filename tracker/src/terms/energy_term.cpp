@@ -20,4 +20,30 @@ TermEvaluation from_partials(const engine::TypedBuffer<float>& partials, std::ui
   return e;
 }
 
+const engine::Buffer& RowBuffers::next(engine::Context& context, std::size_t floats) {
+  current_.reset();
+  std::size_t i = 0;  // the first buffer that only the pool holds
+  while (i < pool_.size() && pool_[i].use_count() > 1) ++i;
+  if (i == pool_.size()) pool_.emplace_back();
+  auto& b = pool_[i];
+  if (!b || b->count() < floats)
+    b = std::make_shared<engine::TypedBuffer<float>>(
+        context, std::max(floats, b ? b->count() * 3 / 2 : std::size_t{0}));
+  current_ = b;
+  return current_->buffer();
+}
+
+void RowBuffers::collect(TermEvaluation& e, std::uint32_t row_count) const {
+  const std::size_t floats = std::size_t{row_count} * kIcpRowFloats;
+  e.row_count = row_count;
+  const std::span<const float> view = current_->host_view();
+  if (!view.empty()) {
+    e.in_place = view.first(floats);
+    e.keep = current_;
+    return;
+  }
+  e.rows = current_->download();
+  e.rows.resize(floats);
+}
+
 }  // namespace semsuper::tracker

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "semsuper/engine/context.h"
 #include "semsuper/engine/recorder.h"
@@ -63,6 +64,22 @@ std::unique_ptr<EnergyTerm> make_render_term(engine::Context& context, const Tra
 /// A term's cost and count from its kernel's per-workgroup partials (cost, count per group),
 /// summed in double in group order (deterministic).
 TermEvaluation from_partials(const engine::TypedBuffer<float>& partials, std::uint32_t groups);
+
+/// A term's row buffers. Where the host reads the device's memory in place (lavapipe, UMA) an
+/// evaluation's rows are not copied: it keeps the buffer they are in, and the next evaluation
+/// records into one that no live evaluation holds (the solver keeps two or three alive: the
+/// current one, a trial, the LM's same-pairs test). Elsewhere one buffer, downloaded.
+class RowBuffers {
+ public:
+  /// The buffer to record this evaluation's rows into, at least `floats` long.
+  const engine::Buffer& next(engine::Context& context, std::size_t floats);
+  /// The rows recorded into the last next(), after the submission: `row_count` rows.
+  void collect(TermEvaluation& e, std::uint32_t row_count) const;
+
+ private:
+  std::vector<std::shared_ptr<engine::TypedBuffer<float>>> pool_;
+  std::shared_ptr<engine::TypedBuffer<float>> current_;
+};
 
 /// Grows a device buffer to at least `count` elements (by 1.5x, so buffers settle quickly).
 template <class T>

@@ -113,19 +113,17 @@ class FlowTerm final : public EnergyTerm {
     const std::uint32_t samples = FlowTermsKernel::sample_count(f.surfels.count, stride);
     row_count_ = 2 * samples;
     groups_ = kernel_.group_count(samples);
-    ensure(ctx_, rows_, std::size_t{row_count_} * kIcpRowFloats);
+    const engine::Buffer& rows = rows_.next(ctx_, std::size_t{row_count_} * kIcpRowFloats);
     ensure(ctx_, partials_, std::size_t{groups_} * 2);
     rec.begin_stage("flow_terms");
-    kernel_.record(rec, f.camera, f.surfels, nodes, *map_, stride, settings_, rows_.buffer(),
+    kernel_.record(rec, f.camera, f.surfels, nodes, *map_, stride, settings_, rows,
                    partials_.buffer());
     rec.end_stage();
   }
 
   TermEvaluation collect() override {
     TermEvaluation e = from_partials(partials_, groups_);
-    e.rows = rows_.download();
-    e.rows.resize(std::size_t{row_count_} * kIcpRowFloats);
-    e.row_count = row_count_;
+    rows_.collect(e, row_count_);
     return e;
   }
 
@@ -141,7 +139,8 @@ class FlowTerm final : public EnergyTerm {
   bool has_map_ = false;
   std::vector<float> prev_grey_, prev_depth_;
   std::vector<std::uint8_t> prev_excluded_, prev_labels_;
-  engine::TypedBuffer<float> rows_, partials_;
+  RowBuffers rows_;
+  engine::TypedBuffer<float> partials_;
   std::uint32_t row_count_ = 0, groups_ = 0;
 };
 

@@ -27,21 +27,19 @@ class IcpTerm final : public EnergyTerm {
     const std::uint32_t stride = f.stride_for(max_samples_);
     row_count_ = IcpTermsKernel::row_count(f.surfels.count, stride);
     groups_ = kernel_.group_count(row_count_);
-    ensure(ctx_, rows_, std::size_t{row_count_} * kIcpRowFloats);
+    const engine::Buffer& rows = rows_.next(ctx_, std::size_t{row_count_} * kIcpRowFloats);
     ensure(ctx_, partials_, std::size_t{groups_} * 2);
     IcpSettings s = base_;
     // Semantic weighting only where this frame has scores to weigh by.
     s.semantic = mode_ != SemanticIcp::none && f.maps.class_groups > 0 ? mode_ : SemanticIcp::none;
     rec.begin_stage("icp_terms");
-    kernel_.record(rec, f.camera, f.surfels, nodes, f.maps, stride, s, rows_.buffer(),
-                   partials_.buffer());
+    kernel_.record(rec, f.camera, f.surfels, nodes, f.maps, stride, s, rows, partials_.buffer());
     rec.end_stage();
   }
 
   TermEvaluation collect() override {
     TermEvaluation e = from_partials(partials_, groups_);
-    e.rows = rows_.download();
-    e.row_count = row_count_;
+    rows_.collect(e, row_count_);
     return e;
   }
 
@@ -51,7 +49,8 @@ class IcpTerm final : public EnergyTerm {
   std::uint32_t max_samples_;
   SemanticIcp mode_;
   IcpSettings base_;
-  engine::TypedBuffer<float> rows_, partials_;
+  RowBuffers rows_;
+  engine::TypedBuffer<float> partials_;
   std::uint32_t row_count_ = 0, groups_ = 0;
 };
 

@@ -15,8 +15,9 @@ namespace semsuper::engine {
 class Context;
 
 /// A device-local storage buffer. Where device-local memory is host visible (lavapipe, UMA,
-/// resizable BAR) it is mapped and copied directly; elsewhere transfers go through a staging
-/// buffer. Usable as storage, uniform, transfer source and destination.
+/// resizable BAR) it is mapped and written directly, and read directly where it is also host
+/// cached (reads of uncached memory, a discrete GPU's BAR, crawl); elsewhere transfers go
+/// through a staging buffer. Usable as storage, uniform, transfer source and destination.
 class Buffer {
  public:
   Buffer() = default;
@@ -33,6 +34,11 @@ class Buffer {
 
   void upload_bytes(std::span<const std::byte> data, VkDeviceSize offset = 0);
   void download_bytes(std::span<std::byte> data, VkDeviceSize offset = 0) const;
+  /// The buffer's memory as the host reads it in place (host visible, coherent and cached:
+  /// lavapipe, most integrated GPUs), or nullptr. Valid while the buffer lives; what the device
+  /// wrote is there once the submission that wrote it has been waited for.
+  /// Also nullptr where the context's options say no (ContextOptions::read_in_place).
+  const std::byte* host_view() const;
 
  private:
   void release() noexcept;
@@ -41,6 +47,7 @@ class Buffer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkDeviceSize size_ = 0;
   void* mapped_ = nullptr;  // non-null when the memory is host visible and coherent
+  bool cached_ = false;     // mapped_ and host cached: read in place
 };
 
 /// A Buffer holding `count` elements of trivially copyable T.
@@ -71,6 +78,11 @@ class TypedBuffer {
     std::vector<T> out(count_);
     buffer_.download_bytes(std::as_writable_bytes(std::span<T>(out)));
     return out;
+  }
+  /// Buffer::host_view as `count_` elements; empty where the host cannot read in place.
+  std::span<const T> host_view() const {
+    const std::byte* p = buffer_.host_view();
+    return p ? std::span<const T>(reinterpret_cast<const T*>(p), count_) : std::span<const T>();
   }
 
  private:

@@ -31,6 +31,9 @@ struct ContextOptions {
   /// (Recorder::kernel_times; `bench` writes median_kernel_ms; also enabled by
   /// SEMSUPER_PROFILE_KERNELS=1).
   bool profile_kernels = false;
+  /// Let the host read device memory it maps with caching in place (Buffer::host_view: the
+  /// solver's rows on lavapipe); false: every read is a copy (tests compare the two).
+  bool read_in_place = true;
 };
 
 /// An environment variable the engine reads (`semsuper --help` and the README list them).
@@ -94,6 +97,7 @@ class Context {
   bool validation_enabled() const { return validation_enabled_; }
   bool wait_after_each_dispatch() const { return wait_after_each_dispatch_; }
   bool profile_kernels() const { return profile_kernels_; }
+  bool read_in_place() const { return read_in_place_; }
   /// Validation warnings and errors collected since creation or the last clear.
   std::vector<std::string> validation_messages() const;
   void clear_validation_messages();
@@ -136,6 +140,7 @@ class Context {
   bool validation_enabled_ = false;
   bool wait_after_each_dispatch_ = false;
   bool profile_kernels_ = false;
+  bool read_in_place_ = true;
 
   friend VKAPI_ATTR VkBool32 VKAPI_CALL debug_callback(VkDebugUtilsMessageSeverityFlagBitsEXT,
                                                        VkDebugUtilsMessageTypeFlagsEXT,

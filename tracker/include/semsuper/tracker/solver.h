@@ -170,8 +170,13 @@ double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
 struct TermEvaluation {
   double cost = 0;
   std::uint32_t count = 0;  ///< residuals with a term (ICP: correspondences)
-  std::vector<float> rows;  ///< row_count * kIcpRowFloats, icp_terms' layout
+  std::vector<float> rows;  ///< row_count * kIcpRowFloats, icp_terms' layout (or `in_place`)
   std::uint32_t row_count = 0;
+  /// The rows read in place from device memory the host maps (lavapipe, UMA) instead of
+  /// copied into `rows`, and what keeps that memory from being reused while they are read.
+  std::span<const float> in_place;
+  std::shared_ptr<const void> keep;
+  std::span<const float> row_data() const { return keep ? in_place : std::span<const float>(rows); }
   /// How a row is known across evaluations (solver.accept same_pairs): by its position (a row
   /// per sample: ICP, flow), by the sample index in float [2] (compact rows, sorted: morph), or
   /// not at all (the whole cost is compared: render).
