@@ -132,7 +132,11 @@ TEST_CASE("flow_terms: the Jacobian equals central differences of the residual",
 namespace {
 
 // A fronto-parallel textured plane 10 cm away whose texture slides by `shift_px` along x: depth
-// and normals are the same in every frame, so point-to-plane ICP sees no motion at all.
+// and normals are the same in every frame, so point-to-plane ICP sees no motion at all. The
+// depth has 10 um of noise, fixed per pixel: on an exactly flat plane every disc covering a
+// pixel ties in depth, the splat renderer's lowest-index rule then picks the disc up and to the
+// left, and at flow.render_subsample 2 (4 surfels a rendered pixel) the model's image is
+// sampled half a pixel off (0.83 px on the first frame; docs/flow.md).
 constexpr std::uint32_t kW = 160, kH = 120;
 const CameraIntrinsics kCam{150.0f, 150.0f, 79.5f, 59.5f, kW, kH};
 
@@ -143,6 +147,11 @@ PlaneFrame sliding_plane(float shift_px, bool blank = false) {
   PlaneFrame f;
   const std::size_t n = std::size_t{kW} * kH;
   f.depth.assign(n, 0.1f);
+  std::uint32_t state = 12345;
+  for (auto& z : f.depth) {
+    state = state * 1664525u + 1013904223u;
+    z += 1e-5f * (static_cast<float>(state >> 8) / 16777216.0f - 0.5f);
+  }
   f.rgb.resize(3 * n);
   for (std::size_t i = 0; i < n; ++i) {
     const float x = static_cast<float>(i % kW) - shift_px, y = static_cast<float>(i / kW);
@@ -190,11 +199,15 @@ TEST_CASE("tracker: the flow term follows a texture sliding along a plane, ICP a
   params.fuse = false;  // the slid texture would otherwise be fused onto the still surfels
   const auto without = follow(params, 3);
   params.flow.weight = kPresetFlowWeight;
-  const auto with = follow(params, 3);
-  INFO("error without flow " << without.back() << " px, with " << with.back() << " px");
   CHECK(without.back() > 6.0);  // 8 px of motion, unseen
-  CHECK(with[0] < 0.5);
-  CHECK(with.back() < 0.5);
+  for (std::uint32_t subsample : {1u, 2u}) {  // the model rendered at full and at half size
+    params.flow.render_subsample = subsample;
+    const auto with = follow(params, 3);
+    INFO("render_subsample " << subsample << ": error without flow " << without.back()
+                             << " px, with " << with.back() << " px");
+    CHECK(with[0] < 0.5);
+    CHECK(with.back() < 0.5);
+  }
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 

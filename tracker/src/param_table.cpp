@@ -275,6 +275,8 @@ const std::vector<Entry>& table() {
       choice("flow.source", &P::flow, &W::source,
              {{"model", FlowParams::Source::model}, {"frame", FlowParams::Source::frame}},
              "flow from the model rendered in its last pose, or from the previous frame"),
+      number("flow.render_subsample", &P::flow, &W::render_subsample,
+             "flow.source model: render the model at 1/N of the frame's size"),
       number("flow.consistency_px", &P::flow, &W::consistency_px,
              "forward-backward check threshold"),
       number("flow.huber_px", &P::flow, &W::huber_px, "flow residuals beyond this are robust"),

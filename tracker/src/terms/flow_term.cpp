@@ -73,9 +73,21 @@ class FlowTerm final : public EnergyTerm {
 
   // flow.source model: the "previous image" is the model splat-rendered from the tracking
   // camera (its own submission: the preprocessing is still being recorded), with the rendered
-  // depth, and pixels no surfel covers excluded.
+  // depth, and pixels no surfel covers excluded; at 1/render_subsample of the frame's size,
+  // each rendered pixel repeated over the frame pixels it stands for.
   void render_model(const TermFrame& f) {
-    const std::uint32_t w = f.camera.width, h = f.camera.height;
+    const std::uint32_t W = f.camera.width, H = f.camera.height;
+    // A rendered pixel j stands for frame pixels d j ... d j + d - 1, its centre at
+    // d j + (d - 1) / 2.
+    const std::uint32_t d = params_.render_subsample;
+    CameraIntrinsics cam = f.camera;
+    cam.width = (W + d - 1) / d;
+    cam.height = (H + d - 1) / d;
+    cam.fx /= d;
+    cam.fy /= d;
+    cam.cx = (cam.cx + 0.5f) / d - 0.5f;
+    cam.cy = (cam.cy + 0.5f) / d - 0.5f;
+    const std::uint32_t w = cam.width, h = cam.height;
     if (!renderer_) {
       renderer_ = std::make_unique<SplatRenderer>(ctx_, w, h);
       own_ = std::make_unique<engine::Recorder>(ctx_);
@@ -86,26 +98,31 @@ class FlowTerm final : public EnergyTerm {
     // lab worse (1.73 -> 1.85 px; docs/flow.md). Only colour, label and depth are used.
     SplatSettings settings;
     settings.colour_only = true;
-    renderer_->record(*own_, RenderView{f.camera}, settings, f.surfels.count, *f.surfels.positions,
+    renderer_->record(*own_, RenderView{cam}, settings, f.surfels.count, *f.surfels.positions,
                       *f.surfels.normals, *f.surfels.colours,
                       f.surfels.class_groups > 0 ? f.surfels.scores : nullptr,
                       f.surfels.class_groups, Palette{});
     own_->end_stage();
     own_->submit_and_wait();
     const SplatImages img = renderer_->download();
-    const std::size_t n = std::size_t{w} * h;
+    const std::size_t n = std::size_t{W} * H;
     prev_grey_.assign(n, 0.5f);
     prev_depth_.assign(n, 0.0f);
     prev_excluded_.assign(n, 1);
     prev_labels_.assign(n, 255);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (img.colour[i].a < 0.5f) continue;
-      prev_labels_[i] = static_cast<std::uint8_t>(std::min(img.attributes[i].x, 255.0f));
-      const glm::vec4& c = img.colour[i];
-      prev_grey_[i] = (c.r + c.g + c.b) / 3.0f;
-      prev_depth_[i] = img.depth[i];
-      prev_excluded_[i] = 0;
-    }
+    // Each rendered pixel repeated over the d x d frame pixels it stands for (DIS's `fast`
+    // preset matches at 1/4 of the image, so at d = 2 it sees what a full rendering gives, up to
+    // which disc wins a pixel).
+    for (std::uint32_t y = 0; y < H; ++y)
+      for (std::uint32_t x = 0; x < W; ++x) {
+        const std::size_t o = std::size_t{y} * W + x, i = std::size_t{y / d} * w + x / d;
+        if (img.colour[i].a < 0.5f) continue;
+        prev_labels_[o] = static_cast<std::uint8_t>(std::min(img.attributes[i].x, 255.0f));
+        const glm::vec4& c = img.colour[i];
+        prev_grey_[o] = (c.r + c.g + c.b) / 3.0f;
+        prev_depth_[o] = img.depth[i];
+        prev_excluded_[o] = 0;
+      }
   }
 
   void record(engine::Recorder& rec, const TermFrame& f, const NodeTables& nodes) override {

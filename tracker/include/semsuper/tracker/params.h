@@ -166,6 +166,10 @@ struct FlowParams {
   /// is pulled back), or from the previous frame's image (errors add up over frames); measured
   /// in docs/results.md.
   enum class Source { model, frame } source = Source::model;
+  /// flow.source model: the model is rendered at 1/N of the frame's width and height and each
+  /// rendered pixel stands for N x N (1: full resolution). DIS's `fast` preset computes the flow
+  /// at 1/4 of the image anyway; at 2 the rendering costs a third (docs/flow.md).
+  std::uint32_t render_subsample = 2;
   /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
   float consistency_px = 1.0f;
   /// Residuals beyond this many pixels are down-weighted (Huber, by IRLS weights); 6 rather
