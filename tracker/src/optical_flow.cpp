@@ -175,6 +175,7 @@ struct OpticalFlow::Impl {
                                            : (params.preset == FlowParams::Preset::fast
                                                   ? cv::DISOpticalFlow::PRESET_FAST
                                                   : cv::DISOpticalFlow::PRESET_MEDIUM));
+    if (params.finest_scale >= 0) dis->setFinestScale(params.finest_scale);
     size = images;
     return dis.get();
   }

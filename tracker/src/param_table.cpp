@@ -69,7 +69,12 @@ Entry number(std::string key, G TrackerParams::*group, T G::*field, std::string 
               return number_text(p.*group.*field);
           },
           [group, field, key](TrackerParams& p, std::string_view v) {
-            if constexpr (std::is_integral_v<T>)
+            if constexpr (std::is_integral_v<T> && std::is_signed_v<T>) {
+              const double d = parse_number(key, v);
+              if (d != std::floor(d) || std::abs(d) > 2e9)
+                throw std::invalid_argument(key + ": '" + std::string(v) + "' is not an integer");
+              p.*group.*field = static_cast<T>(d);
+            } else if constexpr (std::is_integral_v<T>)
               p.*group.*field = static_cast<T>(parse_integer(key, v));
             else
               p.*group.*field = static_cast<T>(parse_number(key, v));
@@ -272,6 +277,8 @@ const std::vector<Entry>& table() {
               {"fast", FlowParams::Preset::fast},
               {"medium", FlowParams::Preset::medium}},
              "DIS preset"),
+      number("flow.finest_scale", &P::flow, &W::finest_scale,
+             "DIS: finest pyramid level matched (0 full, 1 half, 2 quarter; -1 the preset's)"),
       choice("flow.source", &P::flow, &W::source,
              {{"model", FlowParams::Source::model}, {"frame", FlowParams::Source::frame}},
              "flow from the model rendered in its last pose, or from the previous frame"),
