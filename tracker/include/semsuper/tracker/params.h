@@ -163,8 +163,9 @@ struct FlowParams {
   enum class Method { dis, farneback } method = Method::dis;
   enum class Preset { ultrafast, fast, medium } preset = Preset::fast;  ///< DIS only
   /// DIS: the finest pyramid level it matches on (0: the full image, 1: half, 2: a quarter);
-  /// -1: the preset's (ultrafast and fast 2, medium 1).
-  int finest_scale = -1;
+  /// -1: the preset's (ultrafast and fast 2, medium 1). 1 with `fast` tracks as `medium` does
+  /// and far better than `fast` alone, at ~2.5x its time (docs/flow.md).
+  int finest_scale = 1;
   /// Flow from the model splat-rendered in its last pose (its fused colours; a drifted model
   /// is pulled back), or from the previous frame's image (errors add up over frames); measured
   /// in docs/results.md.
