@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <thread>
 
 namespace semsuper::tracker {
 
@@ -162,22 +164,33 @@ inline long round_half_away(float v) {
 
 struct OpticalFlow::Impl {
   FlowParams params;
-  cv::Ptr<cv::DISOpticalFlow> dis;  // null: Farneback
-  cv::Size size;                    // of the images `dis` has seen
+  // DIS estimators; null: Farneback. Estimator 0 computes every flow once it has been given a
+  // seed: DIS keeps the last initial flow it was given and uses it in every later call, and that
+  // memory tracks `room` better (docs/flow.md). Until then a flow depends on its images only,
+  // and estimator 1 computes the backward flow at the same time as 0 the forward one.
+  cv::Ptr<cv::DISOpticalFlow> dis[2];
+  bool seeded = false;
+  cv::Size size;  // of the images the estimators have seen
 
   // OpenCV's DIS keeps state from the first image size it sees (a call at another size after
-  // it differs from a fresh estimator's by pixels): a new size gets a new estimator.
-  cv::DISOpticalFlow* estimator(cv::Size images) {
+  // it differs from a fresh estimator's by pixels): a new size gets new estimators.
+  cv::DISOpticalFlow* estimator(cv::Size images, int direction) {
     if (params.method != FlowParams::Method::dis) return nullptr;
-    if (!dis || images != size)
-      dis = cv::DISOpticalFlow::create(params.preset == FlowParams::Preset::ultrafast
-                                           ? cv::DISOpticalFlow::PRESET_ULTRAFAST
-                                           : (params.preset == FlowParams::Preset::fast
-                                                  ? cv::DISOpticalFlow::PRESET_FAST
-                                                  : cv::DISOpticalFlow::PRESET_MEDIUM));
-    if (params.finest_scale >= 0) dis->setFinestScale(params.finest_scale);
+    if (images != size) {
+      for (auto& d : dis) d.release();
+      seeded = false;
+    }
     size = images;
-    return dis.get();
+    auto& d = dis[direction];
+    if (!d) {
+      d = cv::DISOpticalFlow::create(params.preset == FlowParams::Preset::ultrafast
+                                         ? cv::DISOpticalFlow::PRESET_ULTRAFAST
+                                         : (params.preset == FlowParams::Preset::fast
+                                                ? cv::DISOpticalFlow::PRESET_FAST
+                                                : cv::DISOpticalFlow::PRESET_MEDIUM));
+      if (params.finest_scale >= 0) d->setFinestScale(params.finest_scale);
+    }
+    return d.get();
   }
 };
 
@@ -213,17 +226,42 @@ FlowMap OpticalFlow::compute(std::span<const float> prev, std::span<const float>
         blank(b) ? "blank image: no optical flow" : "blank previous image: no optical flow";
     return out;
   }
-  cv::DISOpticalFlow* dis = impl_->estimator(a.size());
+  cv::DISOpticalFlow* dis_fwd = impl_->estimator(a.size(), 0);
   const bool labelled =
       params.class_shift_px > 0 && prev_labels.size() == n && cur_labels.size() == n;
   if (labelled) out.shifts = class_shifts(a, b, prev_labels, cur_labels, params.class_shift_px);
+  if (!out.shifts.empty()) impl_->seeded = true;
+  // Unseeded: the backward flow on a second thread while this one computes the forward flow,
+  // with the same result as one after the other on one estimator.
+  const bool at_once = dis_fwd && !impl_->seeded && std::thread::hardware_concurrency() >= 2;
+  cv::DISOpticalFlow* dis_bwd = at_once ? impl_->estimator(a.size(), 1) : dis_fwd;
   cv::Mat fwd, bwd;
-  if (out.shifts.empty()) {
-    fwd = flow_of(a, b, dis);
-    bwd = flow_of(b, a, dis);
+  auto backward = [&] {
+    bwd = out.shifts.empty() ? flow_of(b, a, dis_bwd)
+                             : seeded_flow(b, a, cur_labels, out.shifts, -1.0f, dis_bwd);
+  };
+  std::exception_ptr failed;
+  std::thread helper;
+  if (at_once)
+    helper = std::thread([&] {
+      try {
+        backward();
+      } catch (...) {
+        failed = std::current_exception();
+      }
+    });
+  try {
+    fwd = out.shifts.empty() ? flow_of(a, b, dis_fwd)
+                             : seeded_flow(a, b, prev_labels, out.shifts, 1.0f, dis_fwd);
+  } catch (...) {
+    if (helper.joinable()) helper.join();
+    throw;
+  }
+  if (helper.joinable()) {
+    helper.join();
+    if (failed) std::rethrow_exception(failed);
   } else {
-    fwd = seeded_flow(a, b, prev_labels, out.shifts, 1.0f, dis);
-    bwd = seeded_flow(b, a, cur_labels, out.shifts, -1.0f, dis);
+    backward();
   }
   // Rows in parallel (OpenCV's pool), each counting its own valid pixels.
   const float t2 = params.consistency_px * params.consistency_px;
