@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <tuple>
 
 #include "semsuper/tracker/optical_flow.h"
 
@@ -68,6 +69,33 @@ TEST_CASE("optical flow: an estimator kept between frames gives what a fresh one
   std::size_t same = 0;
   for (std::size_t i = 0; i < fresh.texels.size(); ++i) same += again.texels[i] == fresh.texels[i];
   CHECK(same == fresh.texels.size());
+}
+
+TEST_CASE("optical flow: DIS matches down to the pyramid level nearest 320 px wide", "[flow]") {
+  // flow.finest_scale -1: level 1 at 640 px, 2 at 1280 px (the default was measured at 640).
+  for (auto [w, h, level] : {std::tuple{640u, 480u, 1}, std::tuple{1280u, 960u, 2}}) {
+    std::vector<float> a(std::size_t{w} * h), b(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const float x = static_cast<float>(i % w), y = static_cast<float>(i / w);
+      auto t = [&](float s) {
+        return 0.5f + 0.18f * std::sin(0.11f * (x - s) + 0.07f * y) +
+               0.15f * std::cos(0.09f * y - 0.13f * (x - s));
+      };
+      a[i] = t(0.0f);
+      b[i] = t(5.0f);
+    }
+    const std::vector<float> depth(a.size(), 0.1f);
+    FlowParams automatic, fixed, finer;
+    fixed.finest_scale = level;
+    finer.finest_scale = level - 1;
+    const auto m = compute_flow_map(a, b, w, h, depth, {}, {}, automatic);
+    const auto f = compute_flow_map(a, b, w, h, depth, {}, {}, fixed);
+    const auto g = compute_flow_map(a, b, w, h, depth, {}, {}, finer);
+    CAPTURE(w, level);
+    REQUIRE(m.texels.size() == f.texels.size());
+    CHECK(m.texels == f.texels);
+    CHECK(m.texels != g.texels);
+  }
 }
 
 TEST_CASE("optical flow: a blank image is reported, not trusted", "[flow]") {

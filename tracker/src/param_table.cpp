@@ -278,7 +278,7 @@ const std::vector<Entry>& table() {
               {"medium", FlowParams::Preset::medium}},
              "DIS preset"),
       number("flow.finest_scale", &P::flow, &W::finest_scale,
-             "DIS: finest pyramid level matched (0 full, 1 half, 2 quarter; -1 the preset's)"),
+             "DIS: finest pyramid level matched (0 full, 1 half, 2 quarter; -1 nearest 320 px)"),
       choice("flow.source", &P::flow, &W::source,
              {{"model", FlowParams::Source::model}, {"frame", FlowParams::Source::frame}},
              "flow from the model rendered in its last pose, or from the previous frame"),

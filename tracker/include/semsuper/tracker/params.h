@@ -163,16 +163,17 @@ struct FlowParams {
   enum class Method { dis, farneback } method = Method::dis;
   enum class Preset { ultrafast, fast, medium } preset = Preset::fast;  ///< DIS only
   /// DIS: the finest pyramid level it matches on (0: the full image, 1: half, 2: a quarter);
-  /// -1: the preset's (ultrafast and fast 2, medium 1). 1 with `fast` tracks as `medium` does
-  /// and far better than `fast` alone, at ~2.5x its time (docs/flow.md).
-  int finest_scale = 1;
+  /// -1: the level nearest 320 px wide (640x480: 1, 1280x1024: 2). Half of a 640 px image with
+  /// `fast` tracks as `medium` does and far better than `fast`'s own quarter, at ~2.5x its time
+  /// (docs/flow.md).
+  int finest_scale = -1;
   /// Flow from the model splat-rendered in its last pose (its fused colours; a drifted model
   /// is pulled back), or from the previous frame's image (errors add up over frames); measured
   /// in docs/results.md.
   enum class Source { model, frame } source = Source::model;
   /// flow.source model: the model is rendered at 1/N of the frame's width and height and each
-  /// rendered pixel stands for N x N (1: full resolution). DIS's `fast` preset computes the flow
-  /// at 1/4 of the image anyway; at 2 the rendering costs a third (docs/flow.md).
+  /// rendered pixel stands for N x N (1: full resolution). DIS matches at half the image or
+  /// coarser (finest_scale); at 2 the rendering costs a third (docs/flow.md).
   std::uint32_t render_subsample = 2;
   /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
   float consistency_px = 1.0f;
