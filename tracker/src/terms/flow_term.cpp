@@ -110,9 +110,7 @@ class FlowTerm final : public EnergyTerm {
     prev_depth_.assign(n, 0.0f);
     prev_excluded_.assign(n, 1);
     prev_labels_.assign(n, 255);
-    // Each rendered pixel repeated over the d x d frame pixels it stands for (DIS matches at half
-    // of a 640 px frame or coarser, flow.finest_scale, so at d = 2 it sees about what a full
-    // rendering gives: three draws of each preset, docs/flow.md).
+    // Each rendered pixel repeated over the d x d frame pixels it stands for.
     for (std::uint32_t y = 0; y < H; ++y)
       for (std::uint32_t x = 0; x < W; ++x) {
         const std::size_t o = std::size_t{y} * W + x, i = std::size_t{y / d} * w + x / d;

@@ -172,9 +172,9 @@ struct FlowParams {
   /// in docs/results.md.
   enum class Source { model, frame } source = Source::model;
   /// flow.source model: the model is rendered at 1/N of the frame's width and height and each
-  /// rendered pixel stands for N x N (1: full resolution). DIS matches at half the image or
-  /// coarser (finest_scale); at 2 the rendering costs a third (docs/flow.md).
-  std::uint32_t render_subsample = 2;
+  /// rendered pixel stands for N x N (1: full resolution). At 2 the rendering costs a third, and
+  /// lab / large-deformation track 0.07 / 0.18 px worse (docs/flow.md).
+  std::uint32_t render_subsample = 1;
   /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
   float consistency_px = 1.0f;
   /// Residuals beyond this many pixels are down-weighted (Huber, by IRLS weights); 6 rather
