@@ -199,7 +199,7 @@ TEST_CASE("tracker: the flow term follows a texture sliding along a plane, ICP a
   params.fuse = false;  // the slid texture would otherwise be fused onto the still surfels
   const auto without = follow(params, 3);
   params.flow.weight = kPresetFlowWeight;
-  CHECK(without.back() > 6.0);  // 8 px of motion, unseen
+  CHECK(without.back() > 6.0);                // 8 px of motion, unseen
   for (std::uint32_t subsample : {1u, 2u}) {  // the model rendered at full and at half size
     params.flow.render_subsample = subsample;
     const auto with = follow(params, 3);
