@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include "gpu_test_support.h"
 #include "semsuper/engine/buffer.h"
@@ -290,5 +291,18 @@ TEST_CASE("tracker: a frame whose warm start loses every ICP pair solves again f
   CHECK(results[2].status == FrameStatus::tracked);
   CHECK(results[2].correspondences > 1000);
   CHECK(std::abs(mean_z[2] - 0.100f) < 0.0003f);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: params() shows the DIS level the image width gave (flow.finest_scale -1)",
+          "[tracker][flow]") {
+  auto& ctx = test::gpu();
+  for (auto [w, h, level] : {std::tuple{640u, 480u, 1}, std::tuple{1280u, 1024u, 2}}) {
+    const CameraIntrinsics cam{500.0f, 500.0f, w / 2.0f - 0.5f, h / 2.0f - 0.5f, w, h};
+    CHECK(Tracker(ctx, cam, method_preset("semantic-super")).params().flow.finest_scale == level);
+  }
+  auto params = method_preset("semantic-super");
+  params.flow.finest_scale = 0;  // set: kept
+  CHECK(Tracker(ctx, kCam, params).params().flow.finest_scale == 0);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

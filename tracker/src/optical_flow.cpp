@@ -160,15 +160,13 @@ inline long round_half_away(float v) {
   return t + (frac >= 0.5f ? 1 : 0) - (frac <= -0.5f ? 1 : 0);
 }
 
-// FlowParams::finest_scale, -1 resolved: the pyramid level whose width is nearest 320 px, where
-// the default was measured (a 640 px frame matched at half size; docs/flow.md).
-int finest_scale(const FlowParams& params, int width) {
+}  // namespace
+
+int finest_scale_for(const FlowParams& params, std::uint32_t width) {
   if (params.finest_scale >= 0) return params.finest_scale;
-  const double level = std::round(std::log2(std::max(1, width) / 320.0));
+  const double level = std::round(std::log2(std::max(1u, width) / 320.0));
   return static_cast<int>(std::clamp(level, 0.0, 4.0));
 }
-
-}  // namespace
 
 struct OpticalFlow::Impl {
   FlowParams params;
@@ -196,7 +194,7 @@ struct OpticalFlow::Impl {
                                          : (params.preset == FlowParams::Preset::fast
                                                 ? cv::DISOpticalFlow::PRESET_FAST
                                                 : cv::DISOpticalFlow::PRESET_MEDIUM));
-      d->setFinestScale(finest_scale(params, images.width));
+      d->setFinestScale(finest_scale_for(params, static_cast<std::uint32_t>(images.width)));
     }
     return d.get();
   }

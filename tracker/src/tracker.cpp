@@ -14,6 +14,7 @@
 #include "semsuper/engine/image.h"
 #include "semsuper/engine/recorder.h"
 #include "semsuper/tracker/frame_attributes.h"
+#include "semsuper/tracker/optical_flow.h"
 #include "semsuper/tracker/preprocess.h"
 #include "semsuper/tracker/quaternion.h"
 #include "semsuper/tracker/semantics.h"
@@ -307,9 +308,11 @@ Tracker::Tracker(engine::Context& context, const CameraIntrinsics& camera,
   if (const auto p = camera.validate(); !p.empty()) throw std::invalid_argument("camera: " + p);
   if (const auto p = params.validate(); !p.empty())
     throw std::invalid_argument("tracker parameters: " + p);
-  const bool scaled = params.scene_scale > 0 && params.scene_scale != 1.0f;
-  impl_ = std::make_unique<Impl>(context, camera,
-                                 scaled ? scaled_to_scene(params, params.scene_scale) : params);
+  // flow.finest_scale auto: fixed by the image width, so that params() (config.json) shows it.
+  TrackerParams p = params;
+  p.flow.finest_scale = finest_scale_for(params.flow, camera.width);
+  const bool scaled = p.scene_scale > 0 && p.scene_scale != 1.0f;
+  impl_ = std::make_unique<Impl>(context, camera, scaled ? scaled_to_scene(p, p.scene_scale) : p);
 }
 
 const TrackerParams& Tracker::params() const {

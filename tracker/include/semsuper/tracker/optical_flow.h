@@ -55,6 +55,10 @@ class OpticalFlow {
   std::unique_ptr<Impl> impl_;
 };
 
+/// FlowParams::finest_scale with -1 resolved for images `width` pixels wide: the pyramid level
+/// whose width is nearest 320 px (640: 1, 1280: 2), where the default was measured.
+int finest_scale_for(const FlowParams& params, std::uint32_t width);
+
 /// One call of OpticalFlow::compute with a fresh estimator.
 FlowMap compute_flow_map(std::span<const float> prev, std::span<const float> cur,
                          std::uint32_t width, std::uint32_t height,
