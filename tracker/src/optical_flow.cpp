@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <exception>
+#include <future>
 #include <limits>
 #include <thread>
 
@@ -246,29 +246,16 @@ FlowMap OpticalFlow::compute(std::span<const float> prev, std::span<const float>
     bwd = out.shifts.empty() ? flow_of(b, a, dis_bwd)
                              : seeded_flow(b, a, cur_labels, out.shifts, -1.0f, dis_bwd);
   };
-  std::exception_ptr failed;
-  std::thread helper;
-  if (at_once)
-    helper = std::thread([&] {
-      try {
-        backward();
-      } catch (...) {
-        failed = std::current_exception();
-      }
-    });
-  try {
-    fwd = out.shifts.empty() ? flow_of(a, b, dis_fwd)
-                             : seeded_flow(a, b, prev_labels, out.shifts, 1.0f, dis_fwd);
-  } catch (...) {
-    if (helper.joinable()) helper.join();
-    throw;
-  }
-  if (helper.joinable()) {
-    helper.join();
-    if (failed) std::rethrow_exception(failed);
-  } else {
+  // std::async's future waits in its destructor, so a throw here still joins the thread; get()
+  // rethrows the backward flow's exception.
+  std::future<void> backward_done;
+  if (at_once) backward_done = std::async(std::launch::async, backward);
+  fwd = out.shifts.empty() ? flow_of(a, b, dis_fwd)
+                           : seeded_flow(a, b, prev_labels, out.shifts, 1.0f, dis_fwd);
+  if (backward_done.valid())
+    backward_done.get();
+  else
     backward();
-  }
   // Rows in parallel (OpenCV's pool), each counting its own valid pixels.
   const float t2 = params.consistency_px * params.consistency_px;
   std::vector<std::uint32_t> row_valid(h, 0);

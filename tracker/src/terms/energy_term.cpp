@@ -42,8 +42,8 @@ void RowBuffers::collect(TermEvaluation& e, std::uint32_t row_count) const {
     e.keep = current_;
     return;
   }
-  e.rows = current_->download();
-  e.rows.resize(floats);
+  e.rows.resize(floats);  // only the rows written, not the buffer's spare capacity
+  current_->buffer().download_bytes(std::as_writable_bytes(std::span<float>(e.rows)));
 }
 
 }  // namespace semsuper::tracker
