@@ -28,6 +28,8 @@ Recorder::Recorder(Context& context, std::uint32_t max_stages)
   alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   alloc.commandBufferCount = 1;
   SEMSUPER_VK(vkAllocateCommandBuffers(device, &alloc, &cmd_));
+  VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  SEMSUPER_VK(vkCreateFence(device, &fence_info, nullptr, &fence_));
   if (context.info().limits.timestamps && max_stages_ > 0) {
     VkQueryPoolCreateInfo query_info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
     query_info.queryType = VK_QUERY_TYPE_TIMESTAMP;
@@ -42,6 +44,10 @@ Recorder::Recorder(Context& context, std::uint32_t max_stages)
 
 Recorder::~Recorder() {
   const VkDevice device = context_.device();
+  // A submission still running (an exception between submit() and wait()) is waited for: its
+  // command buffer and descriptor sets are about to be freed.
+  if (in_flight_) vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX);
+  if (fence_) vkDestroyFence(device, fence_, nullptr);
   if (recording_) {  // abandoned recording (an exception mid-frame): end it so it can be freed
     vkEndCommandBuffer(cmd_);
   }
@@ -61,6 +67,7 @@ void Recorder::begin_command_buffer() {
 
 void Recorder::begin() {
   if (recording_) throw std::logic_error("Recorder::begin: already recording");
+  if (in_flight_) throw std::logic_error("Recorder::begin: the last submission needs wait()");
   for (auto pool : descriptor_pools_)
     SEMSUPER_VK(vkResetDescriptorPool(context_.device(), pool, 0));
   current_descriptor_pool_ = 0;
@@ -237,12 +244,28 @@ void Recorder::flush_for_debug() {
 }
 
 void Recorder::submit_and_wait() {
-  if (!recording_) throw std::logic_error("Recorder::submit_and_wait: call begin() first");
+  submit();
+  wait();
+}
+
+void Recorder::submit() {
+  if (!recording_) throw std::logic_error("Recorder::submit: call begin() first");
   if (stage_open_) end_stage();
   barrier();  // results visible to the host and to the next recording
   recording_ = false;
   SEMSUPER_VK(vkEndCommandBuffer(cmd_));
-  context_.submit_and_wait(cmd_);
+  SEMSUPER_VK(vkResetFences(context_.device(), 1, &fence_));
+  VkSubmitInfo info{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  info.commandBufferCount = 1;
+  info.pCommandBuffers = &cmd_;
+  SEMSUPER_VK(vkQueueSubmit(context_.queue(), 1, &info, fence_));
+  in_flight_ = true;
+}
+
+void Recorder::wait() {
+  if (!in_flight_) throw std::logic_error("Recorder::wait: nothing submitted");
+  in_flight_ = false;
+  SEMSUPER_VK(vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, UINT64_MAX));
 
   stage_times_.clear();
   // Each interval's length in ms: `count` (begin, end) timestamp pairs from `pool`.

@@ -159,6 +159,41 @@ TEST_CASE("named stages get GPU timestamps, and many dispatches go in one submit
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
+TEST_CASE("submit() and wait(): the host works while the device runs", "[engine]") {
+  auto& ctx = test::gpu();
+  tracker::PartialSumsKernel sums(ctx, 4);
+  std::vector<float> data(4 * 100000, 1.0f);
+  engine::TypedBuffer<float> rows(ctx, std::span<const float>(data));
+  engine::TypedBuffer<float> partials(ctx, 4 * sums.group_count(100000));
+  engine::Recorder rec(ctx);
+  CHECK_THROWS_AS(rec.wait(), std::logic_error);  // nothing submitted
+  rec.begin();
+  rec.begin_stage("reduction");
+  sums.record(rec, rows.buffer(), 100000, partials.buffer());
+  rec.submit();
+  CHECK(rec.in_flight());
+  CHECK_THROWS_AS(rec.begin(), std::logic_error);  // its submission is still running
+  // The queue stays usable meanwhile (a term uploads its flow field here).
+  std::vector<float> other(1000);
+  std::iota(other.begin(), other.end(), 0.0f);
+  engine::TypedBuffer<float> uploaded(ctx, std::span<const float>(other));
+  rec.wait();
+  CHECK_FALSE(rec.in_flight());
+  CHECK(tracker::sum_rows(partials.download(), 4)[0] == 100000.0);
+  CHECK(uploaded.download() == other);
+  if (ctx.info().limits.timestamps) {
+    REQUIRE(rec.stage_times().size() == 1);
+    CHECK(rec.stage_times()[0].gpu_ms > 0.0);
+  }
+  {  // a recorder destroyed with its submission running (an exception in the host work) waits
+    engine::Recorder abandoned(ctx);
+    abandoned.begin();
+    sums.record(abandoned, rows.buffer(), 100000, partials.buffer());
+    abandoned.submit();
+  }
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
 TEST_CASE("profile_kernels: every dispatch timed, summed per kernel", "[engine]") {
   test::gpu();  // skip early without a device
   engine::ContextOptions o;

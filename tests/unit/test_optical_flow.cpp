@@ -98,6 +98,43 @@ TEST_CASE("optical flow: DIS matches down to the pyramid level nearest 320 px wi
   }
 }
 
+TEST_CASE("optical flow: the DIS refinement and stride settings reach the estimator", "[flow]") {
+  // -1 / 0 are the preset's own (fast: 5 refinement iterations, stride 4), so they give the
+  // preset's flow; other values give another flow that still finds the shift.
+  const std::uint32_t w = 320, h = 240;
+  std::vector<float> a(std::size_t{w} * h), b(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const float x = static_cast<float>(i % w), y = static_cast<float>(i / w);
+    auto t = [&](float s) {
+      return 0.5f + 0.18f * std::sin(0.11f * (x - s) + 0.07f * y) +
+             0.15f * std::cos(0.09f * y - 0.13f * (x - s));
+    };
+    a[i] = t(0.0f);
+    b[i] = t(3.0f);
+  }
+  const std::vector<float> depth(a.size(), 0.1f);
+  FlowParams preset, own, no_refinement, stride;
+  own.refine_iterations = 5;
+  own.patch_stride = 4;
+  no_refinement.refine_iterations = 0;
+  stride.patch_stride = 6;
+  const auto p = compute_flow_map(a, b, w, h, depth, {}, {}, preset);
+  CHECK(compute_flow_map(a, b, w, h, depth, {}, {}, own).texels == p.texels);
+  for (const FlowParams& q : {no_refinement, stride}) {
+    const auto m = compute_flow_map(a, b, w, h, depth, {}, {}, q);
+    CHECK(m.texels != p.texels);
+    const glm::vec4 centre = m.texels[std::size_t{h / 2} * w + w / 2];
+    CHECK(std::abs(centre.x - 3.0f) < 0.5f);
+    CHECK(std::abs(centre.y) < 0.5f);
+  }
+  TrackerParams bad;
+  bad.flow.refine_iterations = -2;
+  CHECK(bad.validate().find("flow.refine_iterations") != std::string::npos);
+  bad = TrackerParams{};
+  bad.flow.patch_stride = 100;
+  CHECK(bad.validate().find("flow.patch_stride") != std::string::npos);
+}
+
 TEST_CASE("optical flow: a blank image is reported, not trusted", "[flow]") {
   const auto a = texture(0);
   const std::vector<float> blank(a.size(), 0.5f), depth(a.size(), 0.1f);

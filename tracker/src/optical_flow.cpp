@@ -195,6 +195,10 @@ struct OpticalFlow::Impl {
                                                 ? cv::DISOpticalFlow::PRESET_FAST
                                                 : cv::DISOpticalFlow::PRESET_MEDIUM));
       d->setFinestScale(finest_scale_for(params, static_cast<std::uint32_t>(images.width)));
+      if (params.refine_iterations >= 0)
+        d->setVariationalRefinementIterations(params.refine_iterations);
+      if (params.patch_stride > 0)
+        d->setPatchStride(std::min(static_cast<int>(params.patch_stride), d->getPatchSize()));
     }
     return d.get();
   }

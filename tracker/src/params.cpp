@@ -54,6 +54,9 @@ std::string TrackerParams::validate() const {
   if (flow.max_samples < 100) return "flow.max_samples must be at least 100";
   if (flow.finest_scale < -1 || flow.finest_scale > 4)
     return "flow.finest_scale must be -1 (the level nearest 320 px wide) or 0 to 4";
+  if (flow.refine_iterations < -1 || flow.refine_iterations > 100)
+    return "flow.refine_iterations must be -1 (the preset's) or 0 to 100";
+  if (flow.patch_stride > 64) return "flow.patch_stride must be 0 (the preset's) to 64";
   if (flow.render_subsample < 1 || flow.render_subsample > 8)
     return "flow.render_subsample must be 1 to 8";
   if (!positive(fusion.merge_distance_m)) return "fusion.merge_distance_m must be positive";

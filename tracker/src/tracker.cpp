@@ -207,7 +207,23 @@ struct Tracker::Impl {
                              0.5f * (cam.fx + cam.fy));
     rec.end_stage();
     for (auto& t : terms) t->prepare(rec, f, r);
-    rec.submit_and_wait();
+    // The terms' host work (DIS, ~15-30 ms a 640x480 frame) while the device preprocesses: a
+    // GPU hides one behind the other (on lavapipe both share the CPU cores).
+    rec.submit();
+    {
+      struct Join {  // a throwing prepare_host still leaves the recorder waited for
+        engine::Recorder& rec;
+        ~Join() {
+          if (!rec.in_flight()) return;
+          try {
+            rec.wait();
+          } catch (...) {
+          }
+        }
+      } join{rec};
+      for (auto& t : terms) t->prepare_host(f, r);
+      rec.wait();
+    }
     collect_gpu(rec, r);
     r.wall_ms["preprocess"] = ms_since(t0);
   }

@@ -4,7 +4,8 @@
 // (solve_deformation) sees only the rows; the graph regularisers stay on the host.
 //
 // The shape the next terms fit into: prepare() runs once per frame before the solve (the morph
-// term's boundary maps; a flow term's flow field from the host image), record() may run several
+// term's boundary maps), prepare_host() after it on the host while the device preprocesses (a
+// flow term's flow field from host images), record() may run several
 // kernels (the render term warps, renders and differentiates), and collect() is where a term
 // that reduces its normal-equation blocks on the device would return them instead of rows.
 #pragma once
@@ -49,6 +50,10 @@ class EnergyTerm {
   /// Once per frame, recorded with the preprocessing (after the frame's maps are written);
   /// host work (a flow field) may run here too and report into `result`.
   virtual void prepare(engine::Recorder&, const TermFrame&, FrameResult&) {}
+  /// Once per frame after every prepare(), while the preprocessing runs on the device: host
+  /// work that reads no device result of this frame (the flow field from host images). It may
+  /// upload into the term's own resources, not into anything the preprocessing uses.
+  virtual void prepare_host(const TermFrame&, FrameResult&) {}
   /// One evaluation at `nodes`: records the term's kernels (the caller submits once for all).
   virtual void record(engine::Recorder& rec, const TermFrame& frame, const NodeTables& nodes) = 0;
   /// After the submission: the term's cost, count and rows at this evaluation.

@@ -26,10 +26,22 @@ class FlowTerm final : public EnergyTerm {
   const char* name() const override { return "flow_terms"; }
   bool active(const TermFrame&) const override { return params_.weight > 0 && has_map_; }
 
-  // The flow from the reference image (the rendered model, or the previous frame) to this one;
-  // this frame becomes the previous one.
+  // flow.source model: the reference image, the model as it was left by the last commit.
   void prepare(engine::Recorder&, const TermFrame& f, FrameResult& r) override {
     has_map_ = false;
+    if (params_.weight <= 0) return;
+    if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0) {
+      const auto t0 = std::chrono::steady_clock::now();
+      render_model(f);
+      collect_gpu(*own_, r);
+      r.wall_ms["flow_render"] =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+  }
+
+  // The flow from the reference image (the rendered model, or the previous frame) to this one,
+  // from host images only, while the device preprocesses; this frame becomes the previous one.
+  void prepare_host(const TermFrame& f, FrameResult& r) override {
     if (params_.weight <= 0) return;
     const auto& in = *f.input;
     const std::size_t pixels = std::size_t{f.camera.width} * f.camera.height;
@@ -39,13 +51,6 @@ class FlowTerm final : public EnergyTerm {
     std::vector<std::uint8_t> labels(f.labels.size());  // class ids < kMaxClasses
     std::transform(f.labels.begin(), f.labels.end(), labels.begin(),
                    [](std::uint32_t l) { return static_cast<std::uint8_t>(l); });
-    if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0) {
-      const auto t0 = std::chrono::steady_clock::now();
-      render_model(f);  // the reference image: the model as it was left by the last commit
-      collect_gpu(*own_, r);
-      r.wall_ms["flow_render"] =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    }
     if (!prev_grey_.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
       const FlowMap map =

@@ -74,6 +74,13 @@ class Recorder {
 
   /// Ends the recording, submits, waits, and reads back the stage timings.
   void submit_and_wait();
+  /// submit_and_wait in two halves, so that the host works while the device runs: submit()
+  /// ends the recording and submits it (with the recorder's own fence); wait() waits for it and
+  /// reads back the stage timings. Until wait(), the recorder cannot begin() again, and nothing
+  /// the submission writes may be read. The destructor waits for a submission still running.
+  void submit();
+  void wait();
+  bool in_flight() const { return in_flight_; }
 
   const std::vector<StageTime>& stage_times() const { return stage_times_; }
   /// With Context::profile_kernels: GPU time per kernel name over the last submission, in the
@@ -97,6 +104,8 @@ class Recorder {
   std::vector<std::string> stage_names_;
   bool stage_open_ = false;
   bool recording_ = false;
+  bool in_flight_ = false;
+  VkFence fence_ = VK_NULL_HANDLE;  // submit() / wait()
   std::vector<StageTime> stage_times_;
   std::uint32_t dispatch_count_ = 0;
   VkQueryPool kernel_pool_ = VK_NULL_HANDLE;  // profile_kernels: 2 timestamps a dispatch

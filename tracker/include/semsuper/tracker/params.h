@@ -167,6 +167,10 @@ struct FlowParams {
   /// `fast` tracks as `medium` does and far better than `fast`'s own quarter, at ~2.5x its time
   /// (docs/flow.md).
   int finest_scale = -1;
+  /// DIS: variational refinement iterations at each level (-1: the preset's, 5 for `fast`).
+  int refine_iterations = -1;
+  /// DIS: pixels between the patches it matches (0: the preset's, 4 for `fast`).
+  std::uint32_t patch_stride = 0;
   /// Flow from the model splat-rendered in its last pose (its fused colours; a drifted model
   /// is pulled back), or from the previous frame's image (errors add up over frames); measured
   /// in docs/results.md.
