@@ -1,6 +1,6 @@
 // The SuPer tracker end to end on the synthetic `tiny` scene: it does not drift on a static
-// scene, follows a deforming one better than standing still, is deterministic, and reports a
-// frame without depth and goes on.
+// scene (nor semantic-super on a noisy one, at 320x240), follows a deforming one better than
+// standing still, is deterministic, and reports a frame without depth and goes on.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -83,6 +83,31 @@ TEST_CASE("tracker: no drift on a static scene", "[tracker][e2e]") {
     CHECK(o.frames[k].status == tracker::FrameStatus::tracked);
   CHECK(o.no_motion == 0.0);
   CHECK(o.error < 0.05);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("tracker: semantic-super holds a still scene with noisy depth and segmentation",
+          "[tracker][e2e]") {
+  // lab at 320x240, nothing moving. Point-to-plane ICP does not hold a surface in place along
+  // itself and the graph's class decoupling lets each part wander: without the flow term the
+  // points walk away (0.3 -> 0.7 px in 15 frames); the flow from the rendered model holds them
+  // (0.1-0.2 px; docs/results.md, "A scene that does not move").
+  auto p = synth::preset("lab", true);
+  p.width = 320;
+  p.height = 240;
+  p.frames = 12;
+  p.push_amplitude_m = p.tug_amplitude_m = 0;
+  const auto params = tracker::method_preset("semantic-super");
+  auto no_flow = params;
+  no_flow.flow.weight = 0;
+  const auto held = run(p, std::nullopt, params);
+  const auto walked = run(p, std::nullopt, no_flow);
+  CAPTURE(held.error, walked.error);
+  CHECK(held.no_motion == 0.0);
+  for (std::size_t k = 1; k < held.frames.size(); ++k)
+    CHECK(held.frames[k].status == tracker::FrameStatus::tracked);
+  CHECK(held.error < 0.25);
+  CHECK(walked.error > 2.0 * held.error);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
