@@ -264,8 +264,8 @@ void Recorder::submit() {
 
 void Recorder::wait() {
   if (!in_flight_) throw std::logic_error("Recorder::wait: nothing submitted");
-  in_flight_ = false;
   SEMSUPER_VK(vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, UINT64_MAX));
+  in_flight_ = false;
 
   stage_times_.clear();
   // Each interval's length in ms: `count` (begin, end) timestamp pairs from `pool`.

@@ -208,7 +208,8 @@ struct Tracker::Impl {
     rec.end_stage();
     for (auto& t : terms) t->prepare(rec, f, r);
     // The terms' host work (DIS, ~15-30 ms a 640x480 frame) while the device preprocesses: a
-    // GPU hides one behind the other (on lavapipe both share the CPU cores).
+    // GPU hides the shorter of the two (on lavapipe both share the CPU cores: a wash there,
+    // docs/performance.md).
     rec.submit();
     {
       struct Join {  // a throwing prepare_host still leaves the recorder waited for

@@ -5,9 +5,9 @@
 //
 // The shape the next terms fit into: prepare() runs once per frame before the solve (the morph
 // term's boundary maps), prepare_host() after it on the host while the device preprocesses (a
-// flow term's flow field from host images), record() may run several
-// kernels (the render term warps, renders and differentiates), and collect() is where a term
-// that reduces its normal-equation blocks on the device would return them instead of rows.
+// flow term's flow field from host images), record() may run several kernels (the render term
+// warps, renders and differentiates), and collect() is where a term that reduces its
+// normal-equation blocks on the device would return them instead of rows.
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -48,7 +48,8 @@ class EnergyTerm {
   /// Whether the term contributes to this frame (its weight, and what it needs is there).
   virtual bool active(const TermFrame& frame) const = 0;
   /// Once per frame, recorded with the preprocessing (after the frame's maps are written);
-  /// host work (a flow field) may run here too and report into `result`.
+  /// device work of the term's own that the host work below needs may run here too, in its own
+  /// submission (the flow term renders its model), and report into `result`.
   virtual void prepare(engine::Recorder&, const TermFrame&, FrameResult&) {}
   /// Once per frame after every prepare(), while the preprocessing runs on the device: host
   /// work that reads no device result of this frame (the flow field from host images). It may
