@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <tuple>
+#include <utility>
 
 #include "semsuper/tracker/optical_flow.h"
 
@@ -71,19 +72,28 @@ TEST_CASE("optical flow: an estimator kept between frames gives what a fresh one
   CHECK(same == fresh.texels.size());
 }
 
+namespace {
+// A smooth w x h texture and the same texture moved `shift` px to the right.
+std::pair<std::vector<float>, std::vector<float>> shifted_pair(std::uint32_t w, std::uint32_t h,
+                                                               float shift) {
+  std::vector<float> a(std::size_t{w} * h), b(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const float x = static_cast<float>(i % w), y = static_cast<float>(i / w);
+    auto t = [&](float s) {
+      return 0.5f + 0.18f * std::sin(0.11f * (x - s) + 0.07f * y) +
+             0.15f * std::cos(0.09f * y - 0.13f * (x - s));
+    };
+    a[i] = t(0.0f);
+    b[i] = t(shift);
+  }
+  return {a, b};
+}
+}  // namespace
+
 TEST_CASE("optical flow: DIS matches down to the pyramid level nearest 320 px wide", "[flow]") {
   // flow.finest_scale -1: level 1 at 640 px, 2 at 1280 px (the default was measured at 640).
   for (auto [w, h, level] : {std::tuple{640u, 480u, 1}, std::tuple{1280u, 960u, 2}}) {
-    std::vector<float> a(std::size_t{w} * h), b(a.size());
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const float x = static_cast<float>(i % w), y = static_cast<float>(i / w);
-      auto t = [&](float s) {
-        return 0.5f + 0.18f * std::sin(0.11f * (x - s) + 0.07f * y) +
-               0.15f * std::cos(0.09f * y - 0.13f * (x - s));
-      };
-      a[i] = t(0.0f);
-      b[i] = t(5.0f);
-    }
+    const auto [a, b] = shifted_pair(w, h, 5.0f);
     const std::vector<float> depth(a.size(), 0.1f);
     FlowParams automatic, fixed, finer;
     fixed.finest_scale = level;
@@ -102,16 +112,7 @@ TEST_CASE("optical flow: the DIS refinement and stride settings reach the estima
   // -1 / 0 are the preset's own (fast: 5 refinement iterations, stride 4), so they give the
   // preset's flow; other values give another flow that still finds the shift.
   const std::uint32_t w = 320, h = 240;
-  std::vector<float> a(std::size_t{w} * h), b(a.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const float x = static_cast<float>(i % w), y = static_cast<float>(i / w);
-    auto t = [&](float s) {
-      return 0.5f + 0.18f * std::sin(0.11f * (x - s) + 0.07f * y) +
-             0.15f * std::cos(0.09f * y - 0.13f * (x - s));
-    };
-    a[i] = t(0.0f);
-    b[i] = t(3.0f);
-  }
+  const auto [a, b] = shifted_pair(w, h, 3.0f);
   const std::vector<float> depth(a.size(), 0.1f);
   FlowParams preset, own, no_refinement, stride;
   own.refine_iterations = 5;
