@@ -173,14 +173,16 @@ TEST_CASE("submit() and wait(): the host works while the device runs", "[engine]
   rec.submit();
   CHECK(rec.in_flight());
   CHECK_THROWS_AS(rec.begin(), std::logic_error);  // its submission is still running
-  // The queue stays usable meanwhile (a term uploads its flow field here).
-  std::vector<float> other(1000);
-  std::iota(other.begin(), other.end(), 0.0f);
-  engine::TypedBuffer<float> uploaded(ctx, std::span<const float>(other));
+  // The queue stays usable meanwhile: the flow term uploads its flow field into an image here,
+  // a staging copy submitted to the same queue (a host-visible buffer would be a plain memcpy).
+  std::vector<glm::vec4> texels(64 * 32);
+  for (std::size_t i = 0; i < texels.size(); ++i) texels[i] = glm::vec4(static_cast<float>(i));
+  engine::Image image(ctx, 64, 32, engine::ImageFormat::rgba32f);
+  image.upload<glm::vec4>(texels);
   rec.wait();
   CHECK_FALSE(rec.in_flight());
   CHECK(tracker::sum_rows(partials.download(), 4)[0] == 100000.0);
-  CHECK(uploaded.download() == other);
+  CHECK(image.download<glm::vec4>() == texels);
   if (ctx.info().limits.timestamps) {
     REQUIRE(rec.stage_times().size() == 1);
     CHECK(rec.stage_times()[0].gpu_ms > 0.0);

@@ -211,20 +211,13 @@ struct Tracker::Impl {
     // GPU hides the shorter of the two (on lavapipe both share the CPU cores: a wash there,
     // docs/performance.md).
     rec.submit();
-    {
-      struct Join {  // a throwing prepare_host still leaves the recorder waited for
-        engine::Recorder& rec;
-        ~Join() {
-          if (!rec.in_flight()) return;
-          try {
-            rec.wait();
-          } catch (...) {
-          }
-        }
-      } join{rec};
+    try {
       for (auto& t : terms) t->prepare_host(f, r);
-      rec.wait();
+    } catch (...) {
+      rec.wait();  // the next frame's begin() needs the recorder free
+      throw;
     }
+    rec.wait();
     collect_gpu(rec, r);
     r.wall_ms["preprocess"] = ms_since(t0);
   }
