@@ -352,8 +352,8 @@ Command demo_command() {
       "SuPer (DIR/track-*/), renders the first method every frame (the paper's Fig. 1 panel, "
       "model, semantic and virtual views, track overlays, MP4), and evaluates every method "
       "against the ground truth next to a no-motion baseline (DIR/eval/: table, per-frame "
-      "CSV and plot, per-point CSV, JSON). About 7 minutes for 'lab' on 2 cores; --preset tiny "
-      "takes one.",
+      "CSV and plot, per-point CSV, JSON). About 3 minutes for 'lab' on 2 cores; --preset tiny "
+      "takes seconds.",
       options,
       0};
   return {spec, run_demo};
