@@ -487,12 +487,16 @@ void Context::run_one_shot(const std::function<void(VkCommandBuffer)>& record) {
 }
 
 void Context::submit_and_wait(VkCommandBuffer command_buffer) {
-  VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-  submit.commandBufferCount = 1;
-  submit.pCommandBuffers = &command_buffer;
-  SEMSUPER_VK(vkResetFences(device_, 1, &fence_));
-  SEMSUPER_VK(vkQueueSubmit(queue_, 1, &submit, fence_));
+  submit(command_buffer, fence_);
   SEMSUPER_VK(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
+}
+
+void Context::submit(VkCommandBuffer command_buffer, VkFence fence) {
+  VkSubmitInfo info{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  info.commandBufferCount = 1;
+  info.pCommandBuffers = &command_buffer;
+  SEMSUPER_VK(vkResetFences(device_, 1, &fence));
+  SEMSUPER_VK(vkQueueSubmit(queue_, 1, &info, fence));
 }
 
 }  // namespace semsuper::engine

@@ -254,11 +254,7 @@ void Recorder::submit() {
   barrier();  // results visible to the host and to the next recording
   recording_ = false;
   SEMSUPER_VK(vkEndCommandBuffer(cmd_));
-  SEMSUPER_VK(vkResetFences(context_.device(), 1, &fence_));
-  VkSubmitInfo info{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-  info.commandBufferCount = 1;
-  info.pCommandBuffers = &cmd_;
-  SEMSUPER_VK(vkQueueSubmit(context_.queue(), 1, &info, fence_));
+  context_.submit(cmd_, fence_);
   in_flight_ = true;
 }
 

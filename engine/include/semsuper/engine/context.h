@@ -111,6 +111,9 @@ class Context {
   void run_one_shot(const std::function<void(VkCommandBuffer)>& record);
   /// Submits one command buffer and waits for it.
   void submit_and_wait(VkCommandBuffer command_buffer);
+  /// Submits one command buffer, signalling `fence` (reset here) when it completes; the caller
+  /// waits (Recorder::submit / wait).
+  void submit(VkCommandBuffer command_buffer, VkFence fence);
 
   /// Writes the pipeline cache to disk now (also done on destruction). Returns the path, or an
   /// empty path when persistence is off or the folder is not writable.
