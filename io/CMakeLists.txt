@@ -9,6 +9,7 @@ add_library(semsuper_io STATIC
   src/camera_file.cpp
   src/tracks.cpp
   src/dataset.cpp
+  src/frame_source.cpp
   src/ply.cpp)
 add_library(semsuper::io ALIAS semsuper_io)
 set_target_properties(semsuper_io PROPERTIES EXPORT_NAME io)
@@ -20,9 +21,8 @@ target_compile_features(semsuper_io PUBLIC cxx_std_20)
 
 install(TARGETS semsuper_io EXPORT semsuperTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-add_subdirectory(tool)
+add_subdirectory(kinematics)
 add_subdirectory(synth)
-add_subdirectory(stereo)
 add_subdirectory(eval)
 if(SEMSUPER_WITH_ROS)
   add_subdirectory(ros)

@@ -6,7 +6,7 @@ set_target_properties(semsuper_python PROPERTIES
   OUTPUT_NAME _semsuper
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/python/semsuper")
 target_compile_definitions(semsuper_python PRIVATE SEMSUPER_VERSION="${PROJECT_VERSION}")
-target_link_libraries(semsuper_python PRIVATE semsuper_run semsuper::tracker semsuper::io
+target_link_libraries(semsuper_python PRIVATE semsuper::pipeline semsuper::tracker semsuper::io
                       semsuper::synth semsuper::stereo semsuper::eval semsuper_warnings)
 
 # The pure-Python part and the type stubs, copied next to the extension.

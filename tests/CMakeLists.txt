@@ -31,7 +31,7 @@ add_executable(semsuper_unit_tests
   unit/test_tool.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
 target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                           SEMSUPER_TOOL_MODELS_DIR="${PROJECT_SOURCE_DIR}/io/tool/models")
+                           SEMSUPER_TOOL_MODELS_DIR="${PROJECT_SOURCE_DIR}/io/kinematics/models")
 target_link_libraries(semsuper_unit_tests PRIVATE semsuper::engine semsuper::tracker semsuper::segmentation semsuper::shaders semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval
                       Catch2::Catch2 semsuper_warnings)
 catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
@@ -54,6 +54,7 @@ add_executable(semsuper_gpu_tests
   gpu/test_splat_renderer.cpp
   gpu/test_render_loss.cpp
   gpu/test_tracker_end_to_end.cpp
+  gpu/test_tracker_exclusion.cpp
   gpu/test_semantic_tracking.cpp)
 target_include_directories(semsuper_gpu_tests PRIVATE support)
 target_compile_definitions(semsuper_gpu_tests PRIVATE SEMSUPER_TEST_DEVICE="${SEMSUPER_TEST_DEVICE}")
@@ -65,7 +66,7 @@ catch_discover_tests(semsuper_gpu_tests TEST_PREFIX "gpu: "
 # Command-line and build-system tests (bash scripts; each says what it checks).
 set(SCRIPT_ENV "SEMSUPER=$<TARGET_FILE:semsuper>" "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
     "BINARY_DIR=${CMAKE_BINARY_DIR}" "${SEMSUPER_TEST_ENV}" "SEMSUPER_DEVICE=${SEMSUPER_TEST_DEVICE}")
-foreach(script cli_no_device cli_info cli_demo cli_data cli_check cli_track cli_track_points cli_reliability cli_signals cli_out_folder cli_stereo cli_eval cli_config cli_many cli_bench build_broken_shader install_consumer)
+foreach(script layout_rules cli_no_device cli_info cli_demo cli_data cli_check cli_track cli_track_points cli_reliability cli_signals cli_out_folder cli_stereo cli_eval cli_config cli_many cli_bench build_broken_shader install_consumer)
   add_test(NAME "cli: ${script}" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/${script}.sh")
   set_tests_properties("cli: ${script}" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 endforeach()
@@ -84,7 +85,7 @@ if(SEMSUPER_WITH_ROS)
   target_link_libraries(semsuper_ros_unit_tests PRIVATE semsuper::rosio Catch2::Catch2 semsuper_warnings)
   catch_discover_tests(semsuper_ros_unit_tests TEST_PREFIX "unit: ros: ")
   add_executable(semsuper_write_test_bag ros/write_test_bag.cpp)
-  target_link_libraries(semsuper_write_test_bag PRIVATE semsuper::io semsuper::tool semsuper_ros1_bridge)
+  target_link_libraries(semsuper_write_test_bag PRIVATE semsuper::io semsuper::kinematics semsuper_ros1_bridge)
   add_executable(semsuper_record_points ros/record_points.cpp)
   set_target_properties(semsuper_record_points PROPERTIES CXX_STANDARD 17)
   target_link_libraries(semsuper_record_points PRIVATE semsuper::ros1)

@@ -1,21 +1,18 @@
-# tools: the `semsuper` command line. Its shared pieces (options, configuration files, the run
-# loop, run summaries: semsuper_run) are a library that the Python module (python/) links too.
-add_library(semsuper_run STATIC
-  semsuper/cli.cpp
-  semsuper/config.cpp
-  semsuper/tracking.cpp
-  semsuper/segmentation_stage.cpp)
-target_include_directories(semsuper_run PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/semsuper")
-target_link_libraries(semsuper_run PUBLIC semsuper::tracker semsuper::segmentation semsuper::io semsuper::synth semsuper::eval
-                      PRIVATE CLI11::CLI11 semsuper_warnings)
-
+# tools: the `semsuper` command line, one cmd_*.cpp per command, over the pipeline library
+# (tracker/pipeline). What is here is the command line's own: options (cli.cpp, by CLI11; the
+# tracker's generated from the parameter table), output folders, renders, the ROS node's loop.
 add_executable(semsuper
   semsuper/main.cpp
+  semsuper/cli.cpp
+  semsuper/tracker_options.cpp
+  semsuper/segmentation_options.cpp
   semsuper/cmd_info.cpp
   semsuper/cmd_demo.cpp
   semsuper/cmd_synth.cpp
   semsuper/cmd_data.cpp
   semsuper/cmd_track.cpp
+  semsuper/cmd_bench.cpp
+  semsuper/run_report.cpp
   semsuper/run_folder.cpp
   semsuper/cmd_depth.cpp
   semsuper/render_output.cpp
@@ -44,7 +41,7 @@ else()
 endif()
 set_source_files_properties(semsuper/cmd_segment.cpp PROPERTIES COMPILE_DEFINITIONS
   "SEMSUPER_PYTHON_EXECUTABLE=\"${_semsuper_python}\";SEMSUPER_PYTHON_INSTALL_DIR=\"${SEMSUPER_PYTHON_INSTALL_DIR}\"")
-target_link_libraries(semsuper PRIVATE semsuper_run semsuper::tracker semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
+target_link_libraries(semsuper PRIVATE semsuper::pipeline semsuper::tracker semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
                       opencv_core opencv_imgproc opencv_videoio CLI11::CLI11
                       $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> semsuper_warnings)
 install(TARGETS semsuper EXPORT semsuperTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -62,3 +62,6 @@ target_link_libraries(semsuper_tracker
 install(TARGETS semsuper_tracker EXPORT semsuperTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 add_subdirectory(segmentation)
+add_subdirectory(stereo)
+add_subdirectory(tool)
+add_subdirectory(pipeline)

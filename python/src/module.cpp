@@ -19,7 +19,6 @@
 #include <vector>
 
 #include "arrays.h"
-#include "cli.h"
 #include "semsuper/engine/context.h"
 #include "semsuper/engine/error.h"
 #include "semsuper/eval/metrics.h"
@@ -34,7 +33,13 @@
 #include "semsuper/tracker/params.h"
 #include "semsuper/tracker/splat_renderer.h"
 #include "semsuper/tracker/tracker.h"
-#include "tracking.h"
+#include "semsuper/io/frame_source.h"
+#include "semsuper/pipeline/convert.h"
+#include "semsuper/pipeline/follower.h"
+#include "semsuper/pipeline/params.h"
+#include "semsuper/pipeline/run.h"
+#include "semsuper/pipeline/summary.h"
+#include "semsuper/synth/frame_source.h"
 
 namespace semsuper::python {
 namespace {
@@ -99,7 +104,7 @@ io::CameraInfo make_camera(double fx, double fy, double cx, double cy, std::uint
                            std::uint32_t height, double depth_scale_m,
                            std::optional<double> baseline_m) {
   io::CameraInfo c{fx, fy, cx, cy, width, height, depth_scale_m, baseline_m};
-  if (const auto problem = tools::intrinsics_of(c).validate(); !problem.empty())
+  if (const auto problem = pipeline::intrinsics_of(c).validate(); !problem.empty())
     throw ArgumentError("Camera: " + problem);
   return c;
 }
@@ -328,8 +333,8 @@ py::dict result_dict(const tracker::FrameResult& r, std::size_t index, std::int6
   io::JsonWriter j;
   j.begin_object();
   j.key("frame").value(static_cast<std::uint64_t>(index)).key("id").value(id);
-  j.key("status").value(tools::frame_status(r));
-  tools::write_frame_fields(j, r);
+  j.key("status").value(pipeline::frame_status(r));
+  pipeline::write_frame_fields(j, r);
   j.end_object();
   py::dict d = py::module_::import("json").attr("loads")(j.str());
   py::list trace;
@@ -384,7 +389,7 @@ class Tracker {
       : camera_(camera),
         classes_(classes ? classes_from_py(*classes) : io::default_classes()),
         device_(device_or_default(device)) {
-    tools::ParamSources sources;
+    pipeline::ParamSources sources;
     sources.method = method;
     sources.config = config;
     sources.method_name = "method";
@@ -396,14 +401,13 @@ class Tracker {
           throw ArgumentError("params: '" + key + "' is not a parameter name");
         sources.sets.push_back(key + "=" + param_text(v));
       }
-    method_ = tools::method_of(sources);
-    const auto p = tools::tracker_params(sources);
+    method_ = pipeline::method_of(sources);
+    const auto p = pipeline::tracker_params(sources);
     if (classes_.size() > tracker::kMaxClasses)
       throw ArgumentError("classes: at most " + std::to_string(tracker::kMaxClasses));
-    tool_ = tools::tool_classes(classes_);
     py::gil_scoped_release release;  // builds the pipelines
-    tracker_ =
-        std::make_unique<tracker::Tracker>(*device_->context, tools::intrinsics_of(camera_), p);
+    frames_ = std::make_unique<pipeline::FrameTracker>(*device_->context, camera_, classes_, p);
+    tracker_ = &frames_->tracker();
   }
 
   FrameResult track(const py::object& depth_obj, const py::object& rgb_obj,
@@ -486,20 +490,15 @@ class Tracker {
           a.attr("view")("uint8"));  // bool is one byte 0 / 1: the same memory
       mask = {mask_u8.data(), n};
     }
-    const auto& params = tracker_->params();
     const std::size_t index = tracker_->frame_count();
     tracker::FrameResult result;
     {
       py::gil_scoped_release release;
-      std::vector<std::uint8_t> excluded;
-      if (params.exclude_tool) excluded = tools::excluded_pixels(labels, mask, tool_);
       const std::span<const float> probs =
           probabilities ? std::span<const float>(probabilities.data(), class_count * n)
                         : std::span<const float>();
-      result = tracker_->track({{depth.data(), n}, rgb_span, excluded, labels, probs, class_count});
-      // Kept for TrackFollower(every_frame=True): why a point does not bind (no depth, tool).
-      last_depth_.assign(depth.data(), depth.data() + n);
-      last_excluded_ = std::move(excluded);
+      // The same frame path as `semsuper track` (the mask and tool classes excluded there).
+      result = frames_->track({{depth.data(), n}, rgb_span, labels, probs, mask, class_count});
     }
     class_count_ = class_count;
     return {result_dict(result, index, frame_id.value_or(static_cast<std::int64_t>(index)))};
@@ -641,24 +640,15 @@ class Tracker {
   std::uint32_t class_count() const { return class_count_; }
   const std::shared_ptr<Device>& device() const { return device_; }
   /// The last frame tracked, as TrackFollower binds in it.
-  tools::BindFrame bind_frame() const {
-    return {camera_.width,
-            camera_.height,
-            last_depth_,
-            last_excluded_,
-            tracker_->params().min_depth_m,
-            tracker_->params().max_depth_m};
-  }
+  pipeline::BindFrame bind_frame() const { return frames_->bind_frame(); }
 
  private:
-  std::vector<float> last_depth_;
-  std::vector<std::uint8_t> last_excluded_;
   io::CameraInfo camera_;
   io::ClassTable classes_;
-  std::vector<bool> tool_;
   std::string method_;
   std::shared_ptr<Device> device_;
-  std::unique_ptr<tracker::Tracker> tracker_;
+  std::unique_ptr<pipeline::FrameTracker> frames_;
+  tracker::Tracker* tracker_ = nullptr;  // frames_'s
   std::uint32_t class_count_ = 0;
   mutable std::atomic<const char*> in_use_{nullptr};  ///< the method running (InUse)
 };
@@ -745,7 +735,7 @@ tracker::SurfelArrays surfels_from_py(const py::dict& d) {
 
 tracker::RenderView view_of(const io::CameraInfo& camera, const py::object& pose) {
   tracker::RenderView v;
-  v.camera = tools::intrinsics_of(camera);
+  v.camera = pipeline::intrinsics_of(camera);
   if (pose.is_none()) return v;
   const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(pose);
   if (!m || m.ndim() != 2 || !((m.shape(0) == 4 || m.shape(0) == 3) && m.shape(1) == 4))
@@ -784,7 +774,7 @@ py::dict render(const py::object& what, const io::CameraInfo& camera, const py::
   {
     py::gil_scoped_release release;
     tracker::SplatRenderer renderer(*device->context, camera.width, camera.height);
-    im = renderer.render(surfels, view, tools::palette_of(classes));
+    im = renderer.render(surfels, view, pipeline::palette_of(classes));
   }
   const std::size_t n = std::size_t{im.width} * im.height;
   std::vector<float> colour(3 * n), semantic(3 * n), normal(3 * n), confidence(n), radius(n);
@@ -1107,11 +1097,11 @@ void translate_errors() {
       throw;
     } catch (const engine::NoDeviceError& e) {
       PyErr_SetString(g_no_device_error, e.what());
-    } catch (const tools::ParamFileError& e) {  // a bad key or value in a configuration file
+    } catch (const pipeline::ParamFileError& e) {  // a bad key or value in a configuration file
       PyErr_SetString(PyExc_ValueError, e.what());
     } catch (const io::IoError& e) {
       PyErr_SetString(PyExc_OSError, e.what());
-    } catch (const cli::UsageError& e) {
+    } catch (const UsageError& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
     } catch (const std::invalid_argument& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
@@ -1273,7 +1263,7 @@ PYBIND11_MODULE(_semsuper, m) {
       "method_params",
       [](const std::string& method, const std::optional<fs::path>& config,
          const std::optional<py::dict>& params) {
-        tools::ParamSources sources;
+        pipeline::ParamSources sources;
         sources.method = method;
         sources.config = config;
         sources.method_name = "method";
@@ -1281,20 +1271,20 @@ PYBIND11_MODULE(_semsuper, m) {
         if (params)
           for (const auto& [k, v] : *params)
             sources.sets.push_back(py::str(k).cast<std::string>() + "=" + param_text(v));
-        return params_to_py(tools::tracker_params(sources));
+        return params_to_py(pipeline::tracker_params(sources));
       },
       py::arg("method") = "semantic-super", py::arg("config") = py::none(),
       py::arg("params") = py::none());
   m.def("method_names", [] { return tracker::method_names(); });
 
-  py::class_<tools::TrackFollower>(m, "TrackFollower")
+  py::class_<pipeline::TrackFollower>(m, "TrackFollower")
       .def(py::init([](const py::object& gt, bool every_frame) {
-             return tools::TrackFollower(tracks_from_py(gt, "ground_truth"), every_frame);
+             return pipeline::TrackFollower(tracks_from_py(gt, "ground_truth"), every_frame);
            }),
            py::arg("ground_truth"), py::arg("every_frame") = false)
       .def(
           "update",
-          [](tools::TrackFollower& f, const Tracker& t, const py::object& gt, std::int64_t id) {
+          [](pipeline::TrackFollower& f, const Tracker& t, const py::object& gt, std::int64_t id) {
             const auto truth = tracks_from_py(gt, "ground_truth");
             const auto busy = t.use("TrackFollower.update");
             const auto frame = t.bind_frame();
@@ -1308,7 +1298,7 @@ PYBIND11_MODULE(_semsuper, m) {
           },
           py::arg("tracker"), py::arg("ground_truth"), py::arg("frame_id"))
       .def_property_readonly("unbound",
-                             [](const tools::TrackFollower& f) {
+                             [](const pipeline::TrackFollower& f) {
                                py::list out;
                                for (const auto& u : f.unbound()) {
                                  py::dict d;
@@ -1322,9 +1312,9 @@ PYBIND11_MODULE(_semsuper, m) {
                                return out;
                              })
       .def_property_readonly(
-          "predicted", [](const tools::TrackFollower& f) { return tracks_to_py(f.predicted()); })
+          "predicted", [](const pipeline::TrackFollower& f) { return tracks_to_py(f.predicted()); })
       .def_property_readonly(
-          "no_motion", [](const tools::TrackFollower& f) { return tracks_to_py(f.no_motion()); });
+          "no_motion", [](const pipeline::TrackFollower& f) { return tracks_to_py(f.no_motion()); });
 
   m.def(
       "read_points",
@@ -1333,7 +1323,7 @@ PYBIND11_MODULE(_semsuper, m) {
         io::Tracks t;
         try {
           py::gil_scoped_release release;
-          t = tools::user_points(points, frame, first_frame);
+          t = pipeline::user_points(points, frame, first_frame);
         } catch (const std::invalid_argument& e) {
           throw ArgumentError(std::string("points: ") + e.what());
         }
@@ -1501,7 +1491,7 @@ PYBIND11_MODULE(_semsuper, m) {
       "orbit_pose",
       [](const io::CameraInfo& camera, std::array<float, 3> target, float distance_m, float yaw_deg,
          float pitch_deg) {
-        const auto v = tracker::RenderView::orbit(tools::intrinsics_of(camera),
+        const auto v = tracker::RenderView::orbit(pipeline::intrinsics_of(camera),
                                                   {target[0], target[1], target[2]}, distance_m,
                                                   yaw_deg, pitch_deg);
         std::vector<double> m4(16, 0.0);

@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "semsuper/io/error.h"
+
 namespace semsuper::cli {
 
-/// Wrong use of the command line: printed with a hint to --help, exit code 2.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+/// Wrong use of the command line: printed with a hint to --help, exit code 2 (the libraries'
+/// semsuper::UsageError).
+using UsageError = ::semsuper::UsageError;
 
 /// Exit codes shared by every subcommand.
 /// kInterrupted: SIGINT / SIGTERM, after the outputs of the frames done were written (128 + 2,

@@ -21,7 +21,7 @@
 
 #include "commands.h"
 #include "render_output.h"
-#include "segmentation_stage.h"
+#include "segmentation_options.h"
 #include "semsuper/engine/context.h"
 #include "semsuper/io/error.h"
 #include "semsuper/io/json_writer.h"
@@ -464,13 +464,13 @@ int run_ros(const cli::Args& args) {
   std::fflush(stdout);
 
   const auto segmenter = segmentation_from(args, classes);
-  std::unique_ptr<tracker::Tracker> tr;
+  std::unique_ptr<FrameTracker> frame_tracker;
+  tracker::Tracker* tr = nullptr;
   std::optional<stereo::StereoDepth> stereo_matcher;
   std::optional<TrackFollower> follower;
   std::optional<ToolRun> tool_run;
   std::optional<PanelRenderer> panels;
   io::CameraInfo cam;
-  std::vector<bool> tool = tool_classes(classes);
   std::vector<double> latency_ms, track_ms;
   std::size_t tracked = 0, dropped_total = 0, failed = 0;
   std::vector<std::pair<std::int64_t, std::string>> dropped;
@@ -529,7 +529,8 @@ int run_ros(const cli::Args& args) {
             calib.disparity_offset_px = rosio::disparity_offset_px(*left_ci, *right_ci);
           stereo_matcher.emplace(std::move(calib), sgbm);
         }
-        tr = std::make_unique<tracker::Tracker>(context, intrinsics_of(cam), params);
+        frame_tracker = std::make_unique<FrameTracker>(context, cam, classes, params);
+        tr = &frame_tracker->tracker();
         if (gt) follower.emplace(*gt);
         if (const auto k = args.get("kinematics")) {
           tool::Kinematics kin;
@@ -568,14 +569,8 @@ int run_ros(const cli::Args& args) {
       }
       if (segmenter) segmenter->apply(f);  // replaces the segmentation topic's
       if (stereo_matcher) stereo_matcher->process(f, classes, left);
-      std::vector<std::uint8_t> excluded;
-      if (params.exclude_tool) excluded = excluded_pixels(f.labels, f.mask, tool);
-      const std::size_t pixels = std::size_t{cam.width} * cam.height;
-      if (f.depth_m.empty()) f.depth_m.assign(pixels, 0.0f);
-      const auto classes_in = static_cast<std::uint32_t>(
-          !f.probabilities.empty() ? f.probabilities.size() / pixels : C);
-      const auto result =
-          tr->track({f.depth_m, f.rgb.pixels, excluded, f.labels, f.probabilities, classes_in});
+      if (f.depth_m.empty()) f.depth_m.assign(std::size_t{cam.width} * cam.height, 0.0f);
+      const auto result = frame_tracker->track(view_of(f));
       track_ms.push_back(ms_since(t0));
       ++tracked;
       // The points: the ground truth's, bound and predicted as `track` does, on its labelled
@@ -670,7 +665,7 @@ int run_ros(const cli::Args& args) {
         h.index = tracked - 1;
         h.id = f.id;
         h.frame = &f;
-        h.tracker = tr.get();
+        h.tracker = tr;
         h.result = &result;
         if (labelled) {
           const auto gf = static_cast<std::size_t>(gt->frame_index(f.id));

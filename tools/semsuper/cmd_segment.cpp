@@ -11,7 +11,7 @@
 
 #include "commands.h"
 #include "progress.h"
-#include "segmentation_stage.h"
+#include "segmentation_options.h"
 #include "semsuper/io/dataset.h"
 #include "semsuper/io/error.h"
 #include "semsuper/io/image_io.h"

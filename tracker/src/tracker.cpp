@@ -68,6 +68,8 @@ struct Tracker::Impl {
   engine::TypedBuffer<float> depth, filtered_depth;
   engine::TypedBuffer<glm::vec4> colours;
   engine::TypedBuffer<std::uint32_t> excluded;
+  std::vector<bool> excluded_classes;         // Tracker::exclude_classes
+  std::vector<std::uint8_t> last_excluded;    // the last frame's, as applied
   engine::Image points, normals, attrs;
   engine::TypedBuffer<glm::vec4> frame_scores;
   engine::TypedBuffer<std::uint32_t> frame_labels;
@@ -105,6 +107,24 @@ struct Tracker::Impl {
     terms.push_back(make_morph_term(c, p));
     terms.push_back(make_render_term(c, p, warp));
     terms.push_back(make_flow_term(c, p));
+  }
+
+  // --- exclusion: the caller's pixels and, while exclude_tool, those of excluded classes -----
+  // Returns the map every stage reads (FrameInput::excluded of the frame as tracked); empty
+  // when nothing is excluded.
+  std::span<const std::uint8_t> exclusion(const FrameInput& in) {
+    const bool by_class = params.exclude_tool && in.class_exclusion && !in.labels.empty() &&
+                          std::find(excluded_classes.begin(), excluded_classes.end(), true) !=
+                              excluded_classes.end();
+    if (!by_class) {
+      last_excluded.assign(in.excluded.begin(), in.excluded.end());
+      return in.excluded;
+    }
+    last_excluded.assign(pixels, 0);
+    for (std::size_t i = 0; i < pixels; ++i)
+      last_excluded[i] = (!in.excluded.empty() && in.excluded[i] != 0) ||
+                         (in.labels[i] < excluded_classes.size() && excluded_classes[in.labels[i]]);
+    return last_excluded;
   }
 
   // --- ingest: the input checked and on the device; its semantics as the kernels read them ----
@@ -281,6 +301,15 @@ struct Tracker::Impl {
     r.flow_cost = e.terms[kFlowTerm].cost;
     r.flow_residuals = e.terms[kFlowTerm].count;
     r.regulariser_cost = e.regulariser_cost;
+    for (std::size_t k = 0; k < terms.size(); ++k) {
+      // Reported by the term's name without its kernel suffix: icp, morph, render, flow.
+      std::string name = terms[k]->name();
+      for (const std::string suffix : {"_terms", "_loss"})
+        if (name.size() > suffix.size() && name.ends_with(suffix))
+          name.resize(name.size() - suffix.size());
+      r.terms.push_back({name, e.terms[k].cost, e.terms[k].count, active[k]});
+    }
+    r.terms.push_back({"regularisers", e.regulariser_cost, 0, true});
     x = std::move(out.x);
     // A cost that is not finite (NaN scores given through the library reach the model's) rejects
     // every step and leaves the model standing still: not a tracked frame.
@@ -350,6 +379,12 @@ Tracker::~Tracker() = default;
 const EdGraph& Tracker::graph() const {
   return impl_->model.graph;
 }
+void Tracker::exclude_classes(std::vector<bool> per_class) {
+  impl_->excluded_classes = std::move(per_class);
+}
+
+std::span<const std::uint8_t> Tracker::excluded() const { return impl_->last_excluded; }
+
 std::size_t Tracker::frame_count() const {
   return impl_->frame;
 }
@@ -357,25 +392,30 @@ SurfelArrays Tracker::snapshot() const {
   return impl_->model.download();
 }
 
-FrameResult Tracker::track(const FrameInput& in) {
+FrameResult Tracker::track(const FrameInput& frame) {
   // scene_scale auto: fixed by the first frame with depth, before anything is built on it.
   if (impl_->params.scene_scale == 0.0f && impl_->frame == 0 &&
-      in.depth_m.size() == impl_->pixels) {
-    if (const float z = median_depth(in.depth_m); z > 0) {
+      frame.depth_m.size() == impl_->pixels) {
+    if (const float z = median_depth(frame.depth_m); z > 0) {
       const float s = auto_scene_scale(z);
       if (s == 1.0f)
         impl_->params.scene_scale = 1.0f;
-      else
+      else {  // the excluded classes survive the rebuild
+        auto classes = std::move(impl_->excluded_classes);
         impl_ = std::make_unique<Impl>(impl_->ctx, impl_->cam, scaled_to_scene(impl_->params, s));
+        impl_->excluded_classes = std::move(classes);
+      }
     }
   }
   Impl& m = *impl_;
   FrameResult r;
   const auto t_total = Clock::now();
-  if (in.depth_m.size() != m.pixels || in.rgb.size() != 3 * m.pixels ||
-      (!in.excluded.empty() && in.excluded.size() != m.pixels) ||
-      (!in.labels.empty() && in.labels.size() != m.pixels))
+  if (frame.depth_m.size() != m.pixels || frame.rgb.size() != 3 * m.pixels ||
+      (!frame.excluded.empty() && frame.excluded.size() != m.pixels) ||
+      (!frame.labels.empty() && frame.labels.size() != m.pixels))
     throw std::invalid_argument("Tracker::track: frame size does not match the camera");
+  FrameInput in = frame;
+  in.excluded = m.exclusion(frame);
   const FrameSemantics sem = m.ingest(in, r);
   const TermFrame f = m.term_frame(in, sem);
   m.preprocess(f, r);

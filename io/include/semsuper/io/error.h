@@ -21,3 +21,15 @@ class IoError : public std::runtime_error {
 void warn_once(const std::string& key, const std::string& line);
 
 }  // namespace semsuper::io
+
+namespace semsuper {
+
+/// Wrong use of an option or parameter the user chose (a bad value, an option that does not
+/// apply), thrown by the libraries a front end drives: the command line prints it with a hint to
+/// --help and exits 2, Python raises ValueError.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace semsuper

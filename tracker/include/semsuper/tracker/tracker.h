@@ -27,12 +27,17 @@ namespace semsuper::tracker {
 struct FrameInput {
   std::span<const float> depth_m;          ///< width * height, 0 = missing
   std::span<const float> rgb;              ///< width * height * 3, linear 0-1
-  std::span<const std::uint8_t> excluded;  ///< optional: 1 = not tissue (tool class, mask)
+  /// Optional: 1 = not tissue (a mask, a tool silhouette); pixels of excluded classes
+  /// (Tracker::exclude_classes) are excluded besides.
+  std::span<const std::uint8_t> excluded;
   std::span<const std::uint8_t> labels;    ///< optional: class per pixel
   /// Optional: per-pixel class probabilities, class_count planes of width * height (C x H x W).
   /// Without them but with labels, one-hot scores of class_count classes are used.
   std::span<const float> probabilities;
   std::uint32_t class_count = 0;  ///< classes of labels / probabilities (at most 8)
+  /// false: the excluded classes (Tracker::exclude_classes) are not applied to this frame, the
+  /// caller's `excluded` standing for the tool (`track --tool-mask silhouette`).
+  bool class_exclusion = true;
 };
 
 enum class FrameStatus {
@@ -44,8 +49,20 @@ enum class FrameStatus {
 };
 const char* status_name(FrameStatus s);
 
+/// One energy term of a frame's solve, at the solution (FrameResult::terms).
+struct TermReport {
+  std::string name;         ///< the component's name ("icp", "morph", "render", "flow"), or
+                            ///< "regularisers" (the graph's, weighted)
+  double cost = 0;          ///< weighted cost
+  std::uint32_t count = 0;  ///< residuals (ICP: correspondences; morph: surfels outside)
+  bool active = false;      ///< the term ran this frame (its weight and inputs allowed it)
+};
+
 struct FrameResult {
   FrameStatus status = FrameStatus::tracked;
+  /// Per energy term, in the solver's order, then the regularisers: every term by its name.
+  /// (The named fields below are the same figures, kept for readers of summary.json.)
+  std::vector<TermReport> terms;
   std::uint32_t lm_iterations = 0;
   std::uint32_t evaluations =
       0;  ///< runs of the ICP (and morph) kernels: iterations + rejected steps + 1
@@ -62,6 +79,14 @@ struct FrameResult {
   std::uint32_t flow_pixels = 0;          ///< pixels with a consistent flow this frame
   float flow_class_shift_px = 0;          ///< largest class shift that seeded the flow (0: none)
   std::string flow_problem;               ///< why this frame had no flow (empty: it had)
+  /// Which flow ran (FlowMap::used): "fast" (the configured preset), "escalated:global-shift"
+  /// (large motion: rerun seeded with the dominant shift), "fast:no-global-shift",
+  /// "fast:escalation-not-better"; empty: no flow this frame.
+  std::string flow_used;
+  /// Share of the flow's start pixels failing the forward-backward check with the configured
+  /// flow (above flow.escalate_fail_share it escalated), and with the escalated one (0: not run).
+  float flow_fb_fail_share = 0, flow_escalated_fail_share = 0;
+  float flow_global_shift_px = 0;  ///< length of the escalation's dominant shift (0: none)
   std::map<std::string, double> wall_ms;  ///< host wall clock per stage
   std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
   /// GPU time per kernel (summed over dispatches); only with SEMSUPER_PROFILE_KERNELS=1.
@@ -90,6 +115,13 @@ class Tracker {
   /// was auto) and every length scaled by it.
   const TrackerParams& params() const;
   std::size_t frame_count() const;
+
+  /// Pixels labelled with a class marked here are not tissue while params().exclude_tool holds
+  /// (the tool-role classes of a class table; labels beyond the list are tissue). Default: none.
+  void exclude_classes(std::vector<bool> per_class);
+  /// The last frame's exclusion as the tracker applied it (FrameInput::excluded and the excluded
+  /// classes; width * height, 1 = not tissue); empty before the first frame.
+  std::span<const std::uint8_t> excluded() const;
 
   /// Binds pixels of the last frame to the nearest surfel in 3-D (via the frame's depth at the
   /// pixel; or, without depth there, the surfel projecting nearest within 8 px). Returns stable

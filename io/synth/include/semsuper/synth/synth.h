@@ -110,7 +110,7 @@ class SceneGenerator {
   /// Per-track distance (pixels) to the nearest ground-truth boundary in frame 0.
   const std::vector<float>& boundary_distances_px() const;
 
-  /// The grasper as a kinematic chain (tool.yaml text, io/tool/models/synth_grasper.yaml at
+  /// The grasper as a kinematic chain (tool.yaml text, io/kinematics/models/synth_grasper.yaml at
   /// world_scale 1): a Cartesian stage (x, y, z) carrying the shaft, roll, wrist, jaw and a
   /// mimic jaw; lengths as the camera sees them (scaled by world_scale).
   std::string tool_model_yaml() const;

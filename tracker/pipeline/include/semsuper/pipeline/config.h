@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace semsuper::tools {
+namespace semsuper::pipeline {
 
 struct ConfigEntry {
   std::string key;    ///< dotted
@@ -20,4 +20,4 @@ struct ConfigEntry {
 /// syntax errors and for lists other than "set" (no parameter is a list).
 std::vector<ConfigEntry> read_config(const std::filesystem::path& file);
 
-}  // namespace semsuper::tools
+}  // namespace semsuper::pipeline

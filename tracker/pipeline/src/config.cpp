@@ -1,4 +1,4 @@
-#include "config.h"
+#include "semsuper/pipeline/config.h"
 
 #include <charconv>
 #include <map>
@@ -10,7 +10,7 @@
 #include "semsuper/io/json.h"
 #include "semsuper/io/yaml.h"
 
-namespace semsuper::tools {
+namespace semsuper::pipeline {
 
 namespace {
 
@@ -197,4 +197,4 @@ std::vector<ConfigEntry> read_config(const fs::path& file) {
   throw io::IoError(file, "configuration files are .json, .yaml or .yml");
 }
 
-}  // namespace semsuper::tools
+}  // namespace semsuper::pipeline

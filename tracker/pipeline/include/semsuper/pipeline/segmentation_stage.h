@@ -6,13 +6,11 @@
 #include <memory>
 #include <string>
 
-#include "cli.h"
 #include "semsuper/io/dataset.h"
+#include "semsuper/io/frame_source.h"
 #include "semsuper/segmentation/segmentation_model.h"
 
-namespace semsuper::tools {
-
-struct FrameSource;
+namespace semsuper::pipeline {
 
 class SegmentationStage {
  public:
@@ -33,13 +31,6 @@ class SegmentationStage {
 };
 
 /// Runs `stage` on every frame `source` loads.
-void add_segmentation(FrameSource& source, std::shared_ptr<SegmentationStage> stage);
+void add_segmentation(io::FrameSource& source, std::shared_ptr<SegmentationStage> stage);
 
-/// --segmentation-model, --segmentation-backend.
-std::vector<cli::Option> segmentation_options();
-/// The stage of --segmentation-model (nullptr without it). Throws cli::UsageError for a bad
-/// backend, segmentation::ModelError for a bad model.
-std::shared_ptr<SegmentationStage> segmentation_from(const cli::Args& args,
-                                                     const io::ClassTable& classes);
-
-}  // namespace semsuper::tools
+}  // namespace semsuper::pipeline
