@@ -32,10 +32,29 @@ if(_python_site MATCHES "^\\.\\.")
 endif()
 set(SEMSUPER_PYTHON_INSTALL_DIR "${_python_site}" CACHE STRING
     "Where `cmake --install` puts the semsuper Python package, relative to the prefix")
-install(TARGETS semsuper_python LIBRARY DESTINATION "${SEMSUPER_PYTHON_INSTALL_DIR}/semsuper")
+# A prefix that is a virtual environment (it holds pyvenv.cfg) gets the package in its own
+# site-packages, decided when the install runs: `cmake --install build --component python
+# --prefix VENV` serves any venv of the interpreter the module was built for (docs/python.md).
+set(_python_dest "${SEMSUPER_PYTHON_INSTALL_DIR}")
+if(NOT IS_ABSOLUTE "${SEMSUPER_PYTHON_INSTALL_DIR}")
+  set(_python_version "${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}")
+  install(CODE "
+    set(_semsuper_python_site \"${SEMSUPER_PYTHON_INSTALL_DIR}\")
+    if(EXISTS \"\${CMAKE_INSTALL_PREFIX}/pyvenv.cfg\")
+      file(STRINGS \"\${CMAKE_INSTALL_PREFIX}/pyvenv.cfg\" _venv_version REGEX \"^version\")
+      if(NOT _venv_version MATCHES \"= *${_python_version}(\\\\.|$)\")
+        message(FATAL_ERROR \"\${CMAKE_INSTALL_PREFIX} is a virtual environment of another Python \"
+          \"(\${_venv_version}); the module is built for ${_python_version} \"
+          \"(${Python3_EXECUTABLE}): configure with -DPython3_EXECUTABLE=\${CMAKE_INSTALL_PREFIX}/bin/python\")
+      endif()
+      set(_semsuper_python_site \"lib/python${_python_version}/site-packages\")
+    endif()" COMPONENT python)
+  set(_python_dest "\${_semsuper_python_site}")
+endif()
+install(TARGETS semsuper_python LIBRARY DESTINATION "${_python_dest}/semsuper" COMPONENT python)
 list(TRANSFORM SEMSUPER_PYTHON_FILES PREPEND "semsuper/" OUTPUT_VARIABLE _python_sources)
-install(FILES ${_python_sources} DESTINATION "${SEMSUPER_PYTHON_INSTALL_DIR}/semsuper")
+install(FILES ${_python_sources} DESTINATION "${_python_dest}/semsuper" COMPONENT python)
 list(TRANSFORM SEMSUPER_SEGMENTATION_FILES PREPEND "semsuper/segmentation/"
      OUTPUT_VARIABLE _segmentation_sources)
-install(FILES ${_segmentation_sources}
-        DESTINATION "${SEMSUPER_PYTHON_INSTALL_DIR}/semsuper/segmentation")
+install(FILES ${_segmentation_sources} DESTINATION "${_python_dest}/semsuper/segmentation"
+        COMPONENT python)

@@ -106,6 +106,10 @@ endif()
 
 # The Python module's tests (pytest; python/tests/), with the module from the build tree.
 if(SEMSUPER_PYTHON)
+  # `cmake --install --component python` into a virtual environment, imported from there.
+  add_test(NAME "cli: python_venv" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/python_venv.sh")
+  set_tests_properties("cli: python_venv" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}"
+                       SKIP_RETURN_CODE 77 TIMEOUT 300)
   execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import pytest" RESULT_VARIABLE _pytest_rc
                   OUTPUT_QUIET ERROR_QUIET)
   if(_pytest_rc EQUAL 0)
