@@ -132,6 +132,26 @@ expect graph.target_edge_length_m 0.007
 expect fusion.max_surfels 90000
 expect fuse false
 
+# Each option does one thing: a term's weight sets the weight of a term that is on, and is
+# refused with the switch to add when the method has the term off.
+"$SEMSUPER" track --help-params --method super --morph-weight 0.5 >"$work/params" 2>"$work/err" \
+  && fail "--morph-weight on a method without the morph term was accepted"
+grep -q -- "--morph-weight sets the weight of the morph term, which is off in method super: add --morph on" \
+  "$work/err" || { cat "$work/err"; fail "--morph-weight refusal unclear"; }
+"$SEMSUPER" track --help-params --morph off --flow-weight 0.1 --flow off >"$work/params" 2>"$work/err" \
+  && fail "--flow-weight with --flow off was accepted"
+"$SEMSUPER" track --help-params --method super --morph on --morph-weight 0.5 >"$work/params" 2>"$work/err" \
+  || { cat "$work/err"; fail "--morph on --morph-weight 0.5 failed"; }
+expect semantic.morph_weight 0.5
+# track --help lists the options by role.
+"$SEMSUPER" track --help >"$work/help"
+for heading in "input:" "method:" "output:" "rendering:" "tools (datasets with kinematics/):" \
+    "ROS bags (built with SEMSUPER_ROS):" "device:"; do
+  grep -qx "$heading" "$work/help" || { cat "$work/help"; fail "track --help lacks '$heading'"; }
+done
+awk '/^input:/{i=NR} /^  --frames /{f=NR} /^method:/{m=NR} END{exit !(i < f && f < m)}' "$work/help" \
+  || fail "--frames is not under input: in track --help"
+
 # Every environment variable the code reads is listed by `semsuper --help` and in the README.
 "$SEMSUPER" --help >"$work/overview"
 n=0

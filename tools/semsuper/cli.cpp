@@ -142,22 +142,35 @@ long long Args::get_int(const std::string& name, long long fallback) const {
   }
 }
 
+std::vector<Option> in_group(std::vector<Option> options, const std::string& group) {
+  for (auto& o : options) o.group = group;
+  return options;
+}
+
 std::string help_text(const CommandSpec& spec) {
   std::ostringstream s;
   s << "usage: " << spec.usage << "\n\n" << spec.summary << "\n";
   if (!spec.description.empty()) s << "\n" << spec.description << "\n";
   std::size_t width = 4;
-  if (!spec.options.empty()) {
-    s << "\noptions:\n";
-    for (const auto& o : spec.options)
-      width = std::max(width, o.name.size() + (o.value_name.empty() ? 0 : o.value_name.size() + 1));
+  for (const auto& o : spec.options)
+    width = std::max(width, o.name.size() + (o.value_name.empty() ? 0 : o.value_name.size() + 1));
+  // Grouped by heading, the groups in the order they first appear; ungrouped ones as "options".
+  std::vector<std::string> groups;
+  for (const auto& o : spec.options) {
+    const std::string g = o.group.empty() ? "options" : o.group;
+    if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+  }
+  for (const auto& g : groups) {
+    s << "\n" << g << ":\n";
     for (const auto& o : spec.options) {
+      if ((o.group.empty() ? "options" : o.group) != g) continue;
       std::string left = "--" + o.name + (o.value_name.empty() ? "" : " " + o.value_name);
       s << "  " << left << std::string(width + 4 - left.size() + 2, ' ') << o.help;
       if (!o.default_value.empty()) s << " (default: " << o.default_value << ")";
       s << "\n";
     }
   }
+  if (groups.empty()) s << "\noptions:\n";
   s << "  --help" << std::string(width, ' ') << "show this help\n";
   return s.str();
 }

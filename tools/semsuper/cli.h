@@ -25,7 +25,13 @@ struct Option {
   std::string value_name;  ///< empty for a flag
   std::string help;
   std::string default_value;  ///< shown in --help; empty: none
+  /// The heading --help lists it under ("input", "method", ...); groups in the order they first
+  /// appear. Empty: under "options".
+  std::string group = {};
 };
+
+/// `options` with their group set to `group` (for CommandSpec lists built from parts).
+std::vector<Option> in_group(std::vector<Option> options, const std::string& group);
 
 struct CommandSpec {
   std::string name;

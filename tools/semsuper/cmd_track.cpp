@@ -508,36 +508,26 @@ int run_track(const cli::Args& args) {
 }  // namespace
 
 Command track_command() {
-  auto options = dataset_options();
-  options.insert(options.begin(),
-                 {{"out", "DIR",
-                   "output folder (created; checked before the first frame; never the dataset "
-                   "or inside it; locked while the run writes). Holding this run finished "
-                   "(summary.json): skipped; unfinished: tracked again; another run's outputs: "
-                   "refused",
-                   ""},
-                  {"force", "", "track even when --out holds a finished run, or another run's", ""},
-                  {"overwrite", "", "the same as --force (its earlier name)", ""}});
-  for (auto& o : tracker_options()) options.push_back(o);
-  options.push_back({"depth", "auto|dataset|stereo",
-                     "depth maps from the dataset, or by stereo matching (auto: stereo when the "
-                     "dataset has right images and no depth)",
-                     "auto"});
-  for (auto& o : stereo_options()) options.push_back(o);
-  for (auto& o : segmentation_options()) options.push_back(o);
-  options.push_back({"frames", "N|A:B",
-                     "track only the first N frames, or the frames with ids A to B (either end may "
-                     "be left out: 100: is from frame 100 on)",
-                     "all"});
-  options.push_back({"strict", "",
-                     "stop at the first unreadable frame (the outputs of the frames done are "
-                     "written, marked partial; exit 1)",
-                     "off: report the frame and go on"});
-  for (auto& o : render_options()) options.push_back(o);
-  for (auto& o : tool_options()) options.push_back(o);
-  for (auto& o : tool_mask_options()) options.push_back(o);
-  for (auto& o : bag_options()) options.push_back(o);
-  options.push_back(
+  // --help lists them by role: input, method, output, rendering, tools, ROS bags, device.
+  std::vector<cli::Option> options;
+  const auto add = [&](std::vector<cli::Option> part, const char* group) {
+    for (auto& o : cli::in_group(std::move(part), group)) options.push_back(std::move(o));
+  };
+  auto input = dataset_options();
+  input.push_back({"depth", "auto|dataset|stereo",
+                   "depth maps from the dataset, or by stereo matching (auto: stereo when the "
+                   "dataset has right images and no depth)",
+                   "auto"});
+  for (auto& o : stereo_options()) input.push_back(o);
+  input.push_back({"frames", "N|A:B",
+                   "track only the first N frames, or the frames with ids A to B (either end may "
+                   "be left out: 100: is from frame 100 on)",
+                   "all"});
+  input.push_back({"strict", "",
+                   "stop at the first unreadable frame (the outputs of the frames done are "
+                   "written, marked partial; exit 1)",
+                   "off: report the frame and go on"});
+  input.push_back(
       {"points", "FILE|\"x,y;x,y\"",
        "follow these pixels instead of the ground truth (which is then not scored), on every "
        "frame: a CSV of x,y rows (at the first frame, or --points-frame) or frame,point,x,y "
@@ -545,23 +535,40 @@ Command track_command() {
        "inline; tracks.json holds them with X, Y, Z and their surfels, and points that cannot be "
        "bound are reported (stderr, summary.json)",
        ""});
-  options.push_back({"points-frame", "ID",
-                     "--points: the frame the x,y points are at; for files with frames, take "
-                     "the points visible at this frame",
-                     "the first frame"});
-  options.push_back(
-      {"cycle", "",
-       "after the frames, track them again backward to the first (the same model) and report "
-       "each point's return error in px (summary.json \"cycle\"): the --points, else the ground "
-       "truth's first visible positions, else a 10-column grid at the first frame; a measure of "
-       "drift needing no ground truth (standing still scores 0)",
-       ""});
-  options.push_back({"trace", "",
-                     "print every solver trial per frame: iteration, damping mu, cost before and "
-                     "after, the linear model's predicted decrease, ICP pairs, CG iterations, "
-                     "accepted, and each term's change of cost: icp, morph, render, flow, reg",
-                     ""});
-  for (auto& o : cli::device_options()) options.push_back(o);
+  input.push_back({"points-frame", "ID",
+                   "--points: the frame the x,y points are at; for files with frames, take "
+                   "the points visible at this frame",
+                   "the first frame"});
+  add(std::move(input), "input");
+  auto method = tracker_options();
+  for (auto& o : segmentation_options()) method.push_back(o);
+  add(std::move(method), "method");
+  add({{"out", "DIR",
+        "output folder (created; checked before the first frame; never the dataset "
+        "or inside it; locked while the run writes). Holding this run finished "
+        "(summary.json): skipped; unfinished: tracked again; another run's outputs: "
+        "refused",
+        ""},
+       {"force", "", "track even when --out holds a finished run, or another run's", ""},
+       {"overwrite", "", "the same as --force (its earlier name)", ""},
+       {"cycle", "",
+        "after the frames, track them again backward to the first (the same model) and report "
+        "each point's return error in px (summary.json \"cycle\"): the --points, else the ground "
+        "truth's first visible positions, else a 10-column grid at the first frame; a measure of "
+        "drift needing no ground truth (standing still scores 0)",
+        ""},
+       {"trace", "",
+        "print every solver trial per frame: iteration, damping mu, cost before and "
+        "after, the linear model's predicted decrease, ICP pairs, CG iterations, "
+        "accepted, and each term's change of cost: icp, morph, render, flow, reg",
+        ""}},
+      "output");
+  add(render_options(), "rendering");
+  auto tools = tool_options();
+  for (auto& o : tool_mask_options()) tools.push_back(o);
+  add(std::move(tools), "tools (datasets with kinematics/)");
+  add(bag_options(), "ROS bags (built with SEMSUPER_ROS)");
+  add(cli::device_options(), "device");
   return {{"track", "track a dataset (native or Python-SuPer layout) or a ROS bag",
            "semsuper track DATA|RECORDING.bag --out DIR [options]",
            "Tracks every frame and writes tracks.json (the dataset's ground-truth points, bound at "

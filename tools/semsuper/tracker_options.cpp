@@ -34,18 +34,18 @@ std::vector<cli::Option> tracker_options() {
       {"jsd", "on|off", "weight ICP pairs by exp(-kappa JSD) of their scores (method's)", ""},
       {"morph", "on|off", "semantic morphing loss (method's)", ""},
       {"morph-weight", "W",
-       "morphing-loss weight (pixels converted to metres at depth); turns --morph on",
+       "morphing-loss weight (pixels converted to metres at depth), of a morph term that is on",
        number_text(tracker::kPresetMorphWeight)},
       {"render-loss", "on|off",
        "the render loss: SSIM between the image and the splat-rendered model (paper eq. 5)", "off"},
-      {"render-weight", "W", "render-loss weight; turns --render-loss on",
+      {"render-weight", "W", "render-loss weight, with --render-loss on",
        number_text(tracker::kPresetRenderWeight)},
       {"flow", "on|off",
        "optical-flow correspondence term (beyond the paper, like Python-SuPer's latest code): "
        "dense flow from the previous frame moves each surfel's target; flow.* parameters; "
        "--flow off gives the paper's method",
        "method's: on for semantic-super"},
-      {"flow-weight", "W", "flow-term weight; turns --flow on",
+      {"flow-weight", "W", "flow-term weight, of a flow term that is on",
        number_text(tracker::kPresetFlowWeight)},
       {"no-fusion", "", "do not fuse frames into the model", ""}};
   // One option per parameter alias: help and default from the parameter table.
@@ -118,11 +118,19 @@ tracker::TrackerParams tracker_params_from(const cli::Args& args) {
   using Icp = tracker::SemanticIcp;
   if (args.get("jsd")) p.semantic.icp = on_off("jsd", false) ? Icp::jsd : Icp::none;
   if (!on_off("icp", true)) p.solver.icp_weight = 0.0;
-  // A term switched on without a weight takes the preset weight (or the file's); a weight given
-  // switches its term on.
+  // A term switched on without a weight takes the preset weight (or the file's). Each option does
+  // one thing: a weight sets the weight of a term that is on (by the method or --NAME on), and
+  // is refused for a term that is off or switched off.
   const auto term = [&](const char* name, const char* weight_option, double& weight,
                         double preset_weight) {
-    if (!on_off(name, weight > 0 || args.get(weight_option))) {
+    const bool on = on_off(name, weight > 0);
+    if (args.get(weight_option) && !on)
+      throw cli::UsageError(std::string("--") + weight_option + " sets the weight of the " + name +
+                            " term, which is off " +
+                            (args.get(name) ? std::string("(--") + name + " off)"
+                                            : "in method " + method_from(args)) +
+                            ": add --" + name + " on");
+    if (!on) {
       weight = 0.0;
       return;
     }
