@@ -55,6 +55,7 @@ add_executable(semsuper_gpu_tests
   gpu/test_render_loss.cpp
   gpu/test_tracker_end_to_end.cpp
   gpu/test_tracker_exclusion.cpp
+  gpu/test_tracker_labels_only.cpp
   gpu/test_semantic_tracking.cpp)
 target_include_directories(semsuper_gpu_tests PRIVATE support)
 target_compile_definitions(semsuper_gpu_tests PRIVATE SEMSUPER_TEST_DEVICE="${SEMSUPER_TEST_DEVICE}")

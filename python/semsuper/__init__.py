@@ -43,6 +43,7 @@ from ._semsuper import (  # noqa: F401
     write_camera,
     write_tracks,
 )
+from ._semsuper import run_dataset as _run_dataset
 
 
 def _iter_dataset(self: Dataset) -> Iterator[Dict[str, Any]]:
@@ -166,3 +167,34 @@ def track_dataset(dataset, method: str = "semantic-super", config: Optional[str]
                        points=query)
     out["tracker"] = tracker
     return out
+
+
+def run_dataset(dataset, method: str = "semantic-super", config: Optional[str] = None,
+                params: Optional[Dict[str, Any]] = None, device: Optional[Device] = None,
+                frames=None, segmentation_model=None, points=None,
+                points_frame: Optional[int] = None, cycle: bool = False, strict: bool = False,
+                summary=None) -> Dict[str, Any]:
+    """Runs ``semsuper track DATA`` from Python through the same pipeline code: the tool stage
+    when the dataset has kinematics/, a segmentation network (`segmentation_model`: an .onnx
+    path), unreadable frames reported and skipped (`strict`: stopped at), `points` to follow
+    (as track_dataset), `cycle` (``--cycle``), and summary.json written to `summary` when given.
+    `frames`: N or "A:B" as ``--frames``.
+
+    Returns {"results": [FrameResult] (status "unreadable" with "unreadable": the reason for a
+    frame that could not be read), "status" (complete, partial, interrupted, failed),
+    "predicted", "no_motion", "error", "no_motion_error" (ground truth), "unbound" (points),
+    "cycle" (summary.json's section), "tool_tips" [(frame, x, y, z)] (kinematics)}.
+    """
+    if isinstance(dataset, (str, _os.PathLike)):
+        dataset = Dataset(dataset)
+    if isinstance(segmentation_model, SegmentationModel):
+        raise TypeError("segmentation_model: give the .onnx path (run_dataset loads it as "
+                        "`semsuper track --segmentation-model` does)")
+    query = None
+    if points is not None:
+        query = points_tracks(points, frame=points_frame,
+                              first_frame=int(dataset.frame_ids[0]) if len(dataset) else 0)
+    return _run_dataset(dataset, method=method, config=config, params=params, device=device,
+                        frames=None if frames is None else str(frames),
+                        segmentation_model=segmentation_model, points=query, cycle=cycle,
+                        strict=strict, summary=summary)

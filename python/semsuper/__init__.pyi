@@ -253,6 +253,15 @@ def track_dataset(dataset: Union[Dataset, PathLike], method: str = "semantic-sup
                   points: Any = None, points_frame: Optional[int] = None
                   ) -> Dict[str, Any]: ...
 
+def run_dataset(dataset: Union[Dataset, PathLike], method: str = "semantic-super",
+                config: Optional[PathLike] = None, params: Optional[Dict[str, Any]] = None,
+                device: Optional[Device] = None, frames: Union[None, int, str] = None,
+                segmentation_model: Optional[PathLike] = None, points: Any = None,
+                points_frame: Optional[int] = None, cycle: bool = False, strict: bool = False,
+                summary: Optional[PathLike] = None) -> Dict[str, Any]:
+    """`semsuper track DATA` through the same pipeline code (tool stage, unreadable frames,
+    --cycle, summary.json)."""
+
 class SegmentationModel:
     """A segmentation network exported by `semsuper segment train` (ONNX with semsuper
     metadata), run through OpenCV's DNN module."""

@@ -40,6 +40,8 @@
 #include "semsuper/pipeline/run.h"
 #include "semsuper/pipeline/summary.h"
 #include "semsuper/synth/frame_source.h"
+#include "semsuper/pipeline/segmentation_stage.h"
+#include "semsuper/tool/tool_run.h"
 
 namespace semsuper::python {
 namespace {
@@ -354,6 +356,25 @@ py::dict result_dict(const tracker::FrameResult& r, std::size_t index, std::int6
   return d;
 }
 
+/// Where a Python call's tracker parameters come from (named method= and params= in messages).
+pipeline::ParamSources param_sources(const std::string& method,
+                                     const std::optional<fs::path>& config,
+                                     const std::optional<py::dict>& params) {
+  pipeline::ParamSources sources;
+  sources.method = method;
+  sources.config = config;
+  sources.method_name = "method";
+  sources.set_name = "params";
+  if (params)
+    for (const auto& [k, v] : *params) {
+      const std::string key = py::str(k).cast<std::string>();
+      if (key.find('=') != std::string::npos || key.find(',') != std::string::npos)
+        throw ArgumentError("params: '" + key + "' is not a parameter name");
+      sources.sets.push_back(key + "=" + param_text(v));
+    }
+  return sources;
+}
+
 /// One tracked frame's result: summary.json's per-frame fields as attributes.
 struct FrameResult {
   py::dict fields;
@@ -389,18 +410,7 @@ class Tracker {
       : camera_(camera),
         classes_(classes ? classes_from_py(*classes) : io::default_classes()),
         device_(device_or_default(device)) {
-    pipeline::ParamSources sources;
-    sources.method = method;
-    sources.config = config;
-    sources.method_name = "method";
-    sources.set_name = "params";
-    if (params)
-      for (const auto& [k, v] : *params) {
-        const std::string key = py::str(k).cast<std::string>();
-        if (key.find('=') != std::string::npos || key.find(',') != std::string::npos)
-          throw ArgumentError("params: '" + key + "' is not a parameter name");
-        sources.sets.push_back(key + "=" + param_text(v));
-      }
+    const auto sources = param_sources(method, config, params);
     method_ = pipeline::method_of(sources);
     const auto p = pipeline::tracker_params(sources);
     if (classes_.size() > tracker::kMaxClasses)
@@ -441,6 +451,10 @@ class Tracker {
     }
     std::uint32_t class_count = static_cast<std::uint32_t>(classes_.size());
     py::array_t<float, py::array::c_style> probabilities;
+    // The scores the tracker reads: empty without probabilities. Not `probabilities ? ...`: a
+    // default py::array_t is a 0-length array, not a null handle, so it is true and its data()
+    // is no class_count * n floats (labels-only frames read garbage as scores).
+    std::span<const float> probs;
     if (!probabilities_obj.is_none()) {
       probabilities = contiguous<float>(
           checked(probabilities_obj, "probabilities", {{'f', 4}}, {-1, H, W},
@@ -453,6 +467,7 @@ class Tracker {
       if (!std::all_of(p, p + std::size_t{class_count} * n,
                        [](float v) { return std::isfinite(v); }))
         throw ArgumentError("probabilities: holds a non-finite score");
+      probs = {p, std::size_t{class_count} * n};
     }
     py::array_t<std::uint8_t, py::array::c_style> labels_u8;
     std::vector<std::uint8_t> labels_converted;
@@ -478,7 +493,7 @@ class Tracker {
                                  ? " classes in the class table; Tracker(classes=...))"
                                  : " classes in probabilities)"));
     } else if (!probabilities_obj.is_none()) {  // labels are the argmax (a new array)
-      labels_converted = io::argmax_labels({probabilities.data(), class_count * n}, class_count, n);
+      labels_converted = io::argmax_labels(probs, class_count, n);
       labels = labels_converted;
     }
     py::array_t<std::uint8_t, py::array::c_style> mask_u8;
@@ -494,9 +509,6 @@ class Tracker {
     tracker::FrameResult result;
     {
       py::gil_scoped_release release;
-      const std::span<const float> probs =
-          probabilities ? std::span<const float>(probabilities.data(), class_count * n)
-                        : std::span<const float>();
       // The same frame path as `semsuper track` (the mask and tool classes excluded there).
       result = frames_->track({{depth.data(), n}, rgb_span, labels, probs, mask, class_count});
     }
@@ -1083,6 +1095,90 @@ py::dict depth_from_stereo(const py::object& left_obj, const py::object& right_o
   return d;
 }
 
+// --- a whole run, as `semsuper track` runs it ----------------------------------------------------
+
+/// `semsuper track DATA` from Python: the pipeline's run over the dataset (the same code): the
+/// tool stage when it has kinematics/, the segmentation network, unreadable frames reported and
+/// skipped (strict: stopped at), --points, --cycle, and summary.json when `summary` is given.
+py::dict run_dataset(const Dataset& data, const std::string& method,
+                     const std::optional<fs::path>& config, const std::optional<py::dict>& params,
+                     std::shared_ptr<Device> device, const std::optional<std::string>& frames,
+                     const std::optional<fs::path>& segmentation_model,
+                     const py::object& points, bool cycle, bool strict,
+                     const std::optional<fs::path>& summary) {
+  device = device_or_default(device);
+  const auto sources = param_sources(method, config, params);
+  const auto p = pipeline::tracker_params(sources);
+  const io::Dataset& dataset = *data.dataset;
+  auto source = io::dataset_source(dataset);
+  if (frames) io::select_frames(source, *frames);
+  std::shared_ptr<pipeline::SegmentationStage> segmenter;
+  if (segmentation_model) {
+    segmenter = std::make_shared<pipeline::SegmentationStage>(
+        *segmentation_model, segmentation::Backend::cpu, source.classes);
+    pipeline::add_segmentation(source, segmenter);
+  }
+  if (!points.is_none()) source.points = tracks_from_py(points, "points");
+  auto tool_run = tool::tool_run_for(dataset, tool::ToolFilterParams{});
+  pipeline::TrackingControl control;
+  control.strict = strict;
+  control.cycle = cycle;
+  control.tool = tool_run ? &*tool_run : nullptr;
+  pipeline::TrackingRun run;
+  {
+    py::gil_scoped_release release;
+    run = pipeline::run_tracking(*device->context, source, p, {}, {}, control);
+    if (summary)
+      pipeline::write_run_summary(*summary, run, pipeline::method_of(sources), *device->context,
+                                  run.params_used);
+  }
+  py::dict d;
+  py::list results;
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    auto r = result_dict(run.frames[i], i, run.frame_ids[i]);
+    r["status"] = pipeline::frame_status(run, i);
+    if (!run.unreadable[i].empty()) r["unreadable"] = run.unreadable[i];
+    results.append(FrameResult{std::move(r)});
+  }
+  d["results"] = results;
+  d["status"] = pipeline::run_end_name(run.end);
+  if (!run.end_reason.empty()) d["reason"] = run.end_reason;
+  d["predicted"] = run.predicted ? py::object(tracks_to_py(*run.predicted)) : py::none();
+  d["no_motion"] = run.no_motion ? py::object(tracks_to_py(*run.no_motion)) : py::none();
+  if (run.predicted && !run.user_points) {
+    d["error"] = stats_to_py(run.error);
+    d["no_motion_error"] = stats_to_py(run.no_motion_error);
+  }
+  if (run.user_points) {
+    py::list unbound;
+    for (const auto& u : run.unbound) {
+      py::dict e;
+      e["point"] = u.point, e["frame"] = u.frame, e["x"] = u.x, e["y"] = u.y;
+      e["reason"] = u.reason;
+      unbound.append(e);
+    }
+    d["unbound"] = unbound;
+  }
+  if (run.cycle) {
+    io::JsonWriter j;
+    j.begin_object();
+    pipeline::write_cycle_json(j, *run.cycle);
+    j.end_object();
+    d["cycle"] = py::module_::import("json").attr("loads")(j.str())["cycle"];
+  }
+  if (tool_run) {
+    py::list tips;
+    for (const auto& f : tool_run->track().frames) {
+      const auto it = f.estimates.find("filtered");
+      if (it == f.estimates.end()) continue;
+      const auto& t = it->second.tip_camera_m;
+      tips.append(py::make_tuple(f.frame, t.x(), t.y(), t.z()));
+    }
+    d["tool_tips"] = tips;  // (frame, x, y, z) of the filtered tool tip, m
+  }
+  return d;
+}
+
 // --- errors --------------------------------------------------------------------------------------
 
 PyObject* g_no_device_error = nullptr;
@@ -1263,15 +1359,7 @@ PYBIND11_MODULE(_semsuper, m) {
       "method_params",
       [](const std::string& method, const std::optional<fs::path>& config,
          const std::optional<py::dict>& params) {
-        pipeline::ParamSources sources;
-        sources.method = method;
-        sources.config = config;
-        sources.method_name = "method";
-        sources.set_name = "params";
-        if (params)
-          for (const auto& [k, v] : *params)
-            sources.sets.push_back(py::str(k).cast<std::string>() + "=" + param_text(v));
-        return params_to_py(pipeline::tracker_params(sources));
+        return params_to_py(pipeline::tracker_params(param_sources(method, config, params)));
       },
       py::arg("method") = "semantic-super", py::arg("config") = py::none(),
       py::arg("params") = py::none());
@@ -1409,6 +1497,12 @@ PYBIND11_MODULE(_semsuper, m) {
         }
         return tracks_to_py(t);
       });
+
+  m.def("run_dataset", &run_dataset, py::arg("dataset"), py::arg("method") = "semantic-super",
+        py::arg("config") = py::none(), py::arg("params") = py::none(),
+        py::arg("device") = py::none(), py::arg("frames") = py::none(),
+        py::arg("segmentation_model") = py::none(), py::arg("points") = py::none(),
+        py::arg("cycle") = false, py::arg("strict") = false, py::arg("summary") = py::none());
 
   py::class_<segmentation::SegmentationModel>(m, "SegmentationModel")
       .def(py::init([](const fs::path& file, const std::string& backend) {

@@ -135,3 +135,32 @@ def test_a_point_whose_surfel_is_deleted_moves_on(tiny, device):
     assert bound[-1].sum() > 10
     assert np.array_equal(visible, bound), "a bound point lost its surfel and stayed lost"
     assert len(run["results"]) == 6 and run["results"][-1].status == "tracked"
+
+
+def test_labels_only_are_one_hot_probabilities(tiny, device):
+    # Labels without probabilities are one-hot scores of the class table's classes: the same
+    # model, bit for bit, as one-hot probabilities of those labels (labels-only frames once got
+    # a garbage score span: half the surfels, then every frame non_finite).
+    data = semsuper.Dataset(tiny)
+    frames = [data[i] for i in range(3)]
+    runs = []
+    for one_hot in (False, True):
+        tr = semsuper.Tracker(data.camera, classes=data.classes, device=device)
+        results, models = [], []
+        for f in frames:
+            kw = {"labels": f["labels"]}
+            if one_hot:
+                classes = np.arange(len(data.classes))[:, None, None]
+                kw["probabilities"] = (classes == f["labels"][None]).astype(np.float32)
+            results.append(tr.track(f["depth"], f["rgb"], **kw))
+            models.append(tr.surfels())
+        runs.append((results, models))
+    (labels, labels_models), (probs, probs_models) = runs
+    assert [r.status for r in labels] == ["initialised", "tracked", "tracked"]
+    assert labels_models[0]["positions"].shape[0] > 10000
+    for a, b, ma, mb in zip(labels, probs, labels_models, probs_models):
+        assert a.status == b.status and a.surfels == b.surfels
+        assert a.as_dict()["trace"] == b.as_dict()["trace"]
+        assert ma.keys() == mb.keys()
+        for k in ma:
+            assert ma[k].tobytes() == mb[k].tobytes(), k

@@ -112,6 +112,11 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
   // seen every frame once).
   const auto track_one = [&](const io::Frame& f, bool forward) {
     Exclusion ex;
+    if (forward && control.tool) {  // the tool first: its silhouette may be the tissue's mask
+      control.tool->frame(f);
+      if (params.exclude_tool)
+        tool::exclude_tool(*control.tool, f, control.tool_mask, ex.pixels, ex.classes);
+    }
     if (forward && control.before_track) control.before_track(f, ex);
     if (!told_no_segmentation && f.labels.empty() && f.probabilities.empty() &&
         params.semantic.any()) {

@@ -18,6 +18,7 @@
 #include "semsuper/io/frame_source.h"
 #include "semsuper/io/tracks.h"
 #include "semsuper/pipeline/follower.h"
+#include "semsuper/tool/tool_run.h"
 #include "semsuper/tracker/params.h"
 #include "semsuper/tracker/tracker.h"
 
@@ -183,6 +184,12 @@ struct TrackingControl {
   /// Called with each frame before it is tracked with what the tracker is to exclude besides
   /// the frame's mask and the tool classes (nothing), which it may change (`track --tool-mask`).
   std::function<void(const io::Frame&, Exclusion& exclusion)> before_track;
+  /// The tool stage (a recording with kinematics: tool::tool_run_for): every frame is filtered
+  /// before the tissue is tracked, and while the parameters exclude the tool its silhouette may
+  /// replace or join the tool classes (`tool_mask`, `track --tool-mask`). Runs before
+  /// before_track; on the forward pass only.
+  tool::ToolRun* tool = nullptr;
+  tool::ToolMaskOptions tool_mask;
   /// After the frames, track them again backward to the first and report the return error
   /// (TrackingRun::cycle) of the followed points: the user's, else the ground truth's first
   /// visible positions, else a grid of `cycle_grid` x (as many rows, by the image's aspect) pixels
