@@ -26,6 +26,7 @@ add_executable(semsuper_unit_tests
   unit/test_params.cpp
   unit/test_render_loss_reference.cpp
   unit/test_solver.cpp
+  unit/test_linear_solver.cpp
   unit/test_optical_flow.cpp
   unit/test_segmentation_model.cpp
   unit/test_tool.cpp)
@@ -34,6 +35,8 @@ target_compile_definitions(semsuper_unit_tests PRIVATE SEMSUPER_TEST_DATA_DIR="$
                            SEMSUPER_TOOL_MODELS_DIR="${PROJECT_SOURCE_DIR}/io/kinematics/models")
 target_link_libraries(semsuper_unit_tests PRIVATE semsuper::engine semsuper::tracker semsuper::segmentation semsuper::shaders semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval
                       Catch2::Catch2 semsuper_warnings)
+# The linear-solver tests build their dense references with Eigen.
+target_link_libraries(semsuper_unit_tests PRIVATE Eigen3::Eigen)
 catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
 
 # Kernel tests on the Vulkan device (lavapipe in CI) with validation layers; skipped (77) without

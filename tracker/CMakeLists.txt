@@ -2,7 +2,9 @@
 # declarations), src/X.cpp (wrapper), src/X_reference.cpp (CPU reference), shaders/X.comp,
 # tests/gpu/test_X.cpp. One component per energy term in src/terms/; the frame's stages in
 # tracker.cpp (ingest, preprocess, solve, commit), solver.cpp (Gauss-Newton / LM / Adam) over
-# normal_equations.cpp, linear_solve.cpp and regularisers.cpp, and fusion.cpp.
+# normal_equations.cpp, linear_solve.cpp (the step's linear solve behind linear_solver.h: CG,
+# linear_solver_cg.cpp, or sparse Cholesky, linear_solver_direct.cpp) and regularisers.cpp, and
+# fusion.cpp.
 add_library(semsuper_tracker STATIC
   src/camera.cpp
   src/params.cpp
@@ -45,6 +47,8 @@ add_library(semsuper_tracker STATIC
   src/regularisers.cpp
   src/normal_equations.cpp
   src/linear_solve.cpp
+  src/linear_solver_cg.cpp
+  src/linear_solver_direct.cpp
   src/solver.cpp
   src/surfel_model.cpp
   src/fusion.cpp

@@ -22,6 +22,7 @@
 #include <string>
 #include <thread>
 
+#include "linear_solver.h"
 #include "normal_equations_detail.h"
 #include "semsuper/tracker/quaternion.h"
 #include "step_helper.h"
@@ -85,19 +86,7 @@ CoarseSpace coarse_space(const EdGraph& graph, double cell_m) {
 
 void NormalEquations::set_coarse_space(CoarseSpace space) {
   coarse_ = std::move(space);
-  assembled_ = false;
-  prolongation_.clear();
-  prolongation_begin_.assign(1, 0);
-  if (coarse_.aggregate.size() != blocks_ ||
-      coarse_.prolongation.size() != blocks_ * kBlock * kBlock)
-    return;  // does not fit this system: solve() ignores it
-  for (std::size_t b = 0; b < blocks_; ++b) {
-    for (std::uint8_t i = 0; i < kBlock; ++i)
-      for (std::uint8_t j = 0; j < kBlock; ++j)
-        if (const double v = coarse_.prolongation[(b * kBlock + i) * kBlock + j]; v != 0.0)
-          prolongation_.push_back({i, j, v});
-    prolongation_begin_.push_back(static_cast<std::uint32_t>(prolongation_.size()));
-  }
+  solver_.reset();
 }
 
 NormalEquations::NormalEquations(std::size_t blocks)
@@ -151,17 +140,17 @@ double* NormalEquations::block(std::uint32_t a, std::uint32_t b) {
     if (slot < 0) {
       slot = static_cast<std::int32_t>(part.keys.size());
       part.keys.emplace_back(a, b);
-      part.data.resize(part.data.size() + kBlock * kBlock, 0.0);
+      part.data.resize(part.data.size() + kStoredBlock, 0.0);
     }
-    return &part.data[static_cast<std::size_t>(slot) * kBlock * kBlock];
+    return &part.data[static_cast<std::size_t>(slot) * kStoredBlock];
   }
   const std::uint64_t key = (static_cast<std::uint64_t>(a) << 32) | b;
   auto [it, inserted] = part.index.try_emplace(key, part.keys.size());
   if (inserted) {
     part.keys.emplace_back(a, b);
-    part.data.resize(part.data.size() + kBlock * kBlock, 0.0);
+    part.data.resize(part.data.size() + kStoredBlock, 0.0);
   }
-  return &part.data[it->second * kBlock * kBlock];
+  return &part.data[it->second * kStoredBlock];
 }
 
 void NormalEquations::add_residual(double r, std::span<const std::uint32_t> blocks,
@@ -191,7 +180,7 @@ void NormalEquations::add_residual(double r, std::span<const std::uint32_t> bloc
       for (int a = 0; a < kBlock; ++a) {
         const double ja = seg[i][a];
         if (ja == 0.0) continue;
-        for (int b = 0; b < kBlock; ++b) B[a * kBlock + b] += ja * seg[k][b];
+        for (int b = 0; b < kBlock; ++b) B[a * 8 + b] += ja * seg[k][b];
       }
     }
 }
@@ -341,37 +330,79 @@ struct GroupSums {
   V4 jtr[kMaxIds][2];
 };
 
+// Four floats of a row as doubles, in two vector instructions instead of four scalar
+// conversions and inserts; widen3 zeroes the fourth (a row's padding float, not always 0).
+using F4 = float __attribute__((vector_size(16)));
+// (V4s by reference: by value they would change the ABI.)
+inline void widen(V4& v, const float* p) {
+  F4 f;
+  std::memcpy(&f, p, sizeof f);
+  v = __builtin_convertvector(f, V4);
+}
+inline void widen3(V4& v, const float* p) {
+  widen(v, p);
+  v[3] = 0.0;
+}
+
 // The group's rows into `sums` for the block rows i with own[i] (and columns k >= i): each
-// row's segments (repeated nodes merged) s_i, then s_i s_k^T and s_i r.
+// row's segments (repeated nodes merged) s_i into `seg` (kMaxIds x 2 V4s a row), then per
+// block pair the sum over the rows of s_i s_k^T in 14 accumulators that stay in registers
+// (summed into memory row by row, the loads and stores were the bound), and of s_i r. Each
+// entry is summed over the rows in row order: the sums do not depend on the threads.
+constexpr std::uint32_t kAhead = 4;
 SEMSUPER_VECTOR_CLONES
 void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_t* ids, int n,
-               const bool* own, GroupSums& sums) {
+               const bool* own, GroupSums& sums, V4* seg, double* res) {
+  constexpr V4 zero{0, 0, 0, 0};
   for (std::uint32_t q = 0; q < count; ++q) {
     const float* r = rows[q];
-    V4 seg[kMaxIds][2];
-    for (int i = 0; i < n; ++i) seg[i][0] = seg[i][1] = V4{0, 0, 0, 0};
-    seg[0][0] = V4{r[8], r[9], r[10], r[11]};
-    seg[0][1] = V4{r[12], r[13], r[14], 0};
+    // The rows are scattered (grouped by pointer): fetch a few ahead, their three lines each.
+    if (q + kAhead < count)
+      for (int line = 0; line < 3; ++line) __builtin_prefetch(rows[q + kAhead] + 16 * line);
+    V4* s = seg + std::size_t{q} * kMaxIds * 2;
+    for (int i = 0; i < n; ++i) s[2 * i] = s[2 * i + 1] = zero;
+    widen(s[0], r + 8);
+    widen3(s[1], r + 12);
     for (int k = 0; k < 4; ++k) {
       const std::uint32_t id = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
       int m = 1;
       while (ids[m] != id) ++m;
       const float* j = r + 16 + 8 * k;
-      seg[m][0] += V4{j[0], j[1], j[2], j[3]};
-      seg[m][1] += V4{j[4], j[5], j[6], 0};
+      V4 j0, j1;
+      widen(j0, j);
+      widen3(j1, j + 4);
+      s[2 * m] += j0;
+      s[2 * m + 1] += j1;
     }
-    const double res = r[0];
-    for (int i = 0; i < n; ++i) {
-      if (!own[i]) continue;
-      sums.jtr[i][0] += seg[i][0] * res;
-      sums.jtr[i][1] += seg[i][1] * res;
-      double si[kBlock];
-      std::memcpy(si, &seg[i][0], sizeof si);
-      for (int k = i; k < n; ++k)
+    res[q] = r[0];
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!own[i]) continue;
+    V4 g0 = zero, g1 = zero;
+    for (std::uint32_t q = 0; q < count; ++q) {
+      const V4* s = seg + std::size_t{q} * kMaxIds * 2;
+      g0 += s[2 * i] * res[q];
+      g1 += s[2 * i + 1] * res[q];
+    }
+    sums.jtr[i][0] = g0;
+    sums.jtr[i][1] = g1;
+    for (int k = i; k < n; ++k) {
+      V4 acc[kBlock][2];
+      for (int a = 0; a < kBlock; ++a) acc[a][0] = acc[a][1] = zero;
+      for (std::uint32_t q = 0; q < count; ++q) {
+        const V4* s = seg + std::size_t{q} * kMaxIds * 2;
+        double si[kBlock];
+        std::memcpy(si, &s[2 * i], sizeof si);
+        const V4 k0 = s[2 * k], k1 = s[2 * k + 1];
         for (int a = 0; a < kBlock; ++a) {
-          sums.jtj[i][k][a][0] += si[a] * seg[k][0];
-          sums.jtj[i][k][a][1] += si[a] * seg[k][1];
+          acc[a][0] += si[a] * k0;
+          acc[a][1] += si[a] * k1;
         }
+      }
+      for (int a = 0; a < kBlock; ++a) {
+        sums.jtj[i][k][a][0] = acc[a][0];
+        sums.jtj[i][k][a][1] = acc[a][1];
+      }
     }
   }
 }
@@ -379,6 +410,10 @@ void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_
 
 void NormalEquations::add_row_part(int part) {
   GroupSums sums;
+  // The group's rows' segments, as V4s aligned to 32 bytes (a std::vector of V4 is not: the
+  // vector attribute does not reach its allocator), and residuals.
+  std::vector<double> seg_storage, res;
+  V4* seg = nullptr;
   for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
     const float* const* rows = &row_order_[group_begin_[g]];
     const std::uint32_t count = group_begin_[g + 1] - group_begin_[g];
@@ -394,14 +429,13 @@ void NormalEquations::add_row_part(int part) {
     bool own[kMaxIds], any = false;
     for (int i = 0; i < n; ++i) any |= own[i] = owner(ids[i]) == part;
     if (!any) continue;
-    constexpr V4 zero{0, 0, 0, 0};
-    for (int i = 0; i < n; ++i) {
-      if (!own[i]) continue;
-      sums.jtr[i][0] = sums.jtr[i][1] = zero;
-      for (int k = i; k < n; ++k)
-        for (int a = 0; a < kBlock; ++a) sums.jtj[i][k][a][0] = sums.jtj[i][k][a][1] = zero;
+    if (res.size() < count) {
+      seg_storage.assign(std::size_t{count} * kMaxIds * 8 + 4, 0.0);
+      res.resize(count);
+      const auto at = reinterpret_cast<std::uintptr_t>(seg_storage.data());
+      seg = reinterpret_cast<V4*>((at + 31) & ~std::uintptr_t{31});
     }
-    sum_group(rows, count, ids, n, own, sums);
+    sum_group(rows, count, ids, n, own, sums, seg, res.data());
     for (int i = 0; i < n; ++i) {
       if (!own[i]) continue;
       for (int c = 0; c < kBlock; ++c) g_[ids[i] * kBlock + c] += sums.jtr[i][c / 4][c % 4];
@@ -409,9 +443,13 @@ void NormalEquations::add_row_part(int part) {
       // tuned: with 0 to 24 the threads' times on lab rows stayed within 10-25 % of each other).
       work_[ids[i]] += (std::uint64_t{count} + 4) * static_cast<std::uint64_t>(n - i);
       for (int k = i; k < n; ++k) {
-        double* B = block(ids[i], ids[k]);
+        double* B = block(ids[i], ids[k]);  // rows padded to 8: two V4s a row
         for (int a = 0; a < kBlock; ++a)
-          for (int b = 0; b < kBlock; ++b) B[a * kBlock + b] += sums.jtj[i][k][a][b / 4][b % 4];
+          for (int h = 0; h < 2; ++h) {
+            V4 v;
+            load4(v, B + a * 8 + 4 * h);
+            store4(B + a * 8 + 4 * h, v + sums.jtj[i][k][a][h]);
+          }
       }
     }
   }

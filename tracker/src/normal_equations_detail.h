@@ -41,7 +41,6 @@ struct NormalEquations::Assembled {
   // 56 per pair: the 7x7 block row-major, each row padded to 8 (CG's product reads a row as
   // two vectors); diagonal blocks without their diagonal.
   std::vector<double> values;
-  Eigen::MatrixXd coarse;  // P^T A P of the same blocks (coarse space set), without diag_
   std::vector<std::int64_t> diagonal;  // per block: its (b, b) entry of `pairs`, -1 if none
 };
 

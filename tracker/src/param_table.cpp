@@ -198,6 +198,13 @@ const std::vector<Entry>& table() {
       number("solver.coarse_cell_edges", &P::solver, &S::coarse_cell_edges,
              "CG preconditioner: nodes in cubes of this many edge lengths solved as rigid "
              "groups, added to Jacobi (0: Jacobi alone)"),
+      choice("solver.linear", &P::solver, &S::linear,
+             {{"cg-jacobi", S::Linear::cg_jacobi},
+              {"cg-block-jacobi", S::Linear::cg_block_jacobi},
+              {"cg-two-level", S::Linear::cg_two_level},
+              {"direct", S::Linear::direct}},
+             "the step's linear solve: CG with a Jacobi, 7x7 block-Jacobi or two-level "
+             "preconditioner, or a sparse Cholesky factorisation"),
       number("solver.gn_iterations", &P::solver, &S::gn_iterations,
              "gauss-newton: steps per frame, one evaluation each"),
       number("solver.gn_min_step_m", &P::solver, &S::gn_min_step_m,

@@ -133,7 +133,8 @@ SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& sp,
   NormalEquations ne(graph.size() + 1);
   if (!sp.global_transform) ne.fix_block(0);
   ne.set_cg(sp.cg_tolerance, sp.cg_max_iterations);
-  if (sp.coarse_cell_edges > 0)
+  ne.set_linear_solver(sp.linear);
+  if (sp.coarse_cell_edges > 0 && sp.linear == SolverParams::Linear::cg_two_level)
     ne.set_coarse_space(coarse_space(graph, sp.coarse_cell_edges * graph.mean_edge_length()));
   double mu = sp.initial_damping, nu = 2.0;
   const bool gain = sp.damping == SolverParams::Damping::gain;

@@ -62,6 +62,17 @@ struct SolverParams {
   /// as rigid bodies in a coarse solve added to block-Jacobi (0: Jacobi alone). Halves the CG
   /// iterations on lab (84 -> 41 a solve) at equal accuracy (docs/performance.md).
   double coarse_cell_edges = 6.0;
+  /// The step's linear solve (NormalEquations::set_linear_solver): CG preconditioned by Jacobi,
+  /// by the 7x7 diagonal blocks, or two-level (block-Jacobi plus the coarse solve above: Jacobi
+  /// alone at coarse_cell_edges 0); or direct, a sparse Cholesky factorisation (no
+  /// iterations, exact, ~8x slower on lab). Compared in docs/performance.md ("The step's
+  /// linear solve").
+  enum class Linear {
+    cg_jacobi,
+    cg_block_jacobi,
+    cg_two_level,
+    direct
+  } linear = Linear::cg_two_level;
   double gn_max_growth = 0.5;  ///< relative
   /// With the flow term on, a frame's solve starts from this share of the last frame's
   /// deformation (its T_g and node steps again, rotations by that share of their angle) instead

@@ -49,6 +49,8 @@ struct CoarseSpace {
 CoarseSpace coarse_space(const EdGraph& graph, double cell_m);
 inline constexpr std::size_t kMaxCoarseGroups = 64;
 
+class LinearSolver;  // tracker/src/linear_solver.h
+
 /// Block-sparse symmetric J^T J (upper blocks) and J^T r, in double.
 class NormalEquations {
  public:
@@ -82,26 +84,28 @@ class NormalEquations {
                           const SolverParams& weights);
   /// Solves (A + mu diag(A)) delta = -g. Returns false when the solve fails. The matrix is
   /// assembled once after the last add; retries with another mu only change its diagonal.
-  /// From kParallelBlocks stored blocks CG runs on two threads.
+  /// The linear solve is set_linear_solver's; from kParallelBlocks stored blocks CG runs on
+  /// two threads.
   bool solve(double mu, std::vector<double>& delta);
   static constexpr std::size_t kParallelBlocks = 2048;
   /// Two threads for add_rows, add_terms and solve() where they are large enough (default);
   /// false: one. The sums do not depend on it, except the rounding of CG's products.
-  void set_parallel(bool on) { parallel_ = on; }
+  void set_parallel(bool on);
   /// Keeps block `b` where it is: solve() gives it a zero step and decouples it.
   void fix_block(std::uint32_t b);
-  void set_cg(double tolerance, std::uint32_t max_iterations) {
-    cg_tolerance_ = tolerance;
-    cg_max_iterations_ = max_iterations;
-  }
-  /// A two-level preconditioner for solve() (CoarseSpace); an empty space gives Jacobi alone.
-  /// Kept across clear().
+  void set_cg(double tolerance, std::uint32_t max_iterations);
+  /// How solve() solves (solver.linear): CG with a Jacobi, 7x7 block-Jacobi or two-level
+  /// preconditioner, or a sparse Cholesky factorisation (direct). Default cg_two_level, which
+  /// without a coarse space is Jacobi alone. Kept across clear().
+  void set_linear_solver(SolverParams::Linear kind);
+  /// The coarse space of cg_two_level (CoarseSpace); an empty space gives Jacobi alone. A
+  /// space that does not fit the system is ignored. Kept across clear().
   void set_coarse_space(CoarseSpace space);
   /// The decrease of the cost sum r^2 that the linear model predicts for a step `delta` solved
   /// at damping `mu`: -2 g.delta - delta.A.delta = -g.delta + mu delta.D.delta (>= 0).
   double predicted_decrease(double mu, std::span<const double> delta) const;
   const std::vector<double>& gradient() const { return g_; }  ///< J^T r
-  /// Conjugate-gradient iterations of the last solve().
+  /// Conjugate-gradient iterations of the last solve() (0 for the direct solve).
   std::uint32_t last_iterations() const { return last_iterations_; }
   std::size_t block_count() const { return blocks_; }
 
@@ -124,10 +128,11 @@ class NormalEquations {
   // that two threads add rows without sharing a block.
   struct Part {
     std::unordered_map<std::uint64_t, std::size_t> index;  // beyond kDenseIndexBlocks
-    std::vector<double> data;                              // 49 per stored block, row-major
+    std::vector<double> data;  // kStoredBlock per stored block, row-major, rows padded to 8
     std::vector<std::pair<std::uint32_t, std::uint32_t>> keys;
   };
   Part parts_[2];
+  static constexpr std::size_t kStoredBlock = kBlock * 8;
   std::uint32_t split_ = 1;
   std::vector<std::uint64_t> work_;  // per block row: add_rows' work since clear()
   // Where block (a, b) is stored in its part: a blocks x blocks table up to kDenseIndexBlocks
@@ -146,14 +151,8 @@ class NormalEquations {
   bool assembled_ = false;
   std::vector<double> diag_;
   CoarseSpace coarse_;
-  // The non-zeros of each block's prolongation (13 of 49 for a node, 7 for T_g): block b's are
-  // [prolongation_begin_[b], prolongation_begin_[b + 1]). The coarse products skip the zeros.
-  struct ProlongationEntry {
-    std::uint8_t row, col;
-    double value;
-  };
-  std::vector<ProlongationEntry> prolongation_;
-  std::vector<std::uint32_t> prolongation_begin_;
+  SolverParams::Linear linear_ = SolverParams::Linear::cg_two_level;
+  std::unique_ptr<LinearSolver> solver_;  // made by solve() from the settings above
   std::uint32_t last_iterations_ = 0;
   bool parallel_ = true;
   double cg_tolerance_ = 1e-5;
