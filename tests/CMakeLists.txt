@@ -28,6 +28,7 @@ add_executable(semsuper_unit_tests
   unit/test_solver.cpp
   unit/test_linear_solver.cpp
   unit/test_optical_flow.cpp
+  unit/test_large_motion_flow.cpp
   unit/test_segmentation_model.cpp
   unit/test_tool.cpp)
 target_include_directories(semsuper_unit_tests PRIVATE support)
@@ -59,7 +60,8 @@ add_executable(semsuper_gpu_tests
   gpu/test_tracker_end_to_end.cpp
   gpu/test_tracker_exclusion.cpp
   gpu/test_tracker_labels_only.cpp
-  gpu/test_semantic_tracking.cpp)
+  gpu/test_semantic_tracking.cpp
+  gpu/test_large_motion.cpp)
 target_include_directories(semsuper_gpu_tests PRIVATE support)
 target_compile_definitions(semsuper_gpu_tests PRIVATE SEMSUPER_TEST_DEVICE="${SEMSUPER_TEST_DEVICE}")
 target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::synth semsuper::shaders

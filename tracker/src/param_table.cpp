@@ -303,6 +303,9 @@ const std::vector<Entry>& table() {
       number("flow.max_samples", &P::flow, &W::max_samples, "surfels sampled per evaluation"),
       number("flow.class_shift_px", &P::flow, &W::class_shift_px,
              "a class region moved this far seeds the flow with its shift (0: off)"),
+      number("flow.escalate_fail_share", &P::flow, &W::escalate_fail_share,
+             "share of pixels failing the forward-backward check that reruns the flow seeded "
+             "with the dominant shift (>= 1: never)"),
   };
   return t;
 }

@@ -272,8 +272,24 @@ struct Tracker::Impl {
     // tracked leaves the next one without a warm start. Without flow nothing sees the motion
     // along the surface that the warm start repeats, and it stays (docs/performance.md).
     const double share = params.flow.weight > 0 ? params.solver.warm_start : 0.0;
-    const DeformationParams start = warm_start(last_step, model.graph.size(), share);
-    const bool warm = !last_step.x.empty() && share > 0;
+    DeformationParams start = warm_start(last_step, model.graph.size(), share);
+    // Large motion: the flow found the image's dominant shift (it escalated), so the solve
+    // starts from the model moved by it, a translation at the frame's median depth; from where
+    // it was, the robust flow residuals pull a 100 px jump a few pixels a step (docs/flow.md).
+    const bool shifted = r.flow_used == "escalated:global-shift";
+    if (shifted) {
+      std::vector<float> z;
+      for (const float d : f.input->depth_m)
+        if (d > 0) z.push_back(d);
+      if (!z.empty()) {
+        std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2),
+                         z.end());
+        const double median = z[z.size() / 2];
+        start.x[4] += r.flow_global_shift_x * median / f.camera.fx;
+        start.x[5] += r.flow_global_shift_y * median / f.camera.fy;
+      }
+    }
+    const bool warm = (!last_step.x.empty() && share > 0) || shifted;
     last_step = {};
     SolveOutcome out = solve_deformation(model.graph, params.solver, evaluate, &start);
     if (warm && !out.enough_correspondences)

@@ -60,6 +60,20 @@ class FlowTerm final : public EnergyTerm {
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       r.flow_pixels = static_cast<std::uint32_t>(map.valid);
       r.flow_problem = map.problem;
+      r.flow_used = map.used;
+      r.flow_fb_fail_share = map.fb_fail_share;
+      r.flow_escalated_fail_share = map.escalated_fail_share;
+      r.flow_global_shift_x = map.global_dx;
+      r.flow_global_shift_y = map.global_dy;
+      r.flow_global_shift_px = std::hypot(map.global_dx, map.global_dy);
+      // An escalated frame starts from the model moved by the dominant shift (Tracker), and
+      // what is left of a non-rigid jump is still tens of pixels: robust only beyond a quarter
+      // of the shift (a 107 px jump: 7.7 px tracked against 11.4 at 6 px; docs/flow.md).
+      settings_.huber_px = params_.huber_px;
+      if (map.used == "escalated:global-shift")
+        settings_.huber_px =
+            std::max(params_.huber_px, 0.25f * std::hypot(map.global_dx, map.global_dy));
+      if (map.escalation_ms > 0) r.wall_ms["flow_escalation"] = map.escalation_ms;
       for (const auto& shift : map.shifts)
         r.flow_class_shift_px = std::max(r.flow_class_shift_px, std::hypot(shift.dx, shift.dy));
       if (map.problem.empty() && map.valid > 0) {

@@ -27,12 +27,26 @@ struct FlowMap {
   std::size_t valid = 0;  ///< pixels with w = 1
   std::string problem;    ///< why there is no flow (e.g. a blank image); empty when computed
   std::vector<ClassShift> shifts;  ///< classes that moved flow.class_shift_px or more
+  /// Which flow the texels hold: the configured one ("fast", "medium", "ultrafast",
+  /// "farneback"), or "escalated:global-shift" (rerun seeded with the dominant shift); the
+  /// configured one tried escalation without effect: "<preset>:no-global-shift" (no shift
+  /// found), "<preset>:escalation-not-better" (the rerun passed the check on < 90 % as many
+  /// pixels).
+  std::string used;
+  /// Share of the pixels the flow starts from (depth, not excluded) whose configured flow failed
+  /// the forward-backward check (or left the image); above flow.escalate_fail_share it escalates.
+  float fb_fail_share = 0;
+  float escalated_fail_share = 0;      ///< the same for the escalated flow (0: not run)
+  float global_dx = 0, global_dy = 0;  ///< the escalation's dominant shift, pixels (0: none)
+  double escalation_ms = 0;            ///< wall time of the escalation (0: not run)
 };
 
 /// Flow from `prev` to `cur` (grey 0-1, width * height). `excluded`: 1 = not tissue (tool,
 /// mask), may be empty. Pixels without depth in `prev_depth_m` are invalid. With class labels
 /// of both images (255: none) and `params.class_shift_px` > 0, a class whose region moved that
-/// far seeds the flow with its shift (flow.class_shift_px).
+/// far seeds the flow with its shift (flow.class_shift_px). When the forward-backward check
+/// fails on more than flow.escalate_fail_share of the pixels, the whole image's dominant shift
+/// seeds a second flow (FlowMap::used).
 ///
 /// Keeps its DIS estimator between calls of one image size (a fresh one allocates its buffers
 /// on its first call), so a tracker holds one for the run.

@@ -202,6 +202,11 @@ struct FlowParams {
   /// A class region that moved at least this far (pixels; phase correlation at ~160 px width)
   /// seeds the flow with its shift, where that matches the images better; 0: off.
   float class_shift_px = 4.0f;
+  /// Large motion: when more than this share of the pixels the flow starts from (with depth, not
+  /// excluded) fail the forward-backward check, the flow is computed again seeded with the
+  /// whole image's dominant shift (phase correlation), kept unless clearly less consistent.
+  /// DIS misses ~100 px on real texture; >= 1: never (docs/flow.md "Large motion").
+  float escalate_fail_share = 0.35f;
 };
 
 /// Every length parameter (the *_m ones: depth range, ICP / merge / depth-jump thresholds, ED

@@ -86,7 +86,10 @@ struct FrameResult {
   /// Share of the flow's start pixels failing the forward-backward check with the configured
   /// flow (above flow.escalate_fail_share it escalated), and with the escalated one (0: not run).
   float flow_fb_fail_share = 0, flow_escalated_fail_share = 0;
-  float flow_global_shift_px = 0;  ///< length of the escalation's dominant shift (0: none)
+  /// The escalation's dominant shift (pixels; 0, 0: none). An escalated frame's solve starts
+  /// from the model moved by it (docs/flow.md "Large motion").
+  float flow_global_shift_x = 0, flow_global_shift_y = 0;
+  float flow_global_shift_px = 0;  ///< its length (0: none)
   std::map<std::string, double> wall_ms;  ///< host wall clock per stage
   std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
   /// GPU time per kernel (summed over dispatches); only with SEMSUPER_PROFILE_KERNELS=1.
