@@ -1,6 +1,8 @@
 #include "semsuper/engine/buffer.h"
 
+#include <algorithm>
 #include <cstring>
+#include <string>
 #include <utility>
 
 #include "semsuper/engine/context.h"
@@ -46,6 +48,25 @@ struct Staging {
   void* mapped = nullptr;
 };
 
+// A refused allocation explains itself: the size asked for against the device's memory and its
+// storage-buffer limit (a huge camera, or a model far beyond the parameters' limits).
+[[noreturn]] void explain_refusal(const VulkanError& e, const Context& context, VkDeviceSize size) {
+  if (e.result() != VK_ERROR_OUT_OF_DEVICE_MEMORY && e.result() != VK_ERROR_OUT_OF_HOST_MEMORY)
+    throw e;
+  VkPhysicalDeviceMemoryProperties mem;
+  vkGetPhysicalDeviceMemoryProperties(context.physical_device(), &mem);
+  VkDeviceSize largest = 0;
+  for (std::uint32_t h = 0; h < mem.memoryHeapCount; ++h)
+    largest = std::max(largest, mem.memoryHeaps[h].size);
+  const auto mib = [](VkDeviceSize b) { return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB"; };
+  throw VulkanError(e.result(),
+                    e.call() + " for a buffer of " + mib(size) + " (device " +
+                        context.info().name + ": largest memory heap " + mib(largest) +
+                        ", storage buffers up to " +
+                        mib(context.info().limits.max_storage_buffer_range) +
+                        "; a smaller image or model needs less)");
+}
+
 void check_range(VkDeviceSize offset, std::size_t bytes, VkDeviceSize size, const char* what) {
   if (offset + bytes > size)
     throw std::out_of_range(std::string(what) + ": " + std::to_string(bytes) + " bytes at offset " +
@@ -61,7 +82,11 @@ Buffer::Buffer(Context& context, VkDeviceSize size_bytes) : context_(&context), 
   info.size = size_bytes > 0 ? size_bytes : 4;  // Vulkan forbids empty buffers
   info.usage = kUsage;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-  SEMSUPER_VK(vkCreateBuffer(device, &info, nullptr, &buffer_));
+  try {
+    SEMSUPER_VK(vkCreateBuffer(device, &info, nullptr, &buffer_));
+  } catch (const VulkanError& e) {
+    explain_refusal(e, context, info.size);
+  }
   try {
     VkMemoryRequirements req;
     vkGetBufferMemoryRequirements(device, buffer_, &req);
@@ -69,7 +94,11 @@ Buffer::Buffer(Context& context, VkDeviceSize size_bytes) : context_(&context), 
     alloc.allocationSize = req.size;
     alloc.memoryTypeIndex = context.find_memory_type(
         req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, kHostAccess);
-    SEMSUPER_VK(vkAllocateMemory(device, &alloc, nullptr, &memory_));
+    try {
+      SEMSUPER_VK(vkAllocateMemory(device, &alloc, nullptr, &memory_));
+    } catch (const VulkanError& e) {
+      explain_refusal(e, context, alloc.allocationSize);
+    }
     SEMSUPER_VK(vkBindBufferMemory(device, buffer_, memory_, 0));
     const VkMemoryPropertyFlags flags = context.memory_type_flags(alloc.memoryTypeIndex);
     if ((flags & kHostAccess) == kHostAccess) {

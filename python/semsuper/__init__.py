@@ -174,7 +174,9 @@ def run_dataset(dataset, method: str = "semantic-super", config: Optional[str] =
                 frames=None, segmentation_model=None, points=None,
                 points_frame: Optional[int] = None, cycle: bool = False, strict: bool = False,
                 summary=None) -> Dict[str, Any]:
-    """Runs ``semsuper track DATA`` from Python through the same pipeline code: the tool stage
+    """Runs ``semsuper track DATA`` from Python through the same pipeline code (a folder is
+    opened as ``track`` opens it: depth by stereo matching when it has right images and no depth
+    maps; a Dataset as it was opened): the tool stage
     when the dataset has kinematics/, a segmentation network (`segmentation_model`: an .onnx
     path), unreadable frames reported and skipped (`strict`: stopped at), `points` to follow
     (as track_dataset), `cycle` (``--cycle``), and summary.json written to `summary` when given.
@@ -185,15 +187,15 @@ def run_dataset(dataset, method: str = "semantic-super", config: Optional[str] =
     "predicted", "no_motion", "error", "no_motion_error" (ground truth), "unbound" (points),
     "cycle" (summary.json's section), "tool_tips" [(frame, x, y, z)] (kinematics)}.
     """
-    if isinstance(dataset, (str, _os.PathLike)):
-        dataset = Dataset(dataset)
     if isinstance(segmentation_model, SegmentationModel):
         raise TypeError("segmentation_model: give the .onnx path (run_dataset loads it as "
                         "`semsuper track --segmentation-model` does)")
     query = None
     if points is not None:
-        query = points_tracks(points, frame=points_frame,
-                              first_frame=int(dataset.frame_ids[0]) if len(dataset) else 0)
+        ids = (dataset if isinstance(dataset, Dataset) else Dataset(dataset)).frame_ids
+        query = points_tracks(points, frame=points_frame, first_frame=int(ids[0]) if ids else 0)
+    if not isinstance(dataset, Dataset):
+        dataset = _os.fspath(dataset)  # opened as `track` opens a folder (stereo depth too)
     return _run_dataset(dataset, method=method, config=config, params=params, device=device,
                         frames=None if frames is None else str(frames),
                         segmentation_model=segmentation_model, points=query, cycle=cycle,

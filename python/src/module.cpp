@@ -40,6 +40,7 @@
 #include "semsuper/pipeline/run.h"
 #include "semsuper/pipeline/summary.h"
 #include "semsuper/synth/frame_source.h"
+#include "semsuper/pipeline/input.h"
 #include "semsuper/pipeline/segmentation_stage.h"
 #include "semsuper/tool/tool_run.h"
 
@@ -612,6 +613,12 @@ class Tracker {
       throw ArgumentError("points_xy: expected an (N, 2) array of pixel positions (x, y), got " +
                           describe(a));
     const auto xy = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(a);
+    // Binding needs a model and the frame it binds in: before the first frame there is neither
+    // (and the scene scale that sets the default reach is not known yet).
+    if (tracker_->frame_count() == 0)
+      throw std::runtime_error(
+          "Tracker.bind: no frame tracked yet; bind() takes pixels of the last frame tracked "
+          "(call track() first)");
     const float reach = max_distance_m.value_or(0.01f * tracker_->params().scene_scale);
     if (!(reach > 0)) throw ArgumentError("max_distance_m: must be positive");
     std::vector<glm::vec2> px(static_cast<std::size_t>(xy.shape(0)));
@@ -1100,7 +1107,7 @@ py::dict depth_from_stereo(const py::object& left_obj, const py::object& right_o
 /// `semsuper track DATA` from Python: the pipeline's run over the dataset (the same code): the
 /// tool stage when it has kinematics/, the segmentation network, unreadable frames reported and
 /// skipped (strict: stopped at), --points, --cycle, and summary.json when `summary` is given.
-py::dict run_dataset(const Dataset& data, const std::string& method,
+py::dict run_dataset(const py::object& data, const std::string& method,
                      const std::optional<fs::path>& config, const std::optional<py::dict>& params,
                      std::shared_ptr<Device> device, const std::optional<std::string>& frames,
                      const std::optional<fs::path>& segmentation_model,
@@ -1109,8 +1116,18 @@ py::dict run_dataset(const Dataset& data, const std::string& method,
   device = device_or_default(device);
   const auto sources = param_sources(method, config, params);
   const auto p = pipeline::tracker_params(sources);
-  const io::Dataset& dataset = *data.dataset;
-  auto source = io::dataset_source(dataset);
+  // A Dataset as it was opened, or a folder as `track` opens it (stereo depth when it has right
+  // images and no depth maps).
+  pipeline::RunInput input;
+  if (py::isinstance<Dataset>(data)) {
+    const io::Dataset& dataset = *data.cast<const Dataset&>().dataset;
+    input.source = io::dataset_source(dataset);
+    input.tool_run = tool::tool_run_for(dataset, tool::ToolFilterParams{});
+  } else {
+    input = pipeline::open_folder(data.cast<fs::path>(), pipeline::FolderOptions{});
+  }
+  auto& source = input.source;
+  auto& tool_run = input.tool_run;
   if (frames) io::select_frames(source, *frames);
   std::shared_ptr<pipeline::SegmentationStage> segmenter;
   if (segmentation_model) {
@@ -1119,7 +1136,6 @@ py::dict run_dataset(const Dataset& data, const std::string& method,
     pipeline::add_segmentation(source, segmenter);
   }
   if (!points.is_none()) source.points = tracks_from_py(points, "points");
-  auto tool_run = tool::tool_run_for(dataset, tool::ToolFilterParams{});
   pipeline::TrackingControl control;
   control.strict = strict;
   control.cycle = cycle;

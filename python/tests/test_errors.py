@@ -123,6 +123,22 @@ def test_bad_other_arguments(frame_and_tracker, tiny, tmp_path):
                                    tr.camera)
 
 
+def test_bind_before_any_frame_says_so(tiny, device):
+    # Not a complaint about max_distance_m (the scene scale is unknown before a frame).
+    tr = semsuper.Tracker(semsuper.Dataset(tiny).camera, device=device)
+    with pytest.raises(RuntimeError, match="no frame tracked yet.*call track\\(\\) first"):
+        tr.bind(np.zeros((2, 2), np.float32))
+
+
+def test_a_buffer_the_device_refuses_explains_itself(device):
+    # A 40000 x 40000 camera: its per-pixel buffers exceed any device's memory; the error names
+    # the size asked for and the device's limits, not a bare VkResult.
+    cam = semsuper.Camera(30000.0, 30000.0, 20000.0, 20000.0, 40000, 40000)
+    with pytest.raises(RuntimeError, match=r"for a buffer of \d+ MiB \(device .*largest memory "
+                                           r"heap \d+ MiB, storage buffers up to \d+ MiB"):
+        semsuper.Tracker(cam, device=device)
+
+
 def test_no_device_is_one_clear_exception(tmp_path):
     env = dict(os.environ, VK_ICD_FILENAMES="/nonexistent/icd.json",
                VK_DRIVER_FILES="/nonexistent/icd.json")

@@ -45,3 +45,18 @@ def test_cycle(tiny, device):
     run = semsuper.run_dataset(tiny, device=device, frames=4, cycle=True)
     cy = run["cycle"]
     assert cy["error_px"]["count"] > 0 and 0 <= cy["error_px"]["mean"] < 5
+
+
+def test_a_stereo_folder_is_tracked_on_stereo_depth(device, tmp_path):
+    # A folder with right images and no depth maps: opened as `track` opens it, depth by SGBM.
+    from conftest import run_cli
+    data = tmp_path / "stereo"
+    run_cli("synth", "--out", data, "--frames", "3", "--stereo-baseline-mm", "5")
+    shutil.rmtree(data / "depth")
+    run = semsuper.run_dataset(data, device=device)
+    assert [r.status for r in run["results"]] == ["initialised", "tracked", "tracked"]
+    assert run["results"][0].surfels > 1000
+    cli = tmp_path / "cli"
+    run_cli("track", data, "--out", cli)
+    semsuper.write_tracks(tmp_path / "tracks.json", run["predicted"])
+    assert (tmp_path / "tracks.json").read_bytes() == (cli / "tracks.json").read_bytes()

@@ -8,20 +8,14 @@
 #include <vector>
 
 #include "cli.h"
+#include "semsuper/pipeline/input.h"
 #include "semsuper/stereo/stereo.h"
 #include "tool_tracking.h"
 #include "tracking.h"
 
 namespace semsuper::tools {
 
-struct TrackInput {
-  FrameSource source;                    ///< its load() reads from `owner`
-  std::optional<ToolRun> tool_run;       ///< when the input has kinematics
-  std::string name;                      ///< the folder or bag, for reports
-  std::string stereo;                    ///< depth from stereo: the calibration's description
-  std::shared_ptr<void> owner;           ///< the dataset / bag and the stereo matcher
-  const io::Dataset* dataset = nullptr;  ///< a folder's dataset (in `owner`); null for a bag
-};
+using TrackInput = pipeline::RunInput;
 
 /// A dataset folder as track reads it (track and check): with depth maps, or by stereo matching
 /// (`depth_mode` auto: when it has right images and no depth; stereo: always), its kinematics.

@@ -31,6 +31,7 @@ class KeyLines {
             (it->second ? " (first on line " + std::to_string(it->second) + ")" : std::string()) +
             "; a configuration gives each key once");
   }
+  const std::map<std::string, int>& lines() const { return lines_; }
 
  private:
   fs::path file_;
@@ -38,8 +39,9 @@ class KeyLines {
 };
 
 // JSON's keys with their lines, from the text (already parsed, so well formed): the dotted path
-// of every object key outside lists, and the keys of the top-level "set" list's texts.
-void check_json_keys(const fs::path& file, const std::string& text) {
+// of every object key outside lists, and the keys of the top-level "set" list's texts. A key
+// given twice is an error; returns each key's line (so errors name it, as YAML's do).
+std::map<std::string, int> check_json_keys(const fs::path& file, const std::string& text) {
   KeyLines keys(file);
   struct Level {
     bool object = false, expect_key = false, counted = false;
@@ -79,6 +81,7 @@ void check_json_keys(const fs::path& file, const std::string& text) {
       stack.back().expect_key = true;
     }
   }
+  return keys.lines();
 }
 
 // A `set` list holds KEY=VALUE texts, like the --set option.
@@ -171,8 +174,10 @@ std::vector<ConfigEntry> read_config(const fs::path& file) {
     std::vector<ConfigEntry> out;
     const std::string text = io::read_file(file);
     const io::JsonValue root = io::parse_json(text, file);
-    check_json_keys(file, text);
+    const auto lines = check_json_keys(file, text);
     flatten(file, root, "", out);
+    for (auto& e : out)  // the line of each key (a set item's: of its KEY)
+      if (const auto it = lines.find(e.key); it != lines.end() && e.line == 0) e.line = it->second;
     return out;
   }
   if (ext == ".yaml" || ext == ".yml") {

@@ -7,8 +7,8 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <span>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -65,12 +65,24 @@ class FrameTracker {
   const tracker::Tracker& tracker() const { return *tracker_; }
   /// The last frame tracked: its depth and exclusion, the tracker's depth range.
   BindFrame bind_frame() const;
+  /// The plausibility warnings so far, each said once (on stderr, "semsuper: warning: ...") as
+  /// it arose: the first depth map's median 10x outside the parameters' [min_depth_m,
+  /// max_depth_m] (millimetres given as metres?); a frame that moved the model's projection by
+  /// more than the image's diagonal on average (a parameter far out of scale?).
+  const std::vector<std::string>& warnings() const { return warnings_; }
 
  private:
+  void warn(const std::string& line);
+  void check_depth(const tracker::TrackerParams& given);
+  void check_motion(const std::vector<glm::vec3>& before);
+
   io::CameraInfo camera_;
   std::uint32_t table_classes_ = 0;
   std::unique_ptr<tracker::Tracker> tracker_;
-  std::vector<float> depth_;  // the last frame's, as tracked
+  std::vector<float> depth_;      // the last frame's, as tracked
+  tracker::TrackerParams given_;  // as the caller gave them (scene_scale not yet resolved)
+  bool depth_checked_ = false, motion_warned_ = false;
+  std::vector<std::string> warnings_;
 };
 
 /// How a run ended (summary.json "run"."status").
@@ -135,7 +147,9 @@ struct TrackingRun {
   /// is scored; the points that could not be bound, with the reason.
   bool user_points = false;
   std::vector<UnboundPoint> unbound;
-  std::optional<CycleReport> cycle;     ///< TrackingControl::cycle
+  std::optional<CycleReport> cycle;  ///< TrackingControl::cycle
+  /// FrameTracker::warnings of the run (summary.json "warnings").
+  std::vector<std::string> warnings;
   std::optional<io::Tracks> no_motion;  ///< the baseline: every point where it was first seen
   ErrorStats error, no_motion_error;
   /// Over points within kNearBoundaryPx of a ground-truth boundary (count 0: unknown).
