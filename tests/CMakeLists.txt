@@ -72,7 +72,7 @@ catch_discover_tests(semsuper_gpu_tests TEST_PREFIX "gpu: "
 # Command-line and build-system tests (bash scripts; each says what it checks).
 set(SCRIPT_ENV "SEMSUPER=$<TARGET_FILE:semsuper>" "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
     "BINARY_DIR=${CMAKE_BINARY_DIR}" "${SEMSUPER_TEST_ENV}" "SEMSUPER_DEVICE=${SEMSUPER_TEST_DEVICE}")
-foreach(script layout_rules cli_no_device cli_info cli_demo cli_data cli_check cli_track cli_track_points cli_reliability cli_signals cli_out_folder cli_stereo cli_eval cli_config cli_many cli_bench build_broken_shader install_consumer)
+foreach(script layout_rules cli_no_device cli_info cli_demo cli_data cli_check cli_track cli_track_points cli_reliability cli_full_disk cli_plausibility cli_signals cli_out_folder cli_stereo cli_eval cli_config cli_many cli_bench build_broken_shader install_consumer)
   add_test(NAME "cli: ${script}" COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/scripts/${script}.sh")
   set_tests_properties("cli: ${script}" PROPERTIES ENVIRONMENT "${SCRIPT_ENV}" SKIP_RETURN_CODE 77)
 endforeach()

@@ -1,6 +1,10 @@
 #include "semsuper/io/image_io.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -50,9 +54,54 @@ void commit(const std::filesystem::path& tmp, const std::filesystem::path& file)
   std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
   if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(file, "cannot rename the finished temporary file into place");
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw IoError(file, "cannot rename the finished temporary file into place: " + ec.message());
   }
+}
+
+void create_parent(const std::filesystem::path& file) {
+  if (file.parent_path().empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(file.parent_path(), ec);
+  if (ec) throw IoError(file.parent_path(), "cannot create the folder: " + ec.message());
+}
+
+// `bytes` under the temporary name, every write(2) and close(2) checked (a full disk fails one
+// of them with ENOSPC, a failing one with EIO), then renamed into place: the file appears whole
+// or not at all, and a failed write leaves nothing under either name.
+void write_bytes_atomically(const std::filesystem::path& file, const void* data, std::size_t size) {
+  create_parent(file);
+  const auto tmp = temporary_name(file);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) throw IoError(file, std::string("cannot open for writing: ") + std::strerror(errno));
+  const auto* p = static_cast<const char*>(data);
+  int error = 0;
+  for (std::size_t done = 0; done < size && !error;) {
+    const ssize_t n = ::write(fd, p + done, size - done);
+    if (n > 0)
+      done += static_cast<std::size_t>(n);
+    else if (n < 0 && errno != EINTR)
+      error = errno;
+    else if (n == 0)
+      error = EIO;
+  }
+  if (::close(fd) != 0 && !error) error = errno;
+  if (error) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw IoError(file, std::string("write failed: ") + std::strerror(error));
+  }
+  commit(tmp, file);
+}
+
+// Why a writer that reports no errno may have failed: the file system's free space.
+std::string space_note(const std::filesystem::path& file) {
+  struct statvfs s {};
+  const auto dir = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+  if (::statvfs(dir.c_str(), &s) == 0 && s.f_bavail * s.f_frsize < 64 * 1024)
+    return std::string(std::strerror(ENOSPC));
+  return "the writer reported no reason";
 }
 
 template <class T>
@@ -101,12 +150,13 @@ void write_image(const std::filesystem::path& file, const ImageF& image, PixelTy
     write_text_file(file, pfm_bytes(file, image));
     return;
   }
-  if (!file.parent_path().empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(file.parent_path(), ec);
-    if (ec) throw IoError(file.parent_path(), "cannot create the folder: " + ec.message());
-  }
+  create_parent(file);
   const auto tmp = temporary_name(file);
+  // Encoded in memory and written by write_bytes_atomically where the format allows: the PNG
+  // writer does not report a failed write (a full disk left 0-byte files under final names).
+  // (Declared before the writer, which must not outlive them.)
+  std::vector<unsigned char> encoded;
+  OIIO::Filesystem::IOVecOutput memory(encoded);
   auto out = OIIO::ImageOutput::create(tmp.string());
   if (!out)
     throw IoError(file, "no image writer for '" + ext + "' (" + one_line(OIIO::geterror()) + ")");
@@ -117,6 +167,7 @@ void write_image(const std::filesystem::path& file, const ImageF& image, PixelTy
   OIIO::ImageSpec spec(static_cast<int>(image.width), static_cast<int>(image.height),
                        static_cast<int>(image.channels), td);
   if (ext == ".png") spec.attribute("png:compressionLevel", std::clamp(png_compression, 0, 9));
+  const bool in_memory = out->supports("ioproxy") && out->set_ioproxy(&memory);
   if (!out->open(tmp.string(), spec))
     throw IoError(file, "cannot open for writing: " + one_line(out->geterror()));
   bool ok = false;
@@ -129,12 +180,22 @@ void write_image(const std::filesystem::path& file, const ImageF& image, PixelTy
   } else {
     ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
   }
-  const std::string error = ok ? std::string() : one_line(out->geterror());
+  std::string error = ok ? std::string() : one_line(out->geterror());
   ok = out->close() && ok;
+  if (ok && in_memory) {
+    if (encoded.empty()) throw IoError(file, "write failed: the encoder produced no bytes");
+    write_bytes_atomically(file, encoded.data(), encoded.size());
+    return;
+  }
+  // Written by the library itself: an empty file is a failed write whatever it said.
+  std::error_code ec;
+  if (ok && !(std::filesystem::file_size(tmp, ec) > 0 && !ec)) {
+    ok = false;
+    error = space_note(tmp);
+  }
   if (!ok) {
-    std::error_code ec;
     std::filesystem::remove(tmp, ec);
-    throw IoError(file, "write failed: " + error);
+    throw IoError(file, "write failed: " + (error.empty() ? space_note(tmp) : error));
   }
   commit(tmp, file);
 }
@@ -195,28 +256,7 @@ ImageU16 read_integer_image(const std::filesystem::path& file) {
 }
 
 void write_text_file(const std::filesystem::path& file, std::string_view text) {
-  if (!file.parent_path().empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(file.parent_path(), ec);
-    if (ec) throw IoError(file.parent_path(), "cannot create the folder: " + ec.message());
-  }
-  const auto tmp = temporary_name(file);
-  {
-    errno = 0;
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out)
-      throw IoError(file, std::string("cannot open for writing: ") +
-                              (errno ? std::strerror(errno) : "unknown reason"));
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw IoError(file, "write failed (disk full?)");
-    }
-  }
-  commit(tmp, file);
+  write_bytes_atomically(file, text.data(), text.size());
 }
 
 }  // namespace semsuper::io

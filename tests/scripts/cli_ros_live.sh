@@ -129,4 +129,29 @@ assert worst3d <= 0.01, f"3-D points move {worst3d} px against their pixels"
 assert live["frames_tracked"] == 20 and len(live["latency_ms"]) == 20
 print(f"{visible} visible points, worst {worst:.2g} px; latency median {live['median_latency_ms']:.0f} ms")
 PY
+
+# No camera info (#39 row 8): frames arrive and none can be tracked. While it runs the node says
+# so on stderr every few seconds (what it waits for, how many frames it received), and when it is
+# stopped it exits 1 naming the missing topic, with no "nan ms" for a time per frame.
+"$WRITE_TEST_BAG" "$work/d" "$work/noinfo.bag" --in-order --no-camera-info >/dev/null || fail "write_test_bag --no-camera-info failed"
+"$SEMSUPER" ros --drop off --frames 20 --master-timeout 120 "${args[@]}" >"$work/node2.log" 2>"$work/node2.err" &
+node=$!
+pids+=($node)
+for _ in $(seq 600); do
+  grep -q "waiting for frames" "$work/node2.log" && break
+  kill -0 "$node" 2>/dev/null || { cat "$work/node2.log" "$work/node2.err"; fail "no camera info: the node exited early"; }
+  sleep 0.5
+done
+rosbag play -q --delay 3 "$work/noinfo.bag" >"$work/play.log" 2>&1 || { cat "$work/play.log"; fail "rosbag play failed"; }
+for _ in $(seq 60); do
+  grep -Eq "^semsuper ros: waiting for the camera info on /stereo/left/camera_info .*; [1-9][0-9]* frames received, none tracked$" "$work/node2.err" && break
+  sleep 0.5
+done
+kill -INT "$node" 2>/dev/null || true
+set +e; wait "$node"; rc=$?; set -e
+grep -Eq "^semsuper ros: waiting for the camera info on /stereo/left/camera_info .*; [1-9][0-9]* frames received, none tracked$" "$work/node2.err" \
+  || { cat "$work/node2.log" "$work/node2.err"; fail "no camera info: not said while it ran"; }
+[ "$rc" -eq 1 ] && grep -Eq "^semsuper ros: error: no frame was tracked of [1-9][0-9]* received: no camera info arrived on /stereo/left/camera_info" "$work/node2.err" \
+  || { cat "$work/node2.log" "$work/node2.err"; fail "no camera info: exit $rc, expected 1 and the reason"; }
+grep -q "nan" "$work/node2.log" && { cat "$work/node2.log"; fail "no camera info: a nan in the summary"; }
 echo "cli_ros_live: ok"

@@ -475,6 +475,16 @@ int run_ros(const cli::Args& args) {
   std::size_t tracked = 0, dropped_total = 0, failed = 0;
   std::vector<std::pair<std::int64_t, std::string>> dropped;
   auto last_status = Clock::now();
+  // Until the first frame is tracked, a line on stderr every few seconds says what the node waits
+  // for: a node that tracks nothing must not look like one that works.
+  auto last_said = Clock::now();
+  const auto say_waiting = [&](const std::string& what) {
+    if (tr || ms_since(last_said) < 5000) return;
+    const auto received = static_cast<long long>(matcher.received());
+    std::fprintf(stderr, "semsuper ros: waiting for %s; %lld frame%s received, none tracked\n",
+                 what.c_str(), received, received == 1 ? "" : "s");
+    last_said = Clock::now();
+  };
   const auto have_camera = [&] {
     std::lock_guard lock(info_mutex);
     return camera || (left_ci && (right.empty() || !depth_topic.empty() || right_ci));
@@ -487,6 +497,13 @@ int run_ros(const cli::Args& args) {
       if (ms_since(last_status) > 2000) {
         node.publish_status(0, 0, "waiting for the camera info on " + left_info, {});
         last_status = Clock::now();
+      }
+      {
+        std::lock_guard lock(info_mutex);
+        say_waiting("the camera info on " +
+                    (left_ci ? node.resolve(right_info) + " (the right camera's)"
+                             : node.resolve(left_info)) +
+                    " (--camera FILE gives the camera instead)");
       }
       continue;
     }
@@ -501,6 +518,8 @@ int run_ros(const cli::Args& args) {
     }
     dropped.clear();
     if (!ready) {
+      say_waiting(matcher.received() ? "the frames' partner messages (--sync-tolerance, --wait)"
+                                     : "frames on " + node.resolve(left));
       if (ms_since(last_status) > 2000) {
         node.publish_status(
             0, 0, "waiting for frames on " + left,
@@ -570,7 +589,25 @@ int run_ros(const cli::Args& args) {
       if (segmenter) segmenter->apply(f);  // replaces the segmentation topic's
       if (stereo_matcher) stereo_matcher->process(f, classes, left);
       if (f.depth_m.empty()) f.depth_m.assign(std::size_t{cam.width} * cam.height, 0.0f);
-      const auto result = frame_tracker->track(view_of(f));
+      // The tool first, as in `semsuper track`: filtered on this frame's joint states, its
+      // silhouette keeps it out of the tissue where the frame has no segmentation (auto).
+      bool tool_filtered = false;
+      Exclusion exclusion;
+      if (tool_run) {
+        const auto& names = tool_run->kinematics().readings.joint_names;
+        std::vector<double> q;
+        for (const auto& n : names)
+          if (const auto it = ready->joints.find(n); it != ready->joints.end())
+            q.push_back(it->second);
+        if (q.size() == names.size()) {
+          tool_run->add_readings(f.id, q);
+          tool_run->frame(f);
+          tool_filtered = true;
+          if (params.exclude_tool)
+            exclude_tool(*tool_run, f, ToolMaskOptions{}, exclusion.pixels, exclusion.classes);
+        }
+      }
+      const auto result = frame_tracker->track(view_of(f), exclusion);
       track_ms.push_back(ms_since(t0));
       ++tracked;
       // The points: the ground truth's, bound and predicted as `track` does, on its labelled
@@ -635,15 +672,8 @@ int run_ros(const cli::Args& args) {
         }
         node.publish_model(ready->left.stamp_s, frame_id, model);
       }
-      if (tool_run) {
-        const auto& names = tool_run->kinematics().readings.joint_names;
-        std::vector<double> q;
-        for (const auto& n : names)
-          if (const auto it = ready->joints.find(n); it != ready->joints.end())
-            q.push_back(it->second);
-        if (q.size() == names.size()) {
-          tool_run->add_readings(f.id, q);
-          tool_run->frame(f);
+      if (tool_filtered) {
+        {
           const auto& tf = tool_run->track().frames;
           if (!tf.empty() && tf.back().frame == f.id && tf.back().estimates.count("filtered")) {
             const auto& pose = tf.back().estimates.at("filtered");
@@ -714,12 +744,17 @@ int run_ros(const cli::Args& args) {
   auto sorted = latency_ms;
   std::sort(sorted.begin(), sorted.end());
   const double med = median_of(latency_ms), worst = sorted.empty() ? std::nan("") : sorted.back();
-  std::printf(
-      "semsuper ros: %zu frames tracked, %zu dropped, %zu failed, of %lld received; latency "
-      "per frame (left image received -> published) median %.1f ms, worst %.1f ms; "
-      "tracking median %.1f ms\n",
-      tracked, dropped_total, failed, static_cast<long long>(matcher.received()), med, worst,
-      median_of(track_ms));
+  if (latency_ms.empty())  // no time per frame, not "nan ms"
+    std::printf("semsuper ros: %zu frames tracked, %zu dropped, %zu failed, of %lld received\n",
+                tracked, dropped_total, failed, static_cast<long long>(matcher.received()));
+  else
+    std::printf(
+        "semsuper ros: %zu frames tracked, %zu dropped, %zu failed, of %lld received; latency "
+        "per frame (left image received -> published) median %.1f ms, worst %.1f ms; "
+        "tracking median %.1f ms\n",
+        tracked, dropped_total, failed, static_cast<long long>(matcher.received()), med, worst,
+        median_of(track_ms));
+  std::fflush(stdout);
   if (out) {
     std::error_code ec;
     fs::create_directories(*out, ec);
@@ -735,6 +770,22 @@ int run_ros(const cli::Args& args) {
     j.end_array().end_object();
     io::write_text_file(*out / "live.json", j.str() + "\n");
     if (follower) io::write_tracks_json(*out / "tracks.json", follower->predicted());
+  }
+  if (tracked == 0) {  // a node that tracked nothing failed, whatever stopped it
+    std::string why;
+    if (!have_camera())
+      why = "no camera info arrived on " + node.resolve(left_info) +
+            (right.empty() || !depth_topic.empty() ? std::string()
+                                                   : " and " + node.resolve(right_info)) +
+            " (--camera FILE gives the camera instead)";
+    else if (matcher.received() == 0)
+      why = "no image arrived on " + node.resolve(left);
+    else
+      why = std::to_string(dropped_total) + " dropped, " + std::to_string(failed) +
+            " failed (see above)";
+    std::fprintf(stderr, "semsuper ros: error: no frame was tracked of %lld received: %s\n",
+                 static_cast<long long>(matcher.received()), why.c_str());
+    return cli::kFailure;
   }
   return cli::kOk;
 }

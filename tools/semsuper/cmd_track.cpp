@@ -3,12 +3,14 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -60,9 +62,33 @@ RunJob job_of(const cli::Args& args, const fs::path& dataset) {
   return job;
 }
 
+// Options that only draw the run (--render and its settings): a finished run differs from the
+// same run with them only in its render/ folder.
+constexpr const char* kRenderOptions[] = {"render",       "render-every",    "render-video",
+                                          "render-views", "render-channels", "orbit-yaw",
+                                          "orbit-pitch"};
+
+bool is_render_option(const std::string& name) {
+  return std::any_of(std::begin(kRenderOptions), std::end(kRenderOptions),
+                     [&](const char* n) { return name == n; });
+}
+
+std::map<std::string, std::string> without_render(std::map<std::string, std::string> options) {
+  std::erase_if(options, [](const auto& kv) { return is_render_option(kv.first); });
+  return options;
+}
+
+std::string listed_options(const std::map<std::string, std::string>& options) {
+  std::string listed;
+  for (const auto& [k, v] : options) listed += " --" + k + (v == "1" ? "" : " " + v);
+  return listed.empty() ? std::string(" none") : listed;
+}
+
 // What --out holds: nothing of a run, this job finished (skip it), this job unfinished (track it
-// again), or another job's outputs (refused without --force). `why` says which and how.
-enum class FolderHolds { nothing, finished, unfinished, other_run };
+// again), this job finished but without the renders asked for now (refused: the renders need the
+// model at every frame, which a finished run does not keep), or another job's outputs (refused
+// without --force). `why` says which and how.
+enum class FolderHolds { nothing, finished, unfinished, finished_unrendered, other_run };
 
 FolderHolds folder_holds(const fs::path& dir, const RunJob& job, std::string& why) {
   std::error_code ec;
@@ -86,16 +112,42 @@ FolderHolds folder_holds(const fs::path& dir, const RunJob& job, std::string& wh
     }
     std::map<std::string, std::string> options;
     for (const auto& [k, v] : recorded->at("options").as_object()) options[k] = v.as_string();
-    if (options != job.options) {
-      std::string listed;
-      for (const auto& [k, v] : options) listed += " --" + k + (v == "1" ? "" : " " + v);
-      why = "summary.json: other options:" + (listed.empty() ? std::string(" none") : listed);
+    // Another job, unless only the renders differ (the tracking outputs are the same job's).
+    if (without_render(options) != without_render(job.options)) {
+      why = "summary.json: other options:" + listed_options(options);
       return FolderHolds::other_run;
     }
-    const std::string status = j.at("run").at("status").as_string();
-    const auto exit_code = recorded->at("exit_code").as_int();
-    why = "summary.json: run status " + status + ", exit " + std::to_string(exit_code);
-    return status == "complete" && exit_code == 0 ? FolderHolds::finished : FolderHolds::unfinished;
+    const auto& run = j.at("run");
+    const std::string status = run.at("status").as_string();
+    const auto* exit_code = recorded->find("exit_code");
+    const bool exited = exit_code && !exit_code->is_null();
+    if (status == "running") {  // the manifest of a run that never ended (the lock is ours now)
+      const auto* done = run.find("frames_done");
+      const auto* total = run.find("frames_total");
+      why = "summary.json: run status running, stopped after " +
+            (done ? std::to_string(done->as_int()) : std::string("?")) + " of " +
+            (total ? std::to_string(total->as_int()) : std::string("?")) +
+            " frames without ending (killed, out of memory, or its disk failed)";
+      return FolderHolds::unfinished;
+    }
+    const auto code = exited ? exit_code->as_int() : -1;
+    why = "summary.json: run status " + status + ", exit " +
+          (exited ? std::to_string(code) : std::string("none"));
+    if (status != "complete" || code != 0) return FolderHolds::unfinished;
+    if (options == job.options) return FolderHolds::finished;
+    // Only the render options differ. Asked for none: the run is done (its renders stay).
+    if (without_render(job.options) == job.options) {
+      why += ", rendered with" + listed_options(options);
+      return FolderHolds::finished;
+    }
+    why += (without_render(options) == options ? ", not rendered"
+                                               : ", rendered with" + listed_options(options)) +
+           std::string(
+               "; the renders draw the model as it was at every frame, and a finished run "
+               "keeps only its final model (surfels.ply), so they cannot be made from it: "
+               "--force tracks it again with the renders, `semsuper render ") +
+           dir.string() + " --out " + (dir / "views").string() + "` draws its final model";
+    return FolderHolds::finished_unrendered;
   } catch (const std::exception& e) {
     why = std::string("summary.json unreadable: ") + e.what();
     return FolderHolds::other_run;
@@ -193,53 +245,18 @@ void print_trace(const FrameHookData& h) {
 
 }  // namespace
 
-// A dataset folder: its depth maps, or stereo matching when it has right images and no depth
-// (auto), or always stereo. A raw stereo dataset may have no camera file: its calibration gives
-// one. Shared with `semsuper check`, so that check refuses what track refuses (track_input.h).
+// A dataset folder as the pipeline opens it (pipeline::open_folder), its options from the
+// command line. Shared with `semsuper check`, so that check refuses what track refuses.
 TrackInput open_folder_input(const std::filesystem::path& root, const cli::Args& args,
                              const stereo::SgbmParams& sgbm, const std::string& depth_mode) {
-  struct Owner {
-    std::optional<io::Dataset> plain;
-    std::optional<stereo::StereoDataset> stereo_data;
-    std::optional<stereo::StereoDepth> matcher;
-  };
-  auto owner = std::make_shared<Owner>();
-  bool use_stereo = depth_mode == "stereo";
-  if (!use_stereo) {
-    try {
-      owner->plain = io::Dataset::open(root, dataset_options_from(args));
-    } catch (const io::IoError&) {
-      if (depth_mode == "dataset" || stereo::find_calibration_files(root).empty()) throw;
-    }
-    const auto& plain = owner->plain;
-    if (!plain || (!plain->has_depth() && plain->has_right_images() && depth_mode == "auto"))
-      use_stereo = true;
-    else if (!plain->has_depth())
-      throw io::IoError(root, "has no depth maps and no right images for stereo depth");
-  }
-  TrackInput in;
-  if (use_stereo) {
-    owner->plain.reset();
-    owner->stereo_data = stereo::open_stereo_dataset(
-        root, dataset_options_from(args), calibration_files_from(args), image_state_from(args));
-    owner->matcher.emplace(owner->stereo_data->calibration, sgbm);
-    in.stereo = owner->stereo_data->calibration.description;
-  }
-  const io::Dataset& dataset = use_stereo ? owner->stereo_data->dataset : *owner->plain;
-  // The tool half, when the dataset has kinematics (docs/tools.md).
-  in.tool_run = tool_run_for(dataset, tool_params_from(args));
-  in.source = dataset_source(dataset);
-  in.name = dataset.root().string();
-  in.dataset = &dataset;
-  if (use_stereo) {
-    in.source.load = [&dataset, o = owner.get(), base = in.source.load](std::size_t i) {
-      io::Frame f = base(i);
-      o->matcher->process(f, dataset.classes(), dataset.rgb_file(i));
-      return f;
-    };
-  }
-  in.owner = owner;
-  return in;
+  pipeline::FolderOptions o;
+  o.dataset = dataset_options_from(args);
+  o.depth_mode = depth_mode;
+  o.sgbm = sgbm;
+  o.calibration_files = calibration_files_from(args);
+  o.images = image_state_from(args);
+  o.tool = tool_params_from(args);
+  return pipeline::open_folder(root, o);
 }
 
 namespace {
@@ -325,6 +342,9 @@ int run_track(const cli::Args& args) {
         std::printf("semsuper track: %s holds this run, unfinished (%s); tracking it again\n",
                     dir.c_str(), why.c_str());
         break;
+      case FolderHolds::finished_unrendered:
+        throw cli::UsageError("output folder " + dir.string() +
+                              " holds this run, finished, without these renders (" + why + ")");
       case FolderHolds::other_run:
         throw cli::UsageError("output folder " + dir.string() + " holds another run's outputs (" +
                               why + "; use --force to replace them)");
@@ -364,6 +384,11 @@ int run_track(const cli::Args& args) {
     if (!force && skip_finished()) return cli::kOk;
   }
   prepare_output_folder(dir);
+  // The run manifest (summary.json, status running) before anything else is written, kept up to
+  // date as frames are done and replaced by the summary at the end: whatever stops the run
+  // (SIGKILL, out of memory, a full disk), the folder says it holds this run, unfinished.
+  const std::string method = method_from(args);
+  write_run_manifest(dir / "summary.json", method, job, 0, source.count);
   engine::Context context(context_options(args));
   if (segmenter)
     std::printf("semsuper track: segmentation by %s\n", segmenter->description().c_str());
@@ -386,69 +411,118 @@ int run_track(const cli::Args& args) {
   Progress progress("track", static_cast<std::uint32_t>(cycle && source.count ? 2 * source.count - 1
                                                                               : source.count));
   const bool trace = args.flag("trace");
-  FrameHook hook;
   // The tool's class groups in the renders: those of the frames' scores (as the model's).
   const auto class_groups =
       tracker::class_groups_for(static_cast<std::uint32_t>(source.classes.size()));
-  if (renderer || trace)
-    hook = [&](const FrameHookData& h) {
-      if (trace) print_trace(h);
-      if (!renderer) return;
-      if (!tool_run) return renderer->frame(h);
-      const auto tool = tool_run->surfels(h.id, class_groups);
-      renderer->frame(h, &tool);
-    };
+  // A write that fails in the hook (a render, the manifest) ends the run as failed, naming the
+  // file and the reason (run_tracking keeps the frames done).
+  auto manifest_written = std::chrono::steady_clock::now();
+  const FrameHook hook = [&](const FrameHookData& h) {
+    if (trace) print_trace(h);
+    if (renderer) {
+      if (!tool_run) {
+        renderer->frame(h);
+      } else {
+        const auto tool = tool_run->surfels(h.id, class_groups);
+        renderer->frame(h, &tool);
+      }
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - manifest_written > std::chrono::seconds(1)) {
+      write_run_manifest(dir / "summary.json", method, job, h.index + 1, source.count);
+      manifest_written = now;
+    }
+  };
   TrackingControl control;
   control.strict = args.flag("strict");
   control.stop = [] { return g_stop_signal != 0; };
   control.cycle = cycle;
   // The tool is filtered before the tissue is tracked, so that its silhouette can be the tissue's
   // exclusion mask (--tool-mask); the filter reads only the frame.
-  if (tool_run)
-    control.before_track = [&](const io::Frame& f, Exclusion& excluded) {
-      tool_run->frame(f);
-      if (params.exclude_tool)
-        exclude_tool(*tool_run, f, tool_mask, excluded.pixels, excluded.classes);
-    };
-  const auto run = run_tracking(
+  control.tool = tool_run ? &*tool_run : nullptr;
+  control.tool_mask = tool_mask;
+  auto run = run_tracking(
       context, source, params,
       [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); }, hook,
       control);
-  // The camera and classes next to the model, so `semsuper render DIR` can draw it.
+  // The outputs: each write that fails (a full disk, an I/O error) is left out and the others
+  // are written; the first failure fails the run. The summary comes last, so that "complete"
+  // covers the outputs, except after a failure, when it goes first (while there may be room),
+  // and as the manifest with the status and reason where the whole summary does not fit.
   std::vector<std::string> written;  // listed as written, so the report never names a missing file
-  io::write_camera_json(dir / "camera.json", source.camera);
-  io::write_class_table(dir / "classes.json", source.classes);
-  // The effective configuration: `--config DIR/config.json` repeats the run.
-  io::write_text_file(dir / "config.json",
-                      tracker::params_json(run.repeatable(), method_from(args)));
-  if (run.predicted) {
-    io::write_tracks_json(dir / "tracks.json", *run.predicted);
-    written.push_back("tracks.json");
-  }
-  if (tool_run) {
-    tool::write_tool_track(dir / "tools.json", tool_run->track());
-    written.push_back("tools.json");
-  }
-  io::write_ply(dir / "surfels.ply",
-                to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
-  switch (run.end) {
-    case RunEnd::complete:
-      job.exit_code = tracked_anything(run) ? cli::kOk : cli::kFailure;
-      // The backward pass of --cycle stopped: the forward outputs are whole, the cycle is not.
-      if (run.cycle && run.cycle->end == RunEnd::interrupted) job.exit_code = cli::kInterrupted;
-      if (run.cycle && run.cycle->end == RunEnd::failed) job.exit_code = cli::kFailure;
-      break;
-    case RunEnd::interrupted:
-      job.exit_code = cli::kInterrupted;
-      break;
-    case RunEnd::partial:
-    case RunEnd::failed:
+  std::string write_error;           // the first failed write: file and reason
+  const auto attempt = [&](const char* name, const std::function<void()>& write) {
+    try {
+      write();
+      if (name) written.push_back(name);
+    } catch (const std::exception& e) {
+      if (write_error.empty()) write_error = e.what();
+    }
+  };
+  std::string summary_error;
+  bool summary_whole = false;
+  const auto write_summary = [&] {
+    if (!write_error.empty() && run.end != RunEnd::failed) {
+      run.end = RunEnd::failed;
+      run.end_reason = write_error;
+    }
+    switch (run.end) {
+      case RunEnd::complete:
+        job.exit_code = tracked_anything(run) ? cli::kOk : cli::kFailure;
+        // The backward pass of --cycle stopped: the forward outputs are whole, the cycle is not.
+        if (run.cycle && run.cycle->end == RunEnd::interrupted) job.exit_code = cli::kInterrupted;
+        if (run.cycle && run.cycle->end == RunEnd::failed) job.exit_code = cli::kFailure;
+        break;
+      case RunEnd::interrupted:
+        job.exit_code = cli::kInterrupted;
+        break;
+      case RunEnd::partial:
+      case RunEnd::failed:
+        job.exit_code = cli::kFailure;
+        break;
+    }
+    try {
+      write_run_summary(dir / "summary.json", run, method, context, run.params_used, &job);
+      summary_error.clear();
+      summary_whole = true;
+      return;
+    } catch (const std::exception& e) {
+      summary_error = e.what();
+    }
+    if (run.end != RunEnd::failed) {
+      run.end = RunEnd::failed;
+      run.end_reason = summary_error;
       job.exit_code = cli::kFailure;
-      break;
-  }
-  write_run_summary(dir / "summary.json", run, method_from(args), context, run.params_used, &job);
-  written.insert(written.end(),
-                 {"surfels.ply", "summary.json", "config.json", "camera.json", "classes.json"});
+    }
+    try {  // what fits of it: the status, the frames done and the reason
+      write_run_manifest(dir / "summary.json", method, job, run.frames.size(), run.frames_total,
+                         run_end_name(run.end), run.end_reason);
+      summary_error.clear();
+    } catch (const std::exception&) {
+    }
+  };
+  const bool failed_already = run.end == RunEnd::failed;
+  if (failed_already) write_summary();
+  // The camera and classes next to the model, so `semsuper render DIR` can draw it.
+  attempt("camera.json", [&] { io::write_camera_json(dir / "camera.json", source.camera); });
+  attempt("classes.json", [&] { io::write_class_table(dir / "classes.json", source.classes); });
+  // The effective configuration: `--config DIR/config.json` repeats the run.
+  attempt("config.json", [&] {
+    io::write_text_file(dir / "config.json", tracker::params_json(run.repeatable(), method));
+  });
+  if (run.predicted)
+    attempt("tracks.json", [&] { io::write_tracks_json(dir / "tracks.json", *run.predicted); });
+  if (tool_run)
+    attempt("tools.json", [&] { tool::write_tool_track(dir / "tools.json", tool_run->track()); });
+  attempt("surfels.ply", [&] {
+    io::write_ply(dir / "surfels.ply",
+                  to_cloud(run.final_surfels, static_cast<std::uint32_t>(source.classes.size())));
+  });
+  // The videos are closed (and checked) before the summary, which then covers them.
+  std::string renders;
+  if (renderer) attempt(nullptr, [&] { renders = renderer->finish(run.end == RunEnd::complete); });
+  if (!failed_already) write_summary();
+  if (summary_error.empty()) written.push_back("summary.json");
   print_run(run);
   if (tool_run) std::printf("  tools                %s\n", tool_run->summary().c_str());
   std::string list;
@@ -460,12 +534,16 @@ int run_track(const cli::Args& args) {
                             : " (no tracks.json: the dataset has no ground-truth points; --points "
                               "follows points of your choosing)",
               marked.c_str());
-  if (renderer) std::printf("  renders              %s\n", renderer->finish(complete).c_str());
+  if (!renders.empty()) std::printf("  renders              %s\n", renders.c_str());
   std::fflush(stdout);
-  const std::string done = "the outputs of the " + std::to_string(run.frames.size()) + " of " +
-                           std::to_string(run.frames_total) + " frames done are in " +
-                           dir.string() + " (summary.json: run status " + run_end_name(run.end) +
-                           ")";
+  const std::string done =
+      "the outputs of the " + std::to_string(run.frames.size()) + " of " +
+      std::to_string(run.frames_total) + " frames done are in " + dir.string() +
+      (!summary_error.empty()
+           ? " but summary.json could not be written (" + summary_error +
+                 "; it still says running, so the next run tracks it again)"
+           : " (summary.json: run status " + std::string(run_end_name(run.end)) +
+                 (summary_whole ? ")" : "; only the status and the reason fitted)"));
   switch (run.end) {
     case RunEnd::interrupted:
       std::fprintf(stderr, "semsuper track: interrupted by %s; %s\n",

@@ -4,10 +4,15 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <sys/statvfs.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
+#include "semsuper/io/error.h"
 #include "semsuper/io/image_io.h"
 
 namespace semsuper::tools {
@@ -92,6 +97,7 @@ void write_render_channels(const fs::path& dir, const std::string& stem,
 
 struct VideoSink::Impl {
   cv::VideoWriter writer;
+  std::size_t frames = 0;  // given to the writer
 };
 
 VideoSink::VideoSink(fs::path file, double fps)
@@ -110,7 +116,10 @@ void VideoSink::add(const io::ImageF& rgb) {
   if (failed_) return;
   const cv::Mat m = to_bgr(rgb);
   if (!impl_->writer.isOpened()) {
-    fs::create_directories(file_.parent_path().empty() ? fs::path(".") : file_.parent_path());
+    const auto dir = file_.parent_path().empty() ? fs::path(".") : file_.parent_path();
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw io::IoError(dir, "cannot create the folder: " + ec.message());
     // The partial name keeps an interrupted run from leaving a truncated video that looks done.
     const auto tmp = partial_name(file_);
     impl_->writer.open(tmp.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps_, m.size());
@@ -122,14 +131,33 @@ void VideoSink::add(const io::ImageF& rgb) {
     }
   }
   impl_->writer.write(m);
+  ++impl_->frames;
 }
 
 bool VideoSink::close() {
   if (!impl_ || !impl_->writer.isOpened()) return false;
   impl_->writer.release();
+  // OpenCV's writer reports no failed write: a video that does not read back whole (a full disk
+  // cuts it short of its index) never takes the final name.
+  const auto tmp = partial_name(file_);
+  cv::VideoCapture check(tmp.string());
+  const double frames = check.isOpened() ? check.get(cv::CAP_PROP_FRAME_COUNT) : 0.0;
+  check.release();
   std::error_code ec;
-  fs::rename(partial_name(file_), file_, ec);
-  return !ec;
+  if (!(frames >= static_cast<double>(impl_->frames))) {
+    fs::remove(tmp, ec);
+    struct statvfs s {};
+    const bool full =
+        ::statvfs(tmp.parent_path().c_str(), &s) == 0 && s.f_bavail * s.f_frsize < 1024 * 1024;
+    throw io::IoError(
+        file_, "write failed: " + (full ? std::string(std::strerror(ENOSPC))
+                                        : "the video does not read back (" +
+                                              std::to_string(static_cast<long long>(frames)) +
+                                              " of " + std::to_string(impl_->frames) + " frames)"));
+  }
+  fs::rename(tmp, file_, ec);
+  if (ec) throw io::IoError(file_, "cannot rename the finished video into place: " + ec.message());
+  return true;
 }
 
 fs::path VideoSink::abandon() {
@@ -383,7 +411,8 @@ std::string RunRenderer::finish(bool complete) {
     return frames + "; the run is incomplete: videos kept as " + panel.filename().string() + ", " +
            overlay.filename().string();
   }
-  const bool video = m.panel_video.close() && m.overlay_video.close();
+  const bool panel = m.panel_video.close();
+  const bool video = m.overlay_video.close() && panel;
   return frames + (video ? " and panel.mp4, overlay.mp4" : "");
 }
 

@@ -37,7 +37,9 @@ class VideoSink {
   VideoSink(std::filesystem::path file, double fps);
   ~VideoSink();
   void add(const io::ImageF& rgb);
-  /// Closes the file and renames it into place; true when a video was written.
+  /// Closes the file and renames it into place; true when a video was written. Throws
+  /// io::IoError (the partial file removed) when it does not read back with every frame added:
+  /// OpenCV's writer reports no failed write (a full disk).
   bool close();
   /// Closes the file under its partial name (returned; empty when none was written).
   std::filesystem::path abandon();

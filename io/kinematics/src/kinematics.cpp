@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <sstream>
 
@@ -167,7 +168,18 @@ Eigen::Isometry3d read_hand_eye(const fs::path& file) {
   try {
     const auto* t = j.find("T_camera_base");
     if (!t) throw io::IoError(file, "no 'T_camera_base' (4x4 rows, robot base -> camera)");
-    return matrix_from(*t, file, "T_camera_base");
+    const Eigen::Isometry3d T = matrix_from(*t, file, "T_camera_base");
+    // The camera sits within a metre of the robot's base: a hand-eye in millimetres tracks the
+    // tool a thousand times too far away, and nothing else says so.
+    if (const double d = T.translation().norm(); d > 1.0) {
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "%s: the hand-eye translation is %.4g m (T_camera_base), over 1 m: given in "
+                    "millimetres? (lengths are metres)",
+                    file.c_str(), d);
+      io::warn_once(file.string() + ":hand-eye-distance", line);
+    }
+    return T;
   } catch (const io::IoError&) {
     throw;
   } catch (const std::exception& e) {

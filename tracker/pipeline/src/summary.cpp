@@ -115,6 +115,30 @@ void write_cycle_json(io::JsonWriter& j, const CycleReport& c) {
   j.end_array().end_object();
 }
 
+void write_run_manifest(const std::filesystem::path& file, const std::string& method,
+                        const RunJob& job, std::size_t frames_done, std::size_t frames_total,
+                        const std::string& status, const std::string& reason) {
+  io::JsonWriter j;
+  j.begin_object();
+  j.key("method").value(method);
+  j.key("job").begin_object().key("dataset").value(job.dataset);
+  j.key("options").begin_object();
+  for (const auto& [k, v] : job.options) j.key(k).value(v);
+  j.end_object().key("exit_code");
+  if (status == "running")
+    j.null();
+  else
+    j.value(job.exit_code);
+  j.end_object();
+  j.key("run").begin_object().key("status").value(status);
+  j.key("frames_done").value(static_cast<std::uint64_t>(frames_done));
+  j.key("frames_total").value(static_cast<std::uint64_t>(frames_total));
+  if (!reason.empty()) j.key("reason").value(reason);
+  j.end_object();
+  j.end_object();
+  io::write_text_file(file, j.str() + "\n");
+}
+
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
                        const std::string& method, const engine::Context& context,
                        const tracker::TrackerParams& params, const RunJob* job) {
@@ -149,6 +173,11 @@ void write_run_summary(const std::filesystem::path& file, const TrackingRun& run
   j.key("unreadable_frames").value(unreadable);
   if (!run.end_reason.empty()) j.key("reason").value(run.end_reason);
   j.end_object();
+  if (!run.warnings.empty()) {  // plausibility (FrameTracker::warnings)
+    j.key("warnings").begin_array();
+    for (const auto& w : run.warnings) j.value(w);
+    j.end_array();
+  }
   j.key("frames").value(static_cast<std::uint64_t>(run.frames.size()));
   j.key("median_frame_ms").value(run.median_frame_ms);
   j.key("median_host_ms").value(run.median_host_ms);

@@ -27,7 +27,8 @@ struct ImageF {
 enum class PixelType { automatic, u8, u16, f32 };
 
 /// Writes `image`; integer types clamp to [0, 1] and scale. Atomic: the file appears complete or
-/// not at all. Throws IoError naming the file and the reason.
+/// not at all (encoded in memory, then written as write_text_file writes). Throws IoError naming
+/// the file and the reason (a full disk: "write failed: No space left on device").
 /// `png_compression`: zlib level 0-9 for PNG (OpenImageIO's default 6; image sequences use 2,
 /// about twice as fast for files a few percent larger).
 void write_image(const std::filesystem::path& file, const ImageF& image,
@@ -49,7 +50,9 @@ struct ImageU16 {
 /// the reason, also for a float or a 32-bit file.
 ImageU16 read_integer_image(const std::filesystem::path& file);
 
-/// Writes text atomically (temporary file in the same folder, then rename).
+/// Writes text atomically: under a temporary name in the same folder (".<stem>.partial<ext>"),
+/// every write(2) and close(2) checked, then renamed. A failed write (ENOSPC, EIO, EFBIG) throws
+/// IoError naming the file and the OS's reason and leaves nothing under either name.
 void write_text_file(const std::filesystem::path& file, std::string_view text);
 
 }  // namespace semsuper::io

@@ -26,6 +26,16 @@ struct RunJob {
 /// status, error_px {mean, std, median, worst, worst_point, count}, per_point, per_frame.
 void write_cycle_json(io::JsonWriter& j, const CycleReport& cycle);
 
+/// summary.json while a `track` run is under way, its run manifest: method, job (exit_code
+/// null while running), run {status, frames_done, frames_total, reason}. Written with status
+/// "running" before the first frame and as frames are done; write_run_summary replaces it when
+/// the run ends, so a folder whose summary.json still says "running" holds a run that was killed
+/// (or lost its disk). Another `status` (with the job's exit code and the reason) is what can be
+/// written of a summary that did not fit: a failed run's end.
+void write_run_manifest(const std::filesystem::path& file, const std::string& method,
+                        const RunJob& job, std::size_t frames_done, std::size_t frames_total,
+                        const std::string& status = "running", const std::string& reason = "");
+
 /// Writes summary.json of a run, with the effective parameters (and the job, for `track`).
 void write_run_summary(const std::filesystem::path& file, const TrackingRun& run,
                        const std::string& method, const engine::Context& context,
