@@ -599,7 +599,14 @@ int run_ros(const cli::Args& args) {
         for (const auto& n : names)
           if (const auto it = ready->joints.find(n); it != ready->joints.end())
             q.push_back(it->second);
-        if (q.size() == names.size()) {
+        // A NaN / inf joint reading skips the tool for this frame (as a bag's does), said once.
+        const bool finite =
+            std::all_of(q.begin(), q.end(), [](double v) { return std::isfinite(v); });
+        if (!finite)
+          io::warn_once("ros-nan-joint",
+                        "a joint state holds NaN or inf (first at frame " +
+                            std::to_string(f.id) + "): the tool is not tracked on such frames");
+        if (finite && q.size() == names.size()) {
           tool_run->add_readings(f.id, q);
           tool_run->frame(f);
           tool_filtered = true;
