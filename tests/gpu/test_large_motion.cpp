@@ -1,10 +1,11 @@
 // Large motion with the default parameters (docs/flow.md "Large motion"): the tissue of a
 // weakly textured, noisy scene jumps 100-120 px between two frames (tests/support/jump_scene.h);
-// semantic-super, as `semsuper track` runs it, follows it to within a tenth of standing still,
-// with and without a segmentation.
+// semantic-super, as `semsuper track` runs it, follows it to within a tenth of standing still
+// (three draws' mean), with and without a segmentation.
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdio>
 
 #include "gpu_test_support.h"
 #include "jump_scene.h"
@@ -58,20 +59,33 @@ JumpOutcome track_jump(const test::JumpScene& s, const tracker::TrackerParams& p
 
 TEST_CASE("tracker: a 100+ px jump on weak texture is followed with the default parameters",
           "[tracker][flow][e2e]") {
-  const auto scene = test::make_jump_scene(120.0f);
-  REQUIRE(scene.mean_motion_px > 100);
   const auto params = tracker::method_preset("semantic-super");  // what `track` runs
+  // Three draws of the scene: their mean within a tenth of standing still, each within 15 %.
   for (const bool segmentation : {false, true}) {
-    const auto r = track_jump(scene, params, segmentation);
-    INFO((segmentation ? "with" : "without")
-         << " segmentation: error " << r.error << " px, standing still " << r.no_motion
-         << " px over " << r.points << " points; flow " << r.jump.flow_used << ", fail share "
-         << r.jump.flow_fb_fail_share << " -> " << r.jump.flow_escalated_fail_share << ", shift ("
-         << r.jump.flow_global_shift_x << ", " << r.jump.flow_global_shift_y << ") px");
-    CHECK(r.jump.status == tracker::FrameStatus::tracked);
-    CHECK(r.jump.flow_used == "escalated:global-shift");
-    CHECK(r.jump.flow_fb_fail_share > params.flow.escalate_fail_share);
-    CHECK(r.error <= 0.1 * r.no_motion);
+    double mean_ratio = 0;
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+      const auto scene = test::make_jump_scene(120.0f, seed);
+      REQUIRE(scene.mean_motion_px > 100);
+      const auto r = track_jump(scene, params, segmentation);
+      std::printf("jump scene, seed %u, %s segmentation: %.2f px against %.2f standing still "
+                  "(%.1f %%), flow %s\n",
+                  seed, segmentation ? "with" : "without", r.error, r.no_motion,
+                  100 * r.error / r.no_motion, r.jump.flow_used.c_str());
+      INFO("seed " << seed << (segmentation ? " with" : " without") << " segmentation: error "
+                   << r.error << " px, standing still " << r.no_motion << " px over " << r.points
+                   << " points; flow " << r.jump.flow_used << ", fail share "
+                   << r.jump.flow_fb_fail_share << " -> " << r.jump.flow_escalated_fail_share
+                   << ", shift (" << r.jump.flow_global_shift_x << ", "
+                   << r.jump.flow_global_shift_y << ") px");
+      CHECK(r.jump.status == tracker::FrameStatus::tracked);
+      CHECK(r.jump.flow_used == "escalated:global-shift");
+      CHECK(r.jump.flow_fb_fail_share > params.flow.escalate_fail_share);
+      CHECK(r.error <= 0.15 * r.no_motion);
+      mean_ratio += r.error / r.no_motion / 3;
+    }
+    INFO((segmentation ? "with" : "without") << " segmentation: three-seed mean "
+                                              << 100 * mean_ratio << " % of standing still");
+    CHECK(mean_ratio <= 0.10);
   }
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

@@ -207,6 +207,9 @@ const std::vector<Entry>& table() {
              "preconditioner, or a sparse Cholesky factorisation"),
       number("solver.gn_iterations", &P::solver, &S::gn_iterations,
              "gauss-newton: steps per frame, one evaluation each"),
+      number("solver.large_motion_iterations", &P::solver, &S::large_motion_iterations,
+             "Gauss-Newton steps (at most) on a frame whose flow escalated to a dominant shift "
+             "(large motion)"),
       number("solver.gn_min_step_m", &P::solver, &S::gn_min_step_m,
              "gauss-newton: stop when no node's translation step is larger (0: never)"),
       number("solver.warm_start", &P::solver, &S::warm_start,

@@ -25,6 +25,8 @@ std::string TrackerParams::validate() const {
     return "solver.warm_start must be in 0..1";
   if (solver.gn_iterations < 1 || solver.gn_iterations > 1000)
     return "solver.gn_iterations must be in 1..1000";
+  if (solver.large_motion_iterations < 1 || solver.large_motion_iterations > 1000)
+    return "solver.large_motion_iterations must be in 1..1000";
   if (!(solver.gn_min_step_m >= 0 && std::isfinite(solver.gn_min_step_m)))
     return "solver.gn_min_step_m must be finite and >= 0";
   if (!(solver.gn_max_growth >= 0 && std::isfinite(solver.gn_max_growth)))

@@ -291,9 +291,11 @@ struct Tracker::Impl {
     }
     const bool warm = (!last_step.x.empty() && share > 0) || shifted;
     last_step = {};
-    SolveOutcome out = solve_deformation(model.graph, params.solver, evaluate, &start);
-    if (warm && !out.enough_correspondences)
-      out = solve_deformation(model.graph, params.solver, evaluate);
+    // A shift leaves the non-rigid rest of a large motion to the solve: it gets more steps there.
+    SolverParams sp = params.solver;
+    if (shifted) sp.gn_iterations = std::max(sp.gn_iterations, sp.large_motion_iterations);
+    SolveOutcome out = solve_deformation(model.graph, sp, evaluate, &start);
+    if (warm && !out.enough_correspondences) out = solve_deformation(model.graph, sp, evaluate);
     const Evaluation& e = out.at_solution;
     r.cost_before = out.cost_before;
     r.correspondences = e.correspondences();

@@ -50,6 +50,9 @@ struct SolverParams {
   /// association thresholds do not decide).
   enum class Accept { all, same_pairs } accept = Accept::all;
   std::uint32_t gn_iterations = 5;  ///< at most
+  /// Gauss-Newton steps (at most) on a frame whose flow escalated to a dominant shift (large
+  /// motion, docs/flow.md): the shift seeds the solve, the steps pull the non-rigid rest in.
+  std::uint32_t large_motion_iterations = 10;
   /// gauss_newton stops early when no translation step (T_g, nodes) exceeds this (a length,
   /// scaled with the scene; 0: always gn_iterations steps).
   double gn_min_step_m = 0.0;
