@@ -31,12 +31,14 @@ tracked_again() {
   grep -A1 '"run"' "$1/summary.json" | grep -q '"status": "complete"' || fail "rerun into $1: not complete"
 }
 
-# A TERM, then ten more 20 ms apart (two of them 200 ms apart, as GNU parallel sends them).
+# A TERM, then more every 20 ms until the process is gone: through the frame, the writes and the
+# shutdown of the device (GNU parallel's second TERM, late under load, once killed the run
+# there after its outputs were written: exit by SIGTERM instead of 130).
 "$SEMSUPER" track "$work/data" --out "$work/s1" >"$work/log" 2>"$work/err" &
 pid=$!
 wait_for "$work/err" "^track: 1/10"
 kill -TERM "$pid"
-for _ in $(seq 10); do sleep 0.02; kill -TERM "$pid" 2>/dev/null || true; done
+while kill -TERM "$pid" 2>/dev/null; do sleep 0.02; done
 set +e; wait "$pid"; rc=$?; set -e
 interrupted "$work/s1" "$work/log" "$work/err" "$rc" SIGTERM
 tracked_again "$work/s1"

@@ -679,19 +679,17 @@ int run_ros(const cli::Args& args) {
         }
         node.publish_model(ready->left.stamp_s, frame_id, model);
       }
-      if (tool_filtered) {
-        {
-          const auto& tf = tool_run->track().frames;
-          if (!tf.empty() && tf.back().frame == f.id && tf.back().estimates.count("filtered")) {
-            const auto& pose = tf.back().estimates.at("filtered");
-            std::array<double, 16> T{};
-            const auto& last = pose.T_camera_joint.back().matrix();
-            for (int r = 0; r < 4; ++r)
-              for (int c = 0; c < 4; ++c) T[static_cast<std::size_t>(r * 4 + c)] = last(r, c);
-            T[3] = pose.tip_camera_m.x(), T[7] = pose.tip_camera_m.y(),
-            T[11] = pose.tip_camera_m.z();
-            node.publish_transform(ready->left.stamp_s, frame_id, "semsuper_tool_tip", T);
-          }
+      if (tool_filtered) {  // the filtered tool tip on tf2
+        const auto& tf = tool_run->track().frames;
+        if (!tf.empty() && tf.back().frame == f.id && tf.back().estimates.count("filtered")) {
+          const auto& pose = tf.back().estimates.at("filtered");
+          std::array<double, 16> T{};
+          const auto& last = pose.T_camera_joint.back().matrix();
+          for (int r = 0; r < 4; ++r)
+            for (int c = 0; c < 4; ++c) T[static_cast<std::size_t>(r * 4 + c)] = last(r, c);
+          T[3] = pose.tip_camera_m.x(), T[7] = pose.tip_camera_m.y(),
+          T[11] = pose.tip_camera_m.z();
+          node.publish_transform(ready->left.stamp_s, frame_id, "semsuper_tool_tip", T);
         }
       }
       // The panel of `track --render`, while ~panel has a subscriber.

@@ -212,6 +212,11 @@ class StopSignals {
     sigaction(SIGTERM, &a, &old_term_);
   }
   ~StopSignals() {
+    // After a stop the process is on its way out with exit 130: a later signal (GNU parallel's
+    // next TERM, late under load) must not turn that into a death by signal while the device
+    // and the libraries shut down, so the handler stays. A run that ended on its own restores
+    // the caller's handlers.
+    if (g_stop_signal) return;
     sigaction(SIGINT, &old_int_, nullptr);
     sigaction(SIGTERM, &old_term_, nullptr);
   }
