@@ -58,13 +58,14 @@ struct Staging {
   VkDeviceSize largest = 0;
   for (std::uint32_t h = 0; h < mem.memoryHeapCount; ++h)
     largest = std::max(largest, mem.memoryHeaps[h].size);
-  const auto mib = [](VkDeviceSize b) { return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB"; };
-  throw VulkanError(e.result(),
-                    e.call() + " for a buffer of " + mib(size) + " (device " +
-                        context.info().name + ": largest memory heap " + mib(largest) +
-                        ", storage buffers up to " +
-                        mib(context.info().limits.max_storage_buffer_range) +
-                        "; a smaller image or model needs less)");
+  const auto mib = [](VkDeviceSize b) {
+    return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB";
+  };
+  throw VulkanError(e.result(), e.call() + " for a buffer of " + mib(size) + " (device " +
+                                    context.info().name + ": largest memory heap " + mib(largest) +
+                                    ", storage buffers up to " +
+                                    mib(context.info().limits.max_storage_buffer_range) +
+                                    "; a smaller image or model needs less)");
 }
 
 void check_range(VkDeviceSize offset, std::size_t bytes, VkDeviceSize size, const char* what) {

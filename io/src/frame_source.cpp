@@ -29,8 +29,8 @@ void select_frames(FrameSource& source, const std::string& spec) {
       used = 0;
     }
     if (text.empty() || used != text.size())
-      throw UsageError(
-          "--frames takes N (the first N frames) or A:B (frame ids A to B), not '" + spec + "'");
+      throw UsageError("--frames takes N (the first N frames) or A:B (frame ids A to B), not '" +
+                       spec + "'");
     return v;
   };
   std::vector<std::size_t> keep;
@@ -49,10 +49,10 @@ void select_frames(FrameSource& source, const std::string& spec) {
   }
   if (keep.empty())
     throw UsageError("--frames " + spec + " keeps no frame (the input's frame ids are " +
-                          (source.count ? std::to_string(source.frame_id(0)) + " to " +
-                                              std::to_string(source.frame_id(source.count - 1))
-                                        : std::string("none")) +
-                          ")");
+                     (source.count ? std::to_string(source.frame_id(0)) + " to " +
+                                         std::to_string(source.frame_id(source.count - 1))
+                                   : std::string("none")) +
+                     ")");
   auto index = std::make_shared<std::vector<std::size_t>>(std::move(keep));
   source.count = index->size();
   source.load = [base = source.load, index](std::size_t i) { return base(index->at(i)); };

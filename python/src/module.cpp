@@ -25,24 +25,24 @@
 #include "semsuper/io/camera_file.h"
 #include "semsuper/io/dataset.h"
 #include "semsuper/io/error.h"
+#include "semsuper/io/frame_source.h"
 #include "semsuper/io/json_writer.h"
 #include "semsuper/io/tracks.h"
+#include "semsuper/pipeline/convert.h"
+#include "semsuper/pipeline/follower.h"
+#include "semsuper/pipeline/input.h"
+#include "semsuper/pipeline/params.h"
+#include "semsuper/pipeline/run.h"
+#include "semsuper/pipeline/segmentation_stage.h"
+#include "semsuper/pipeline/summary.h"
 #include "semsuper/segmentation/segmentation_model.h"
 #include "semsuper/stereo/stereo.h"
+#include "semsuper/synth/frame_source.h"
 #include "semsuper/synth/synth.h"
+#include "semsuper/tool/tool_run.h"
 #include "semsuper/tracker/params.h"
 #include "semsuper/tracker/splat_renderer.h"
 #include "semsuper/tracker/tracker.h"
-#include "semsuper/io/frame_source.h"
-#include "semsuper/pipeline/convert.h"
-#include "semsuper/pipeline/follower.h"
-#include "semsuper/pipeline/params.h"
-#include "semsuper/pipeline/run.h"
-#include "semsuper/pipeline/summary.h"
-#include "semsuper/synth/frame_source.h"
-#include "semsuper/pipeline/input.h"
-#include "semsuper/pipeline/segmentation_stage.h"
-#include "semsuper/tool/tool_run.h"
 
 namespace semsuper::python {
 namespace {
@@ -1110,9 +1110,8 @@ py::dict depth_from_stereo(const py::object& left_obj, const py::object& right_o
 py::dict run_dataset(const py::object& data, const std::string& method,
                      const std::optional<fs::path>& config, const std::optional<py::dict>& params,
                      std::shared_ptr<Device> device, const std::optional<std::string>& frames,
-                     const std::optional<fs::path>& segmentation_model,
-                     const py::object& points, bool cycle, bool strict,
-                     const std::optional<fs::path>& summary) {
+                     const std::optional<fs::path>& segmentation_model, const py::object& points,
+                     bool cycle, bool strict, const std::optional<fs::path>& summary) {
   device = device_or_default(device);
   const auto sources = param_sources(method, config, params);
   const auto p = pipeline::tracker_params(sources);
@@ -1417,8 +1416,9 @@ PYBIND11_MODULE(_semsuper, m) {
                              })
       .def_property_readonly(
           "predicted", [](const pipeline::TrackFollower& f) { return tracks_to_py(f.predicted()); })
-      .def_property_readonly(
-          "no_motion", [](const pipeline::TrackFollower& f) { return tracks_to_py(f.no_motion()); });
+      .def_property_readonly("no_motion", [](const pipeline::TrackFollower& f) {
+        return tracks_to_py(f.no_motion());
+      });
 
   m.def(
       "read_points",

@@ -67,10 +67,11 @@ TEST_CASE("tracker: a 100+ px jump on weak texture is followed with the default 
       const auto scene = test::make_jump_scene(120.0f, seed);
       REQUIRE(scene.mean_motion_px > 100);
       const auto r = track_jump(scene, params, segmentation);
-      std::printf("jump scene, seed %u, %s segmentation: %.2f px against %.2f standing still "
-                  "(%.1f %%), flow %s\n",
-                  seed, segmentation ? "with" : "without", r.error, r.no_motion,
-                  100 * r.error / r.no_motion, r.jump.flow_used.c_str());
+      std::printf(
+          "jump scene, seed %u, %s segmentation: %.2f px against %.2f standing still "
+          "(%.1f %%), flow %s\n",
+          seed, segmentation ? "with" : "without", r.error, r.no_motion,
+          100 * r.error / r.no_motion, r.jump.flow_used.c_str());
       INFO("seed " << seed << (segmentation ? " with" : " without") << " segmentation: error "
                    << r.error << " px, standing still " << r.no_motion << " px over " << r.points
                    << " points; flow " << r.jump.flow_used << ", fail share "
@@ -83,8 +84,8 @@ TEST_CASE("tracker: a 100+ px jump on weak texture is followed with the default 
       CHECK(r.error <= 0.15 * r.no_motion);
       mean_ratio += r.error / r.no_motion / 3;
     }
-    INFO((segmentation ? "with" : "without") << " segmentation: three-seed mean "
-                                              << 100 * mean_ratio << " % of standing still");
+    INFO((segmentation ? "with" : "without")
+         << " segmentation: three-seed mean " << 100 * mean_ratio << " % of standing still");
     CHECK(mean_ratio <= 0.10);
   }
   REQUIRE_NO_VALIDATION_MESSAGES();

@@ -52,8 +52,7 @@ bool same_bits(const std::vector<V>& a, const std::vector<V>& b) {
 
 }  // namespace
 
-TEST_CASE("labels without probabilities track as one-hot probabilities, bit for bit",
-          "[tracker]") {
+TEST_CASE("labels without probabilities track as one-hot probabilities, bit for bit", "[tracker]") {
   const auto labels = track(false);
   const auto one_hot = track(true);
   REQUIRE(labels.results.size() == one_hot.results.size());

@@ -31,7 +31,6 @@
 #include "track_input.h"
 #include "tracking.h"
 
-
 namespace semsuper::tools {
 
 namespace {
@@ -628,4 +627,3 @@ Command bench_command() {
 }
 
 }  // namespace semsuper::tools
-

@@ -603,9 +603,9 @@ int run_ros(const cli::Args& args) {
         const bool finite =
             std::all_of(q.begin(), q.end(), [](double v) { return std::isfinite(v); });
         if (!finite)
-          io::warn_once("ros-nan-joint",
-                        "a joint state holds NaN or inf (first at frame " +
-                            std::to_string(f.id) + "): the tool is not tracked on such frames");
+          io::warn_once("ros-nan-joint", "a joint state holds NaN or inf (first at frame " +
+                                             std::to_string(f.id) +
+                                             "): the tool is not tracked on such frames");
         if (finite && q.size() == names.size()) {
           tool_run->add_readings(f.id, q);
           tool_run->frame(f);
@@ -687,8 +687,7 @@ int run_ros(const cli::Args& args) {
           const auto& last = pose.T_camera_joint.back().matrix();
           for (int r = 0; r < 4; ++r)
             for (int c = 0; c < 4; ++c) T[static_cast<std::size_t>(r * 4 + c)] = last(r, c);
-          T[3] = pose.tip_camera_m.x(), T[7] = pose.tip_camera_m.y(),
-          T[11] = pose.tip_camera_m.z();
+          T[3] = pose.tip_camera_m.x(), T[7] = pose.tip_camera_m.y(), T[11] = pose.tip_camera_m.z();
           node.publish_transform(ready->left.stamp_s, frame_id, "semsuper_tool_tip", T);
         }
       }

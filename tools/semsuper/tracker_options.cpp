@@ -172,4 +172,3 @@ std::string params_help(const cli::Args& args) {
 }
 
 }  // namespace semsuper::tools
-

@@ -7,7 +7,7 @@
 namespace semsuper::synth {
 
 io::FrameSource synth_source(const std::string& preset, bool noisy, std::uint32_t frames,
-                         std::uint32_t width, std::uint32_t height, std::uint32_t seed) {
+                             std::uint32_t width, std::uint32_t height, std::uint32_t seed) {
   auto p = synth::preset(preset, noisy);
   if (seed) p.seed = seed;
   if (frames) p.frames = frames;
