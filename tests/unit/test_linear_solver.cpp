@@ -12,6 +12,7 @@
 #include <random>
 #include <vector>
 
+#include "grid_graph.h"
 #include "semsuper/tracker/solver.h"
 
 using namespace semsuper;
@@ -99,24 +100,7 @@ double max_abs(const std::vector<double>& v) {
   return m;
 }
 
-// A square grid of side x side nodes with 8-neighbour edges (the trackers' graphs' shape).
-tracker::EdGraph grid_graph(int side, float spacing) {
-  tracker::EdGraph g;
-  for (int y = 0; y < side; ++y)
-    for (int x = 0; x < side; ++x)
-      g.positions.emplace_back(spacing * static_cast<float>(x), spacing * static_cast<float>(y),
-                               0.1f + 0.2f * spacing * static_cast<float>(x % 3));
-  auto id = [&](int x, int y) { return static_cast<std::uint32_t>(y * side + x); };
-  for (int y = 0; y < side; ++y)
-    for (int x = 0; x < side; ++x) {
-      if (x + 1 < side) g.edges.push_back({id(x, y), id(x + 1, y)});
-      if (y + 1 < side) g.edges.push_back({id(x, y), id(x, y + 1)});
-      if (x + 1 < side && y + 1 < side) g.edges.push_back({id(x, y), id(x + 1, y + 1)});
-      if (x > 0 && y + 1 < side) g.edges.push_back({id(x, y), id(x - 1, y + 1)});
-    }
-  g.radius.assign(g.size(), spacing);
-  return g;
-}
+using test::grid_graph;
 
 void configure(tracker::NormalEquations& ne, Linear kind, const tracker::EdGraph* graph) {
   ne.set_linear_solver(kind);
