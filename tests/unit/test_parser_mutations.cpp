@@ -2,6 +2,8 @@
 // (bit flips, random bytes, truncation, duplicated and deleted spans) and parsed. Each must
 // either succeed or throw io::IoError (which names the file): no crash, no other exception,
 // no unbounded allocation. Deterministic for the seeds below.
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -63,7 +65,9 @@ void fuzz(const fs::path& seed_file, const std::function<void(const fs::path&)>&
           int iterations, std::uint32_t seed) {
   const std::string original = io::read_file(seed_file);
   REQUIRE_NOTHROW(parse(seed_file));  // the seed itself is valid
-  const auto dir = fs::temp_directory_path() / ("semsuper-mutate-" + std::to_string(seed));
+  // Per process too: ctest runs test cases in parallel processes, and two may share a seed.
+  const auto dir = fs::temp_directory_path() /
+                   ("semsuper-mutate-" + std::to_string(::getpid()) + "-" + std::to_string(seed));
   fs::create_directories(dir);
   const fs::path file = dir / ("mutant" + seed_file.extension().string());
   // SEMSUPER_MUTATION_SCALE=N runs N times more mutants (for sanitizer builds).
