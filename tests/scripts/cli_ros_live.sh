@@ -129,6 +129,18 @@ assert worst3d <= 0.01, f"3-D points move {worst3d} px against their pixels"
 assert live["frames_tracked"] == 20 and len(live["latency_ms"]) == 20
 print(f"{visible} visible points, worst {worst:.2g} px; latency median {live['median_latency_ms']:.0f} ms")
 PY
+# The node's summary.json is the run's report `track` writes (pipeline::Run): the same frames,
+# statuses and scores as `track` on the bag.
+python3 - "$work/live/summary.json" "$work/rb/summary.json" <<'PY' || fail "the node's summary.json differs from track's"
+import json, sys
+live, ref = (json.load(open(f)) for f in sys.argv[1:3])
+assert live["run"]["status"] == "complete" and live["run"]["frames_done"] == 20, live["run"]
+assert [f["status"] for f in live["per_frame"]] == [f["status"] for f in ref["per_frame"]]
+for key in ("mean", "count"):
+    a, b = live["reprojection_error_px"][key], ref["reprojection_error_px"][key]
+    assert abs(a - b) <= 1e-9, (key, a, b)
+print("summary.json: error", live["reprojection_error_px"]["mean"], "as track's")
+PY
 
 # No camera info (#39 row 8): frames arrive and none can be tracked. While it runs the node says
 # so on stderr every few seconds (what it waits for, how many frames it received), and when it is

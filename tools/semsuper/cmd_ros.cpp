@@ -464,10 +464,12 @@ int run_ros(const cli::Args& args) {
   std::fflush(stdout);
 
   const auto segmenter = segmentation_from(args, classes);
-  std::unique_ptr<FrameTracker> frame_tracker;
+  // The run (pipeline::Run, as `track` steps it), opened on the first frame: its source is the
+  // camera, the classes and the ground truth; the frames come from the topics.
+  io::FrameSource live;
+  std::unique_ptr<Run> run;
   tracker::Tracker* tr = nullptr;
   std::optional<stereo::StereoDepth> stereo_matcher;
-  std::optional<TrackFollower> follower;
   std::optional<ToolRun> tool_run;
   std::optional<PanelRenderer> panels;
   io::CameraInfo cam;
@@ -548,9 +550,6 @@ int run_ros(const cli::Args& args) {
             calib.disparity_offset_px = rosio::disparity_offset_px(*left_ci, *right_ci);
           stereo_matcher.emplace(std::move(calib), sgbm);
         }
-        frame_tracker = std::make_unique<FrameTracker>(context, cam, classes, params);
-        tr = &frame_tracker->tracker();
-        if (gt) follower.emplace(*gt);
         if (const auto k = args.get("kinematics")) {
           tool::Kinematics kin;
           for (const char* n : {"tool.yaml", "tool.yml", "tool.json"})
@@ -562,6 +561,13 @@ int run_ros(const cli::Args& args) {
           kin.readings.joint_names = kin.model.actuated_names();
           tool_run.emplace(std::move(kin), cam, classes, tool_params_from(args));
         }
+        live.camera = cam;
+        live.classes = classes;
+        live.ground_truth = gt;
+        TrackingControl control;
+        control.tool = tool_run ? &*tool_run : nullptr;
+        run = std::make_unique<Run>(context, live, params, control);
+        tr = &run->frame_tracker().tracker();
       }
       io::Frame f;
       f.id = ready->id;
@@ -589,10 +595,9 @@ int run_ros(const cli::Args& args) {
       if (segmenter) segmenter->apply(f);  // replaces the segmentation topic's
       if (stereo_matcher) stereo_matcher->process(f, classes, left);
       if (f.depth_m.empty()) f.depth_m.assign(std::size_t{cam.width} * cam.height, 0.0f);
-      // The tool first, as in `semsuper track`: filtered on this frame's joint states, its
-      // silhouette keeps it out of the tissue where the frame has no segmentation (auto).
-      bool tool_filtered = false;
-      Exclusion exclusion;
+      // The tool first, as in `semsuper track` (the run's tool stage): filtered on this frame's
+      // joint states, its silhouette keeps it out of the tissue where the frame has no
+      // segmentation (auto).
       if (tool_run) {
         const auto& names = tool_run->kinematics().readings.joint_names;
         std::vector<double> q;
@@ -606,15 +611,10 @@ int run_ros(const cli::Args& args) {
           io::warn_once("ros-nan-joint", "a joint state holds NaN or inf (first at frame " +
                                              std::to_string(f.id) +
                                              "): the tool is not tracked on such frames");
-        if (finite && q.size() == names.size()) {
-          tool_run->add_readings(f.id, q);
-          tool_run->frame(f);
-          tool_filtered = true;
-          if (params.exclude_tool)
-            exclude_tool(*tool_run, f, ToolMaskOptions{}, exclusion.pixels, exclusion.classes);
-        }
+        if (finite && q.size() == names.size()) tool_run->add_readings(f.id, q);
       }
-      const auto result = frame_tracker->track(view_of(f), exclusion);
+      const FrameHookData& report = run->step(f);
+      const tracker::FrameResult& result = *report.result;
       track_ms.push_back(ms_since(t0));
       ++tracked;
       // The points: the ground truth's, bound and predicted as `track` does, on its labelled
@@ -629,9 +629,9 @@ int run_ros(const cli::Args& args) {
           q.x = pos.x, q.y = pos.y, q.z = pos.z;
         }
       };
-      const bool labelled = follower && gt->frame_index(f.id) >= 0;
+      const TrackFollower* follower = run->follower();
+      const bool labelled = !report.truth.empty();
       if (labelled) {
-        follower->update(*tr, *gt, f.id);
         const auto& pred = follower->predicted();
         const std::size_t row = pred.frame_ids.size() - 1;
         for (std::size_t p = 0; p < pred.point_count; ++p) {
@@ -679,10 +679,9 @@ int run_ros(const cli::Args& args) {
         }
         node.publish_model(ready->left.stamp_s, frame_id, model);
       }
-      if (tool_filtered) {  // the filtered tool tip on tf2
-        const auto& tf = tool_run->track().frames;
-        if (!tf.empty() && tf.back().frame == f.id && tf.back().estimates.count("filtered")) {
-          const auto& pose = tf.back().estimates.at("filtered");
+      if (tool_run) {  // the filtered tool tip on tf2
+        if (const tool::ToolPose* filtered = tool_run->filtered_pose(f.id)) {
+          const auto& pose = *filtered;
           std::array<double, 16> T{};
           const auto& last = pose.T_camera_joint.back().matrix();
           for (int r = 0; r < 4; ++r)
@@ -695,20 +694,8 @@ int run_ros(const cli::Args& args) {
       if (render_every > 0 && (tracked - 1) % static_cast<std::size_t>(render_every) == 0 &&
           node.panel_wanted()) {
         if (!panels) panels.emplace(context, cam, classes, orbit_yaw, orbit_pitch);
-        FrameHookData h;
+        FrameHookData h = report;
         h.index = tracked - 1;
-        h.id = f.id;
-        h.frame = &f;
-        h.tracker = tr;
-        h.result = &result;
-        if (labelled) {
-          const auto gf = static_cast<std::size_t>(gt->frame_index(f.id));
-          const auto& pred = follower->predicted();
-          for (std::size_t p = 0; p < gt->point_count; ++p) {
-            h.truth.push_back(gt->at(gf, p));
-            h.predicted.push_back(pred.at(pred.frame_ids.size() - 1, p));
-          }
-        }
         std::optional<tracker::SurfelArrays> tool_surfels;
         if (tool_run) tool_surfels = tool_run->surfels(f.id, tracker::class_groups_for(C));
         const auto images = panels->render(h, tool_surfels ? &*tool_surfels : nullptr);
@@ -773,7 +760,13 @@ int run_ros(const cli::Args& args) {
     for (const double v : latency_ms) j.value(v);
     j.end_array().end_object();
     io::write_text_file(*out / "live.json", j.str() + "\n");
-    if (follower) io::write_tracks_json(*out / "tracks.json", follower->predicted());
+    // The run's report as `track` writes it: per-frame statuses, costs and timings, the medians,
+    // the tracks and their scores, the parameters used.
+    if (run) {
+      const auto report = run->finish(g_ros_stop ? RunEnd::interrupted : RunEnd::complete);
+      write_run_summary(*out / "summary.json", report, method, context, params);
+      if (report.predicted) io::write_tracks_json(*out / "tracks.json", *report.predicted);
+    }
   }
   if (tracked == 0) {  // a node that tracked nothing failed, whatever stopped it
     std::string why;

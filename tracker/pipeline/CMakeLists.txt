@@ -7,7 +7,9 @@ add_library(semsuper_pipeline STATIC
   src/params.cpp
   src/convert.cpp
   src/follower.cpp
+  src/frame_tracker.cpp
   src/run.cpp
+  src/cycle.cpp
   src/input.cpp
   src/summary.cpp
   src/segmentation_stage.cpp)

@@ -18,6 +18,7 @@
 #include "semsuper/io/frame_source.h"
 #include "semsuper/io/tracks.h"
 #include "semsuper/pipeline/follower.h"
+#include "semsuper/pipeline/frame_tracker.h"
 #include "semsuper/tool/tool_run.h"
 #include "semsuper/tracker/params.h"
 #include "semsuper/tracker/tracker.h"
@@ -31,59 +32,6 @@ using eval::ErrorStats;
 using eval::near_boundary_points;
 using eval::per_frame_reprojection_error;
 using eval::reprojection_error;
-
-/// A frame as the tracker takes it, by reference: an io::Frame's arrays (view_of) or Python's.
-struct FrameView {
-  std::span<const float> depth_m;  ///< width * height, 0 = missing; empty: no depth at all
-  std::span<const float> rgb;      ///< width * height * 3, linear 0-1
-  std::span<const std::uint8_t> labels;
-  std::span<const float> probabilities;  ///< class_count planes
-  std::span<const std::uint8_t> mask;    ///< non-zero: not tissue (excluded with the tool)
-  std::uint32_t class_count = 0;         ///< of probabilities; 0: the class table's
-};
-FrameView view_of(const io::Frame& frame);
-
-/// What a frame excludes from the tissue besides its mask: pixels (a tool silhouette), and
-/// whether the tool-role classes of the segmentation are excluded too.
-struct Exclusion {
-  std::vector<std::uint8_t> pixels;  ///< empty: none
-  bool classes = true;
-};
-
-/// One frame through the tracker, as every front end runs it (run_tracking, the ROS node,
-/// Python's Tracker): while the parameters exclude the tool, the frame's mask and (by the
-/// tracker, Tracker::exclude_classes) the tool-role classes of the class table are not tissue;
-/// missing depth is zeros; the class count comes from the probabilities, else the table. Keeps
-/// the last frame as TrackFollower binds in it.
-class FrameTracker {
- public:
-  FrameTracker(engine::Context& context, const io::CameraInfo& camera,
-               const io::ClassTable& classes, const tracker::TrackerParams& params);
-  /// Throws what Tracker::track throws (a device error, a frame of the wrong size).
-  tracker::FrameResult track(const FrameView& frame, const Exclusion& extra = {});
-  tracker::Tracker& tracker() { return *tracker_; }
-  const tracker::Tracker& tracker() const { return *tracker_; }
-  /// The last frame tracked: its depth and exclusion, the tracker's depth range.
-  BindFrame bind_frame() const;
-  /// The plausibility warnings so far, each said once (on stderr, "semsuper: warning: ...") as
-  /// it arose: the first depth map's median 10x outside the parameters' [min_depth_m,
-  /// max_depth_m] (millimetres given as metres?); a frame that moved the model's projection by
-  /// more than the image's diagonal on average (a parameter far out of scale?).
-  const std::vector<std::string>& warnings() const { return warnings_; }
-
- private:
-  void warn(const std::string& line);
-  void check_depth(const tracker::TrackerParams& given);
-  void check_motion(const std::vector<glm::vec3>& before);
-
-  io::CameraInfo camera_;
-  std::uint32_t table_classes_ = 0;
-  std::unique_ptr<tracker::Tracker> tracker_;
-  std::vector<float> depth_;      // the last frame's, as tracked
-  tracker::TrackerParams given_;  // as the caller gave them (scene_scale not yet resolved)
-  bool depth_checked_ = false, motion_warned_ = false;
-  std::vector<std::string> warnings_;
-};
 
 /// How a run ended (summary.json "run"."status").
 enum class RunEnd {
@@ -212,9 +160,56 @@ struct TrackingControl {
   std::uint32_t cycle_grid = 10;
 };
 
-/// Runs the tracker over `source`; `progress(done, total)` and `hook` after every frame. A frame
-/// that cannot be read is reported on stderr and in the result; an error while tracking ends the
-/// run as failed with the frames done kept (callers that need every frame: throw_if_failed).
+/// A run, frame by frame: what run_tracking does with a source whose frames it reads, for a
+/// front end that has its frames one at a time (the ROS node). Open it on a source (its camera,
+/// classes, points and ground truth; count and load only for --cycle), step each frame, finish.
+class Run {
+ public:
+  /// `source` must outlive the run.
+  Run(engine::Context& context, const FrameSource& source, const tracker::TrackerParams& params,
+      TrackingControl control = {});
+  Run(const Run&) = delete;
+  Run& operator=(const Run&) = delete;
+  ~Run();
+
+  /// The source's next frame through the tool stage, the tracker and the points followed. The
+  /// frame's report: its result, and its ground truth and predictions where it has them. Throws
+  /// what FrameTracker::track throws, the run as it was before the frame (a frame tracked whose
+  /// points' update threw is kept, without its predictions); a caller that stops there finishes
+  /// RunEnd::failed, one that goes on (the live node) steps the next frame.
+  const FrameHookData& step(const io::Frame& frame);
+  /// The source's next frame could not be read, for `reason` (said on stderr unless `quiet`).
+  void skip(const std::string& reason, bool quiet = false);
+  /// The run's report: the predictions and scores, the medians, the --cycle backward pass (over
+  /// the source's frames again, `progress` continuing the forward pass's count).
+  TrackingRun finish(RunEnd end = RunEnd::complete, const std::string& reason = {},
+                     const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+  FrameTracker& frame_tracker() { return tracker_; }
+  const tracker::Tracker& tracker() const { return tracker_.tracker(); }
+  /// The points followed (the user's, else the ground truth's); nullptr: none.
+  const TrackFollower* follower() const;
+  /// Frames stepped or skipped so far.
+  std::size_t frames_done() const;
+  /// Progress' total for a source of `count` frames: the backward pass of --cycle included.
+  std::size_t progress_total(std::size_t count) const;
+
+ private:
+  struct State;
+  tracker::FrameResult track_one(const io::Frame& f, bool forward);
+  void cycle(TrackingRun& run, const std::function<void(std::size_t, std::size_t)>& progress);
+
+  const FrameSource& src_;
+  tracker::TrackerParams params_;
+  TrackingControl control_;
+  FrameTracker tracker_;
+  std::unique_ptr<State> state_;
+};
+
+/// Runs the tracker over `source` (a Run stepped over its frames); `progress(done, total)` and
+/// `hook` after every frame. A frame that cannot be read is reported on stderr and in the
+/// result; an error while tracking ends the run as failed with the frames done kept (callers
+/// that need every frame: throw_if_failed).
 TrackingRun run_tracking(engine::Context& context, const FrameSource& source,
                          const tracker::TrackerParams& params,
                          const std::function<void(std::size_t, std::size_t)>& progress = {},
