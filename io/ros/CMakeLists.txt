@@ -14,8 +14,9 @@ target_link_libraries(semsuper_ros1_bridge PUBLIC semsuper::ros1 opencv_core PRI
 add_library(semsuper_rosio STATIC
   src/sync.cpp
   src/messages.cpp
-  src/bag.cpp)
+  src/bag.cpp
+  src/bag_source.cpp)
 add_library(semsuper::rosio ALIAS semsuper_rosio)
 target_include_directories(semsuper_rosio PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(semsuper_rosio PUBLIC semsuper::io semsuper_ros1_bridge opencv_core
+target_link_libraries(semsuper_rosio PUBLIC semsuper::io semsuper::kinematics semsuper_ros1_bridge opencv_core
                       PRIVATE opencv_imgproc opencv_calib3d semsuper_warnings)

@@ -1,6 +1,6 @@
-// ROS 1 bags as `semsuper track` / `check` / `convert` input (SEMSUPER_ROS): the recording's
-// frames matched by time stamp (semsuper::rosio), stereo depth from the camera infos'
-// projection matrices, the tool's kinematics from the joint state topics.
+// ROS 1 bags as `semsuper track` / `check` / `convert` input (SEMSUPER_ROS): the options, and
+// the bag's frame source (semsuper::rosio, bag_source.h) with stereo depth from the camera
+// infos' projection matrices and the tool stage from the joint state topics.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +14,7 @@
 #include "semsuper/io/npy.h"
 #include "semsuper/io/tracks.h"
 #include "semsuper/rosio/bag.h"
+#include "semsuper/rosio/bag_source.h"
 #include "semsuper/tool/kinematics.h"
 #include "semsuper/tool/tool_model.h"
 #include "track_input.h"
@@ -111,128 +112,9 @@ rosio::RecordingOptions recording_options(const cli::Args& args) {
   return o;
 }
 
-// The reports of a recording as one line per kind ("3 frames dropped: ...").
 void print_reports(const rosio::BagRecording& r, std::FILE* out) {
-  std::map<std::string, std::vector<std::int64_t>> dropped, partial;
-  for (const auto& rep : r.reports())
-    (rep.dropped ? dropped : partial)[rep.stream].push_back(rep.id);
-  const auto ids = [](const std::vector<std::int64_t>& v) {
-    std::string s;
-    for (std::size_t k = 0; k < v.size() && k < 20; ++k) s += (k ? "," : "") + std::to_string(v[k]);
-    if (v.size() > 20) s += ",... (" + std::to_string(v.size()) + ")";
-    return s;
-  };
-  for (const auto& [topic, v] : dropped)
-    std::fprintf(out, "  dropped              %zu frame(s) without %s within the tolerance: %s\n",
-                 v.size(), topic.c_str(), ids(v).c_str());
-  for (const auto& [topic, v] : partial)
-    std::fprintf(out, "  no joint state       %zu frame(s) without %s within the tolerance: %s\n",
-                 v.size(), topic.c_str(), ids(v).c_str());
+  for (const auto& line : rosio::match_report_lines(r)) std::fprintf(out, "%s\n", line.c_str());
 }
-
-struct BagOwner {
-  rosio::BagRecording recording;
-  std::optional<stereo::StereoDepth> matcher;
-};
-
-// The tool's kinematics: the model and hand-eye of --kinematics DIR, the readings of the joint
-// topics per frame (frames lacking a joint of the model have none).
-std::optional<tool::Kinematics> bag_kinematics(const rosio::BagRecording& r,
-                                               const cli::Args& args) {
-  const auto dir = args.get("kinematics");
-  if (!dir) return std::nullopt;
-  tool::Kinematics k;
-  for (const char* name : {"tool.yaml", "tool.yml", "tool.json"})
-    if (fs::exists(fs::path(*dir) / name)) {
-      k.model_file = fs::path(*dir) / name;
-      break;
-    }
-  if (k.model_file.empty()) throw io::IoError(*dir, "has no tool model (tool.yaml or tool.json)");
-  k.model = tool::read_tool_model(k.model_file);
-  k.T_camera_base = tool::read_hand_eye(fs::path(*dir) / "hand_eye.json");
-  if (!r.has_joints())
-    throw io::IoError(r.file(),
-                      "--kinematics needs joint states, and the bag has none on the "
-                      "joint state topics");
-  k.readings.joint_names = k.model.actuated_names();
-  for (const auto& name : k.readings.joint_names)
-    if (std::find(r.joint_names().begin(), r.joint_names().end(), name) == r.joint_names().end())
-      throw io::IoError(
-          r.file(), "the joint states have no joint '" + name + "' of " + k.model_file.string());
-  const auto actuated = k.model.actuated();
-  std::size_t non_finite = 0;  // frames whose readings hold a NaN / inf: no tool there
-  std::string first;
-  for (std::size_t i = 0; i < r.frame_count(); ++i) {
-    const auto j = r.joints(i);
-    std::vector<double> values;
-    for (std::size_t a = 0; a < actuated.size(); ++a) {
-      const auto it = j.find(k.readings.joint_names[a]);
-      if (it == j.end()) break;
-      const auto& joint = k.model.joints[static_cast<std::size_t>(actuated[a])];
-      if (!std::isfinite(it->second)) {
-        if (!non_finite++)
-          first = "frame " + std::to_string(r.frame_id(i)) + ", joint '" + joint.name + "'";
-        break;
-      }
-      if (!(it->second >= joint.lower && it->second <= joint.upper))
-        throw io::IoError(r.file(), "frame " + std::to_string(r.frame_id(i)) + ": joint '" +
-                                        joint.name + "' reads " + std::to_string(it->second) +
-                                        ", outside its limits");
-      values.push_back(it->second);
-    }
-    if (values.size() != actuated.size()) continue;
-    k.readings.frame_ids.push_back(r.frame_id(i));
-    k.readings.values.push_back(std::move(values));
-  }
-  // A bad reading skips the tool for its frame only, as a missing one does: the tissue is kept.
-  if (non_finite)
-    std::fprintf(stderr,
-                 "semsuper: %s: %zu frame(s) with a non-finite joint reading (first: %s): the tool "
-                 "is not tracked there\n",
-                 r.file().c_str(), non_finite, first.c_str());
-  return k;
-}
-
-// Ground truth for the bag's frames: labelled frames the matching dropped go (reported).
-std::optional<io::Tracks> bag_ground_truth(const rosio::BagRecording& r, const cli::Args& args) {
-  const auto file = args.get("tracks");
-  if (!file) return std::nullopt;
-  const auto t = io::read_tracks(*file);
-  std::set<std::int64_t> ids;
-  for (std::size_t i = 0; i < r.frame_count(); ++i) ids.insert(r.frame_id(i));
-  io::Tracks out;
-  out.point_count = t.point_count;
-  out.point_ids = t.point_ids;
-  out.boundary_distance_px = t.boundary_distance_px;
-  std::size_t gone = 0;
-  const auto w = static_cast<double>(r.camera().width), h = static_cast<double>(r.camera().height);
-  for (std::size_t f = 0; f < t.frame_ids.size(); ++f) {
-    if (!ids.count(t.frame_ids[f])) {
-      ++gone;
-      continue;
-    }
-    out.frame_ids.push_back(t.frame_ids[f]);
-    for (std::size_t p = 0; p < t.point_count; ++p) {
-      const auto& e = t.at(f, p);
-      if (e.visible && !(e.x >= 0 && e.y >= 0 && e.x < w && e.y < h))
-        throw io::IoError(*file, "frame " + std::to_string(t.frame_ids[f]) + ", point " +
-                                     std::to_string(p) + " lies outside the image");
-      out.entries.push_back(e);
-    }
-  }
-  if (gone)
-    std::printf(
-        "semsuper: %s: %zu labelled frame(s) are not frames of the bag (dropped or "
-        "beyond it), not scored\n",
-        file->c_str(), gone);
-  if (out.frame_ids.empty())
-    throw io::IoError(*file, "labels no frame of the bag (frame ids are the left images' ranks)");
-  return out;
-}
-
-}  // namespace
-
-namespace {
 
 // The stereo calibration of a recording's camera infos (its images are rectified on reading, so
 // the matcher rectifies nothing).
@@ -264,40 +146,35 @@ void print_match(const rosio::BagRecording& r, const fs::path& bag, const cli::A
 
 TrackInput open_bag_input(const fs::path& bag, const cli::Args& args,
                           const stereo::SgbmParams& sgbm, const std::string& depth_mode) {
-  auto owner = std::make_shared<BagOwner>(
-      BagOwner{rosio::BagRecording::open(bag, recording_options(args)), std::nullopt});
-  const auto& r = owner->recording;
+  auto recording = std::make_shared<const rosio::BagRecording>(
+      rosio::BagRecording::open(bag, recording_options(args)));
+  const auto& r = *recording;
   TrackInput in;
   in.name = bag.string();
+  in.source = rosio::bag_frame_source(recording);
   const bool stereo = depth_mode == "stereo" || (depth_mode == "auto" && !r.has_depth());
-  if (stereo) {
+  if (stereo) {  // depth from the pairs as each frame is read
     auto calib = bag_calibration(r, bag);
     in.stereo = calib.description;
-    owner->matcher.emplace(std::move(calib), sgbm);
+    auto matcher = std::make_shared<stereo::StereoDepth>(std::move(calib), sgbm);
+    in.source.load = [load = in.source.load, matcher, recording](std::size_t i) {
+      io::Frame f = load(i);
+      matcher->process(f, recording->classes(), recording->file());
+      return f;
+    };
   } else if (!r.has_depth()) {
     throw io::IoError(bag, "--depth dataset: the bag has no depth topic");
   }
-  auto& s = in.source;
-  s.camera = r.camera();
-  s.classes = r.classes();
-  s.count = r.frame_count();
-  BagOwner* o = owner.get();
-  s.frame_id = [o](std::size_t i) { return o->recording.frame_id(i); };
-  s.load = [o](std::size_t i) {
-    io::Frame f = o->recording.load(i);
-    if (o->matcher) o->matcher->process(f, o->recording.classes(), o->recording.file());
-    return f;
-  };
-  s.ground_truth = bag_ground_truth(r, args);
-  if (auto k = bag_kinematics(r, args))
-    in.tool_run.emplace(std::move(*k), r.camera(), r.classes(), tool_params_from(args));
+  if (const auto t = args.get("tracks")) in.source.ground_truth = rosio::bag_ground_truth(r, *t);
+  if (const auto k = args.get("kinematics"))
+    in.tool_run.emplace(rosio::bag_kinematics(r, *k), r.camera(), r.classes(),
+                        tool_params_from(args));
   print_match(r, bag, args);
-  in.owner = owner;
   return in;
 }
 
 StereoBagInput open_stereo_bag(const fs::path& bag, const cli::Args& args) {
-  auto owner = std::make_shared<rosio::BagRecording>(
+  auto owner = std::make_shared<const rosio::BagRecording>(
       rosio::BagRecording::open(bag, recording_options(args)));
   const auto& r = *owner;
   if (!r.has_right())
@@ -307,15 +184,8 @@ StereoBagInput open_stereo_bag(const fs::path& bag, const cli::Args& args) {
   StereoBagInput in;
   in.calibration = bag_calibration(r, bag);
   in.rectified = r.rectified();
-  auto& s = in.source;
-  s.camera = r.camera();
-  s.classes = r.classes();
-  s.count = r.frame_count();
-  const rosio::BagRecording* o = owner.get();
-  s.frame_id = [o](std::size_t i) { return o->frame_id(i); };
-  s.load = [o](std::size_t i) { return o->load(i); };
+  in.source = rosio::bag_frame_source(owner);
   print_match(r, bag, args);
-  in.owner = owner;
   return in;
 }
 
@@ -378,7 +248,8 @@ int convert_bag(const fs::path& bag, const cli::Args& args) {
   std::string joints_csv;
   // With a tool model, its joints alone (joints.csv holds no other column).
   auto names = r.joint_names();
-  if (const auto k = bag_kinematics(r, args)) names = k->readings.joint_names;
+  if (const auto k = args.get("kinematics"))
+    names = rosio::bag_kinematics(r, *k).readings.joint_names;
   if (!names.empty()) {
     joints_csv = "frame";
     for (const auto& n : names) joints_csv += "," + n;
@@ -428,8 +299,8 @@ int convert_bag(const fs::path& bag, const cli::Args& args) {
                         fs::copy_options::overwrite_existing);
     }
   }
-  if (const auto gt = bag_ground_truth(r, args)) {
-    io::write_tracks_json(dir / "tracks.json", *gt);
+  if (const auto t = args.get("tracks")) {
+    io::write_tracks_json(dir / "tracks.json", rosio::bag_ground_truth(r, *t));
     extras += ", tracks.json";
   }
   std::printf("semsuper convert: %s -> %s: %zu frames (%zu dropped)%s%s%s%s\n", bag.c_str(),

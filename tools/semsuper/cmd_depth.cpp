@@ -255,7 +255,6 @@ StereoFrames stereo_frames(const fs::path& input, const cli::Args& args) {
     in.calibration = std::move(b.calibration);
     in.rectified_here = b.rectified;
     in.file = [input](std::size_t) { return input; };
-    in.owner = std::move(b.owner);
     return in;
   }
   auto sd = std::make_shared<stereo::StereoDataset>(stereo::open_stereo_dataset(

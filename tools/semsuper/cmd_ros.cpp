@@ -551,15 +551,7 @@ int run_ros(const cli::Args& args) {
           stereo_matcher.emplace(std::move(calib), sgbm);
         }
         if (const auto k = args.get("kinematics")) {
-          tool::Kinematics kin;
-          for (const char* n : {"tool.yaml", "tool.yml", "tool.json"})
-            if (fs::exists(fs::path(*k) / n)) kin.model_file = fs::path(*k) / n;
-          if (kin.model_file.empty())
-            throw io::IoError(*k, "has no tool model (tool.yaml or tool.json)");
-          kin.model = tool::read_tool_model(kin.model_file);
-          kin.T_camera_base = tool::read_hand_eye(fs::path(*k) / "hand_eye.json");
-          kin.readings.joint_names = kin.model.actuated_names();
-          tool_run.emplace(std::move(kin), cam, classes, tool_params_from(args));
+          tool_run.emplace(tool::read_tool_setup(*k), cam, classes, tool_params_from(args));
         }
         live.camera = cam;
         live.classes = classes;

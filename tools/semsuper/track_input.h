@@ -40,10 +40,9 @@ TrackInput open_bag_input(const std::filesystem::path& bag, const cli::Args& arg
 /// infos say so) and the stereo calibration of its camera infos (which rectifies nothing more).
 /// Throws io::IoError naming the bag: no right image topic, no baseline.
 struct StereoBagInput {
-  FrameSource source;  ///< its load() reads from `owner`; no ground truth
+  FrameSource source;  ///< keeps the bag open; no ground truth
   stereo::StereoCalibration calibration;
   bool rectified = false;  ///< the images are rectified on reading
-  std::shared_ptr<void> owner;
 };
 StereoBagInput open_stereo_bag(const std::filesystem::path& bag, const cli::Args& args);
 /// `semsuper check BAG` and `semsuper convert BAG --out DIR`.

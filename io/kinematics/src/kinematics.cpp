@@ -193,15 +193,27 @@ void write_hand_eye(const fs::path& file, const Eigen::Isometry3d& T_camera_base
   io::write_text_file(file, j.dump(2) + "\n");
 }
 
+fs::path find_tool_model(const fs::path& dir) {
+  for (const char* name : {"tool.yaml", "tool.yml", "tool.json"})
+    if (fs::exists(dir / name)) return dir / name;
+  return {};
+}
+
+Kinematics read_tool_setup(const fs::path& dir) {
+  Kinematics k;
+  k.model_file = find_tool_model(dir);
+  if (k.model_file.empty()) throw io::IoError(dir, "has no tool model (tool.yaml or tool.json)");
+  k.model = read_tool_model(k.model_file);
+  k.T_camera_base = read_hand_eye(dir / "hand_eye.json");
+  k.readings.joint_names = k.model.actuated_names();
+  return k;
+}
+
 std::optional<Kinematics> read_dataset_kinematics(const fs::path& root) {
   const fs::path dir = root / "kinematics";
   if (!fs::exists(dir / "joints.csv")) return std::nullopt;
   Kinematics k;
-  for (const char* name : {"tool.yaml", "tool.yml", "tool.json"})
-    if (fs::exists(dir / name)) {
-      k.model_file = dir / name;
-      break;
-    }
+  k.model_file = find_tool_model(dir);
   if (k.model_file.empty())
     throw io::IoError(dir, "has joints.csv but no tool model (tool.yaml or tool.json)");
   if (!fs::exists(dir / "hand_eye.json"))

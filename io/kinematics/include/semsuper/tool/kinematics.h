@@ -49,6 +49,12 @@ struct Kinematics {
   JointReadings readings;
   Eigen::Isometry3d T_camera_base = Eigen::Isometry3d::Identity();
 };
+/// The tool model file of folder `dir` (tool.yaml, tool.yml or tool.json); empty: none.
+std::filesystem::path find_tool_model(const std::filesystem::path& dir);
+/// A tool set up from folder `dir` (`--kinematics DIR` of a bag or the live node): its model and
+/// hand_eye.json, no readings yet (readings.joint_names the model's actuated joints). Throws
+/// io::IoError naming the folder or file.
+Kinematics read_tool_setup(const std::filesystem::path& dir);
 /// The kinematics/ folder of a dataset, when it has kinematics/joints.csv; nothing otherwise.
 /// Throws io::IoError for a file that is missing or wrong.
 std::optional<Kinematics> read_dataset_kinematics(const std::filesystem::path& dataset_root);
