@@ -99,6 +99,43 @@ TEST_CASE("regularisers: Jacobians match central differences of the cost, edge w
   }
 }
 
+TEST_CASE("regularisers one by one: each is its weight's share, and they sum to the cost",
+          "[solver]") {
+  const auto g = small_graph();
+  const auto p = perturbed(g.size(), 11);
+  tracker::SolverParams w;
+  w.arap_weight = 10;
+  w.face_weight = 1;
+  w.rot_weight = 1;
+  const auto parts = tracker::regulariser_parts(g, p, w);
+  REQUIRE(parts.size() == 3);
+  CHECK(std::string(parts[0].name) == "arap");
+  CHECK(std::string(parts[1].name) == "face");
+  CHECK(std::string(parts[2].name) == "rotation");
+  double sum = 0;
+  for (const auto& part : parts) {
+    CHECK(part.active);
+    CHECK(part.cost > 0);
+    CHECK(part.count > 0);
+    sum += part.cost;
+  }
+  CHECK(sum == Approx(tracker::regulariser_cost(g, p, w)).epsilon(1e-12));
+  // Each part scales with its own weight alone; a weight of 0 leaves its part out.
+  for (std::size_t k = 0; k < 3; ++k) {
+    auto v = w;
+    double* weight[] = {&v.arap_weight, &v.face_weight, &v.rot_weight};
+    *weight[k] *= 2;
+    const auto doubled = tracker::regulariser_parts(g, p, v);
+    for (std::size_t m = 0; m < 3; ++m)
+      CHECK(doubled[m].cost == Approx((m == k ? 2 : 1) * parts[m].cost).epsilon(1e-9));
+    *weight[k] = 0;
+    const auto off = tracker::regulariser_parts(g, p, v);
+    CHECK_FALSE(off[k].active);
+    CHECK(off[k].cost == 0);
+    CHECK(off[k].count == 0);
+  }
+}
+
 TEST_CASE(
     "weigh_graph_by_semantics: cross-class edges get exp(-kappa ln 2), triangles their weakest",
     "[solver][semantic]") {

@@ -232,8 +232,8 @@ void print_trace(const FrameHookData& h) {
   const auto& r = *h.result;
   std::printf("trace frame %lld: %s, %u evaluations\n", static_cast<long long>(h.id),
               tracker::status_name(r.status), r.evaluations);
-  // The tracker's term order, then the regularisers (Evaluation::term_costs).
-  static constexpr const char* kNames[] = {"icp", "morph", "render", "flow", "reg"};
+  // The tracker's term order (FrameResult::terms names them), then the regularisers together
+  // (Evaluation::term_costs).
   for (const auto& t : r.trace) {
     std::printf("  it %u  mu %.3g  cost %.6g -> %.6g  predicted decrease %.3g  pairs %u  cg %u  %s",
                 t.iteration, t.mu, t.cost, t.trial_cost, t.predicted_decrease, t.correspondences,
@@ -241,8 +241,10 @@ void print_trace(const FrameHookData& h) {
     const std::size_t n = std::min(t.term_costs.size(), t.trial_term_costs.size());
     for (std::size_t k = 0; k < n; ++k) {
       if (t.term_costs[k] == 0.0 && t.trial_term_costs[k] == 0.0) continue;
-      const char* name = k + 1 == n ? "reg" : k < 4 ? kNames[k] : "term";
-      std::printf("  %s %+.2g", name, t.trial_term_costs[k] - t.term_costs[k]);
+      const std::string name = k + 1 == n           ? "reg"
+                               : k < r.terms.size() ? r.terms[k].name
+                                                    : "term " + std::to_string(k);
+      std::printf("  %s %+.2g", name.c_str(), t.trial_term_costs[k] - t.term_costs[k]);
     }
     std::printf("\n");
   }

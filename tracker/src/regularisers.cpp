@@ -41,7 +41,9 @@ dvec3 t_of(const DeformationParams& p, std::size_t block) {
   return {v[0], v[1], v[2]};
 }
 
-// Visits every regulariser residual: f(r, blocks, jacobian segments of 7 per block).
+enum Regulariser : int { kArap = 0, kFace = 1, kRotation = 2 };
+
+// Visits every regulariser residual: f(kind, r, blocks, jacobian segments of 7 per block).
 template <class F>
 void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const SolverParams& w,
                           F&& f) {
@@ -67,7 +69,7 @@ void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const So
           for (int a = 0; a < 4; ++a) jac[a] = s_e * J[a][c];
           jac[4 + c] = s_e;
           jac[kBlock + 4 + c] = -s_e;
-          f(s_e * r[c], std::span<const std::uint32_t>(blocks, 2),
+          f(kArap, s_e * r[c], std::span<const std::uint32_t>(blocks, 2),
             std::span<const double>(jac, 2 * kBlock));
         }
       }
@@ -93,7 +95,7 @@ void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const So
         jac[2 * kBlock + 4 + m] = scale * dk[m];
       }
       const std::uint32_t blocks[3] = {1 + tri[0], 1 + tri[1], 1 + tri[2]};
-      f(scale * (0.5 * len - a0), std::span<const std::uint32_t>(blocks, 3),
+      f(kFace, scale * (0.5 * len - a0), std::span<const std::uint32_t>(blocks, 3),
         std::span<const double>(jac, 3 * kBlock));
     }
   if (s_rot > 0)
@@ -102,7 +104,7 @@ void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const So
       std::fill(jac, jac + kBlock, 0.0);
       for (int a = 0; a < 4; ++a) jac[a] = -2.0 * s_rot * q[a];
       const std::uint32_t blocks[1] = {static_cast<std::uint32_t>(b)};
-      f(s_rot * (1.0 - glm::dot(q, q)), std::span<const std::uint32_t>(blocks, 1),
+      f(kRotation, s_rot * (1.0 - glm::dot(q, q)), std::span<const std::uint32_t>(blocks, 1),
         std::span<const double>(jac, kBlock));
     }
 }
@@ -111,19 +113,33 @@ void for_each_regulariser(const EdGraph& g, const DeformationParams& p, const So
 double NormalEquations::add_regularisers(const EdGraph& graph, const DeformationParams& params,
                                          const SolverParams& w) {
   double cost = 0;
-  for_each_regulariser(graph, params, w,
-                       [&](double r, std::span<const std::uint32_t> b, std::span<const double> j) {
-                         cost += r * r;
-                         add_residual(r, b, j);
-                       });
+  for_each_regulariser(
+      graph, params, w,
+      [&](int, double r, std::span<const std::uint32_t> b, std::span<const double> j) {
+        cost += r * r;
+        add_residual(r, b, j);
+      });
   return cost;
 }
 
 double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
                         const SolverParams& w) {
   double cost = 0;
-  for_each_regulariser(graph, params, w, [&](double r, auto, auto) { cost += r * r; });
+  for_each_regulariser(graph, params, w, [&](int, double r, auto, auto) { cost += r * r; });
   return cost;
+}
+
+std::vector<RegulariserPart> regulariser_parts(const EdGraph& graph,
+                                               const DeformationParams& params,
+                                               const SolverParams& w) {
+  std::vector<RegulariserPart> parts = {{"arap", 0, 0, w.arap_weight > 0},
+                                        {"face", 0, 0, w.face_weight > 0},
+                                        {"rotation", 0, 0, w.rot_weight > 0}};
+  for_each_regulariser(graph, params, w, [&](int kind, double r, auto, auto) {
+    parts[static_cast<std::size_t>(kind)].cost += r * r;
+    ++parts[static_cast<std::size_t>(kind)].count;
+  });
+  return parts;
 }
 
 }  // namespace semsuper::tracker

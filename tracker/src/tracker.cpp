@@ -46,8 +46,14 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
-// The energy terms, in the order their rows and costs are summed.
-enum TermIndex : std::size_t { kIcpTerm = 0, kMorphTerm = 1, kRenderTerm = 2, kFlowTerm = 3 };
+// A term's report name: its component's without the kernel suffix (icp, morph, render, flow).
+std::string report_name(const EnergyTerm& term) {
+  std::string name = term.name();
+  for (const std::string suffix : {"_terms", "_loss"})
+    if (name.size() > suffix.size() && name.ends_with(suffix))
+      name.resize(name.size() - suffix.size());
+  return name;
+}
 }  // namespace
 
 // A frame reads one way: ingest -> preprocess -> solve -> commit -> fuse, each stage taking the
@@ -68,8 +74,8 @@ struct Tracker::Impl {
   engine::TypedBuffer<float> depth, filtered_depth;
   engine::TypedBuffer<glm::vec4> colours;
   engine::TypedBuffer<std::uint32_t> excluded;
-  std::vector<bool> excluded_classes;         // Tracker::exclude_classes
-  std::vector<std::uint8_t> last_excluded;    // the last frame's, as applied
+  std::vector<bool> excluded_classes;       // Tracker::exclude_classes
+  std::vector<std::uint8_t> last_excluded;  // the last frame's, as applied
   engine::Image points, normals, attrs;
   engine::TypedBuffer<glm::vec4> frame_scores;
   engine::TypedBuffer<std::uint32_t> frame_labels;
@@ -77,7 +83,11 @@ struct Tracker::Impl {
   std::uint32_t class_count = 0;
   SurfelModel model;
   Fusion fusion;
-  std::vector<std::unique_ptr<EnergyTerm>> terms;  // TermIndex order
+  std::vector<std::unique_ptr<EnergyTerm>> terms;  // the order their rows and costs are summed
+  // Where the regularisers' cost enters the sum of the terms' (Evaluation::regularisers_after):
+  // before the render term, the order of the costs before the terms were components, so that
+  // runs stay bit-identical.
+  std::size_t regularisers_after = 0;
   std::size_t frame = 0;
   DeformationParams last_step;  // the last tracked frame's deformation (solver.warm_start)
 
@@ -107,15 +117,17 @@ struct Tracker::Impl {
     terms.push_back(make_morph_term(c, p));
     terms.push_back(make_render_term(c, p, warp));
     terms.push_back(make_flow_term(c, p));
+    while (regularisers_after < terms.size() && report_name(*terms[regularisers_after]) != "render")
+      ++regularisers_after;
   }
 
   // --- exclusion: the caller's pixels and, while exclude_tool, those of excluded classes -----
   // Returns the map every stage reads (FrameInput::excluded of the frame as tracked); empty
   // when nothing is excluded.
   std::span<const std::uint8_t> exclusion(const FrameInput& in) {
-    const bool by_class = params.exclude_tool && in.class_exclusion && !in.labels.empty() &&
-                          std::find(excluded_classes.begin(), excluded_classes.end(), true) !=
-                              excluded_classes.end();
+    const bool by_class =
+        params.exclude_tool && in.class_exclusion && !in.labels.empty() &&
+        std::find(excluded_classes.begin(), excluded_classes.end(), true) != excluded_classes.end();
     if (!by_class) {
       last_excluded.assign(in.excluded.begin(), in.excluded.end());
       return in.excluded;
@@ -260,7 +272,7 @@ struct Tracker::Impl {
       const auto t0 = Clock::now();
       Evaluation e;
       e.terms.resize(terms.size());
-      e.regularisers_after = kRenderTerm;
+      e.regularisers_after = regularisers_after;
       for (std::size_t k = 0; k < terms.size(); ++k)
         if (active[k]) e.terms[k] = terms[k]->collect();
       e.regulariser_cost = regulariser_cost(model.graph, trial, params.solver);
@@ -282,8 +294,7 @@ struct Tracker::Impl {
       for (const float d : f.input->depth_m)
         if (d > 0) z.push_back(d);
       if (!z.empty()) {
-        std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2),
-                         z.end());
+        std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2), z.end());
         const double median = z[z.size() / 2];
         start.x[4] += r.flow_global_shift_x * median / f.camera.fx;
         start.x[5] += r.flow_global_shift_y * median / f.camera.fy;
@@ -312,22 +323,24 @@ struct Tracker::Impl {
         r.wall_ms["solve"] += out.solve_ms;
     }
     r.cost_after = e.total();
-    r.icp_cost = e.terms[kIcpTerm].cost;
-    r.morph_cost = e.terms[kMorphTerm].cost;
-    r.render_cost = e.terms[kRenderTerm].cost;
-    r.morph_residuals = e.terms[kMorphTerm].count;
-    r.flow_cost = e.terms[kFlowTerm].cost;
-    r.flow_residuals = e.terms[kFlowTerm].count;
+    for (std::size_t k = 0; k < terms.size(); ++k)
+      r.terms.push_back({report_name(*terms[k]), e.terms[k].cost, e.terms[k].count, active[k]});
+    // The regularisers one by one at the solution (their sum is e.regulariser_cost's).
+    for (const auto& part : regulariser_parts(model.graph, out.x, params.solver))
+      r.terms.push_back({part.name, part.cost, part.count, part.active});
+    // The named fields, by the terms' names.
+    const auto term = [&](const char* name) {
+      for (const auto& t : r.terms)
+        if (t.name == name) return t;
+      return TermReport{};
+    };
+    r.icp_cost = term("icp").cost;
+    r.morph_cost = term("morph").cost;
+    r.render_cost = term("render").cost;
+    r.morph_residuals = term("morph").count;
+    r.flow_cost = term("flow").cost;
+    r.flow_residuals = term("flow").count;
     r.regulariser_cost = e.regulariser_cost;
-    for (std::size_t k = 0; k < terms.size(); ++k) {
-      // Reported by the term's name without its kernel suffix: icp, morph, render, flow.
-      std::string name = terms[k]->name();
-      for (const std::string suffix : {"_terms", "_loss"})
-        if (name.size() > suffix.size() && name.ends_with(suffix))
-          name.resize(name.size() - suffix.size());
-      r.terms.push_back({name, e.terms[k].cost, e.terms[k].count, active[k]});
-    }
-    r.terms.push_back({"regularisers", e.regulariser_cost, 0, true});
     x = std::move(out.x);
     // A cost that is not finite (NaN scores given through the library reach the model's) rejects
     // every step and leaves the model standing still: not a tracked frame.
@@ -401,7 +414,9 @@ void Tracker::exclude_classes(std::vector<bool> per_class) {
   impl_->excluded_classes = std::move(per_class);
 }
 
-std::span<const std::uint8_t> Tracker::excluded() const { return impl_->last_excluded; }
+std::span<const std::uint8_t> Tracker::excluded() const {
+  return impl_->last_excluded;
+}
 
 std::size_t Tracker::frame_count() const {
   return impl_->frame;

@@ -162,6 +162,17 @@ class NormalEquations {
 /// Cost of the regularisers alone at `params` (for accept / reject).
 double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
                         const SolverParams& weights);
+/// The regularisers one by one at `params` (FrameResult::terms): each one's weighted cost and
+/// residual count; their sum is regulariser_cost's up to rounding.
+struct RegulariserPart {
+  const char* name;  ///< "arap", "face", "rotation"
+  double cost = 0;
+  std::uint32_t count = 0;
+  bool active = false;  ///< its weight is not 0
+};
+std::vector<RegulariserPart> regulariser_parts(const EdGraph& graph,
+                                               const DeformationParams& params,
+                                               const SolverParams& weights);
 
 // --- the LM / Adam loop --------------------------------------------------------------------
 

@@ -25,12 +25,12 @@ namespace semsuper::tracker {
 
 /// One frame's input, at the camera's size.
 struct FrameInput {
-  std::span<const float> depth_m;          ///< width * height, 0 = missing
-  std::span<const float> rgb;              ///< width * height * 3, linear 0-1
+  std::span<const float> depth_m;  ///< width * height, 0 = missing
+  std::span<const float> rgb;      ///< width * height * 3, linear 0-1
   /// Optional: 1 = not tissue (a mask, a tool silhouette); pixels of excluded classes
   /// (Tracker::exclude_classes) are excluded besides.
   std::span<const std::uint8_t> excluded;
-  std::span<const std::uint8_t> labels;    ///< optional: class per pixel
+  std::span<const std::uint8_t> labels;  ///< optional: class per pixel
   /// Optional: per-pixel class probabilities, class_count planes of width * height (C x H x W).
   /// Without them but with labels, one-hot scores of class_count classes are used.
   std::span<const float> probabilities;
@@ -52,7 +52,7 @@ const char* status_name(FrameStatus s);
 /// One energy term of a frame's solve, at the solution (FrameResult::terms).
 struct TermReport {
   std::string name;         ///< the component's name ("icp", "morph", "render", "flow"), or
-                            ///< "regularisers" (the graph's, weighted)
+                            ///< a graph regulariser's ("arap", "face", "rotation"; weighted)
   double cost = 0;          ///< weighted cost
   std::uint32_t count = 0;  ///< residuals (ICP: correspondences; morph: surfels outside)
   bool active = false;      ///< the term ran this frame (its weight and inputs allowed it)
@@ -60,7 +60,8 @@ struct TermReport {
 
 struct FrameResult {
   FrameStatus status = FrameStatus::tracked;
-  /// Per energy term, in the solver's order, then the regularisers: every term by its name.
+  /// Per energy term, in the solver's order, then the regularisers one by one: every term by its
+  /// name. The regularisers' costs sum to regulariser_cost up to rounding.
   /// (The named fields below are the same figures, kept for readers of summary.json.)
   std::vector<TermReport> terms;
   std::uint32_t lm_iterations = 0;
@@ -73,12 +74,12 @@ struct FrameResult {
   std::size_t surfels_added = 0, surfels_deleted = 0, surfels_merged = 0;
   std::uint32_t morph_residuals = 0;  ///< surfels outside their class region (last evaluation)
   double icp_cost = 0, morph_cost = 0, regulariser_cost = 0;  ///< at the solution
-  double render_cost = 0;                 ///< weight x render loss at the solution (0 when off)
-  double flow_cost = 0;                   ///< flow term at the solution (0 when off)
-  std::uint32_t flow_residuals = 0;       ///< surfels with a flow target (last evaluation)
-  std::uint32_t flow_pixels = 0;          ///< pixels with a consistent flow this frame
-  float flow_class_shift_px = 0;          ///< largest class shift that seeded the flow (0: none)
-  std::string flow_problem;               ///< why this frame had no flow (empty: it had)
+  double render_cost = 0;            ///< weight x render loss at the solution (0 when off)
+  double flow_cost = 0;              ///< flow term at the solution (0 when off)
+  std::uint32_t flow_residuals = 0;  ///< surfels with a flow target (last evaluation)
+  std::uint32_t flow_pixels = 0;     ///< pixels with a consistent flow this frame
+  float flow_class_shift_px = 0;     ///< largest class shift that seeded the flow (0: none)
+  std::string flow_problem;          ///< why this frame had no flow (empty: it had)
   /// Which flow ran (FlowMap::used): "fast" (the configured preset), "escalated:global-shift"
   /// (large motion: rerun seeded with the dominant shift), "fast:no-global-shift",
   /// "fast:escalation-not-better"; empty: no flow this frame.
@@ -89,7 +90,7 @@ struct FrameResult {
   /// The escalation's dominant shift (pixels; 0, 0: none). An escalated frame's solve starts
   /// from the model moved by it (docs/flow.md "Large motion").
   float flow_global_shift_x = 0, flow_global_shift_y = 0;
-  float flow_global_shift_px = 0;  ///< its length (0: none)
+  float flow_global_shift_px = 0;         ///< its length (0: none)
   std::map<std::string, double> wall_ms;  ///< host wall clock per stage
   std::map<std::string, double> gpu_ms;   ///< GPU timestamps per stage (summed over iterations)
   /// GPU time per kernel (summed over dispatches); only with SEMSUPER_PROFILE_KERNELS=1.
