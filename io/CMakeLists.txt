@@ -10,7 +10,9 @@ add_library(semsuper_io STATIC
   src/tracks.cpp
   src/dataset.cpp
   src/frame_source.cpp
-  src/ply.cpp)
+  src/ply.cpp
+  src/param_table.cpp
+  src/dataset_params.cpp)
 add_library(semsuper::io ALIAS semsuper_io)
 set_target_properties(semsuper_io PROPERTIES EXPORT_NAME io)
 target_include_directories(semsuper_io PUBLIC

@@ -40,6 +40,12 @@ target_link_libraries(semsuper_unit_tests PRIVATE semsuper::engine semsuper::tra
 target_link_libraries(semsuper_unit_tests PRIVATE Eigen3::Eigen)
 catch_discover_tests(semsuper_unit_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
 
+# The tool, stereo and dataset parameter tables as the command line's options and the ROS node's
+# parameters (tools/semsuper's option library; no device).
+add_executable(semsuper_options_tests unit/main.cpp unit/test_param_tables.cpp)
+target_link_libraries(semsuper_options_tests PRIVATE semsuper_options Catch2::Catch2 semsuper_warnings)
+catch_discover_tests(semsuper_options_tests TEST_PREFIX "unit: " PROPERTIES ENVIRONMENT "${SEMSUPER_TEST_ENV}")
+
 # Kernel tests on the Vulkan device (lavapipe in CI) with validation layers; skipped (77) without
 # a device unless CI=true.
 add_executable(semsuper_gpu_tests

@@ -1,10 +1,20 @@
 # tools: the `semsuper` command line, one cmd_*.cpp per command, over the pipeline library
 # (tracker/pipeline). What is here is the command line's own: options (cli.cpp, by CLI11; the
 # tracker's generated from the parameter table), output folders, renders, the ROS node's loop.
-add_executable(semsuper
-  semsuper/main.cpp
+# The options generated from the parameter tables (and the node's ROS parameters) are a library
+# of their own, so that the unit tests reach them (tests/unit/test_param_tables.cpp).
+add_library(semsuper_options STATIC
   semsuper/cli.cpp
   semsuper/tracker_options.cpp
+  semsuper/stereo_options.cpp
+  semsuper/tool_tracking.cpp
+  semsuper/dataset_options.cpp
+  semsuper/node_params.cpp)
+target_include_directories(semsuper_options PUBLIC semsuper)
+target_link_libraries(semsuper_options PUBLIC semsuper::pipeline semsuper::tracker semsuper::io semsuper::tool semsuper::synth
+                      semsuper::stereo PRIVATE CLI11::CLI11 semsuper_warnings)
+add_executable(semsuper
+  semsuper/main.cpp
   semsuper/segmentation_options.cpp
   semsuper/cmd_info.cpp
   semsuper/cmd_demo.cpp
@@ -19,7 +29,6 @@ add_executable(semsuper
   semsuper/cmd_render.cpp
   semsuper/cmd_eval.cpp
   semsuper/cmd_segment.cpp
-  semsuper/tool_tracking.cpp
   semsuper/cmd_tools.cpp)
 # ROS 1 (SEMSUPER_ROS): bags as input; without it a bag is refused in one line.
 if(SEMSUPER_WITH_ROS)
@@ -41,7 +50,7 @@ else()
 endif()
 set_source_files_properties(semsuper/cmd_segment.cpp PROPERTIES COMPILE_DEFINITIONS
   "SEMSUPER_PYTHON_EXECUTABLE=\"${_semsuper_python}\";SEMSUPER_PYTHON_INSTALL_DIR=\"${SEMSUPER_PYTHON_INSTALL_DIR}\"")
-target_link_libraries(semsuper PRIVATE semsuper::pipeline semsuper::tracker semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
+target_link_libraries(semsuper PRIVATE semsuper_options semsuper::pipeline semsuper::tracker semsuper::io semsuper::tool semsuper::synth semsuper::stereo semsuper::eval semsuper::shaders
                       opencv_core opencv_imgproc opencv_videoio CLI11::CLI11
                       $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> semsuper_warnings)
 install(TARGETS semsuper EXPORT semsuperTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -57,10 +57,11 @@ add_library(semsuper::tracker ALIAS semsuper_tracker)
 set_target_properties(semsuper_tracker PROPERTIES EXPORT_NAME tracker)
 target_include_directories(semsuper_tracker PUBLIC
   "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>" "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
-# Public headers expose engine types and glm; the shader table and Eigen are implementation details.
+# Public headers expose engine types and glm; the shader table, Eigen and io (the parameter
+# table's parsing, io/param_table.h) are implementation details.
 target_link_libraries(semsuper_tracker
   PUBLIC semsuper::engine glm::glm
-  PRIVATE semsuper::shaders Eigen3::Eigen opencv_core opencv_video
+  PRIVATE semsuper::shaders semsuper::io Eigen3::Eigen opencv_core opencv_video
           $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> semsuper_warnings)
 
 install(TARGETS semsuper_tracker EXPORT semsuperTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

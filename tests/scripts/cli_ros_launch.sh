@@ -5,8 +5,9 @@
 # renamed, its left image topic remapped and a private parameter from a YAML (roslaunch's own
 # command line takes no `_param:=`); the tiny scene's bag played with its left images on the
 # remapped topic. The node publishes the points of every frame on /tracker/points. Before that, a
-# `semsuper ros __name:=bad _solver/arap_weight:=heavy`: the remappings reach ros::init, not the
-# option parser, and the bad private parameter stops the node with one line naming it.
+# `semsuper ros __name:=bad _solver/arap_weight:=heavy` (and bad ~stereo/ and ~tool/ ones): the
+# remappings reach ros::init, not the option parser, and the bad private parameter stops the node
+# with one line naming it. The YAML also sets a stereo and a tool parameter.
 source "$(dirname "$0")/common.sh"
 skip_without_device
 [ -n "${WRITE_TEST_BAG:-}" ] && [ -n "${RECORD_POINTS:-}" ] && [ -n "${SEMSUPER_ROS_PREFIX:-}" ] \
@@ -40,8 +41,20 @@ set +e
 set -e
 [ "$rc" -eq 2 ] || { cat "$work/bad.log"; fail "a bad _param:= exits $rc, expected 2"; }
 grep -q "ROS parameter ~solver.arap_weight" "$work/bad.log" || { cat "$work/bad.log"; fail "the bad parameter is not named"; }
+# So is a bad one of the stereo matcher's or the tool filter's tables (~stereo/..., ~tool/...);
+# each node a name of its own (a _param:= stays on the master for the next node of that name).
+n=0
+for bad in _stereo/block_size:=40 _tool/particles:=0; do
+  n=$((n + 1))
+  set +e
+  "$SEMSUPER" ros __name:=bad$n "$bad" --master-timeout 60 >"$work/bad.log" 2>&1; rc=$?
+  set -e
+  key=${bad#_}; key=${key%%:=*}; key=${key//\//.}
+  [ "$rc" -eq 2 ] && grep -q "ROS parameter ~$key: $key: " "$work/bad.log" \
+    || { cat "$work/bad.log"; fail "$bad: exit $rc, or the parameter is not named"; }
+done
 
-printf 'solver:\n  arap_weight: 10\n' >"$work/params.yaml"
+printf 'solver:\n  arap_weight: 10\nstereo:\n  num_disparities: 64\ntool:\n  particles: 50\n' >"$work/params.yaml"
 "$RECORD_POINTS" /tracker/points $frames "$work/points.csv" 120 >"$work/rec.log" 2>&1 &
 rec=$!
 pids+=($rec)
@@ -61,7 +74,7 @@ grep -q "waiting for frames" "$work/launch.log" || { cat "$work/launch.log" "$wo
 # The node's name, its remapped input and its private parameter, as the node reports them.
 grep -q "semsuper ros: node /tracker, left /camera/left," "$work/launch.log" \
   || { cat "$work/launch.log"; fail "the name or the remapping did not reach the node"; }
-grep -q "ROS parameters solver.arap_weight=10," "$work/launch.log" \
+grep -q "ROS parameters solver.arap_weight=10 stereo.num_disparities=64 tool.particles=50," "$work/launch.log" \
   || { cat "$work/launch.log"; fail "the private parameter did not reach the node"; }
 # The bag's left images on the remapped topic only.
 rosbag play -q --delay 2 "$work/live.bag" /stereo/left/image_raw:=/camera/left >"$work/play.log" 2>&1 \

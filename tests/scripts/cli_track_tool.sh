@@ -60,7 +60,7 @@ usage() {  # usage WHAT PATTERN -- command...
   set +e; "$@" >/dev/null 2>"$work/err"; local rc=$?; set -e
   [ "$rc" -eq 2 ] && grep -q -- "$pattern" "$work/err" || { cat "$work/err"; fail "$what: exit $rc"; }
 }
-usage "bad --tool-mask" "--tool-mask takes auto, segmentation, silhouette or both" -- \
+usage "bad --tool-mask" "--tool-mask: tool.mask: 'outline' is not auto, segmentation, silhouette or both" -- \
   "$SEMSUPER" track "$work/d" --out "$work/u1" --tool-mask outline
 usage "bad --tool-mask-dilate" "--tool-mask-dilate" -- \
   "$SEMSUPER" track "$work/d" --out "$work/u2" --tool-mask both --tool-mask-dilate -1

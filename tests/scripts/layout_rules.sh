@@ -6,7 +6,7 @@ set -euo pipefail
 cd "${SOURCE_DIR:?}"
 fail=0
 # Headers of the method and the engine, by their include paths.
-method='semsuper/(engine|tracker|pipeline|segmentation|stereo)/|semsuper/tool/(particle_filter|tool_surface|tool_run)\.h'
+method='semsuper/(engine|tracker|pipeline|segmentation|stereo)/|semsuper/tool/(particle_filter|tool_surface|tool_run|tool_params)\.h'
 if hits=$(grep -rnE "#include \"($method)" io/ --include='*.h' --include='*.cpp'); then
   echo "io/ includes the method or the engine:"; echo "$hits"; fail=1
 fi

@@ -17,32 +17,8 @@
 
 namespace semsuper::tools {
 
-std::vector<cli::Option> dataset_options() {
-  return {
-      {"layout", "auto|native|python-super", "dataset layout", "auto"},
-      {"camera", "FILE", "camera file (JSON/YAML) overriding the dataset's", ""},
-      {"intrinsics", "PRESET", "intrinsics preset instead of a camera file (super-v2)", ""},
-      {"seg-model", "NAME", "Python-SuPer: folder under seg/ to read", "the only one"},
-      {"monodepth-min", "D", "Python-SuPer depth: Monodepth2 min depth (baseline units)", "0.1"},
-      {"monodepth-max", "D", "Python-SuPer depth: Monodepth2 max depth (baseline units)", "80"},
-      {"monodepth-unit-m", "M", "Python-SuPer depth: metres per baseline unit", "0.05"}};
-}
-
-io::DatasetOptions dataset_options_from(const cli::Args& args) {
-  io::DatasetOptions o;
-  o.layout = args.get_or("layout", "auto");
-  if (const auto c = args.get("camera")) o.camera_file = *c;
-  o.intrinsics_preset = args.get_or("intrinsics", "");
-  o.seg_model = args.get_or("seg-model", "");
-  o.monodepth_min_depth = args.get_double("monodepth-min", o.monodepth_min_depth);
-  o.monodepth_max_depth = args.get_double("monodepth-max", o.monodepth_max_depth);
-  o.monodepth_unit_m = args.get_double("monodepth-unit-m", o.monodepth_unit_m);
-  if (!(o.monodepth_min_depth > 0 && o.monodepth_max_depth > o.monodepth_min_depth &&
-        o.monodepth_unit_m > 0))
-    throw cli::UsageError(
-        "Monodepth2 depth needs 0 < --monodepth-min < --monodepth-max and --monodepth-unit-m > 0");
-  return o;
-}
+// The dataset options, generated from io's table: dataset_options.cpp.
+std::vector<cli::Option> dataset_options();
 
 bool is_bag_path(const std::filesystem::path& path) {
   std::error_code ec;

@@ -20,6 +20,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "commands.h"
+#include "node_params.h"
 #include "render_output.h"
 #include "segmentation_options.h"
 #include "semsuper/engine/context.h"
@@ -305,24 +306,15 @@ class AddedPoints {
   std::uint32_t next_id_;
 };
 
-// Node options that are not tracker parameters when given as ROS parameters.
+// The tracker's parameters: the command line's, then the node's private ROS parameters, which
+// also set the tool filter's (tool.*) and the stereo matcher's (stereo.*) over `tool` and
+// `sgbm` (node_params.h).
 tracker::TrackerParams node_params(const cli::Args& args, const rosio::RosNode& node,
-                                   std::string& method) {
-  const auto ros_params = node.private_parameters();
-  if (ros_params.count("method"))
-    throw cli::UsageError(
-        "ROS parameter ~method: the method is --method (ROS parameters set "
-        "tracker parameters)");
+                                   std::string& method, tool::ToolFilterParams& tool,
+                                   stereo::SgbmParams& sgbm) {
   method = method_from(args);
   auto p = tracker_params_from(args);
-  for (const auto& [key, value] : ros_params) {
-    try {
-      tracker::set_param(p, key, value);
-    } catch (const std::invalid_argument& e) {
-      throw cli::UsageError("ROS parameter ~" + key + ": " + e.what());
-    }
-  }
-  if (const auto why = p.validate(); !why.empty()) throw cli::UsageError("ROS parameters: " + why);
+  apply_node_parameters(node.private_parameters(), p, tool, sgbm);
   return p;
 }
 
@@ -370,7 +362,9 @@ int run_ros(const cli::Args& args) {
   const auto model_points = static_cast<std::size_t>(args.get_int("model-points", 20000));
   const std::string frame_id = args.get_or("frame-id", "camera");
   const std::string depth_mode = depth_topic.empty() ? "stereo" : "dataset";
-  const auto sgbm = sgbm_params_from(args);
+  // The command line's, checked before the node waits for a master; ROS parameters go over them.
+  auto sgbm = sgbm_params_from(args);
+  auto tool_params = tool_params_from(args);
   io::ClassTable classes = io::default_classes();
   if (const auto c = args.get("classes")) classes = io::read_class_table(*c);
   std::optional<io::CameraInfo> camera;
@@ -401,7 +395,7 @@ int run_ros(const cli::Args& args) {
   rosio::RosNode node(args.get_or("node-name", "semsuper"), args.ros_arguments(),
                       args.get_double("master-timeout", 10));
   std::string method;
-  const auto params = node_params(args, node, method);
+  const auto params = node_params(args, node, method, tool_params, sgbm);
   engine::Context context(context_options(args));
   const std::uint32_t C = static_cast<std::uint32_t>(classes.size());
 
@@ -551,7 +545,7 @@ int run_ros(const cli::Args& args) {
           stereo_matcher.emplace(std::move(calib), sgbm);
         }
         if (const auto k = args.get("kinematics")) {
-          tool_run.emplace(tool::read_tool_setup(*k), cam, classes, tool_params_from(args));
+          tool_run.emplace(tool::read_tool_setup(*k), cam, classes, tool_params);
         }
         live.camera = cam;
         live.classes = classes;
@@ -845,7 +839,9 @@ Command ros_command() {
       "also be ROS parameters of the node, by the dotted names of "
       "--help-params with '/' for '.' "
       "(rosparam set /semsuper/solver/arap_weight 5, or a rosparam YAML of nested groups "
-      "under the node's name, or _solver/arap_weight:=5), applied after the command line. "
+      "under the node's name, or _solver/arap_weight:=5), applied after the command line; "
+      "so are the tool filter's and the stereo matcher's options, as tool/NAME and "
+      "stereo/NAME (tool/particles, stereo/num_disparities; docs/ros.md lists them). "
       "The input topics are relative names (remap them with from:=to, or move them with "
       "__ns:=), the outputs private (~points: /NAME/points). Arguments holding ':=' are ROS "
       "remappings, passed to ros::init as roslaunch and rosrun pass them. SIGINT ends the "

@@ -9,130 +9,22 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semsuper/io/param_table.h"
 #include "semsuper/tracker/params.h"
 
 namespace semsuper::tracker {
 
 namespace {
 
-// The shortest text that reads back to the same value, in the field's own precision.
-template <class T>
-std::string number_text(T v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
-double parse_number(std::string_view key, std::string_view v) {
-  double d = 0;
-  const auto r = std::from_chars(v.data(), v.data() + v.size(), d);
-  if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !std::isfinite(d))
-    throw std::invalid_argument(std::string(key) + ": '" + std::string(v) + "' is not a number");
-  return d;
-}
-std::uint64_t parse_integer(std::string_view key, std::string_view v) {
-  const double d = parse_number(key, v);
-  if (d < 0 || d != std::floor(d) || d > 4e9)
-    throw std::invalid_argument(std::string(key) + ": '" + std::string(v) +
-                                "' is not a non-negative integer");
-  return static_cast<std::uint64_t>(d);
-}
-bool parse_bool(std::string_view key, std::string_view v) {
-  if (v == "true" || v == "on" || v == "1" || v == "yes") return true;
-  if (v == "false" || v == "off" || v == "0" || v == "no") return false;
-  throw std::invalid_argument(std::string(key) + ": '" + std::string(v) +
-                              "' is not a boolean (true / false, on / off)");
-}
-
-struct Entry {
-  ParamEntry info;
-  std::function<std::string(const TrackerParams&)> get;
-  std::function<void(TrackerParams&, std::string_view)> set;
-};
-
-template <class T>
-Entry number(std::string key, T TrackerParams::*field, std::string help) {
-  return {{key, "number", std::move(help)},
-          [field](const TrackerParams& p) { return number_text(p.*field); },
-          [field, key](TrackerParams& p, std::string_view v) {
-            p.*field = static_cast<T>(parse_number(key, v));
-          }};
-}
-// A member of a member (solver.arap_weight): `group` selects the sub-struct.
-template <class G, class T>
-Entry number(std::string key, G TrackerParams::*group, T G::*field, std::string help) {
-  return {{key, std::is_integral_v<T> ? "integer" : "number", std::move(help)},
-          [group, field](const TrackerParams& p) {
-            if constexpr (std::is_integral_v<T>)
-              return std::to_string(p.*group.*field);
-            else
-              return number_text(p.*group.*field);
-          },
-          [group, field, key](TrackerParams& p, std::string_view v) {
-            if constexpr (std::is_integral_v<T> && std::is_signed_v<T>) {
-              const double d = parse_number(key, v);
-              if (d != std::floor(d) || std::abs(d) > 2e9)
-                throw std::invalid_argument(key + ": '" + std::string(v) + "' is not an integer");
-              p.*group.*field = static_cast<T>(d);
-            } else if constexpr (std::is_integral_v<T>)
-              p.*group.*field = static_cast<T>(parse_integer(key, v));
-            else
-              p.*group.*field = static_cast<T>(parse_number(key, v));
-          }};
-}
-// One of a few named values of an enum member (solver.optimiser = lm|adam).
-template <class G, class E>
-Entry choice(std::string key, G TrackerParams::*group, E G::*field,
-             std::vector<std::pair<std::string, E>> names, std::string help) {
-  std::string type, alternatives;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    type += (i ? "|" : "") + names[i].first;
-    alternatives += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i].first;
-  }
-  return {{key, type, std::move(help)},
-          [group, field, names](const TrackerParams& p) {
-            for (const auto& [name, value] : names)
-              if (p.*group.*field == value) return name;
-            return names.front().first;
-          },
-          [group, field, names, key, alternatives](TrackerParams& p, std::string_view v) {
-            for (const auto& [name, value] : names)
-              if (v == name) {
-                p.*group.*field = value;
-                return;
-              }
-            throw std::invalid_argument(key + ": '" + std::string(v) + "' is not " + alternatives);
-          }};
-}
-template <class G>
-Entry boolean(std::string key, G TrackerParams::*group, bool G::*field, std::string help) {
-  return {{key, "boolean", std::move(help)},
-          [group, field](const TrackerParams& p) {
-            return std::string(p.*group.*field ? "true" : "false");
-          },
-          [group, field, key](TrackerParams& p, std::string_view v) {
-            p.*group.*field = parse_bool(key, v);
-          }};
-}
-Entry boolean(std::string key, bool TrackerParams::*field, std::string help) {
-  return {{key, "boolean", std::move(help)},
-          [field](const TrackerParams& p) { return std::string(p.*field ? "true" : "false"); },
-          [field, key](TrackerParams& p, std::string_view v) { p.*field = parse_bool(key, v); }};
-}
-Entry integer(std::string key, int TrackerParams::*field, std::string help) {
-  return {{key, "integer", std::move(help)},
-          [field](const TrackerParams& p) { return std::to_string(p.*field); },
-          [field, key](TrackerParams& p, std::string_view v) {
-            p.*field = static_cast<int>(parse_integer(key, v));
-          }};
-}
-Entry integer(std::string key, std::uint32_t TrackerParams::*field, std::string help) {
-  return {{key, "integer", std::move(help)},
-          [field](const TrackerParams& p) { return std::to_string(p.*field); },
-          [field, key](TrackerParams& p, std::string_view v) {
-            p.*field = static_cast<std::uint32_t>(parse_integer(key, v));
-          }};
-}
+// The entries, their parsing and their errors are io's (param_table.h), shared with the tool's,
+// the stereo matcher's and the dataset's tables.
+using Entry = io::param::Entry<TrackerParams>;
+using io::param::boolean;
+using io::param::choice;
+using io::param::integer;
+using io::param::number;
+using io::param::number_text;
+using io::param::parse_number;
 
 const std::vector<Entry>& table() {
   using S = SolverParams;
@@ -315,15 +207,15 @@ const std::vector<Entry>& table() {
 
 const Entry& find(std::string_view key) {
   for (const auto& e : table())
-    if (e.info.key == key) return e;
+    if (e.key == key) return e;
   // The closest keys by shared suffix / prefix, so a typo gets a useful hint.
   std::string hint;
   const auto dot = key.rfind('.');
   const std::string_view leaf = dot == std::string_view::npos ? key : key.substr(dot + 1);
   for (const auto& e : table())
-    if (e.info.key.find(std::string(leaf.substr(0, std::min<std::size_t>(leaf.size(), 4)))) !=
+    if (e.key.find(std::string(leaf.substr(0, std::min<std::size_t>(leaf.size(), 4)))) !=
         std::string::npos)
-      hint += (hint.empty() ? "" : ", ") + e.info.key;
+      hint += (hint.empty() ? "" : ", ") + e.key;
   throw std::invalid_argument("unknown parameter '" + std::string(key) + "'" +
                               (hint.empty()
                                    ? std::string(" (semsuper track --help-params lists them)")
@@ -335,7 +227,7 @@ const Entry& find(std::string_view key) {
 const std::vector<ParamEntry>& param_entries() {
   static const std::vector<ParamEntry> entries = [] {
     std::vector<ParamEntry> out;
-    for (const auto& e : table()) out.push_back(e.info);
+    for (const auto& e : table()) out.push_back({e.key, e.type, e.help});
     return out;
   }();
   return entries;
@@ -353,14 +245,13 @@ std::string params_json(const TrackerParams& params, std::string_view method) {
   nlohmann::ordered_json out = nlohmann::ordered_json::object();
   if (!method.empty()) out["method"] = std::string(method);
   for (const auto& e : table()) {
-    const auto dot = e.info.key.find('.');
-    auto& slot = dot == std::string::npos
-                     ? out[e.info.key]
-                     : out[e.info.key.substr(0, dot)][e.info.key.substr(dot + 1)];
+    const auto dot = e.key.find('.');
+    auto& slot =
+        dot == std::string::npos ? out[e.key] : out[e.key.substr(0, dot)][e.key.substr(dot + 1)];
     const std::string v = e.get(params);
     // Numbers and booleans as their text (the shortest that reads back exactly), names quoted.
-    slot = e.info.type.find('|') != std::string::npos ? nlohmann::ordered_json(v)
-                                                      : nlohmann::ordered_json::parse(v);
+    slot = e.type.find('|') != std::string::npos ? nlohmann::ordered_json(v)
+                                                 : nlohmann::ordered_json::parse(v);
   }
   return out.dump(2) + "\n";
 }
@@ -389,7 +280,7 @@ const std::vector<ParamAlias>& param_aliases() {
         {"morph-max-behind-mm", "semantic.morph_max_behind_m", "MM", 1000.0, "mm"},
     };
     for (auto& alias : a) {
-      const auto& type = find(alias.key).info.type;
+      const auto& type = find(alias.key).type;
       if (type == "boolean")
         alias.value_name = "on|off";
       else if (type.find('|') != std::string::npos)
@@ -402,7 +293,7 @@ const std::vector<ParamAlias>& param_aliases() {
 
 std::string alias_value(const ParamAlias& alias, const TrackerParams& params) {
   const std::string v = get_param(params, alias.key);
-  const auto& type = find(alias.key).info.type;
+  const auto& type = find(alias.key).type;
   if (type == "boolean") return v == "true" ? "on" : "off";
   if (alias.scale == 1.0) return v;
   // Nine digits: the float parameters' own precision, without the float's binary tail.

@@ -1,6 +1,6 @@
 # stereo: depth from a rectified (or OpenCV-rectified) stereo pair with OpenCV's SGBM, for
 # recordings without depth maps. Host-side; reads and writes through io.
-add_library(semsuper_stereo STATIC src/calibration.cpp src/disparity.cpp)
+add_library(semsuper_stereo STATIC src/calibration.cpp src/disparity.cpp src/stereo_params.cpp)
 add_library(semsuper::stereo ALIAS semsuper_stereo)
 set_target_properties(semsuper_stereo PROPERTIES EXPORT_NAME stereo)
 target_include_directories(semsuper_stereo PUBLIC

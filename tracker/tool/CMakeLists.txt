@@ -2,7 +2,8 @@
 # the reported kinematics against the tool class of the segmentation, the tool's surface as
 # discs (rendering, the silhouette that keeps the tool out of the tissue), and the per-frame
 # stage of a run (ToolRun). The tool model and its forward kinematics are io/kinematics.
-add_library(semsuper_tool STATIC src/particle_filter.cpp src/tool_likelihood.cpp src/tool_surface.cpp src/tool_run.cpp)
+add_library(semsuper_tool STATIC src/particle_filter.cpp src/tool_likelihood.cpp src/tool_surface.cpp src/tool_run.cpp
+            src/tool_params.cpp)
 add_library(semsuper::tool ALIAS semsuper_tool)
 set_target_properties(semsuper_tool PROPERTIES EXPORT_NAME tool)
 target_include_directories(semsuper_tool PUBLIC

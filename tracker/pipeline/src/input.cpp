@@ -31,8 +31,8 @@ RunInput open_folder(const std::filesystem::path& root, const FolderOptions& opt
   RunInput in;
   if (use_stereo) {
     owner->plain.reset();
-    owner->stereo_data = stereo::open_stereo_dataset(
-        root, options.dataset, options.calibration_files, options.images);
+    owner->stereo_data = stereo::open_stereo_dataset(root, options.dataset,
+                                                     options.calibration_files, options.images);
     owner->matcher.emplace(owner->stereo_data->calibration, options.sgbm);
     in.stereo = owner->stereo_data->calibration.description;
   }
