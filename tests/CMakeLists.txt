@@ -62,6 +62,7 @@ add_executable(semsuper_gpu_tests
   gpu/test_morph_terms.cpp
   gpu/test_flow_terms.cpp
   gpu/test_splat_renderer.cpp
+  gpu/test_point_splat.cpp
   gpu/test_render_loss.cpp
   gpu/test_tracker_end_to_end.cpp
   gpu/test_tracker_exclusion.cpp

@@ -33,6 +33,8 @@ add_library(semsuper_tracker STATIC
   src/morph_terms_reference.cpp
   src/splat_renderer.cpp
   src/splat_renderer_reference.cpp
+  src/point_splat.cpp
+  src/point_splat_reference.cpp
   src/render_loss.cpp
   src/render_loss_reference.cpp
   src/terms/energy_term.cpp

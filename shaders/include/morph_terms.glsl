@@ -3,7 +3,7 @@
 // warp, project to pixel q = round(pi(p~)); when the observed label at q is not the surfel's
 // label y = argmax s_i (and q is neither excluded, e.g. under the tool, nor outside the image),
 // take b = the nearest boundary pixel of class y at q (jump flood, held fixed within the
-// iteration) and write two rows, one per image axis. The residual is the pixel offset
+// iteration; the maps hold the classes present in the frame, in the slots of class_slots) and write two rows, one per image axis. The residual is the pixel offset
 // pi(p~) - b converted to metres at the surfel's depth, r_u = (z / f_x)(u - b_u), so that the
 // morph weight is comparable with the ICP weight (a deviation from the paper's pixels, see
 // docs/method.md); its derivative with respect to p~ is (1, 0, -x/z) (the factor z / f held fixed).
@@ -56,6 +56,14 @@ layout(push_constant) uniform Push { MorphParams p; };
 #include "reduce.glsl"
 #include "jacobian_rows.glsl"
 
+// The nearest boundary pixel of class `label` at q: the maps hold only the frame's classes, each
+// in its slot (class_slots; an absent class has no boundary pixel).
+uint nearest_seed(uint label, ivec2 q) {
+  const uint slot = label < 8u ? (p.class_slots >> (4u * label)) & 0xfu : 0xfu;
+  if (slot == 0xfu) return NO_SEED;
+  return slot < 4u ? imageLoad(nearest0, q)[slot] : imageLoad(nearest1, q)[slot - 4u];
+}
+
 void main() {
   float acc[REDUCE_WIDTH];
   acc[0] = 0.0;
@@ -79,7 +87,7 @@ void main() {
       if (p.listed == 0u && x.z > 1e-4) {
         const ivec2 q0 = ivec2(round(vec2(K.x * x.x / x.z + K.z, K.y * x.y / x.z + K.w)));
         if (q0.x >= 0 && q0.y >= 0 && q0.x < int(p.camera.width) && q0.y < int(p.camera.height)) {
-          const uint seed0 = label < 4u ? imageLoad(nearest0, q0)[label] : imageLoad(nearest1, q0)[label - 4u];
+          const uint seed0 = nearest_seed(label, q0);
           deep_inside = seed0 == NO_SEED && labels[uint(q0.y) * p.camera.width + uint(q0.x)] == label;
         }
       }
@@ -98,7 +106,7 @@ void main() {
           const vec4 po = imageLoad(observed_points, q);
           const bool occluded = po.w > 0.5 && pw.z > po.z + p.max_behind_m;
           if (labels[i] != label && excluded[i] == 0u && !occluded) {
-            const uint seed = label < 4u ? imageLoad(nearest0, q)[label] : imageLoad(nearest1, q)[label - 4u];
+            const uint seed = nearest_seed(label, q);
             if (seed != NO_SEED) {
               const vec2 b = vec2(unpack_pixel(seed));
               // The region ends half a pixel beyond its boundary pixel's centre: aim there.

@@ -136,8 +136,8 @@ namespace {
 // and normals are the same in every frame, so point-to-plane ICP sees no motion at all. The
 // depth has 10 um of noise, fixed per pixel: on an exactly flat plane every disc covering a
 // pixel ties in depth, the splat renderer's lowest-index rule then picks the disc up and to the
-// left, and at flow.render_subsample 2 (4 surfels a rendered pixel) the model's image is
-// sampled half a pixel off (0.83 px on the first frame; docs/flow.md).
+// left (flow.render_subsample 1); at 2 the centres are binned (point_splat: 4 surfels a rendered
+// pixel, averaged), the rendering the tracker uses at DIS's level.
 constexpr std::uint32_t kW = 160, kH = 120;
 const CameraIntrinsics kCam{150.0f, 150.0f, 79.5f, 59.5f, kW, kH};
 
@@ -201,7 +201,7 @@ TEST_CASE("tracker: the flow term follows a texture sliding along a plane, ICP a
   const auto without = follow(params, 3);
   params.flow.weight = kPresetFlowWeight;
   CHECK(without.back() > 6.0);                // 8 px of motion, unseen
-  for (std::uint32_t subsample : {1u, 2u}) {  // the model rendered at full and at half size
+  for (std::uint32_t subsample : {1u, 2u}) {  // full size (discs), half size (point_splat)
     params.flow.render_subsample = subsample;
     const auto with = follow(params, 3);
     INFO("render_subsample " << subsample << ": error without flow " << without.back()

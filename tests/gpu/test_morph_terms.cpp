@@ -42,20 +42,26 @@ TEST_CASE("morph_terms (and morph_terms_many for graphs over 1024 nodes) match t
     engine::TypedBuffer<std::uint32_t> pairs(ctx, 1);
     // Maps of limited reach (as the tracker uses: deep-inside surfels are skipped) and full ones.
     NearestBoundaryKernel near6(ctx, s.cam.width, s.cam.height, 6);
-    for (const auto& [st, reach] :
-         {std::pair{MorphSettings{1.3f, 0.0f, 0.001f, 0.5f, true, 5.0f}, 6u},
-          std::pair{MorphSettings{1.0f, 4.0f, 0.01f, 0.0f, false, 1e9f}, 0u}}) {
-      CAPTURE(st.dead_zone_px2, reach);
+    // The third: maps only for classes 0, 2 and 3 (slots 0-2), as if class 1 were absent: its
+    // surfels find no boundary (no terms), the others read their maps from the moved slots.
+    const ClassSlots without1{0xffff21f0u, 1};
+    for (const auto& [settings, reach, slots] :
+         {std::tuple{MorphSettings{1.3f, 0.0f, 0.001f, 0.5f, true, 5.0f}, 6u, ClassSlots::all(4)},
+          std::tuple{MorphSettings{1.0f, 4.0f, 0.01f, 0.0f, false, 1e9f}, 0u, ClassSlots::all(4)},
+          std::tuple{MorphSettings{1.3f, 0.0f, 0.001f, 0.5f, true, 5.0f}, 6u, without1}}) {
+      MorphSettings st = settings;
+      st.class_slots = slots.packed;
+      CAPTURE(st.dead_zone_px2, reach, slots.packed);
       NearestBoundaryKernel& nearest = reach ? near6 : full;
       engine::Recorder rec(ctx);
       rec.begin();
-      nearest.record(rec, d.labels.buffer(), 4);
+      nearest.record(rec, d.labels.buffer(), slots);
       k.record(rec, s.cam, d.view(static_cast<std::uint32_t>(s.surfels.size())),
                d.tables(kSemanticGlobal), d.frame(), nearest.result(0), nearest.result(0), stride,
                st, rows.buffer(), partials.buffer(), pairs.buffer());
       rec.submit_and_wait();
       const std::vector<std::vector<glm::uvec4>> maps{
-          nearest_boundary_reference(s.labels, s.cam.width, s.cam.height, 0, 4, reach)};
+          nearest_boundary_reference(s.labels, s.cam.width, s.cam.height, 0, slots, reach)};
       const auto ref =
           morph_terms_reference(s.cam, kSemanticGlobal, s.nodes, s.surfels, s.labels, s.excluded,
                                 s.points, s.frame_scores, maps, stride, st);
@@ -133,7 +139,7 @@ TEST_CASE("morph_terms: marked candidates as the reference lists them; listed, t
     for (std::uint32_t i = 0; i < n; ++i)
       if (flags[i] != 0) candidates.push_back(i);
     const std::vector<std::vector<glm::uvec4>> maps{
-        nearest_boundary_reference(s.labels, s.cam.width, s.cam.height, 0, 4, 6)};
+        nearest_boundary_reference(s.labels, s.cam.width, s.cam.height, 0, ClassSlots::all(4), 6)};
     const auto ref = morph_candidates_reference(s.cam, s.surfels, s.labels, maps, stride);
     INFO(candidates.size() << " candidates of " << n << ", reference " << ref.size());
     CHECK(candidates.size() > 20);     // near the boundaries and where the scene moved

@@ -81,9 +81,9 @@ void check_nearest_boundary(engine::Context& ctx, const std::vector<std::uint32_
   rec.submit_and_wait();
   for (std::uint32_t g = 0; g < class_groups_for(classes); ++g) {
     const auto gpu = k.result(g).download<glm::uvec4>();
-    const auto mirror = nearest_boundary_reference(labels, w, h, 4 * g, classes);
+    const auto mirror = nearest_boundary_reference(labels, w, h, g, ClassSlots::all(classes));
     REQUIRE(gpu == mirror);  // integer results: bit-exact, ties included
-    const auto exact = nearest_boundary_exact(labels, w, h, 4 * g, classes);
+    const auto exact = nearest_boundary_exact(labels, w, h, g, ClassSlots::all(classes));
     for (std::size_t i = 0; i < gpu.size(); ++i)
       for (int c = 0; c < 4; ++c) {
         // No boundary pixel of a class: both say so.
@@ -121,7 +121,7 @@ TEST_CASE("class_boundaries: exactly the boundary pixels of each class are seeds
     std::size_t seeds = 0;
     for (std::uint32_t g = 0; g < class_groups_for(classes); ++g) {
       const auto gpu = k.result(g).download<glm::uvec4>();
-      const auto ref = class_boundaries_reference(labels, w, h, 4 * g, classes);
+      const auto ref = class_boundaries_reference(labels, w, h, g, ClassSlots::all(classes));
       for (std::size_t i = 0; i < gpu.size(); ++i)
         for (int c = 0; c < 4; ++c) {
           const std::uint32_t self =
@@ -166,8 +166,8 @@ TEST_CASE("nearest boundary maps with a limited reach find every boundary pixel 
   k.record(rec, lb.buffer(), 4);
   rec.submit_and_wait();
   const auto gpu = k.result(0).download<glm::uvec4>();
-  REQUIRE(gpu == nearest_boundary_reference(labels, w, h, 0, 4, reach));
-  const auto exact = nearest_boundary_exact(labels, w, h, 0, 4);
+  REQUIRE(gpu == nearest_boundary_reference(labels, w, h, 0, ClassSlots::all(4), reach));
+  const auto exact = nearest_boundary_exact(labels, w, h, 0, ClassSlots::all(4));
   std::size_t within = 0, misses = 0;
   for (std::size_t i = 0; i < gpu.size(); ++i)
     for (int c = 0; c < 4; ++c) {
@@ -197,5 +197,71 @@ TEST_CASE("nearest boundary maps: a frame without a class and a single class",
   rec.submit_and_wait();
   for (const auto& t : k.result(0).download<glm::uvec4>()) CHECK(t == glm::uvec4(kNoSeed));
   CHECK_THROWS_AS(k.record(rec, lb.buffer(), 9), std::invalid_argument);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
+TEST_CASE("class slots: only the classes present, in ascending slots", "[semantic]") {
+  const std::vector<std::uint32_t> labels{0, 2, 2, 5, 7, 9, 255};
+  const ClassSlots s = ClassSlots::present(labels, 8);
+  CHECK(s.groups == 1);  // classes 0, 2, 5, 7: one image
+  CHECK(s.slot(0) == 0);
+  CHECK(s.slot(2) == 1);
+  CHECK(s.slot(5) == 2);
+  CHECK(s.slot(7) == 3);
+  for (std::uint32_t c : {1u, 3u, 4u, 6u, 8u, 9u}) CHECK(s.slot(c) == ClassSlots::kAbsent);
+  CHECK(ClassSlots::present(labels, 6).groups == 1);
+  CHECK(ClassSlots::present(labels, 6).slot(7) == ClassSlots::kAbsent);  // beyond class_count
+  const ClassSlots all = ClassSlots::all(6);
+  CHECK(all.groups == 2);
+  for (std::uint32_t c = 0; c < 6; ++c) CHECK(all.slot(c) == c);
+  CHECK(all.slot(6) == ClassSlots::kAbsent);
+  CHECK(ClassSlots::all(8).packed == 0x76543210u);
+  CHECK(ClassSlots::present(std::vector<std::uint32_t>{}, 4).groups == 0);
+  CHECK_THROWS_AS(ClassSlots::all(9), std::invalid_argument);
+}
+
+TEST_CASE("nearest boundary maps of the classes present: the kernel equals its CPU mirror",
+          "[kernel][semantic]") {
+  // Eight classes, of which 1, 3 and 4 never appear (and 2 only as one pixel): the maps of the
+  // five present fit two images as the slots say, and each class's map is the one it has when
+  // every class is held (absent classes had kNoSeed everywhere).
+  auto& ctx = test::gpu();
+  const std::uint32_t w = 131, h = 77;
+  auto labels = voronoi_labels(w, h, 8, 50, 33);
+  for (auto& l : labels)
+    if (l == 1 || l == 2 || l == 3 || l == 4) l = 0;
+  labels[5 * w + 9] = 2;
+  engine::TypedBuffer<std::uint32_t> lb(ctx, std::span<const std::uint32_t>(labels));
+  for (const std::uint32_t reach : {0u, 6u}) {
+    NearestBoundaryKernel present(ctx, w, h, reach), full(ctx, w, h, reach);
+    const ClassSlots slots = ClassSlots::present(labels, 8);
+    REQUIRE(slots.groups == 2);
+    engine::Recorder rec(ctx);
+    rec.begin();
+    present.record(rec, lb.buffer(), slots);
+    full.record(rec, lb.buffer(), 8);
+    rec.submit_and_wait();
+    std::vector<std::vector<glm::uvec4>> compact, every;
+    for (std::uint32_t g = 0; g < 2; ++g) {
+      compact.push_back(present.result(g).download<glm::uvec4>());
+      every.push_back(full.result(g).download<glm::uvec4>());
+      REQUIRE(compact[g] == nearest_boundary_reference(labels, w, h, g, slots, reach));
+      REQUIRE(every[g] == nearest_boundary_reference(labels, w, h, g, ClassSlots::all(8), reach));
+    }
+    std::size_t seeds = 0;
+    for (std::uint32_t c = 0; c < 8; ++c) {
+      const std::uint32_t slot = slots.slot(c);
+      for (std::size_t i = 0; i < labels.size(); ++i) {
+        const std::uint32_t want = every[c / 4][i][static_cast<int>(c % 4)];
+        if (slot == ClassSlots::kAbsent) {
+          REQUIRE(want == kNoSeed);
+          continue;
+        }
+        REQUIRE(compact[slot / 4][i][static_cast<int>(slot % 4)] == want);
+        seeds += want != kNoSeed;
+      }
+    }
+    CHECK(seeds > 5000);
+  }
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

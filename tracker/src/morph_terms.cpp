@@ -16,7 +16,7 @@ namespace {
 using detail::B;
 using detail::I;
 using shaders::KernelId;
-static_assert(sizeof(gpu::MorphParams) == 112);
+static_assert(sizeof(gpu::MorphParams) == 128);
 }  // namespace
 
 MorphTermsKernel::MorphTermsKernel(engine::Context& context)
@@ -72,6 +72,7 @@ void MorphTermsKernel::record(engine::Recorder& rec, const CameraIntrinsics& cam
   p.max_offset_px = s.max_offset_px;
   p.listed = samples.list ? 1u : 0u;
   p.mark = samples.mark ? 1u : 0u;
+  p.class_slots = s.class_slots;
   if (row_pairs.size_bytes() < 4) throw std::invalid_argument("morph_terms: no row counter");
   rec.fill(row_pairs, 0u);
   rec.barrier();

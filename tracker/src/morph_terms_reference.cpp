@@ -15,11 +15,21 @@ namespace semsuper::tracker {
 
 namespace {
 
+// The nearest boundary pixel of class `label` at pixel p (class_slots: where its map is).
+std::uint32_t seed_at(std::span<const std::vector<glm::uvec4>> nearest, std::uint32_t class_slots,
+                      std::uint32_t label, std::size_t p) {
+  const std::uint32_t slot = label < 8 ? (class_slots >> (4 * label)) & 0xfu : 0xfu;
+  if (slot == 0xfu) return kNoSeed;
+  if (slot / 4 >= nearest.size())
+    throw std::invalid_argument("morph reference: no map for a class's slot");
+  return nearest[slot / 4][p][static_cast<int>(slot % 4)];
+}
+
 // Deep inside its region before the warp (projected onto its own class, no boundary of the
 // class within the maps' reach): no deformation in this frame can give it a term.
 bool deep_inside(const CameraIntrinsics& cam, const glm::vec4& position, std::uint32_t label,
                  std::span<const std::uint32_t> labels,
-                 std::span<const std::vector<glm::uvec4>> nearest) {
+                 std::span<const std::vector<glm::uvec4>> nearest, std::uint32_t class_slots) {
   const glm::vec3 x0(position);
   if (!(x0.z > 1e-4f)) return false;
   const long u0 = std::lround(cam.fx * x0.x / x0.z + cam.cx),
@@ -27,7 +37,7 @@ bool deep_inside(const CameraIntrinsics& cam, const glm::vec4& position, std::ui
   if (u0 < 0 || v0 < 0 || u0 >= static_cast<long>(cam.width) || v0 >= static_cast<long>(cam.height))
     return false;
   const std::size_t p0 = static_cast<std::size_t>(v0) * cam.width + static_cast<std::size_t>(u0);
-  return nearest[label / 4][p0][static_cast<int>(label % 4)] == kNoSeed && labels[p0] == label;
+  return seed_at(nearest, class_slots, label, p0) == kNoSeed && labels[p0] == label;
 }
 
 std::uint32_t label_of(const SurfelArrays& surfels, std::uint32_t i) {
@@ -41,16 +51,18 @@ std::uint32_t label_of(const SurfelArrays& surfels, std::uint32_t i) {
 
 std::vector<std::uint32_t> morph_candidates_reference(
     const CameraIntrinsics& cam, const SurfelArrays& surfels, std::span<const std::uint32_t> labels,
-    std::span<const std::vector<glm::uvec4>> nearest, std::uint32_t stride) {
+    std::span<const std::vector<glm::uvec4>> nearest, std::uint32_t stride,
+    std::uint32_t class_slots) {
   const std::uint32_t G = surfels.class_groups;
-  if (G == 0 || G > kMaxClassGroups || nearest.size() < G ||
+  if (G == 0 || G > kMaxClassGroups || nearest.empty() ||
       surfels.scores.size() != surfels.size() * G || stride == 0)
-    throw std::invalid_argument("morph_candidates_reference: needs scores and one map per group");
+    throw std::invalid_argument(
+        "morph_candidates_reference: needs scores and the maps of the slots");
   const auto count = static_cast<std::uint32_t>(surfels.size());
   std::vector<std::uint32_t> out;
   for (std::uint32_t k = 0; k < (count + stride - 1) / stride; ++k)
     if (!deep_inside(cam, surfels.positions[k * stride], label_of(surfels, k * stride), labels,
-                     nearest))
+                     nearest, class_slots))
       out.push_back(k);
   return out;
 }
@@ -64,10 +76,10 @@ TermRows morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
                                std::span<const std::vector<glm::uvec4>> nearest,
                                std::uint32_t stride, const MorphSettings& st) {
   const std::uint32_t G = surfels.class_groups;
-  if (G == 0 || G > kMaxClassGroups || nearest.size() < G ||
+  if (G == 0 || G > kMaxClassGroups || nearest.empty() ||
       surfels.scores.size() != surfels.size() * G ||
       (st.soft_labels && frame_scores.size() != labels.size() * G))
-    throw std::invalid_argument("morph_terms_reference: needs scores and one map per class group");
+    throw std::invalid_argument("morph_terms_reference: needs scores and the maps of the slots");
   const auto count = static_cast<std::uint32_t>(surfels.size());
   const std::uint32_t samples = (count + stride - 1) / stride;
   TermRows out;
@@ -76,7 +88,7 @@ TermRows morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
     ClassScores si{};
     for (std::uint32_t g = 0; g < G; ++g) si[g] = surfels.scores[std::size_t{i} * G + g];
     const std::uint32_t label = argmax_class(si, G);
-    if (deep_inside(cam, surfels.positions[i], label, labels, nearest)) continue;
+    if (deep_inside(cam, surfels.positions[i], label, labels, nearest, st.class_slots)) continue;
     glm::vec3 pw, nw, y;
     warp_surfel(global, nodes, surfels.positions[i], surfels.normals[i], surfels.node_ids[i],
                 surfels.weights[i], pw, nw, &y);
@@ -90,7 +102,7 @@ TermRows morph_terms_reference(const CameraIntrinsics& cam, const Rigid& global,
     const glm::vec4 po = observed_points[p];
     const bool occluded = po.w > 0.5f && pw.z > po.z + st.max_behind_m;
     if (labels[p] == label || excluded[p] != 0 || occluded) continue;
-    const std::uint32_t seed = nearest[label / 4][p][static_cast<int>(label % 4)];
+    const std::uint32_t seed = seed_at(nearest, st.class_slots, label, p);
     if (seed == kNoSeed) continue;
     const glm::vec2 e = uv - glm::vec2(unpack_pixel(seed));
     const float len = glm::length(e);

@@ -40,15 +40,23 @@ void NearestBoundaryKernel::record(engine::Recorder& rec, const engine::Buffer& 
   if (class_count == 0 || class_count > kMaxClasses)
     throw std::invalid_argument("nearest boundary maps: " + std::to_string(class_count) +
                                 " classes (1.." + std::to_string(kMaxClasses) + " supported)");
+  record(rec, labels, ClassSlots::all(class_count));
+}
+
+void NearestBoundaryKernel::record(engine::Recorder& rec, const engine::Buffer& labels,
+                                   const ClassSlots& slots) {
+  if (slots.groups > kMaxClassGroups)
+    throw std::invalid_argument("nearest boundary maps: more than 8 classes held");
   if (labels.size_bytes() < std::size_t{width_} * height_ * 4)
     throw std::invalid_argument("nearest boundary maps: label buffer smaller than the image");
-  for (std::uint32_t g = 0; g < class_groups_for(class_count); ++g) {
-    gpu::BoundaryParams bp{width_, height_, 4 * g, class_count};
+  // After pass k (the seeds kernel is pass 0, steps_[0] = 1) the maps are in image k % 2.
+  for (std::uint32_t g = 0; g < slots.groups; ++g) {
+    gpu::BoundaryParams bp{width_, height_, g, slots.packed};
     rec.dispatch(seeds_kernel_, {labels, images_[g][0]}, bp, {width_, height_, 1});
     rec.barrier();
-    for (std::size_t k = 0; k < steps_.size(); ++k) {
+    for (std::size_t k = 1; k < steps_.size(); ++k) {
       gpu::JumpFloodParams jp{width_, height_, steps_[k], 0};
-      rec.dispatch(flood_kernel_, {images_[g][k % 2], images_[g][(k + 1) % 2]}, jp,
+      rec.dispatch(flood_kernel_, {images_[g][(k + 1) % 2], images_[g][k % 2]}, jp,
                    {width_, height_, 1});
       rec.barrier();
     }
@@ -57,7 +65,7 @@ void NearestBoundaryKernel::record(engine::Recorder& rec, const engine::Buffer& 
 
 const engine::Image& NearestBoundaryKernel::result(std::uint32_t group) const {
   if (group >= kMaxClassGroups) throw std::out_of_range("nearest boundary maps: class group");
-  return images_[group][steps_.size() % 2];
+  return images_[group][(steps_.size() - 1) % 2];
 }
 
 }  // namespace semsuper::tracker

@@ -11,10 +11,33 @@
 
 namespace semsuper::tracker {
 
+ClassSlots ClassSlots::all(std::uint32_t class_count) {
+  if (class_count > kMaxClasses)
+    throw std::invalid_argument("nearest boundary maps: more than 8 classes");
+  ClassSlots s;
+  for (std::uint32_t c = 0; c < class_count; ++c)
+    s.packed = (s.packed & ~(0xfu << (4 * c))) | (c << (4 * c));
+  s.groups = class_groups_for(class_count);
+  return s;
+}
+
+ClassSlots ClassSlots::present(std::span<const std::uint32_t> labels, std::uint32_t class_count) {
+  if (class_count > kMaxClasses)
+    throw std::invalid_argument("nearest boundary maps: more than 8 classes");
+  std::uint32_t seen = 0;  // bit c: class c labels a pixel
+  for (const std::uint32_t l : labels)
+    if (l < class_count) seen |= 1u << l;
+  ClassSlots s;
+  std::uint32_t next = 0;
+  for (std::uint32_t c = 0; c < class_count; ++c)
+    if (seen & (1u << c)) s.packed = (s.packed & ~(0xfu << (4 * c))) | (next++ << (4 * c));
+  s.groups = class_groups_for(next);
+  return s;
+}
+
 std::vector<glm::uvec4> class_boundaries_reference(std::span<const std::uint32_t> labels,
                                                    std::uint32_t width, std::uint32_t height,
-                                                   std::uint32_t first_class,
-                                                   std::uint32_t class_count) {
+                                                   std::uint32_t group, const ClassSlots& slots) {
   std::vector<glm::uvec4> seeds(std::size_t{width} * height, glm::uvec4(kNoSeed));
   for (std::uint32_t y = 0; y < height; ++y)
     for (std::uint32_t x = 0; x < width; ++x) {
@@ -23,8 +46,9 @@ std::vector<glm::uvec4> class_boundaries_reference(std::span<const std::uint32_t
                             (x + 1 < width && labels[std::size_t{y} * width + x + 1] != c) ||
                             (y > 0 && labels[std::size_t{y - 1} * width + x] != c) ||
                             (y + 1 < height && labels[std::size_t{y + 1} * width + x] != c);
-      if (boundary && c >= first_class && c < first_class + 4 && c < class_count)
-        seeds[std::size_t{y} * width + x][static_cast<int>(c - first_class)] = pack_pixel(x, y);
+      const std::uint32_t slot = slots.slot(c);
+      if (boundary && slot != ClassSlots::kAbsent && slot / 4 == group)
+        seeds[std::size_t{y} * width + x][static_cast<int>(slot % 4)] = pack_pixel(x, y);
     }
   return seeds;
 }
@@ -70,10 +94,9 @@ std::vector<int> jump_flood_steps(std::uint32_t width, std::uint32_t height,
 
 std::vector<glm::uvec4> nearest_boundary_reference(std::span<const std::uint32_t> labels,
                                                    std::uint32_t width, std::uint32_t height,
-                                                   std::uint32_t first_class,
-                                                   std::uint32_t class_count,
+                                                   std::uint32_t group, const ClassSlots& slots,
                                                    std::uint32_t max_distance_px) {
-  auto seeds = class_boundaries_reference(labels, width, height, first_class, class_count);
+  auto seeds = class_boundaries_reference(labels, width, height, group, slots);
   for (int step : jump_flood_steps(width, height, max_distance_px))
     seeds = jump_flood_pass_reference(seeds, width, height, step);
   return seeds;
@@ -81,9 +104,8 @@ std::vector<glm::uvec4> nearest_boundary_reference(std::span<const std::uint32_t
 
 std::vector<glm::uvec4> nearest_boundary_exact(std::span<const std::uint32_t> labels,
                                                std::uint32_t width, std::uint32_t height,
-                                               std::uint32_t first_class,
-                                               std::uint32_t class_count) {
-  const auto seeds = class_boundaries_reference(labels, width, height, first_class, class_count);
+                                               std::uint32_t group, const ClassSlots& slots) {
+  const auto seeds = class_boundaries_reference(labels, width, height, group, slots);
   std::array<std::vector<glm::ivec2>, 4> boundary;
   for (const auto& s : seeds)
     for (int c = 0; c < 4; ++c)

@@ -189,7 +189,8 @@ const std::vector<Entry>& table() {
              {{"model", FlowParams::Source::model}, {"frame", FlowParams::Source::frame}},
              "flow from the model rendered in its last pose, or from the previous frame"),
       number("flow.render_subsample", &P::flow, &W::render_subsample,
-             "flow.source model: render the model at 1/N of the frame's size"),
+             "flow.source model: render the model at 1/N of the frame's size (0: at DIS's "
+             "finest level, 2^finest_scale; 1: full size, discs)"),
       number("flow.consistency_px", &P::flow, &W::consistency_px,
              "forward-backward check threshold"),
       number("flow.huber_px", &P::flow, &W::huber_px, "flow residuals beyond this are robust"),

@@ -59,8 +59,8 @@ std::string TrackerParams::validate() const {
   if (flow.refine_iterations < -1 || flow.refine_iterations > 100)
     return "flow.refine_iterations must be -1 (the preset's) or 0 to 100";
   if (flow.patch_stride > 64) return "flow.patch_stride must be 0 (the preset's) to 64";
-  if (flow.render_subsample < 1 || flow.render_subsample > 8)
-    return "flow.render_subsample must be 1 to 8";
+  if (flow.render_subsample > 16)
+    return "flow.render_subsample must be 0 (DIS's finest level: 2^finest_scale) to 16";
   if (!positive(fusion.merge_distance_m)) return "fusion.merge_distance_m must be positive";
   if (!(fusion.merge_normal_angle_rad > 0 && fusion.merge_normal_angle_rad <= 3.1416))
     return "fusion.merge_normal_angle_rad must be in (0, pi]";

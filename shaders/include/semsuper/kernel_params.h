@@ -115,6 +115,10 @@ struct MorphParams {
   float max_offset_px;   // farther from its region than this, a surfel is mislabelled: no term
   uint listed;           // 1: invocation k evaluates sample candidates[k] (row_count of them)
   uint mark;             // 1 (listed 0): candidates[k] = 1 where sample k is not deep inside
+  uint class_slots;      // where each class is in the nearest-boundary maps (BoundaryParams)
+  uint pad0;
+  uint pad1;
+  uint pad2;
 };
 
 // flow_terms: optical-flow correspondence rows, 2 per sample (u then v).
@@ -131,13 +135,27 @@ struct FlowTermsParams {
   uint pad2;
 };
 
+// point_splat: the model's surfel centres binned into the pixels of a (reduced) camera, the
+// front layer's grey averaged: the flow term's reference image at DIS's matching resolution.
+struct PointSplatParams {
+  CameraParams camera;
+  uint surfel_count;
+  uint pass_index;        // 0: front depth, 1: front index and the front layer's sums, 2: resolve
+  uint class_groups;      // of the surfel scores (0: no labels)
+  float layer_depth_rel;  // in the front layer: depth <= front depth * (1 + this)
+  float near_m;           // nearer surfels are not drawn
+  uint pad0;
+  uint pad1;
+  uint pad2;
+};
+
 // class_boundaries: seeds for the jump flood. Pixel p of class c is a boundary pixel of c when a
-// 4-neighbour has another class. One image holds classes first_class .. first_class + 3.
+// 4-neighbour has another class. One image holds 4 slots (the classes of class_slots there).
 struct BoundaryParams {
   uint width;
   uint height;
-  uint first_class;
-  uint class_count;
+  uint group;        // the image: slots 4 group .. 4 group + 3
+  uint class_slots;  // nibble c: the slot of class c, 0xf: not held (ClassSlots)
 };
 
 // jump_flood: one pass with the given step over packed nearest-seed images (4 classes each).

@@ -9,6 +9,7 @@
 #include "energy_term.h"
 #include "semsuper/tracker/flow_terms.h"
 #include "semsuper/tracker/optical_flow.h"
+#include "semsuper/tracker/point_splat.h"
 #include "semsuper/tracker/splat_renderer.h"
 
 namespace semsuper::tracker {
@@ -90,15 +91,21 @@ class FlowTerm final : public EnergyTerm {
     prev_labels_ = std::move(labels);
   }
 
-  // flow.source model: the "previous image" is the model splat-rendered from the tracking
-  // camera (its own submission: the preprocessing is still being recorded), with the rendered
-  // depth, and pixels no surfel covers excluded; at 1/render_subsample of the frame's size,
-  // each rendered pixel repeated over the frame pixels it stands for.
+  // flow.source model: the "previous image" is the model rendered from the tracking camera
+  // (its own submission: the preprocessing is still being recorded), with the rendered depth,
+  // and pixels no surfel covers excluded; at 1/d of the frame's size (flow.render_subsample; 0:
+  // 2^finest_scale, the level DIS matches at), each rendered pixel repeated over the d x d frame
+  // pixels it stands for. At full size the surfels are splatted as discs; smaller, their centres
+  // are binned (point_splat: the box filter DIS's pyramid would make of the full-size image;
+  // one disc a pixel aliased and tracked worse, docs/flow.md).
   void render_model(const TermFrame& f) {
     const std::uint32_t W = f.camera.width, H = f.camera.height;
     // A rendered pixel j stands for frame pixels d j ... d j + d - 1, its centre at
     // d j + (d - 1) / 2.
-    const std::uint32_t d = params_.render_subsample;
+    const std::uint32_t d =
+        params_.render_subsample > 0
+            ? params_.render_subsample
+            : 1u << static_cast<std::uint32_t>(std::max(params_.finest_scale, 0));
     CameraIntrinsics cam = f.camera;
     cam.width = (W + d - 1) / d;
     cam.height = (H + d - 1) / d;
@@ -107,37 +114,54 @@ class FlowTerm final : public EnergyTerm {
     cam.cx = (cam.cx + 0.5f) / d - 0.5f;
     cam.cy = (cam.cy + 0.5f) / d - 0.5f;
     const std::uint32_t w = cam.width, h = cam.height;
-    if (!renderer_) {
-      renderer_ = std::make_unique<SplatRenderer>(ctx_, w, h);
-      own_ = std::make_unique<engine::Recorder>(ctx_);
-    }
+    if (!own_) own_ = std::make_unique<engine::Recorder>(ctx_);
+    const engine::Buffer* scores = f.surfels.class_groups > 0 ? f.surfels.scores : nullptr;
     own_->begin();
     own_->begin_stage("flow_render");
-    // The renderer's default discs: 2 px ones cost less (115 -> 70 ms) but tracked the whole of
-    // lab worse (1.73 -> 1.85 px; docs/flow.md). Only colour, label and depth are used.
-    SplatSettings settings;
-    settings.colour_only = true;
-    renderer_->record(*own_, RenderView{cam}, settings, f.surfels.count, *f.surfels.positions,
-                      *f.surfels.normals, *f.surfels.colours,
-                      f.surfels.class_groups > 0 ? f.surfels.scores : nullptr,
-                      f.surfels.class_groups, Palette{});
+    if (d == 1) {
+      if (!renderer_) renderer_ = std::make_unique<SplatRenderer>(ctx_, w, h);
+      // The renderer's default discs: 2 px ones cost less (115 -> 70 ms) but tracked the whole
+      // of lab worse (1.73 -> 1.85 px; docs/flow.md). Only colour, label and depth are used.
+      SplatSettings settings;
+      settings.colour_only = true;
+      renderer_->record(*own_, RenderView{cam}, settings, f.surfels.count, *f.surfels.positions,
+                        *f.surfels.normals, *f.surfels.colours, scores, f.surfels.class_groups,
+                        Palette{});
+    } else {
+      if (!points_) points_ = std::make_unique<PointSplatKernel>(ctx_, w, h);
+      PointSplatSettings settings;
+      settings.layer_depth_rel = params_.max_depth_gap_rel;
+      points_->record(*own_, cam, settings, f.surfels.count, *f.surfels.positions,
+                      *f.surfels.colours, scores, f.surfels.class_groups);
+    }
     own_->end_stage();
     own_->submit_and_wait();
-    const SplatImages img = renderer_->download();
     const std::size_t n = std::size_t{W} * H;
     prev_grey_.assign(n, 0.5f);
     prev_depth_.assign(n, 0.0f);
     prev_excluded_.assign(n, 1);
     prev_labels_.assign(n, 255);
+    // (grey, depth, label, covered) per rendered pixel.
+    std::vector<glm::vec4> texels(std::size_t{w} * h);
+    if (d == 1) {
+      const SplatImages img = renderer_->download();
+      for (std::size_t i = 0; i < texels.size(); ++i) {
+        const glm::vec4& c = img.colour[i];
+        if (c.a >= 0.5f)
+          texels[i] = glm::vec4((c.r + c.g + c.b) / 3.0f, img.depth[i], img.attributes[i].x, 1.0f);
+      }
+    } else {
+      texels = points_->download();
+    }
     // Each rendered pixel repeated over the d x d frame pixels it stands for.
     for (std::uint32_t y = 0; y < H; ++y)
       for (std::uint32_t x = 0; x < W; ++x) {
         const std::size_t o = std::size_t{y} * W + x, i = std::size_t{y / d} * w + x / d;
-        if (img.colour[i].a < 0.5f) continue;
-        prev_labels_[o] = static_cast<std::uint8_t>(std::min(img.attributes[i].x, 255.0f));
-        const glm::vec4& c = img.colour[i];
-        prev_grey_[o] = (c.r + c.g + c.b) / 3.0f;
-        prev_depth_[o] = img.depth[i];
+        const glm::vec4& t = texels[i];
+        if (t.w < 0.5f) continue;
+        prev_labels_[o] = static_cast<std::uint8_t>(std::min(t.z, 255.0f));
+        prev_grey_[o] = t.x;
+        prev_depth_[o] = t.y;
         prev_excluded_[o] = 0;
       }
   }
@@ -168,7 +192,8 @@ class FlowTerm final : public EnergyTerm {
   OpticalFlow flow_;
   FlowSettings settings_;
   std::unique_ptr<engine::Image> map_;
-  std::unique_ptr<SplatRenderer> renderer_;  // flow.source model
+  std::unique_ptr<SplatRenderer> renderer_;   // flow.source model at full size
+  std::unique_ptr<PointSplatKernel> points_;  // flow.source model at 1/render_subsample
   std::unique_ptr<engine::Recorder> own_;
   bool has_map_ = false;
   std::vector<float> prev_grey_, prev_depth_;

@@ -1,6 +1,6 @@
 // The semantic morphing loss (paper eq. 6): per frame the nearest boundary pixel of every class
-// (nearest_boundary), per evaluation morph_terms: the frame's first evaluation marks the
-// samples that are not deep inside their region, the later ones visit only those.
+// present in the frame (nearest_boundary), per evaluation morph_terms: the frame's first evaluation
+// marks the samples that are not deep inside their region, the later ones visit only those.
 #include <algorithm>
 #include <cmath>
 
@@ -37,8 +37,12 @@ class MorphTerm final : public EnergyTerm {
     if (!nearest_)
       nearest_ =
           std::make_unique<NearestBoundaryKernel>(ctx_, f.camera.width, f.camera.height, reach_px_);
+    // Maps only for the classes the frame's labels hold (an absent class has no boundary).
+    slots_ = f.labels.empty() ? ClassSlots::all(f.class_count)
+                              : ClassSlots::present(f.labels, f.class_count);
+    settings_.class_slots = slots_.packed;
     rec.begin_stage("nearest_boundary");
-    nearest_->record(rec, *f.maps.labels, f.class_count);
+    nearest_->record(rec, *f.maps.labels, slots_);
     rec.end_stage();
   }
 
@@ -60,8 +64,8 @@ class MorphTerm final : public EnergyTerm {
     ensure(ctx_, partials_, std::size_t{std::max(groups_, 1u)} * 2);
     rec.begin_stage("morph_terms");
     kernel_.record(rec, f.camera, f.surfels, nodes, f.maps, nearest_->result(0),
-                   nearest_->result(f.surfels.class_groups > 1 ? 1 : 0), stride, settings_,
-                   rows_.buffer(), partials_.buffer(), row_pairs_.buffer(), visit);
+                   nearest_->result(slots_.groups > 1 ? 1 : 0), stride, settings_, rows_.buffer(),
+                   partials_.buffer(), row_pairs_.buffer(), visit);
     rec.end_stage();
   }
 
@@ -95,6 +99,7 @@ class MorphTerm final : public EnergyTerm {
   std::uint32_t max_samples_, reach_px_;
   MorphSettings settings_;
   std::unique_ptr<NearestBoundaryKernel> nearest_;  // sized by the first frame it prepares
+  ClassSlots slots_;                                // this frame's classes in the maps
   engine::TypedBuffer<float> rows_, partials_;
   engine::TypedBuffer<std::uint32_t> row_pairs_, marks_, list_;
   std::uint32_t groups_ = 0, samples_ = 0, listed_count_ = 0;

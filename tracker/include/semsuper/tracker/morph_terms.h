@@ -27,11 +27,14 @@ struct MorphSettings {
   bool soft_labels = false;
   /// Farther than this from its class region, a surfel is taken as mislabelled: no term.
   float max_offset_px = 1e9f;
+  /// Where each class's map is in `nearest` (ClassSlots::packed; default: class c in slot c).
+  std::uint32_t class_slots = 0x76543210u;
 };
 
 /// Rows of the morphing loss, 2 per sample with a term (u then v), icp_terms' layout, compact
 /// and in sample order, float [2] = the sample index (uint bits). `nearest`: one map per class
-/// group (as NearestBoundaryKernel::result); labels / excluded per pixel.
+/// slot group (as NearestBoundaryKernel::result, slots by settings.class_slots); labels /
+/// excluded per pixel.
 TermRows morph_terms_reference(const CameraIntrinsics& camera, const Rigid& global,
                                std::span<const GpuNode> nodes, const SurfelArrays& surfels,
                                std::span<const std::uint32_t> labels,
@@ -47,7 +50,7 @@ TermRows morph_terms_reference(const CameraIntrinsics& camera, const Rigid& glob
 std::vector<std::uint32_t> morph_candidates_reference(
     const CameraIntrinsics& camera, const SurfelArrays& surfels,
     std::span<const std::uint32_t> labels, std::span<const std::vector<glm::uvec4>> nearest,
-    std::uint32_t stride);
+    std::uint32_t stride, std::uint32_t class_slots = 0x76543210u);
 
 /// Which samples a morph_terms dispatch visits: every one (mark, if set, receives one uint per
 /// sample: 1 for the candidates of morph_candidates_reference, 0 for the others), or the
@@ -69,11 +72,11 @@ class MorphTermsKernel {
     return (samples + kLocalSize - 1) / kLocalSize;
   }
   /// Reads the surfels' positions, skinning and scores, the frame's points, labels, exclusion
-  /// and scores, and the nearest-boundary maps (nearest1 may be nearest0 with at most 4
-  /// classes). rows: >= 2 * samples * kIcpRowFloats floats, written compactly (see
-  /// morph_terms.comp); row_pairs: one uint, zeroed here, then the number of row pairs written;
-  /// partials: >= 2 * group_count floats (of the samples visited: `samples.listed` with a
-  /// list). The rows are the same whether a sample was visited through the list or not.
+  /// and scores, and the nearest-boundary maps (slots by settings.class_slots; nearest1 may be
+  /// nearest0 with at most 4 classes held). rows: >= 2 * samples * kIcpRowFloats floats, written
+  /// compactly (see morph_terms.comp); row_pairs: one uint, zeroed here, then the number of row
+  /// pairs written; partials: >= 2 * group_count floats (of the samples visited: `samples.listed`
+  /// with a list). The rows are the same whether a sample was visited through the list or not.
   void record(engine::Recorder& rec, const CameraIntrinsics& camera, const SurfelBuffers& surfels,
               const NodeTables& nodes, const FrameMaps& frame, const engine::Image& nearest0,
               const engine::Image& nearest1, std::uint32_t stride, const MorphSettings& settings,

@@ -190,9 +190,11 @@ struct FlowParams {
   /// in docs/results.md.
   enum class Source { model, frame } source = Source::model;
   /// flow.source model: the model is rendered at 1/N of the frame's width and height and each
-  /// rendered pixel stands for N x N (1: full resolution). At 2 the rendering costs a third, and
-  /// lab / large-deformation track 0.07 / 0.18 px worse (docs/flow.md).
-  std::uint32_t render_subsample = 1;
+  /// rendered pixel stands for N x N; 0: N = 2^finest_scale, the level DIS matches at (2 at 640
+  /// px, 4 at 1280). At N = 1 the surfels are splatted as discs; at N > 1 their centres are
+  /// binned and the front layer averaged (point_splat: a box filter, as DIS's pyramid filters a
+  /// full-size image; discs at half size aliased and tracked lab 0.07 px worse, docs/flow.md).
+  std::uint32_t render_subsample = 0;
   /// Forward-backward check: |f(p) + b(p + f(p))| above this (pixels) gives no target.
   float consistency_px = 1.0f;
   /// Residuals beyond this many pixels are down-weighted (Huber, by IRLS weights); 6 rather
