@@ -66,12 +66,13 @@ add_executable(semsuper_gpu_tests
   gpu/test_render_loss.cpp
   gpu/test_tracker_end_to_end.cpp
   gpu/test_tracker_exclusion.cpp
+  gpu/test_pipeline_run.cpp
   gpu/test_tracker_labels_only.cpp
   gpu/test_semantic_tracking.cpp
   gpu/test_large_motion.cpp)
 target_include_directories(semsuper_gpu_tests PRIVATE support)
 target_compile_definitions(semsuper_gpu_tests PRIVATE SEMSUPER_TEST_DEVICE="${SEMSUPER_TEST_DEVICE}")
-target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::synth semsuper::shaders
+target_link_libraries(semsuper_gpu_tests PRIVATE semsuper::tracker semsuper::pipeline semsuper::synth semsuper::shaders
                       Catch2::Catch2 semsuper_warnings)
 catch_discover_tests(semsuper_gpu_tests TEST_PREFIX "gpu: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${SEMSUPER_TEST_ENV}")

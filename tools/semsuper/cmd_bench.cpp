@@ -35,6 +35,14 @@ namespace semsuper::tools {
 
 namespace {
 
+// Timed runs read each frame before tracking it, not beside: the stage timings are the
+// tracker's alone (the synthetic scene renders on the host).
+TrackingControl timed_control() {
+  TrackingControl control;
+  control.prefetch = false;
+  return control;
+}
+
 namespace fs = std::filesystem;
 
 // One row of the ablation: a method preset with some terms switched. `id` names it in --rows.
@@ -461,9 +469,10 @@ int run_scaling(const cli::Args& args) {
     }
     Progress progress(preset + " " + std::to_string(w) + "x" + std::to_string(h),
                       static_cast<std::uint32_t>(source.count));
-    const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
-      progress.update(static_cast<std::uint32_t>(d));
-    });
+    const auto run = run_tracking(
+        context, source, params,
+        [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); }, {},
+        timed_control());
     throw_if_failed(run);
     points.push_back({w, h, run.median_surfels, run.median_frame_ms, run.median_device_ms,
                       run.median_host_ms, run.median_dispatches,
@@ -543,9 +552,10 @@ int run_bench(const cli::Args& args) {
   std::printf("semsuper bench: preset %s, %zu frames, %ux%u on %s\n", preset.c_str(), source.count,
               source.camera.width, source.camera.height, context.info().name.c_str());
   Progress progress("bench", static_cast<std::uint32_t>(source.count));
-  const auto run = run_tracking(context, source, params, [&](std::size_t d, std::size_t) {
-    progress.update(static_cast<std::uint32_t>(d));
-  });
+  const auto run = run_tracking(
+      context, source, params,
+      [&](std::size_t d, std::size_t) { progress.update(static_cast<std::uint32_t>(d)); }, {},
+      timed_control());
   throw_if_failed(run);
   const std::string out = args.get_or("out", "bench.json");
   write_run_summary(out, run, method_from(args), context, run.params_used);

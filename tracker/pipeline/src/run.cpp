@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <map>
 #include <stdexcept>
 
@@ -263,24 +264,45 @@ TrackingRun run_tracking(engine::Context& context, const FrameSource& src,
                          const FrameHook& hook, const TrackingControl& control) {
   Run r(context, src, params, control);
   const std::size_t total = r.progress_total(src.count);
-  for (std::size_t i = 0; i < src.count; ++i) {
-    std::optional<io::Frame> f;
+  // A frame read, or why it could not be.
+  struct Loaded {
+    std::optional<io::Frame> frame;
+    std::string error;
+  };
+  const auto load = [&src](std::size_t i) {
+    Loaded l;
     try {
-      f = src.load(i);
+      l.frame = src.load(i);
     } catch (const std::exception& e) {
-      r.skip(e.what(), control.strict);  // strict: the caller's error line says it
-      if (control.strict) return r.finish(RunEnd::partial, e.what());
+      l.error = e.what();
     }
-    if (f) {
+    return l;
+  };
+  // With prefetch, frame i + 1 is read while frame i is tracked: one read at a time, in order,
+  // so a source's loads see what they saw before (a synthetic scene renders frame by frame).
+  const bool prefetch = control.prefetch.value_or(context.info().type != "cpu");
+  std::future<Loaded> next;
+  if (prefetch && src.count > 0) next = std::async(std::launch::async, load, 0);
+  const auto end = [&](RunEnd how, const std::string& reason) {
+    if (next.valid()) next.wait();  // the frame read ahead is not needed; nothing reads beside
+    return r.finish(how, reason);
+  };
+  for (std::size_t i = 0; i < src.count; ++i) {
+    Loaded l = next.valid() ? next.get() : load(i);
+    if (prefetch && i + 1 < src.count) next = std::async(std::launch::async, load, i + 1);
+    if (!l.frame) {
+      r.skip(l.error, control.strict);  // strict: the caller's error line says it
+      if (control.strict) return end(RunEnd::partial, l.error);
+    } else {
       try {
-        const auto& report = r.step(*f);
+        const auto& report = r.step(*l.frame);
         if (hook) hook(report);
       } catch (const std::exception& e) {  // the frames done are kept, the run ends
-        return r.finish(RunEnd::failed, e.what());
+        return end(RunEnd::failed, e.what());
       }
     }
     if (progress) progress(i + 1, total);
-    if (control.stop && control.stop()) return r.finish(RunEnd::interrupted);
+    if (control.stop && control.stop()) return end(RunEnd::interrupted, {});
   }
   return r.finish(RunEnd::complete, {}, progress);
 }

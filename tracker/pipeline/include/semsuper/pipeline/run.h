@@ -158,6 +158,12 @@ struct TrackingControl {
   /// at the first frame. The outputs (predictions, model, medians) stay the forward pass's.
   bool cycle = false;
   std::uint32_t cycle_grid = 10;
+  /// run_tracking reads the next frame (decoding, stereo depth, the segmentation network) on a
+  /// second thread while this one is tracked; the frames and the run are the same either way.
+  /// Unset: on when the device is a GPU, whose work leaves the host's cores free; off on a CPU
+  /// device, where the two contend (lavapipe, 2 cores: 10 SurgT frames 10.6 s -> 13.3 s with
+  /// it, docs/performance.md). `bench` turns it off for its timed runs.
+  std::optional<bool> prefetch;
 };
 
 /// A run, frame by frame: what run_tracking does with a source whose frames it reads, for a
