@@ -17,12 +17,13 @@
 namespace semsuper::pipeline {
 
 struct RunInput {
-  io::FrameSource source;                 ///< its load() reads from `owner`
+  io::FrameSource source;                 ///< a folder's load() reads from `owner`
   std::optional<tool::ToolRun> tool_run;  ///< when the input has kinematics
   std::string name;                       ///< the folder or bag, for reports
   std::string stereo;                     ///< depth from stereo: the calibration's description
-  std::shared_ptr<void> owner;            ///< the dataset / bag and the stereo matcher
-  const io::Dataset* dataset = nullptr;   ///< a folder's dataset (in `owner`); null for a bag
+  /// A folder's dataset and stereo matcher (a bag's source holds its recording itself).
+  std::shared_ptr<void> owner;
+  const io::Dataset* dataset = nullptr;  ///< a folder's dataset (in `owner`); null for a bag
 };
 
 struct FolderOptions {
