@@ -235,6 +235,50 @@ TEST_CASE("linear solver: every solver's step is bit for bit the same on one thr
   }
 }
 
+TEST_CASE("linear solver: a solver kept across solves and builds steps as a fresh one does",
+          "[solver][linear]") {
+  // CG keeps its work vectors, coarse factorisation and helper thread from one solve to the
+  // next (a frame's Gauss-Newton steps): a second damping, then a new build with other rows,
+  // must give the fresh solver's step bit for bit, on two threads and on one.
+  const auto graph = grid_graph(20, 0.005f);
+  const tracker::SolverParams weights;
+  const auto params = tracker::DeformationParams::identity(graph.size());
+  const std::uint32_t kRows = 6000;
+  const auto nodes = static_cast<std::uint32_t>(graph.size());
+  const auto rows_a = rows_with_padding(kRows, nodes, 29),
+             rows_b = rows_with_padding(kRows, nodes, 31);
+  const tracker::NormalEquations::Rows a{rows_a, kRows}, b{rows_b, kRows};
+  auto fresh = [&](const tracker::NormalEquations::Rows& rows, double mu, Linear kind,
+                   bool parallel) {
+    tracker::NormalEquations ne(graph.size() + 1);
+    ne.set_parallel(parallel);
+    configure(ne, kind, &graph);
+    ne.set_cg(1e-6, 500);
+    ne.add_terms(std::span(&rows, 1), graph, params, weights);
+    std::vector<double> delta;
+    REQUIRE(ne.solve(mu, delta));
+    return delta;
+  };
+  for (const Linear kind : kAll)
+    for (const bool parallel : {true, false}) {
+      INFO(name_of(kind) << (parallel ? ", two threads" : ", one thread"));
+      tracker::NormalEquations ne(graph.size() + 1);
+      ne.set_parallel(parallel);
+      configure(ne, kind, &graph);
+      ne.set_cg(1e-6, 500);
+      std::vector<double> delta;
+      ne.add_terms(std::span(&a, 1), graph, params, weights);
+      REQUIRE(ne.solve(1e-3, delta));
+      CHECK(delta == fresh(a, 1e-3, kind, parallel));
+      REQUIRE(ne.solve(1e-1, delta));  // the same matrix, more damping
+      CHECK(delta == fresh(a, 1e-1, kind, parallel));
+      ne.clear();  // a new build
+      ne.add_terms(std::span(&b, 1), graph, params, weights);
+      REQUIRE(ne.solve(1e-3, delta));
+      CHECK(delta == fresh(b, 1e-3, kind, parallel));
+    }
+}
+
 TEST_CASE("linear solver: a system that is not finite fails the solve, for each solver",
           "[solver][linear]") {
   for (const Linear kind : kAll) {

@@ -32,18 +32,16 @@ bool NormalEquations::solve(double mu, std::vector<double>& delta) {
     diag_.assign(n, 0.0);
     a_->pairs.clear();
     // In (a, b) order: CG's product then walks x and y forward.
-    struct Stored {
-      std::pair<std::uint32_t, std::uint32_t> key;
-      const double* values;
-    };
-    std::vector<Stored> stored;
+    using Stored = Assembled::Stored;
+    std::vector<Stored>& stored = a_->stored;  // kept across builds, as the values
+    stored.clear();
     for (const Part& part : parts_)
       for (std::size_t k = 0; k < part.keys.size(); ++k)
         if (!fixed(part.keys[k].first) && !fixed(part.keys[k].second))
           stored.push_back({part.keys[k], &part.data[k * kStoredBlock]});
     std::sort(stored.begin(), stored.end(),
               [](const Stored& x, const Stored& y) { return x.key < y.key; });
-    a_->values.assign(stored.size() * kStored, 0.0);
+    a_->values.resize(stored.size() * kStored);  // every value copied below
     for (std::size_t k = 0; k < stored.size(); ++k) {
       const auto [a, b] = stored[k].key;
       a_->pairs.push_back(stored[k].key);

@@ -120,6 +120,12 @@ class CgSolver final : public LinearSolver {
   std::vector<Entry> prolongation_;
   std::vector<std::uint32_t> prolongation_begin_;
   std::uint32_t iterations_ = 0;
+  // Kept across solves (sized per solve, allocated once).
+  std::unique_ptr<detail::StepHelper> helper_;
+  std::vector<double> x8_, partial_;
+  std::vector<M7> block_inverse_;
+  Eigen::MatrixXd coarse_damped_;
+  Eigen::VectorXd x_, r_, z_, t_, p_, rc_, inv_d_;
 };
 
 bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_in,
@@ -134,7 +140,10 @@ bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_i
   // same sums on one.
   const bool parallel = options_.parallel && pairs.size() >= NormalEquations::kParallelBlocks &&
                         std::thread::hardware_concurrency() > 1;
-  detail::StepHelper helper(parallel);
+  // One helper thread for the solver's life (a frame's solves), not one a solve.
+  if (parallel && !helper_) helper_ = std::make_unique<detail::StepHelper>(true);
+  detail::StepHelper serial(false);
+  detail::StepHelper& helper = parallel ? *helper_ : serial;
   constexpr std::uint32_t kChunks = 4;
   std::size_t chunk_begin[kChunks + 1] = {0};
   {
@@ -147,37 +156,47 @@ bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_i
     }
     chunk_begin[kChunks] = pairs.size();
   }
-  // Sized here: a chunk must not allocate (nor throw) on the helper thread.
-  std::vector<double> x8(blocks * 8, 0.0), partial(kChunks * blocks * 8);
+  // Sized here, kept across solves: a chunk must not allocate (nor throw) on the helper thread,
+  // and fresh pages cost more than the arithmetic on them.
+  x8_.assign(blocks * 8, 0.0);
+  partial_.resize(kChunks * blocks * 8);
   auto apply = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y) {
     for (std::size_t b = 0; b < blocks; ++b)
-      std::copy_n(&x[static_cast<Eigen::Index>(b * kBlock)], kBlock, &x8[b * 8]);
+      std::copy_n(&x[static_cast<Eigen::Index>(b * kBlock)], kBlock, &x8_[b * 8]);
     auto chunk = [&](std::uint32_t c) {
-      double* into = &partial[c * blocks * 8];
+      double* into = &partial_[c * blocks * 8];
       std::fill_n(into, blocks * 8, 0.0);
-      block_product(a_.values.data(), pairs.data(), chunk_begin[c], chunk_begin[c + 1], x8.data(),
+      block_product(a_.values.data(), pairs.data(), chunk_begin[c], chunk_begin[c + 1], x8_.data(),
                     into);
     };
     helper.run(kChunks, chunk);
-    y = d.cwiseProduct(x);
-    for (std::uint32_t c = 0; c < kChunks; ++c)
-      for (std::size_t b = 0; b < blocks; ++b)
-        for (int i = 0; i < kBlock; ++i)
-          y[static_cast<Eigen::Index>(b * kBlock + i)] += partial[(c * blocks + b) * 8 + i];
+    // y = D x + the chunks' sums, in chunk order (one pass).
+    const double* part = partial_.data();
+    const std::size_t stride = blocks * 8;
+    for (std::size_t b = 0; b < blocks; ++b)
+      for (int i = 0; i < kBlock; ++i) {
+        const auto e = static_cast<Eigen::Index>(b * kBlock + i);
+        const std::size_t at = b * 8 + i;
+        double v = d[e] * x[e];
+        for (std::uint32_t c = 0; c < kChunks; ++c) v += part[c * stride + at];
+        y[e] = v;
+      }
   };
   // Preconditioned conjugate gradients, step for step as Eigen's ConjugateGradient.
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(N);
+  Eigen::VectorXd& x = x_;
+  x.setZero(N);
   iterations_ = 0;
   const double rhs_norm2 = rhs.squaredNorm();
   if (!std::isfinite(rhs_norm2)) return false;  // (a zero step would pass for a solution)
   if (rhs_norm2 > 0) {
-    const Eigen::VectorXd inv_d = d.cwiseInverse();
+    inv_d_ = d.cwiseInverse();
+    const Eigen::VectorXd& inv_d = inv_d_;
     // With a coarse space (additive two-level): z = B^-1 r + P (P^T (A + damping) P)^-1 P^T r,
-    // B the damped 7x7 diagonal blocks.
-    Eigen::LLT<Eigen::MatrixXd> coarse;
+    // B the damped 7x7 diagonal blocks. Factorised in place in a matrix kept across solves.
     const bool two_level = coarse_matrix_.rows() > 0;
     if (two_level) {
-      Eigen::MatrixXd c = coarse_matrix_;
+      coarse_damped_ = coarse_matrix_;
+      Eigen::MatrixXd& c = coarse_damped_;
       for (std::size_t b = 0; b < blocks; ++b) {  // + P^T D P
         const Eigen::Index ib = kBlock * coarse_space.aggregate[b];
         for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e)
@@ -187,13 +206,17 @@ bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_i
               c(ib + p.col, ib + q.col) += p.value * d[kBlock * b + p.row] * q.value;
           }
       }
-      coarse.compute(c);
+    } else {
+      coarse_damped_.resize(0, 0);
     }
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> coarse(coarse_damped_);
     const bool use_coarse = two_level && coarse.info() == Eigen::Success;
     const bool use_blocks = use_coarse || options_.kind == SolverParams::Linear::cg_block_jacobi;
-    Eigen::VectorXd rc(use_coarse ? coarse_matrix_.rows() : 0);
+    rc_.resize(use_coarse ? coarse_matrix_.rows() : 0);
+    Eigen::VectorXd& rc = rc_;
     // B^-1 per block (Jacobi where a block does not factorise).
-    std::vector<M7> block_inverse(use_blocks ? blocks : 0);
+    block_inverse_.resize(use_blocks ? blocks : 0);
+    std::vector<M7>& block_inverse = block_inverse_;
     for (std::size_t b = 0; b < block_inverse.size(); ++b) {
       M7 m = M7::Zero();
       if (a_.diagonal[b] >= 0)  // rows 8 apart (the values' padding)
@@ -248,9 +271,12 @@ bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_i
     };
     const double threshold = std::max(options_.cg_tolerance * options_.cg_tolerance * rhs_norm2,
                                       std::numeric_limits<double>::min());
-    Eigen::VectorXd r = rhs, z(N), t(N);
+    Eigen::VectorXd &r = r_, &z = z_, &t = t_, &p = p_;
+    r = rhs;
+    z.resize(N);
+    t.resize(N);
     precondition(r, z);
-    Eigen::VectorXd p = z;
+    p = z;
     double rz = r.dot(z);
     std::uint32_t i = 0;
     if (r.squaredNorm() >= threshold)

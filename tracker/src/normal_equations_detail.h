@@ -42,6 +42,11 @@ struct NormalEquations::Assembled {
   // two vectors); diagonal blocks without their diagonal.
   std::vector<double> values;
   std::vector<std::int64_t> diagonal;  // per block: its (b, b) entry of `pairs`, -1 if none
+  struct Stored {                      // the assembly's sort of the parts' blocks
+    std::pair<std::uint32_t, std::uint32_t> key;
+    const double* values;
+  };
+  std::vector<Stored> stored;
 };
 
 }  // namespace semsuper::tracker

@@ -29,7 +29,7 @@ class StepHelper {
   StepHelper(const StepHelper&) = delete;
   StepHelper& operator=(const StepHelper&) = delete;
   template <class F>
-  void run(std::uint32_t chunks, F& f) {
+  void run(std::uint32_t chunks, F& f) {  // chunks < 256
     if (!thread_.joinable()) {
       for (std::uint32_t c = 0; c < chunks; ++c) f(c);
       return;
@@ -39,7 +39,7 @@ class StepHelper {
     done_.store(0, std::memory_order_relaxed);
     claim_.store((++generation_ << 32) | (std::uint64_t{chunks} << 16), std::memory_order_release);
     claim_.notify_one();
-    work(generation_);
+    work(generation_, false);
     const auto start = std::chrono::steady_clock::now();
     for (std::uint32_t d; (d = done_.load(std::memory_order_acquire)) != chunks;)
       if (std::chrono::steady_clock::now() - start > kSpin)
@@ -48,18 +48,21 @@ class StepHelper {
 
  private:
   static constexpr auto kSpin = std::chrono::microseconds(50);
-  // claim_: generation (32 bits), chunks (16), next chunk (16).
+  // claim_: generation (32 bits), chunks (16), claimed from the front (8), from the back (8).
   static std::uint32_t generation_of(std::uint64_t c) {
     return static_cast<std::uint32_t>(c >> 32);
   }
   static std::uint32_t chunks_of(std::uint64_t c) { return (c >> 16) & 0xffff; }
-  static std::uint32_t next_of(std::uint64_t c) { return c & 0xffff; }
-  void work(std::uint64_t generation) {
+  static std::uint32_t front_of(std::uint64_t c) { return (c >> 8) & 0xff; }
+  static std::uint32_t back_of(std::uint64_t c) { return c & 0xff; }
+  void work(std::uint64_t generation, bool from_back) {
     std::uint64_t c = claim_.load(std::memory_order_acquire);
-    while (generation_of(c) == static_cast<std::uint32_t>(generation) && next_of(c) < chunks_of(c))
-      if (claim_.compare_exchange_weak(c, c + 1, std::memory_order_acq_rel,
+    while (generation_of(c) == static_cast<std::uint32_t>(generation) &&
+           front_of(c) + back_of(c) < chunks_of(c))
+      if (claim_.compare_exchange_weak(c, c + (from_back ? 1 : 0x100), std::memory_order_acq_rel,
                                        std::memory_order_acquire)) {
-        task_(context_, next_of(c));  // task_ was written before the claimed generation
+        // task_ was written before the claimed generation
+        task_(context_, from_back ? chunks_of(c) - 1 - back_of(c) : front_of(c));
         if (done_.fetch_add(1, std::memory_order_acq_rel) + 1 == chunks_of(c)) done_.notify_one();
         c = claim_.load(std::memory_order_acquire);
       }
@@ -71,7 +74,7 @@ class StepHelper {
       const std::uint64_t c = claim_.load(std::memory_order_acquire);
       if (generation_of(c) != seen) {
         seen = generation_of(c);
-        work(seen);
+        work(seen, true);
         idle = std::chrono::steady_clock::now();
       } else if (stop_.load(std::memory_order_acquire)) {
         return;
