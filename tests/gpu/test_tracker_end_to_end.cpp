@@ -255,6 +255,51 @@ TEST_CASE("tracker: a scene at 1 m tracks with the default parameters (scene sca
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
+TEST_CASE("tracker: the scene scale waits for the first frame with depth", "[tracker][e2e]") {
+  // A 1 m scene whose first two frames have no depth (a camera starting up): the scale is
+  // decided by frame 2, the first with depth, as if the recording started there.
+  const synth::SceneGenerator gen([] {
+    auto p = synth::preset("tiny");
+    p.frames = 4;
+    return p;
+  }());
+  auto params = tracker::method_preset("super");
+  tracker::Tracker tr(test::gpu(), test::intrinsics_of(gen.camera()), params);
+  CHECK(tr.params().scene_scale == 0.0f);  // auto, not yet known
+  CHECK(tr.snapshot().size() == 0);
+  CHECK(tr.graph().size() == 0);
+  const std::vector<glm::vec2> pixel = {{80, 60}};
+  CHECK(tr.bind(pixel, 0.01f) == std::vector<std::int64_t>{-1});
+  float median = 0;
+  for (std::uint32_t k = 0; k < 4; ++k) {
+    auto f = gen.render(k);
+    if (k < 2) std::fill(f.depth_m.begin(), f.depth_m.end(), 0.0f);
+    for (auto& z : f.depth_m) z *= 10.0f;
+    if (k == 2) {
+      std::vector<float> v;
+      for (const float z : f.depth_m)
+        if (z > 0) v.push_back(z);
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      median = v[v.size() / 2];
+    }
+    const auto r = tr.track({f.depth_m, f.rgb.pixels, {}, f.labels, f.probabilities, 4});
+    INFO("frame " << k);
+    CHECK(tr.frame_count() == k + 1);
+    if (k < 2) {
+      CHECK(r.status == tracker::FrameStatus::no_valid_pixels);
+      CHECK(tr.params().scene_scale == 0.0f);
+    } else {
+      CHECK(r.status ==
+            (k == 2 ? tracker::FrameStatus::initialised : tracker::FrameStatus::tracked));
+      CHECK(tr.params().scene_scale == Approx(tracker::auto_scene_scale(median)));
+      CHECK(tr.params().scene_scale > 5.0f);
+      CHECK(tr.params().max_depth_m == Approx(params.max_depth_m * tr.params().scene_scale));
+    }
+  }
+  CHECK(tr.snapshot().size() > 0);
+  REQUIRE_NO_VALIDATION_MESSAGES();
+}
+
 TEST_CASE("tracker: stale surfels are deleted on the device and the counts and ids agree",
           "[tracker][e2e]") {
   // Every surfel a frame does not merge into is deleted at once (no grace, no confidence is

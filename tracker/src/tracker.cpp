@@ -376,19 +376,25 @@ struct Tracker::Impl {
 };
 
 Tracker::Tracker(engine::Context& context, const CameraIntrinsics& camera,
-                 const TrackerParams& params) {
+                 const TrackerParams& params)
+    : context_(context), camera_(camera), given_(params) {
   if (const auto p = camera.validate(); !p.empty()) throw std::invalid_argument("camera: " + p);
   if (const auto p = params.validate(); !p.empty())
     throw std::invalid_argument("tracker parameters: " + p);
   // flow.finest_scale auto: fixed by the image width, so that params() (config.json) shows it.
-  TrackerParams p = params;
-  p.flow.finest_scale = finest_scale_for(params.flow, camera.width);
-  const bool scaled = p.scene_scale > 0 && p.scene_scale != 1.0f;
-  impl_ = std::make_unique<Impl>(context, camera, scaled ? scaled_to_scene(p, p.scene_scale) : p);
+  given_.flow.finest_scale = finest_scale_for(params.flow, camera.width);
+  if (given_.scene_scale > 0)
+    build(given_.scene_scale == 1.0f ? given_ : scaled_to_scene(given_, given_.scene_scale));
+}
+
+void Tracker::build(const TrackerParams& params) {
+  impl_ = std::make_unique<Impl>(context_, camera_, params);
+  impl_->excluded_classes = std::move(excluded_classes_);
+  impl_->frame = frames_before_build_;
 }
 
 const TrackerParams& Tracker::params() const {
-  return impl_->params;
+  return impl_ ? impl_->params : given_;
 }
 
 namespace {
@@ -407,38 +413,47 @@ float median_depth(std::span<const float> depth) {
 
 Tracker::~Tracker() = default;
 
+// Before the state is built (scene_scale auto, no frame with depth yet) the model is empty.
 const EdGraph& Tracker::graph() const {
-  return impl_->model.graph;
+  static const EdGraph none;
+  return impl_ ? impl_->model.graph : none;
 }
 void Tracker::exclude_classes(std::vector<bool> per_class) {
-  impl_->excluded_classes = std::move(per_class);
+  (impl_ ? impl_->excluded_classes : excluded_classes_) = std::move(per_class);
 }
 
 std::span<const std::uint8_t> Tracker::excluded() const {
+  if (!impl_) return {};
   return impl_->last_excluded;
 }
 
 std::size_t Tracker::frame_count() const {
-  return impl_->frame;
+  return impl_ ? impl_->frame : frames_before_build_;
 }
 SurfelArrays Tracker::snapshot() const {
-  return impl_->model.download();
+  return impl_ ? impl_->model.download() : SurfelArrays{};
 }
 
 FrameResult Tracker::track(const FrameInput& frame) {
   // scene_scale auto: fixed by the first frame with depth, before anything is built on it.
-  if (impl_->params.scene_scale == 0.0f && impl_->frame == 0 &&
-      frame.depth_m.size() == impl_->pixels) {
-    if (const float z = median_depth(frame.depth_m); z > 0) {
-      const float s = auto_scene_scale(z);
-      if (s == 1.0f)
-        impl_->params.scene_scale = 1.0f;
-      else {  // the excluded classes survive the rebuild
-        auto classes = std::move(impl_->excluded_classes);
-        impl_ = std::make_unique<Impl>(impl_->ctx, impl_->cam, scaled_to_scene(impl_->params, s));
-        impl_->excluded_classes = std::move(classes);
-      }
+  if (!impl_) {
+    const std::size_t pixels = std::size_t{camera_.width} * camera_.height;
+    if (frame.depth_m.size() != pixels || frame.rgb.size() != 3 * pixels ||
+        (!frame.excluded.empty() && frame.excluded.size() != pixels) ||
+        (!frame.labels.empty() && frame.labels.size() != pixels))
+      throw std::invalid_argument("Tracker::track: frame size does not match the camera");
+    const float z = median_depth(frame.depth_m);
+    if (!(z > 0)) {  // no depth: nothing to track or to scale by yet
+      FrameResult r;
+      r.status = FrameStatus::no_valid_pixels;
+      ++frames_before_build_;
+      r.wall_ms["total"] = 0.0;
+      return r;
     }
+    const float s = auto_scene_scale(z);
+    TrackerParams p = s == 1.0f ? given_ : scaled_to_scene(given_, s);
+    p.scene_scale = s;
+    build(p);
   }
   Impl& m = *impl_;
   FrameResult r;
@@ -496,6 +511,7 @@ FrameResult Tracker::track(const FrameInput& frame) {
 
 std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
                                         float max_distance_m) const {
+  if (!impl_) return std::vector<std::int64_t>(pixels.size(), -1);
   const Impl& m = *impl_;
   const SurfelArrays s = m.model.download();
   const auto last_points = m.points.download<glm::vec4>();  // still the last frame's
@@ -532,6 +548,7 @@ std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
 }
 
 std::vector<std::optional<glm::vec3>> Tracker::positions(std::span<const std::int64_t> ids) const {
+  if (!impl_) return std::vector<std::optional<glm::vec3>>(ids.size());
   const Impl& m = *impl_;
   const auto pos = m.model.positions.download();
   std::vector<std::optional<glm::vec3>> out;
@@ -547,6 +564,7 @@ std::vector<std::optional<glm::vec3>> Tracker::positions(std::span<const std::in
 
 std::vector<std::int64_t> Tracker::nearest_surfels(std::span<const glm::vec3> points,
                                                    float max_distance_m) const {
+  if (!impl_) return std::vector<std::int64_t>(points.size(), -1);
   const Impl& m = *impl_;
   const auto pos = m.model.positions.download();
   std::vector<std::int64_t> ids;
@@ -566,7 +584,7 @@ std::vector<std::int64_t> Tracker::nearest_surfels(std::span<const glm::vec3> po
 }
 
 std::vector<std::int64_t> Tracker::surfel_ids() const {
-  return impl_->model.ids;
+  return impl_ ? impl_->model.ids : std::vector<std::int64_t>{};
 }
 
 std::vector<std::optional<glm::vec2>> Tracker::project(std::span<const std::int64_t> ids) const {
@@ -575,7 +593,7 @@ std::vector<std::optional<glm::vec2>> Tracker::project(std::span<const std::int6
 
 std::vector<std::optional<glm::vec2>> Tracker::project(
     std::span<const std::optional<glm::vec3>> points) const {
-  const auto& c = impl_->cam;
+  const auto& c = camera_;
   std::vector<std::optional<glm::vec2>> out;
   for (const auto& q : points)
     if (q)
