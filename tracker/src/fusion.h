@@ -20,6 +20,8 @@ namespace semsuper::tracker {
 class Fusion {
  public:
   Fusion(engine::Context& context, const CameraIntrinsics& camera, const TrackerParams& params);
+  /// New parameters (the scene scale resolved): its kernels and buffers do not depend on them.
+  void set_params(const TrackerParams& params) { params_ = params; }
 
   /// Frame 0: the ED graph on the frame's points and one skinned surfel per valid pixel.
   void initialise(SurfelModel& model, const FrameMaps& maps, const FrameSemantics& semantics,

@@ -46,6 +46,17 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
+// The median of a frame's positive depths (0 when there are none).
+float median_depth(std::span<const float> depth) {
+  std::vector<float> v;
+  v.reserve(depth.size());
+  for (float z : depth)
+    if (z > 0 && std::isfinite(z)) v.push_back(z);
+  if (v.empty()) return 0.0f;
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
 // A term's report name: its component's without the kernel suffix (icp, morph, render, flow).
 std::string report_name(const EnergyTerm& term) {
   std::string name = term.name();
@@ -113,12 +124,35 @@ struct Tracker::Impl {
         frame_labels(c, pixels),
         model(c),
         fusion(c, k, p) {
-    terms.push_back(make_icp_term(c, p));
-    terms.push_back(make_morph_term(c, p));
-    terms.push_back(make_render_term(c, p, warp));
-    terms.push_back(make_flow_term(c, p));
+    make_terms();
+  }
+
+  // The parts that take their settings (lengths among them) once from the parameters: the terms
+  // and fusion. The frame's resources and the kernels read the parameters per dispatch.
+  void make_terms() {
+    terms.clear();
+    terms.push_back(make_icp_term(ctx, params));
+    terms.push_back(make_morph_term(ctx, params));
+    terms.push_back(make_render_term(ctx, params, warp));
+    terms.push_back(make_flow_term(ctx, params));
+    regularisers_after = 0;
     while (regularisers_after < terms.size() && report_name(*terms[regularisers_after]) != "render")
       ++regularisers_after;
+  }
+
+  // --- scene scale: scene_scale auto is fixed by the first frame with depth (its median), an
+  // explicit step before anything is built on the lengths: the terms and fusion are made for it.
+  void resolve_scene_scale(std::span<const float> depth_m) {
+    const float z = median_depth(depth_m);
+    if (!(z > 0)) return;  // no depth yet: nothing is built on the lengths either
+    const float s = auto_scene_scale(z);
+    if (s == 1.0f) {
+      params.scene_scale = 1.0f;
+      return;  // the lengths as they are: what was made for them stands
+    }
+    params = scaled_to_scene(params, s);
+    fusion.set_params(params);
+    make_terms();
   }
 
   // --- exclusion: the caller's pixels and, while exclude_tool, those of excluded classes -----
@@ -376,86 +410,46 @@ struct Tracker::Impl {
 };
 
 Tracker::Tracker(engine::Context& context, const CameraIntrinsics& camera,
-                 const TrackerParams& params)
-    : context_(context), camera_(camera), given_(params) {
+                 const TrackerParams& params) {
   if (const auto p = camera.validate(); !p.empty()) throw std::invalid_argument("camera: " + p);
   if (const auto p = params.validate(); !p.empty())
     throw std::invalid_argument("tracker parameters: " + p);
   // flow.finest_scale auto: fixed by the image width, so that params() (config.json) shows it.
-  given_.flow.finest_scale = finest_scale_for(params.flow, camera.width);
-  if (given_.scene_scale > 0)
-    build(given_.scene_scale == 1.0f ? given_ : scaled_to_scene(given_, given_.scene_scale));
-}
-
-void Tracker::build(const TrackerParams& params) {
-  impl_ = std::make_unique<Impl>(context_, camera_, params);
-  impl_->excluded_classes = std::move(excluded_classes_);
-  impl_->frame = frames_before_build_;
+  TrackerParams p = params;
+  p.flow.finest_scale = finest_scale_for(params.flow, camera.width);
+  const bool scaled = p.scene_scale > 0 && p.scene_scale != 1.0f;
+  impl_ = std::make_unique<Impl>(context, camera, scaled ? scaled_to_scene(p, p.scene_scale) : p);
 }
 
 const TrackerParams& Tracker::params() const {
-  return impl_ ? impl_->params : given_;
+  return impl_->params;
 }
-
-namespace {
-// The median of a frame's positive depths (0 when there are none).
-float median_depth(std::span<const float> depth) {
-  std::vector<float> v;
-  v.reserve(depth.size());
-  for (float z : depth)
-    if (z > 0 && std::isfinite(z)) v.push_back(z);
-  if (v.empty()) return 0.0f;
-  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-}  // namespace
 
 Tracker::~Tracker() = default;
 
-// Before the state is built (scene_scale auto, no frame with depth yet) the model is empty.
 const EdGraph& Tracker::graph() const {
-  static const EdGraph none;
-  return impl_ ? impl_->model.graph : none;
+  return impl_->model.graph;
 }
 void Tracker::exclude_classes(std::vector<bool> per_class) {
-  (impl_ ? impl_->excluded_classes : excluded_classes_) = std::move(per_class);
+  impl_->excluded_classes = std::move(per_class);
 }
 
 std::span<const std::uint8_t> Tracker::excluded() const {
-  if (!impl_) return {};
   return impl_->last_excluded;
 }
 
 std::size_t Tracker::frame_count() const {
-  return impl_ ? impl_->frame : frames_before_build_;
+  return impl_->frame;
 }
 SurfelArrays Tracker::snapshot() const {
-  return impl_ ? impl_->model.download() : SurfelArrays{};
+  return impl_->model.download();
 }
 
 FrameResult Tracker::track(const FrameInput& frame) {
-  // scene_scale auto: fixed by the first frame with depth, before anything is built on it.
-  if (!impl_) {
-    const std::size_t pixels = std::size_t{camera_.width} * camera_.height;
-    if (frame.depth_m.size() != pixels || frame.rgb.size() != 3 * pixels ||
-        (!frame.excluded.empty() && frame.excluded.size() != pixels) ||
-        (!frame.labels.empty() && frame.labels.size() != pixels))
-      throw std::invalid_argument("Tracker::track: frame size does not match the camera");
-    const float z = median_depth(frame.depth_m);
-    if (!(z > 0)) {  // no depth: nothing to track or to scale by yet
-      FrameResult r;
-      r.status = FrameStatus::no_valid_pixels;
-      ++frames_before_build_;
-      r.wall_ms["total"] = 0.0;
-      return r;
-    }
-    const float s = auto_scene_scale(z);
-    TrackerParams p = s == 1.0f ? given_ : scaled_to_scene(given_, s);
-    p.scene_scale = s;
-    build(p);
-  }
   Impl& m = *impl_;
+  // A frame without depth before it leaves the model empty, so the scale may come later.
+  if (m.params.scene_scale == 0.0f && m.model.count == 0 && frame.depth_m.size() == m.pixels)
+    m.resolve_scene_scale(frame.depth_m);
   FrameResult r;
   const auto t_total = Clock::now();
   if (frame.depth_m.size() != m.pixels || frame.rgb.size() != 3 * m.pixels ||
@@ -511,7 +505,6 @@ FrameResult Tracker::track(const FrameInput& frame) {
 
 std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
                                         float max_distance_m) const {
-  if (!impl_) return std::vector<std::int64_t>(pixels.size(), -1);
   const Impl& m = *impl_;
   const SurfelArrays s = m.model.download();
   const auto last_points = m.points.download<glm::vec4>();  // still the last frame's
@@ -548,7 +541,6 @@ std::vector<std::int64_t> Tracker::bind(std::span<const glm::vec2> pixels,
 }
 
 std::vector<std::optional<glm::vec3>> Tracker::positions(std::span<const std::int64_t> ids) const {
-  if (!impl_) return std::vector<std::optional<glm::vec3>>(ids.size());
   const Impl& m = *impl_;
   const auto pos = m.model.positions.download();
   std::vector<std::optional<glm::vec3>> out;
@@ -564,7 +556,6 @@ std::vector<std::optional<glm::vec3>> Tracker::positions(std::span<const std::in
 
 std::vector<std::int64_t> Tracker::nearest_surfels(std::span<const glm::vec3> points,
                                                    float max_distance_m) const {
-  if (!impl_) return std::vector<std::int64_t>(points.size(), -1);
   const Impl& m = *impl_;
   const auto pos = m.model.positions.download();
   std::vector<std::int64_t> ids;
@@ -584,7 +575,7 @@ std::vector<std::int64_t> Tracker::nearest_surfels(std::span<const glm::vec3> po
 }
 
 std::vector<std::int64_t> Tracker::surfel_ids() const {
-  return impl_ ? impl_->model.ids : std::vector<std::int64_t>{};
+  return impl_->model.ids;
 }
 
 std::vector<std::optional<glm::vec2>> Tracker::project(std::span<const std::int64_t> ids) const {
@@ -593,7 +584,7 @@ std::vector<std::optional<glm::vec2>> Tracker::project(std::span<const std::int6
 
 std::vector<std::optional<glm::vec2>> Tracker::project(
     std::span<const std::optional<glm::vec3>> points) const {
-  const auto& c = camera_;
+  const auto& c = impl_->cam;
   std::vector<std::optional<glm::vec2>> out;
   for (const auto& q : points)
     if (q)

@@ -116,7 +116,7 @@ class Tracker {
   std::vector<std::int64_t> surfel_ids() const;
   const EdGraph& graph() const;
   /// The parameters in use: scene_scale resolved (after the first frame with depth, when it
-  /// was auto; until then the parameters as given) and every length scaled by it.
+  /// was auto) and every length scaled by it.
   const TrackerParams& params() const;
   std::size_t frame_count() const;
 
@@ -145,15 +145,6 @@ class Tracker {
   struct Impl;
 
  private:
-  // The scene scale is a step before anything is built: with scene_scale auto the tracker's
-  // state (its kernels and terms take their lengths once) is built at the first frame with
-  // depth, at the scale its median depth gives; frames before it have nothing to track.
-  void build(const TrackerParams& params);
-  engine::Context& context_;
-  CameraIntrinsics camera_;
-  TrackerParams given_;                  // as given (flow.finest_scale resolved)
-  std::vector<bool> excluded_classes_;   // until built
-  std::size_t frames_before_build_ = 0;  // frames without depth before the scale was known
   std::unique_ptr<Impl> impl_;
 };
 
