@@ -14,6 +14,7 @@
 
 #include "grid_graph.h"
 #include "semsuper/tracker/solver.h"
+#include "solver_rows.h"
 
 using namespace semsuper;
 using tracker::kBlock;
@@ -38,29 +39,9 @@ const char* name_of(Linear k) {
   return "?";
 }
 
-// Rows in icp_terms' layout over `nodes` nodes, each on four ids near a random node (repeats
-// included), every fifth invalid, and the padding floats (r[15], each segment's [7]) set to
-// values that must not enter the sums.
+// Rows over `nodes` nodes, every fifth invalid, the padding floats poisoned.
 std::vector<float> rows_with_padding(std::uint32_t count, std::uint32_t nodes, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> n(0, 1);
-  std::uniform_int_distribution<std::uint32_t> pick(0, nodes - 1), near(0, 3);
-  std::vector<float> rows(std::size_t{count} * tracker::kIcpRowFloats, 0.0f);
-  for (std::uint32_t i = 0; i < count; ++i) {
-    float* r = &rows[std::size_t{i} * tracker::kIcpRowFloats];
-    r[0] = n(rng);
-    r[1] = i % 5 == 2 ? 0.0f : 1.0f;
-    const std::uint32_t base = pick(rng);
-    for (int k = 0; k < 4; ++k)
-      r[4 + k] = std::bit_cast<float>(std::min(nodes - 1, base + near(rng)));
-    for (int c = 0; c < kBlock; ++c) r[8 + c] = n(rng);
-    r[15] = 1e30f;
-    for (int k = 0; k < 4; ++k) {
-      for (int c = 0; c < kBlock; ++c) r[16 + 8 * k + c] = n(rng);
-      r[16 + 8 * k + 7] = -3e30f;
-    }
-  }
-  return rows;
+  return test::random_solver_rows(count, nodes, seed, {5, 2, 3, true});
 }
 
 // The dense J (valid rows x 7 (nodes + 1)) and r of the same rows.

@@ -12,6 +12,7 @@
 #include "semsuper/tracker/quaternion.h"
 #include "semsuper/tracker/semantics.h"
 #include "semsuper/tracker/solver.h"
+#include "solver_rows.h"
 
 using namespace semsuper;
 using tracker::kBlock;
@@ -107,7 +108,8 @@ TEST_CASE("regularisers one by one: each is its weight's share, and they sum to 
   w.arap_weight = 10;
   w.face_weight = 1;
   w.rot_weight = 1;
-  const auto parts = tracker::regulariser_parts(g, p, w);
+  const auto costs = tracker::regulariser_costs(g, p, w);
+  const auto& parts = costs.parts;
   REQUIRE(parts.size() == 3);
   CHECK(std::string(parts[0].name) == "arap");
   CHECK(std::string(parts[1].name) == "face");
@@ -119,17 +121,18 @@ TEST_CASE("regularisers one by one: each is its weight's share, and they sum to 
     CHECK(part.count > 0);
     sum += part.cost;
   }
-  CHECK(sum == Approx(tracker::regulariser_cost(g, p, w)).epsilon(1e-12));
+  CHECK(sum == Approx(costs.total).epsilon(1e-12));
+  CHECK(costs.total == tracker::regulariser_cost(g, p, w));
   // Each part scales with its own weight alone; a weight of 0 leaves its part out.
   for (std::size_t k = 0; k < 3; ++k) {
     auto v = w;
     double* weight[] = {&v.arap_weight, &v.face_weight, &v.rot_weight};
     *weight[k] *= 2;
-    const auto doubled = tracker::regulariser_parts(g, p, v);
+    const auto doubled = tracker::regulariser_costs(g, p, v).parts;
     for (std::size_t m = 0; m < 3; ++m)
       CHECK(doubled[m].cost == Approx((m == k ? 2 : 1) * parts[m].cost).epsilon(1e-9));
     *weight[k] = 0;
-    const auto off = tracker::regulariser_parts(g, p, v);
+    const auto off = tracker::regulariser_costs(g, p, v).parts;
     CHECK_FALSE(off[k].active);
     CHECK(off[k].cost == 0);
     CHECK(off[k].count == 0);
@@ -415,29 +418,8 @@ TEST_CASE("solver: unit rotations: a rotation step is judged by what it does to 
 
 namespace {
 
-// Solver rows in icp_terms' layout (r, weight, ids, T_g and four node segments) over `nodes`
-// nodes: each row's four ids near a random node (repeats included, as for a surfel skinned to
-// fewer than four distinct nodes), every seventh row invalid (weight 0).
-std::vector<float> random_solver_rows(std::uint32_t count, std::uint32_t nodes, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> n(0, 1);
-  std::uniform_int_distribution<std::uint32_t> pick(0, nodes - 1), near(0, 2);
-  std::vector<float> rows(std::size_t{count} * tracker::kIcpRowFloats, 0.0f);
-  for (std::uint32_t i = 0; i < count; ++i) {
-    float* r = &rows[std::size_t{i} * tracker::kIcpRowFloats];
-    r[0] = n(rng);
-    r[1] = i % 7 == 3 ? 0.0f : 1.0f;
-    const std::uint32_t base = pick(rng);
-    for (int k = 0; k < 4; ++k)
-      r[4 + k] = std::bit_cast<float>(std::min(nodes - 1, base + near(rng)));
-    for (int c = 0; c < kBlock; ++c) r[8 + c] = n(rng);
-    for (int k = 0; k < 4; ++k)
-      for (int c = 0; c < kBlock; ++c) r[16 + 8 * k + c] = n(rng);
-  }
-  return rows;
-}
-
 using test::grid_graph;
+using test::random_solver_rows;
 
 }  // namespace
 

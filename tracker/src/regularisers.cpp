@@ -122,24 +122,23 @@ double NormalEquations::add_regularisers(const EdGraph& graph, const Deformation
   return cost;
 }
 
-double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
-                        const SolverParams& w) {
-  double cost = 0;
-  for_each_regulariser(graph, params, w, [&](int, double r, auto, auto) { cost += r * r; });
-  return cost;
+RegulariserCosts regulariser_costs(const EdGraph& graph, const DeformationParams& params,
+                                   const SolverParams& w) {
+  RegulariserCosts c;
+  c.parts = {{{"arap", 0, 0, w.arap_weight > 0},
+              {"face", 0, 0, w.face_weight > 0},
+              {"rotation", 0, 0, w.rot_weight > 0}}};
+  for_each_regulariser(graph, params, w, [&](int kind, double r, auto, auto) {
+    c.total += r * r;  // one sum in residual order, as the normal equations' cost
+    c.parts[static_cast<std::size_t>(kind)].cost += r * r;
+    ++c.parts[static_cast<std::size_t>(kind)].count;
+  });
+  return c;
 }
 
-std::vector<RegulariserPart> regulariser_parts(const EdGraph& graph,
-                                               const DeformationParams& params,
-                                               const SolverParams& w) {
-  std::vector<RegulariserPart> parts = {{"arap", 0, 0, w.arap_weight > 0},
-                                        {"face", 0, 0, w.face_weight > 0},
-                                        {"rotation", 0, 0, w.rot_weight > 0}};
-  for_each_regulariser(graph, params, w, [&](int kind, double r, auto, auto) {
-    parts[static_cast<std::size_t>(kind)].cost += r * r;
-    ++parts[static_cast<std::size_t>(kind)].count;
-  });
-  return parts;
+double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
+                        const SolverParams& w) {
+  return regulariser_costs(graph, params, w).total;
 }
 
 }  // namespace semsuper::tracker

@@ -309,7 +309,9 @@ struct Tracker::Impl {
       e.regularisers_after = regularisers_after;
       for (std::size_t k = 0; k < terms.size(); ++k)
         if (active[k]) e.terms[k] = terms[k]->collect();
-      e.regulariser_cost = regulariser_cost(model.graph, trial, params.solver);
+      const auto reg = regulariser_costs(model.graph, trial, params.solver);
+      e.regulariser_cost = reg.total;
+      e.regulariser_parts = reg.parts;
       r.wall_ms["readback"] += ms_since(t0);
       return e;
     };
@@ -359,8 +361,7 @@ struct Tracker::Impl {
     r.cost_after = e.total();
     for (std::size_t k = 0; k < terms.size(); ++k)
       r.terms.push_back({report_name(*terms[k]), e.terms[k].cost, e.terms[k].count, active[k]});
-    // The regularisers one by one at the solution (their sum is e.regulariser_cost's).
-    for (const auto& part : regulariser_parts(model.graph, out.x, params.solver))
+    for (const auto& part : e.regulariser_parts)  // at the solution, one by one
       r.terms.push_back({part.name, part.cost, part.count, part.active});
     // The named fields, by the terms' names.
     const auto term = [&](const char* name) {

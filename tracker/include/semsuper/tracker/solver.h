@@ -3,6 +3,7 @@
 // rows and the graph regularisers (REFERENCE.md section 4), and the Levenberg-Marquardt /
 // Adam loop over them (section 5), which sees the terms only through an evaluation callback.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -159,20 +160,24 @@ class NormalEquations {
   std::uint32_t cg_max_iterations_ = 200;
 };
 
-/// Cost of the regularisers alone at `params` (for accept / reject).
-double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
-                        const SolverParams& weights);
-/// The regularisers one by one at `params` (FrameResult::terms): each one's weighted cost and
-/// residual count; their sum is regulariser_cost's up to rounding.
+/// One regulariser at one x (FrameResult::terms): its weighted cost and residual count.
 struct RegulariserPart {
-  const char* name;  ///< "arap", "face", "rotation"
+  const char* name = "";  ///< "arap", "face", "rotation"
   double cost = 0;
   std::uint32_t count = 0;
   bool active = false;  ///< its weight is not 0
 };
-std::vector<RegulariserPart> regulariser_parts(const EdGraph& graph,
-                                               const DeformationParams& params,
-                                               const SolverParams& weights);
+/// The regularisers at `params` in one pass: their total (for accept / reject) and each one;
+/// the parts sum to the total up to rounding.
+struct RegulariserCosts {
+  double total = 0;
+  std::array<RegulariserPart, 3> parts;
+};
+RegulariserCosts regulariser_costs(const EdGraph& graph, const DeformationParams& params,
+                                   const SolverParams& weights);
+/// regulariser_costs' total alone.
+double regulariser_cost(const EdGraph& graph, const DeformationParams& params,
+                        const SolverParams& weights);
 
 // --- the LM / Adam loop --------------------------------------------------------------------
 
@@ -197,6 +202,7 @@ struct TermEvaluation {
 struct Evaluation {
   std::vector<TermEvaluation> terms;
   double regulariser_cost = 0;
+  std::array<RegulariserPart, 3> regulariser_parts;  ///< the same one by one (reports)
   /// Where the regulariser cost enters the sum: after this many terms (default: last). Sums of
   /// doubles depend on their order, and the LM accept test on the sum: the tracker keeps its
   /// historical order (ICP, morph, regularisers, render) so runs stay bit-identical.
