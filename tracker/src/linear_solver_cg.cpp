@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <thread>
 
@@ -31,24 +32,32 @@ void block_product(const double* padded, const std::pair<std::uint32_t, std::uin
     for (; k < end && pairs[k].first == a; ++k) {
       const std::uint32_t b = pairs[k].second;
       const double* B = padded + k * kBlock * 8;
-      V4 xb0, xb1, yb0 = {}, yb1 = {};
+      // B^T x_a in two chains (even and odd rows): one chain of seven dependent
+      // multiply-adds was the product's bound.
+      V4 xb0, xb1, ye0 = {}, ye1 = {}, yo0 = {}, yo1 = {};
       load4(xb0, x + std::size_t{b} * 8);
       load4(xb1, x + std::size_t{b} * 8 + 4);
-      for (int i = 0; i < kBlock; ++i) {
+#pragma GCC unroll 7
+      for (int i = 0; i < kBlock; ++i) {  // unrolled: acc, ye and yo stay in registers
         V4 r0, r1;
         load4(r0, B + i * 8);
         load4(r1, B + i * 8 + 4);
         acc[i] += r0 * xb0 + r1 * xb1;
-        yb0 += xa[i] * r0;
-        yb1 += xa[i] * r1;
+        if (i % 2 == 0) {
+          ye0 += xa[i] * r0;
+          ye1 += xa[i] * r1;
+        } else {
+          yo0 += xa[i] * r0;
+          yo1 += xa[i] * r1;
+        }
       }
       if (a != b) {
         double* yb = y + std::size_t{b} * 8;
         V4 y0, y1;
         load4(y0, yb);
         load4(y1, yb + 4);
-        store4(yb, y0 + yb0);
-        store4(yb + 4, y1 + yb1);
+        store4(yb, y0 + (ye0 + yo0));
+        store4(yb + 4, y1 + (ye1 + yo1));
       }
     }
     for (int i = 0; i < kBlock; ++i)
@@ -78,6 +87,14 @@ class CgSolver final : public LinearSolver {
               prolongation_.push_back({i, j, v});
         prolongation_begin_.push_back(static_cast<std::uint32_t>(prolongation_.size()));
       }
+      p8_.assign(a.blocks * kStored, 0.0f);
+      pt8_.assign(a.blocks * kStored, 0.0f);
+      for (std::size_t b = 0; b < a.blocks; ++b)
+        for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
+          const auto& p = prolongation_[e];
+          p8_[b * kStored + p.row * kRow + p.col] = static_cast<float>(p.value);
+          pt8_[b * kStored + p.col * kRow + p.row] = static_cast<float>(p.value);
+        }
     }
     if (!fits) {
       coarse_matrix_.resize(0, 0);
@@ -122,75 +139,172 @@ class CgSolver final : public LinearSolver {
   std::uint32_t iterations_ = 0;
   // Kept across solves (sized per solve, allocated once).
   std::unique_ptr<detail::StepHelper> helper_;
-  std::vector<double> x8_, partial_;
-  std::vector<M7> block_inverse_;
+  std::vector<double> x_, r_, z_, t_, p_, d8_, inv_d8_, partial_;  // padded, 8 a block
+  std::vector<double> block_inverse_;                              // kStored a block
+  std::vector<float> p8_, pt8_;  // P_b and P_b^T, rows padded to 8 (the coarse products)
   Eigen::MatrixXd coarse_damped_;
-  Eigen::VectorXd x_, r_, z_, t_, p_, rc_, inv_d_;
+  std::vector<double> rc8_[2], solution8_[2];  // each half's P^T r, coarse solution: 8 a block
+  Eigen::VectorXd rc_[2];                      // each half's copy of the coarse solve
 };
+
+// The CG vectors in the blocks' padded layout (8 a block, the eighth 0), every pass whole
+// vectors, the updates and dot products fused. Two threads split the blocks in halves and
+// each does every vector pass of its half (a vector written by one core and read by the other
+// made the serial passes 3-7x slower than on one core); they meet between the passes.
+// Four floats as doubles (V4s by reference: by value they would change the ABI).
+using F4 = float __attribute__((vector_size(16)));
+inline void widen(V4& v, const float* p) {
+  F4 f;
+  std::memcpy(&f, p, sizeof f);
+  v = __builtin_convertvector(f, V4);
+}
+inline double sum4(const V4& s) {
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+// Blocks [b0, b1): t = d p + the product's partial sums (in order); returns p.t.
+SEMSUPER_VECTOR_CLONES
+double merge_product(const double* d, const double* p, const double* part, std::uint32_t parts,
+                     std::size_t n8, std::size_t b0, std::size_t b1, double* t) {
+  V4 s0 = {}, s1 = {};
+  for (std::size_t i = 8 * b0; i < 8 * b1; i += 8) {
+    V4 d0, d1, p0, p1;
+    load4(d0, d + i), load4(d1, d + i + 4), load4(p0, p + i), load4(p1, p + i + 4);
+    V4 y0 = d0 * p0, y1 = d1 * p1;
+    for (std::uint32_t c = 0; c < parts; ++c) {
+      V4 q0, q1;
+      load4(q0, part + c * n8 + i), load4(q1, part + c * n8 + i + 4);
+      y0 += q0;
+      y1 += q1;
+    }
+    store4(t + i, y0), store4(t + i + 4, y1);
+    s0 += p0 * y0;
+    s1 += p1 * y1;
+  }
+  return sum4(s0 + s1);
+}
+// Blocks [b0, b1): x += alpha p, r -= alpha t; returns r.r.
+SEMSUPER_VECTOR_CLONES
+double update(double alpha, const double* p, const double* t, std::size_t b0, std::size_t b1,
+              double* x, double* r) {
+  V4 s0 = {}, s1 = {};
+  for (std::size_t i = 8 * b0; i < 8 * b1; i += 8) {
+    V4 x0, x1, r0, r1, p0, p1, t0, t1;
+    load4(x0, x + i), load4(x1, x + i + 4), load4(r0, r + i), load4(r1, r + i + 4);
+    load4(p0, p + i), load4(p1, p + i + 4), load4(t0, t + i), load4(t1, t + i + 4);
+    x0 += alpha * p0, x1 += alpha * p1, r0 -= alpha * t0, r1 -= alpha * t1;
+    store4(x + i, x0), store4(x + i + 4, x1), store4(r + i, r0), store4(r + i + 4, r1);
+    s0 += r0 * r0;
+    s1 += r1 * r1;
+  }
+  return sum4(s0 + s1);
+}
+// Blocks [b0, b1): z = M^-1 r by blocks, M_b^-1 symmetric, stored with rows padded to 8 (row j
+// = column j), in two chains; or z = inv_d r (no blocks).
+SEMSUPER_VECTOR_CLONES
+void block_jacobi(const double* inverse, const double* inv_d, const double* r, std::size_t b0,
+                  std::size_t b1, double* z) {
+  for (std::size_t b = b0; b < b1; ++b) {
+    const double* rb = r + b * 8;
+    if (!inverse) {
+      for (int i = 0; i < 8; ++i) z[b * 8 + i] = inv_d[b * 8 + i] * rb[i];
+      continue;
+    }
+    const double* m = inverse + b * kStored;
+    V4 e0 = {}, e1 = {}, o0 = {}, o1 = {};
+#pragma GCC unroll 7
+    for (int j = 0; j < kBlock; ++j) {
+      V4 m0, m1;
+      load4(m0, m + j * 8), load4(m1, m + j * 8 + 4);
+      if (j % 2 == 0) {
+        e0 += rb[j] * m0;
+        e1 += rb[j] * m1;
+      } else {
+        o0 += rb[j] * m0;
+        o1 += rb[j] * m1;
+      }
+    }
+    store4(z + b * 8, e0 + o0), store4(z + b * 8 + 4, e1 + o1);
+  }
+}
+// Blocks [b0, b1): out_{o(b)} (8) += sum_j v_{w(b)}[j] * row j of M_b (7 rows of 8 floats),
+// o and w the aggregate or the block: P^T r (M = P, o = aggregate) and P rc (M = P^T,
+// w = aggregate).
+SEMSUPER_VECTOR_CLONES
+void coarse_rows(const float* m, const double* v, const std::uint32_t* v_at,
+                 const std::uint32_t* out_at, std::size_t b0, std::size_t b1, double* out) {
+  for (std::size_t b = b0; b < b1; ++b) {
+    const float* mb = m + b * kStored;
+    const double* vb = v + 8 * (v_at ? v_at[b] : b);
+    double* ob = out + 8 * (out_at ? out_at[b] : b);
+    V4 e0 = {}, e1 = {}, o0 = {}, o1 = {};
+#pragma GCC unroll 7
+    for (int j = 0; j < kBlock; ++j) {
+      V4 m0, m1;
+      widen(m0, mb + j * 8), widen(m1, mb + j * 8 + 4);
+      if (j % 2 == 0) {
+        e0 += vb[j] * m0;
+        e1 += vb[j] * m1;
+      } else {
+        o0 += vb[j] * m0;
+        o1 += vb[j] * m1;
+      }
+    }
+    V4 y0, y1;
+    load4(y0, ob), load4(y1, ob + 4);
+    store4(ob, y0 + (e0 + o0)), store4(ob + 4, y1 + (e1 + o1));
+  }
+}
+// Blocks [b0, b1): p = z + beta p.
+SEMSUPER_VECTOR_CLONES
+void direction(double beta, const double* z, std::size_t b0, std::size_t b1, double* p) {
+  for (std::size_t i = 8 * b0; i < 8 * b1; i += 8) {
+    V4 z0, z1, p0, p1;
+    load4(z0, z + i), load4(z1, z + i + 4), load4(p0, p + i), load4(p1, p + i + 4);
+    store4(p + i, z0 + beta * p0), store4(p + i + 4, z1 + beta * p1);
+  }
+}
 
 bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_in,
                      std::span<double> x_out) {
-  const std::size_t blocks = a_.blocks, n = blocks * kBlock;
-  const auto N = static_cast<Eigen::Index>(n);
-  const Eigen::Map<const Eigen::VectorXd> d(d_in.data(), N), rhs(rhs_in.data(), N);
+  const std::size_t blocks = a_.blocks, n8 = blocks * 8;
   const auto& pairs = a_.pairs;
   const CoarseSpace& coarse_space = options_.coarse;
-  // The pairs in kChunks runs of equal products, each summed into its own vector and the
-  // vectors added to D x in a fixed order: on two threads from kParallelBlocks blocks, the
-  // same sums on one.
+  // Two threads from kParallelBlocks blocks; each pass is two chunks, whichever thread runs
+  // them, so the sums are the same on one thread.
   const bool parallel = options_.parallel && pairs.size() >= NormalEquations::kParallelBlocks &&
                         std::thread::hardware_concurrency() > 1;
   // One helper thread for the solver's life (a frame's solves), not one a solve.
   if (parallel && !helper_) helper_ = std::make_unique<detail::StepHelper>(true);
   detail::StepHelper serial(false);
   detail::StepHelper& helper = parallel ? *helper_ : serial;
-  constexpr std::uint32_t kChunks = 4;
-  std::size_t chunk_begin[kChunks + 1] = {0};
+  // The product's two chunks: runs of pairs with equal products; the vectors' two halves:
+  // blocks [half[h], half[h + 1]).
+  std::size_t chunk_begin[3] = {0, 0, pairs.size()};
   {
     std::size_t total = 0, products = 0, k = 0;
     for (const auto& [a, b] : pairs) total += a == b ? 1 : 2;
-    for (std::uint32_t c = 1; c < kChunks; ++c) {
-      for (; k < pairs.size() && kChunks * products < c * total; ++k)
-        products += pairs[k].first == pairs[k].second ? 1 : 2;
-      chunk_begin[c] = k;
-    }
-    chunk_begin[kChunks] = pairs.size();
+    for (; k < pairs.size() && 2 * products < total; ++k)
+      products += pairs[k].first == pairs[k].second ? 1 : 2;
+    chunk_begin[1] = k;
   }
+  const std::size_t half[3] = {0, blocks / 2, blocks};
   // Sized here, kept across solves: a chunk must not allocate (nor throw) on the helper thread,
-  // and fresh pages cost more than the arithmetic on them.
-  x8_.assign(blocks * 8, 0.0);
-  partial_.resize(kChunks * blocks * 8);
-  auto apply = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y) {
-    for (std::size_t b = 0; b < blocks; ++b)
-      std::copy_n(&x[static_cast<Eigen::Index>(b * kBlock)], kBlock, &x8_[b * 8]);
-    auto chunk = [&](std::uint32_t c) {
-      double* into = &partial_[c * blocks * 8];
-      std::fill_n(into, blocks * 8, 0.0);
-      block_product(a_.values.data(), pairs.data(), chunk_begin[c], chunk_begin[c + 1], x8_.data(),
-                    into);
-    };
-    helper.run(kChunks, chunk);
-    // y = D x + the chunks' sums, in chunk order (one pass).
-    const double* part = partial_.data();
-    const std::size_t stride = blocks * 8;
-    for (std::size_t b = 0; b < blocks; ++b)
-      for (int i = 0; i < kBlock; ++i) {
-        const auto e = static_cast<Eigen::Index>(b * kBlock + i);
-        const std::size_t at = b * 8 + i;
-        double v = d[e] * x[e];
-        for (std::uint32_t c = 0; c < kChunks; ++c) v += part[c * stride + at];
-        y[e] = v;
-      }
-  };
-  // Preconditioned conjugate gradients, step for step as Eigen's ConjugateGradient.
-  Eigen::VectorXd& x = x_;
-  x.setZero(N);
+  // and fresh pages cost more than the arithmetic on them. Padded: the eighth of a block 0.
+  for (auto* v : {&x_, &r_, &z_, &t_, &p_, &d8_, &inv_d8_}) v->assign(n8, 0.0);
+  partial_.resize(2 * n8);
+  double *x = x_.data(), *r = r_.data(), *z = z_.data(), *t = t_.data(), *p = p_.data();
+  double rhs_norm2 = 0;
+  for (std::size_t b = 0; b < blocks; ++b)
+    for (int i = 0; i < kBlock; ++i) {
+      const std::size_t e = b * kBlock + i, at = b * 8 + i;
+      d8_[at] = d_in[e];
+      inv_d8_[at] = 1.0 / d_in[e];
+      r[at] = rhs_in[e];
+      rhs_norm2 += rhs_in[e] * rhs_in[e];
+    }
   iterations_ = 0;
-  const double rhs_norm2 = rhs.squaredNorm();
   if (!std::isfinite(rhs_norm2)) return false;  // (a zero step would pass for a solution)
   if (rhs_norm2 > 0) {
-    inv_d_ = d.cwiseInverse();
-    const Eigen::VectorXd& inv_d = inv_d_;
     // With a coarse space (additive two-level): z = B^-1 r + P (P^T (A + damping) P)^-1 P^T r,
     // B the damped 7x7 diagonal blocks. Factorised in place in a matrix kept across solves.
     const bool two_level = coarse_matrix_.rows() > 0;
@@ -201,9 +315,9 @@ bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_i
         const Eigen::Index ib = kBlock * coarse_space.aggregate[b];
         for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e)
           for (std::uint32_t f = prolongation_begin_[b]; f < prolongation_begin_[b + 1]; ++f) {
-            const auto &p = prolongation_[e], &q = prolongation_[f];
-            if (p.row == q.row)
-              c(ib + p.col, ib + q.col) += p.value * d[kBlock * b + p.row] * q.value;
+            const auto &pe = prolongation_[e], &q = prolongation_[f];
+            if (pe.row == q.row)
+              c(ib + pe.col, ib + q.col) += pe.value * d_in[kBlock * b + pe.row] * q.value;
           }
       }
     } else {
@@ -212,90 +326,105 @@ bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_i
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> coarse(coarse_damped_);
     const bool use_coarse = two_level && coarse.info() == Eigen::Success;
     const bool use_blocks = use_coarse || options_.kind == SolverParams::Linear::cg_block_jacobi;
-    rc_.resize(use_coarse ? coarse_matrix_.rows() : 0);
-    Eigen::VectorXd& rc = rc_;
-    // B^-1 per block (Jacobi where a block does not factorise).
-    block_inverse_.resize(use_blocks ? blocks : 0);
-    std::vector<M7>& block_inverse = block_inverse_;
-    for (std::size_t b = 0; b < block_inverse.size(); ++b) {
+    const std::size_t coarse_count = use_coarse ? coarse_space.count : 0;
+    for (int h = 0; h < 2; ++h) {
+      rc8_[h].assign(coarse_count * 8, 0.0);
+      solution8_[h].assign(coarse_count * 8, 0.0);
+      rc_[h].resize(static_cast<Eigen::Index>(coarse_count * kBlock));
+    }
+    // B^-1 per block, rows padded to 8 (Jacobi where a block does not factorise).
+    block_inverse_.assign(use_blocks ? blocks * kStored : 0, 0.0);
+    for (std::size_t b = 0; use_blocks && b < blocks; ++b) {
       M7 m = M7::Zero();
       if (a_.diagonal[b] >= 0)  // rows 8 apart (the values' padding)
         m = Eigen::Map<const M7, 0, Eigen::OuterStride<8>>(
             &a_.values[static_cast<std::size_t>(a_.diagonal[b]) * kStored]);
-      m.diagonal() += d.segment<kBlock>(kBlock * static_cast<Eigen::Index>(b));
+      m.diagonal() += Eigen::Map<const Eigen::Matrix<double, kBlock, 1>>(&d_in[kBlock * b]);
+      Eigen::Map<M7, 0, Eigen::OuterStride<8>> inverse(&block_inverse_[b * kStored]);
       Eigen::LLT<M7> llt(m);
       if (llt.info() == Eigen::Success)
-        block_inverse[b] = llt.solve(M7::Identity());
+        inverse = llt.solve(M7::Identity());
       else
-        block_inverse[b] =
-            inv_d.segment<kBlock>(kBlock * static_cast<Eigen::Index>(b)).asDiagonal();
+        for (int i = 0; i < kBlock; ++i) inverse(i, i) = inv_d8_[b * 8 + i];
     }
-    auto block_jacobi = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
-      for (std::size_t b = 0; b < blocks; ++b) {
-        const auto i = kBlock * static_cast<Eigen::Index>(b);
-        z.segment<kBlock>(i).noalias() = block_inverse[b] * r.segment<kBlock>(i);
-      }
+    const double* inverse = use_blocks ? block_inverse_.data() : nullptr;
+    const std::uint32_t* aggregate = coarse_space.aggregate.data();
+    // Each pass's two chunks leave their half's dot product in sums[h], added in order.
+    double sums[2] = {0, 0}, alpha = 0, beta = 0;
+    auto both = [&](auto&& f) {
+      helper.run(2, f);
+      return sums[0] + sums[1];
     };
-    auto precondition = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
-      if (!use_coarse) {
-        if (use_blocks)
-          block_jacobi(r, z);
-        else
-          z = inv_d.cwiseProduct(r);
-        return;
-      }
-      // Block-Jacobi and the coarse solve, one chunk each.
-      auto chunk = [&](std::uint32_t c) {
-        if (c == 0) {
-          block_jacobi(r, z);
-          return;
-        }
-        rc.setZero();
-        for (std::size_t b = 0; b < blocks; ++b) {  // P^T r
-          const Eigen::Index ib = kBlock * coarse_space.aggregate[b];
-          for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
-            const auto& p = prolongation_[e];
-            rc[ib + p.col] += p.value * r[kBlock * b + p.row];
-          }
-        }
+    // z = B^-1 r, and the half's P^T r (the first pass of the preconditioner).
+    auto precondition_blocks = [&](std::uint32_t h) {
+      block_jacobi(inverse, inv_d8_.data(), r, half[h], half[h + 1], z);
+      if (!use_coarse) return;
+      std::fill(rc8_[h].begin(), rc8_[h].end(), 0.0);
+      coarse_rows(p8_.data(), r, nullptr, aggregate, half[h], half[h + 1], rc8_[h].data());
+    };
+    // z += P (the coarse solve of P^T r), each half solving it for itself; returns r.z.
+    auto precondition_coarse = [&](std::uint32_t h) {
+      if (use_coarse) {
+        Eigen::VectorXd& rc = rc_[h];
+        for (std::size_t g = 0; g < coarse_count; ++g)
+          for (int i = 0; i < kBlock; ++i)
+            rc[static_cast<Eigen::Index>(g * kBlock + i)] = rc8_[0][g * 8 + i] + rc8_[1][g * 8 + i];
         coarse.solveInPlace(rc);
-      };
-      helper.run(2, chunk);
-      for (std::size_t b = 0; b < blocks; ++b) {  // + P rc
-        const Eigen::Index ib = kBlock * coarse_space.aggregate[b];
-        for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
-          const auto& p = prolongation_[e];
-          z[kBlock * b + p.row] += p.value * rc[ib + p.col];
-        }
+        double* rc8 = solution8_[h].data();  // (rc8_ is still being read by the other half)
+        for (std::size_t g = 0; g < coarse_count; ++g)
+          for (int i = 0; i < 8; ++i)
+            rc8[g * 8 + i] = i < kBlock ? rc[static_cast<Eigen::Index>(g * kBlock + i)] : 0.0;
+        coarse_rows(pt8_.data(), rc8, aggregate, nullptr, half[h], half[h + 1], z);
       }
+      V4 s0 = {}, s1 = {};
+      for (std::size_t i = 8 * half[h]; i < 8 * half[h + 1]; i += 8) {
+        V4 r0, r1, z0, z1;
+        load4(r0, r + i), load4(r1, r + i + 4), load4(z0, z + i), load4(z1, z + i + 4);
+        s0 += r0 * z0;
+        s1 += r1 * z1;
+      }
+      sums[h] = sum4(s0 + s1);
     };
+    auto product = [&](std::uint32_t c) {
+      double* into = &partial_[c * n8];
+      std::fill_n(into, n8, 0.0);
+      block_product(a_.values.data(), pairs.data(), chunk_begin[c], chunk_begin[c + 1], p, into);
+    };
+    auto merge = [&](std::uint32_t h) {
+      sums[h] = merge_product(d8_.data(), p, partial_.data(), 2, n8, half[h], half[h + 1], t);
+    };
+    // x, r updated, then the preconditioner's first pass.
+    auto step = [&](std::uint32_t h) {
+      sums[h] = update(alpha, p, t, half[h], half[h + 1], x, r);
+      precondition_blocks(h);
+    };
+    auto next_direction = [&](std::uint32_t h) { direction(beta, z, half[h], half[h + 1], p); };
+    // Preconditioned conjugate gradients (Eigen's ConjugateGradient's steps).
     const double threshold = std::max(options_.cg_tolerance * options_.cg_tolerance * rhs_norm2,
                                       std::numeric_limits<double>::min());
-    Eigen::VectorXd &r = r_, &z = z_, &t = t_, &p = p_;
-    r = rhs;
-    z.resize(N);
-    t.resize(N);
-    precondition(r, z);
-    p = z;
-    double rz = r.dot(z);
+    both(precondition_blocks);
+    double rz = both(precondition_coarse);
+    std::copy_n(z, n8, p);
     std::uint32_t i = 0;
-    if (r.squaredNorm() >= threshold)
+    if (rhs_norm2 >= threshold)
       while (i < options_.cg_max_iterations) {
-        apply(p, t);
-        const double alpha = rz / p.dot(t);
-        x += alpha * p;
-        r -= alpha * t;
-        if (r.squaredNorm() < threshold) break;
-        precondition(r, z);
+        helper.run(2, product);
+        alpha = rz / both(merge);
+        if (both(step) < threshold) break;
         const double rz_old = rz;
-        rz = r.dot(z);
-        p = z + (rz / rz_old) * p;
+        rz = both(precondition_coarse);
+        beta = rz / rz_old;
+        helper.run(2, next_direction);
         ++i;
       }
     iterations_ = i;
   }
-  if (!x.allFinite()) return false;
-  std::copy_n(x.data(), n, x_out.data());
+  for (std::size_t b = 0; b < blocks; ++b)
+    for (int i = 0; i < kBlock; ++i) {
+      const double v = x[b * 8 + i];
+      if (!std::isfinite(v)) return false;
+      x_out[b * kBlock + i] = v;
+    }
   return true;
 }
 }  // namespace
