@@ -54,6 +54,7 @@ add_library(semsuper_tracker STATIC
   src/solver.cpp
   src/surfel_model.cpp
   src/fusion.cpp
+  src/frame_ingest.cpp
   src/tracker.cpp)
 add_library(semsuper::tracker ALIAS semsuper_tracker)
 set_target_properties(semsuper_tracker PROPERTIES EXPORT_NAME tracker)

@@ -204,7 +204,14 @@ void Image::upload_bytes(std::span<const std::byte> data) {
     throw std::invalid_argument("Image::upload: " + std::to_string(data.size()) +
                                 " bytes for an image of " + std::to_string(size_bytes()));
   Buffer staging(*context_, data.size());
-  staging.upload_bytes(data);
+  upload_bytes(data, staging);
+}
+
+void Image::upload_bytes(std::span<const std::byte> data, Buffer& staging) {
+  if (data.size() != size_bytes())
+    throw std::invalid_argument("Image::upload: " + std::to_string(data.size()) +
+                                " bytes for an image of " + std::to_string(size_bytes()));
+  staging.upload_bytes(data);  // checks that it fits
   context_->run_one_shot([&](VkCommandBuffer cmd) {
     transition(cmd, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
     const auto region = whole_image(width_, height_);

@@ -54,11 +54,13 @@ struct SurfelModel {
 };
 
 /// One frame's semantics on the host (ingest): scores interleaved as the kernels read them
-/// (class_groups vec4s per pixel) and labels (argmax where only scores were given).
+/// (class_groups vec4s per pixel) and labels (argmax where only scores were given). Views of
+/// the frame's device buffers where the host reads them in place, else of a host copy; valid
+/// until the next frame's ingest.
 struct FrameSemantics {
   bool present = false;
-  std::vector<glm::vec4> scores;
-  std::vector<std::uint32_t> labels;
+  std::span<const glm::vec4> scores;
+  std::span<const std::uint32_t> labels;
   /// Pixel i's scores; uniform over the model's classes for a frame without semantics.
   ClassScores at(std::size_t i, std::uint32_t groups, std::uint32_t class_count) const;
 };

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "frame_ingest.h"
 #include "fusion.h"
 #include "semsuper/engine/buffer.h"
 #include "semsuper/engine/image.h"
@@ -74,6 +75,7 @@ struct Tracker::Impl {
   CameraIntrinsics cam;
   TrackerParams params;
   std::size_t pixels;
+  bool cpu_device;  // lavapipe, SwiftShader: the device's work runs on the host's cores
   // Preprocessing and commit kernels, created once.
   BilateralDepthKernel bilateral;
   DepthToPointsKernel to_points;
@@ -90,6 +92,9 @@ struct Tracker::Impl {
   engine::Image points, normals, attrs;
   engine::TypedBuffer<glm::vec4> frame_scores;
   engine::TypedBuffer<std::uint32_t> frame_labels;
+  FrameSemantics semantics;            // the frame's, as ingest left it
+  std::vector<glm::vec4> host_scores;  // its host copy where the device's memory is not read
+  std::vector<std::uint32_t> host_labels;
   // Semantics: fixed by the first frame that has them (class_count 0: none).
   std::uint32_t class_count = 0;
   SurfelModel model;
@@ -107,6 +112,7 @@ struct Tracker::Impl {
         cam(k),
         params(p),
         pixels(std::size_t{k.width} * k.height),
+        cpu_device(c.info().type == "cpu"),
         bilateral(c),
         to_points(c),
         to_normals(c),
@@ -166,36 +172,29 @@ struct Tracker::Impl {
       last_excluded.assign(in.excluded.begin(), in.excluded.end());
       return in.excluded;
     }
-    last_excluded.assign(pixels, 0);
-    for (std::size_t i = 0; i < pixels; ++i)
-      last_excluded[i] = (!in.excluded.empty() && in.excluded[i] != 0) ||
-                         (in.labels[i] < excluded_classes.size() && excluded_classes[in.labels[i]]);
+    exclude_by_class(in.excluded, in.labels, excluded_classes, last_excluded);
     return last_excluded;
   }
 
   // --- ingest: the input checked and on the device; its semantics as the kernels read them ----
-  FrameSemantics ingest(const FrameInput& in, FrameResult& r) {
+  // (frame_ingest.h: each written once, in the device's memory where the host can write it).
+  const FrameSemantics& ingest(const FrameInput& in, FrameResult& r) {
     const auto t0 = Clock::now();
     depth.upload(in.depth_m);
-    std::vector<glm::vec4> rgba(pixels);
-    std::vector<std::uint32_t> ex(pixels, 0);
-    for (std::size_t i = 0; i < pixels; ++i) {
-      rgba[i] = glm::vec4(in.rgb[3 * i], in.rgb[3 * i + 1], in.rgb[3 * i + 2], 1.0f);
-      if (!in.excluded.empty()) ex[i] = in.excluded[i];
-    }
-    colours.upload(rgba);
-    excluded.upload(ex);
-    FrameSemantics sem = semantics_of(in);
+    write_buffer(colours, [&](std::span<glm::vec4> out) { write_colours(in.rgb, out); });
+    write_buffer(excluded, [&](std::span<std::uint32_t> out) { write_excluded(in.excluded, out); });
+    semantics_of(in);
     r.wall_ms["upload"] = ms_since(t0);
-    return sem;
+    return semantics;
   }
 
   // Per-pixel scores and labels of a frame, interleaved for the kernels (groups vec4s per
   // pixel); fixes the class count on the first frame with semantics.
-  FrameSemantics semantics_of(const FrameInput& in) {
-    FrameSemantics sem;
-    sem.present = !in.labels.empty() || !in.probabilities.empty();
-    if (!sem.present) return sem;
+  void semantics_of(const FrameInput& in) {
+    semantics.present = !in.labels.empty() || !in.probabilities.empty();
+    semantics.scores = {};
+    semantics.labels = {};
+    if (!semantics.present) return;
     if (in.class_count == 0 || in.class_count > kMaxClasses)
       throw std::invalid_argument("Tracker::track: " + std::to_string(in.class_count) +
                                   " classes; labelled frames need 1.." +
@@ -210,27 +209,13 @@ struct Tracker::Impl {
       throw std::invalid_argument("Tracker::track: frame has " + std::to_string(in.class_count) +
                                   " classes, the model " + std::to_string(class_count));
     }
-    const std::uint32_t groups = model.class_groups;
-    sem.scores.assign(pixels * groups, glm::vec4(0.0f));
-    sem.labels.assign(pixels, 0);
-    for (std::size_t i = 0; i < pixels; ++i) {
-      ClassScores sc{};
-      if (!in.probabilities.empty()) {
-        for (std::uint32_t c = 0; c < class_count; ++c)
-          sc[c / 4][static_cast<int>(c % 4)] = in.probabilities[c * pixels + i];
-      } else {
-        const std::uint32_t l = in.labels[i];
-        if (l >= class_count)
-          throw std::invalid_argument("Tracker::track: label " + std::to_string(l) +
-                                      " >= class_count " + std::to_string(class_count));
-        sc[l / 4][static_cast<int>(l % 4)] = 1.0f;
-      }
-      for (std::uint32_t g = 0; g < groups; ++g) sem.scores[i * groups + g] = sc[g];
-      sem.labels[i] = in.labels.empty() ? argmax_class(sc, groups) : in.labels[i];
-    }
-    frame_scores.upload(sem.scores);
-    frame_labels.upload(sem.labels);
-    return sem;
+    const std::span<glm::vec4> scores = written_in_place_or(frame_scores, host_scores);
+    const std::span<std::uint32_t> labels = written_in_place_or(frame_labels, host_labels);
+    write_semantics(in, class_count, model.class_groups, scores, labels);
+    upload_written<glm::vec4>(frame_scores, scores);
+    upload_written<std::uint32_t>(frame_labels, labels);
+    semantics.scores = scores;
+    semantics.labels = labels;
   }
 
   // The views the kernels bind: this frame's maps and the model.
@@ -301,15 +286,27 @@ struct Tracker::Impl {
       rec.begin();
       for (std::size_t k = 0; k < terms.size(); ++k)
         if (active[k]) terms[k]->record(rec, f, nodes);
-      rec.submit_and_wait();
+      // A GPU evaluates the terms while the host sums the regularisers' costs; a CPU device's
+      // threads would share the cores with them (slower: docs/performance.md), it is waited for.
+      rec.submit();
+      if (cpu_device) rec.wait();
+      auto t0 = Clock::now();
+      RegulariserCosts reg;
+      try {
+        reg = regulariser_costs(model.graph, trial, params.solver);
+      } catch (...) {
+        if (rec.in_flight()) rec.wait();
+        throw;
+      }
+      r.wall_ms["readback"] += cpu_device ? ms_since(t0) : 0.0;  // else within the device's time
+      if (rec.in_flight()) rec.wait();
       collect_gpu(rec, r);
-      const auto t0 = Clock::now();
+      t0 = Clock::now();
       Evaluation e;
       e.terms.resize(terms.size());
       e.regularisers_after = regularisers_after;
       for (std::size_t k = 0; k < terms.size(); ++k)
         if (active[k]) e.terms[k] = terms[k]->collect();
-      const auto reg = regulariser_costs(model.graph, trial, params.solver);
       e.regulariser_cost = reg.total;
       e.regulariser_parts = reg.parts;
       r.wall_ms["readback"] += ms_since(t0);
@@ -459,7 +456,7 @@ FrameResult Tracker::track(const FrameInput& frame) {
     throw std::invalid_argument("Tracker::track: frame size does not match the camera");
   FrameInput in = frame;
   in.excluded = m.exclusion(frame);
-  const FrameSemantics sem = m.ingest(in, r);
+  const FrameSemantics& sem = m.ingest(in, r);
   const TermFrame f = m.term_frame(in, sem);
   m.preprocess(f, r);
   // Any pixel with depth in range that is not excluded (checked on the host input, so the point

@@ -29,6 +29,7 @@ class FlowTerm final : public EnergyTerm {
 
   // flow.source model: the reference image, the model as it was left by the last commit.
   void prepare(engine::Recorder&, const TermFrame& f, FrameResult& r) override {
+    expand_rendered(f);  // one prepare_host did not reach (it threw)
     has_map_ = false;
     if (params_.weight <= 0) return;
     if (params_.source == FlowParams::Source::model && f.index > 0 && f.surfels.count > 0) {
@@ -44,6 +45,7 @@ class FlowTerm final : public EnergyTerm {
   // from host images only, while the device preprocesses; this frame becomes the previous one.
   void prepare_host(const TermFrame& f, FrameResult& r) override {
     if (params_.weight <= 0) return;
+    expand_rendered(f);
     const auto& in = *f.input;
     const std::size_t pixels = std::size_t{f.camera.width} * f.camera.height;
     std::vector<float> grey(pixels);
@@ -81,7 +83,8 @@ class FlowTerm final : public EnergyTerm {
         if (!map_)
           map_ = std::make_unique<engine::Image>(ctx_, f.camera.width, f.camera.height,
                                                  engine::ImageFormat::rgba32f);
-        map_->upload<glm::vec4>(map.texels);
+        if (!map_staging_.valid()) map_staging_ = engine::Buffer(ctx_, map_->size_bytes());
+        map_->upload<glm::vec4>(map.texels, map_staging_);
         has_map_ = true;
       }
     }
@@ -136,23 +139,36 @@ class FlowTerm final : public EnergyTerm {
     }
     own_->end_stage();
     own_->submit_and_wait();
+    // (grey, depth, label, covered) per rendered pixel; expanded by prepare_host, on the host
+    // while the device preprocesses.
+    rendered_.clear();
+    if (d == 1) {
+      const SplatImages img = renderer_->download();
+      rendered_.resize(std::size_t{w} * h);
+      for (std::size_t i = 0; i < rendered_.size(); ++i) {
+        const glm::vec4& c = img.colour[i];
+        if (c.a >= 0.5f)
+          rendered_[i] =
+              glm::vec4((c.r + c.g + c.b) / 3.0f, img.depth[i], img.attributes[i].x, 1.0f);
+      }
+    } else {
+      rendered_ = points_->download();
+    }
+    rendered_d_ = d;
+    rendered_w_ = w;
+  }
+
+  // The rendered model as the previous image (render_model).
+  void expand_rendered(const TermFrame& f) {
+    if (rendered_.empty()) return;
+    const std::uint32_t W = f.camera.width, H = f.camera.height, d = rendered_d_, w = rendered_w_;
+    const std::vector<glm::vec4> texels = std::move(rendered_);
+    rendered_.clear();
     const std::size_t n = std::size_t{W} * H;
     prev_grey_.assign(n, 0.5f);
     prev_depth_.assign(n, 0.0f);
     prev_excluded_.assign(n, 1);
     prev_labels_.assign(n, 255);
-    // (grey, depth, label, covered) per rendered pixel.
-    std::vector<glm::vec4> texels(std::size_t{w} * h);
-    if (d == 1) {
-      const SplatImages img = renderer_->download();
-      for (std::size_t i = 0; i < texels.size(); ++i) {
-        const glm::vec4& c = img.colour[i];
-        if (c.a >= 0.5f)
-          texels[i] = glm::vec4((c.r + c.g + c.b) / 3.0f, img.depth[i], img.attributes[i].x, 1.0f);
-      }
-    } else {
-      texels = points_->download();
-    }
     // Each rendered pixel repeated over the d x d frame pixels it stands for.
     for (std::uint32_t y = 0; y < H; ++y)
       for (std::uint32_t x = 0; x < W; ++x) {
@@ -192,6 +208,9 @@ class FlowTerm final : public EnergyTerm {
   OpticalFlow flow_;
   FlowSettings settings_;
   std::unique_ptr<engine::Image> map_;
+  engine::Buffer map_staging_;       // map_'s uploads, every frame
+  std::vector<glm::vec4> rendered_;  // render_model's, until expand_rendered
+  std::uint32_t rendered_d_ = 1, rendered_w_ = 0;
   std::unique_ptr<SplatRenderer> renderer_;   // flow.source model at full size
   std::unique_ptr<PointSplatKernel> points_;  // flow.source model at 1/render_subsample
   std::unique_ptr<engine::Recorder> own_;

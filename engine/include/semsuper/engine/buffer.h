@@ -39,6 +39,10 @@ class Buffer {
   /// wrote is there once the submission that wrote it has been waited for.
   /// Also nullptr where the context's options say no (ContextOptions::read_in_place).
   const std::byte* host_view() const;
+  /// The buffer's memory for the host to write in place (host visible and coherent: lavapipe,
+  /// UMA, resizable BAR), or nullptr (upload_bytes then goes through a staging buffer). Valid
+  /// while the buffer lives; written only while no pending submission uses the buffer.
+  std::byte* host_write_view() { return static_cast<std::byte*>(mapped_); }
 
  private:
   void release() noexcept;
@@ -83,6 +87,11 @@ class TypedBuffer {
   std::span<const T> host_view() const {
     const std::byte* p = buffer_.host_view();
     return p ? std::span<const T>(reinterpret_cast<const T*>(p), count_) : std::span<const T>();
+  }
+  /// Buffer::host_write_view as `count_` elements; empty where the host cannot write in place.
+  std::span<T> host_write_view() {
+    std::byte* p = buffer_.host_write_view();
+    return p ? std::span<T>(reinterpret_cast<T*>(p), count_) : std::span<T>();
   }
 
  private:

@@ -13,6 +13,7 @@
 namespace semsuper::engine {
 
 class Context;
+class Buffer;
 
 enum class ImageFormat { r32f, r32i, r32ui, rg32f, rgba32f, rgba32ui, rgba8 };
 
@@ -40,6 +41,9 @@ class Image {
   std::size_t size_bytes() const { return std::size_t{width_} * height_ * texel_bytes(format_); }
 
   void upload_bytes(std::span<const std::byte> data);
+  /// The same through the caller's staging buffer (at least size_bytes()), kept across uploads
+  /// so that an image uploaded every frame does not allocate and fault in fresh memory each time.
+  void upload_bytes(std::span<const std::byte> data, Buffer& staging);
   void download_bytes(std::span<std::byte> data) const;
 
   /// Typed transfers: T is one texel (float, glm::vec4, ...) and must match the format's size.
@@ -47,6 +51,11 @@ class Image {
   void upload(std::span<const T> texels) {
     check_texel<T>(texels.size());
     upload_bytes(std::as_bytes(texels));
+  }
+  template <class T>
+  void upload(std::span<const T> texels, Buffer& staging) {
+    check_texel<T>(texels.size());
+    upload_bytes(std::as_bytes(texels), staging);
   }
   template <class T>
   std::vector<T> download() const {
