@@ -151,6 +151,7 @@ class CgSolver final : public LinearSolver {
 // vectors, the updates and dot products fused. Two threads split the blocks in halves and
 // each does every vector pass of its half (a vector written by one core and read by the other
 // made the serial passes 3-7x slower than on one core); they meet between the passes.
+
 // Four floats as doubles (V4s by reference: by value they would change the ABI).
 using F4 = float __attribute__((vector_size(16)));
 inline void widen(V4& v, const float* p) {
