@@ -100,6 +100,64 @@ TEST_CASE("regularisers: Jacobians match central differences of the cost, edge w
   }
 }
 
+TEST_CASE("regularisers: ARAP's blocks summed by direction are its rows added one by one",
+          "[solver]") {
+  // add_regularisers sums ARAP's J^T J by direction (three residuals, three blocks, sparse), not
+  // as rows; the rows here are ARAP's definition (r = R(q_j)(g_k - g_j) + g_j + t_j - g_k - t_k,
+  // weighted by sqrt(w arap_e)), added by add_residual. Same system up to rounding.
+  auto g = small_graph();
+  tracker::weigh_graph_by_semantics(g, 2.0);  // edge weights not all 1
+  tracker::SolverParams w;
+  w.arap_weight = 10;
+  w.face_weight = 0;
+  w.rot_weight = 0;
+  const auto p = perturbed(g.size(), 5);
+  tracker::NormalEquations by_direction(g.size() + 1), by_row(g.size() + 1);
+  const double cost = by_direction.add_regularisers(g, p, w);
+  double row_cost = 0;
+  for (std::size_t ei = 0; ei < g.edges.size(); ++ei) {
+    const double s = std::sqrt(w.arap_weight * g.edge_w(ei));
+    for (int dir = 0; dir < 2; ++dir) {
+      const std::uint32_t j = g.edges[ei][dir], k = g.edges[ei][1 - dir];
+      const glm::dvec4 q(p.x[(1 + j) * kBlock], p.x[(1 + j) * kBlock + 1],
+                         p.x[(1 + j) * kBlock + 2], p.x[(1 + j) * kBlock + 3]);
+      const glm::dvec3 tj(p.x[(1 + j) * kBlock + 4], p.x[(1 + j) * kBlock + 5],
+                          p.x[(1 + j) * kBlock + 6]);
+      const glm::dvec3 tk(p.x[(1 + k) * kBlock + 4], p.x[(1 + k) * kBlock + 5],
+                          p.x[(1 + k) * kBlock + 6]);
+      const glm::dvec3 gj(g.positions[j]), gk(g.positions[k]);
+      const glm::dvec3 r = tracker::rotate(q, gk - gj) + gj + tj - (gk + tk);
+      glm::dvec3 J[4];
+      tracker::rotate_jacobian(q, gk - gj, J);
+      for (int c = 0; c < 3; ++c) {
+        std::vector<double> jac(2 * kBlock, 0.0);
+        for (int a = 0; a < 4; ++a) jac[a] = s * J[a][c];
+        jac[4 + c] = s;
+        jac[kBlock + 4 + c] = -s;
+        by_row.add_residual(s * r[c], std::vector<std::uint32_t>{1 + j, 1 + k}, jac);
+        row_cost += s * r[c] * s * r[c];
+      }
+    }
+  }
+  REQUIRE(cost > 0);
+  CHECK(cost == row_cost);  // (summed in the same order)
+  double largest = 0;
+  for (const double v : by_row.gradient()) largest = std::max(largest, std::abs(v));
+  REQUIRE(largest > 0);
+  for (std::size_t i = 0; i < by_row.gradient().size(); ++i)
+    CHECK(std::abs(by_direction.gradient()[i] - by_row.gradient()[i]) < 1e-12 * largest);
+  // The matrices, through their steps (the direct solve: exact up to rounding).
+  by_direction.set_linear_solver(tracker::SolverParams::Linear::direct);
+  by_row.set_linear_solver(tracker::SolverParams::Linear::direct);
+  std::vector<double> a, b;
+  REQUIRE(by_direction.solve(1e-4, a));
+  REQUIRE(by_row.solve(1e-4, b));
+  double step = 0;
+  for (const double v : b) step = std::max(step, std::abs(v));
+  REQUIRE(step > 0);
+  for (std::size_t i = 0; i < a.size(); ++i) CHECK(std::abs(a[i] - b[i]) < 1e-9 * step);
+}
+
 TEST_CASE("regularisers one by one: each is its weight's share, and they sum to the cost",
           "[solver]") {
   const auto g = small_graph();

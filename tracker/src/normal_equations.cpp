@@ -388,17 +388,21 @@ void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_
     sums.jtr[i][1] = g1;
     for (int k = i; k < n; ++k) {
       V4 acc[kBlock][2];
+#pragma GCC unroll 7
       for (int a = 0; a < kBlock; ++a) acc[a][0] = acc[a][1] = zero;
       for (std::uint32_t q = 0; q < count; ++q) {
         const V4* s = seg + std::size_t{q} * kMaxIds * 2;
         double si[kBlock];
         std::memcpy(si, &s[2 * i], sizeof si);
         const V4 k0 = s[2 * k], k1 = s[2 * k + 1];
+        // Unrolled, or the accumulators live in memory and each multiply-add waits on a store.
+#pragma GCC unroll 7
         for (int a = 0; a < kBlock; ++a) {
           acc[a][0] += si[a] * k0;
           acc[a][1] += si[a] * k1;
         }
       }
+#pragma GCC unroll 7
       for (int a = 0; a < kBlock; ++a) {
         sums.jtj[i][k][a][0] = acc[a][0];
         sums.jtj[i][k][a][1] = acc[a][1];
