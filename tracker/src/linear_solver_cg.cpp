@@ -65,6 +65,53 @@ void block_product(const double* padded, const std::pair<std::uint32_t, std::uin
   }
 }
 
+// One stored pair's share of the coarse matrix P^T A P (column-major, n rows): P_a^T B P_b at
+// rows ia, columns ib and, for a != b, its transpose at rows ib, columns ia. Dense 7x8 products
+// in whole vectors (P's non-zeros one at a time were 0.46 ms of each set_matrix).
+SEMSUPER_VECTOR_CLONES
+void coarse_pair(const double* B, const double* Pa, const double* Pb, bool transpose,
+                 double* matrix, std::size_t n, std::size_t ia, std::size_t ib) {
+  V4 bp[kBlock][2];  // B P_b's rows
+#pragma GCC unroll 7
+  for (int i = 0; i < kBlock; ++i) {
+    V4 e0 = {}, e1 = {};
+    for (int j = 0; j < kBlock; ++j) {
+      V4 p0, p1;
+      load4(p0, Pb + j * 8), load4(p1, Pb + j * 8 + 4);
+      e0 += B[i * 8 + j] * p0;
+      e1 += B[i * 8 + j] * p1;
+    }
+    bp[i][0] = e0, bp[i][1] = e1;
+  }
+  // Seven of a vector pair's lanes added at `to` (the eighth would be the next block's).
+  auto add7 = [](double* to, const V4& v0, const V4& v1) {
+    V4 y0;
+    load4(y0, to);
+    store4(to, y0 + v0);
+    for (int c = 4; c < kBlock; ++c) to[c] += v1[c - 4];
+  };
+  for (int j = 0; j < kBlock; ++j) {  // column ib + j: rows ia + c, sum_i bp[i][j] P_a[i][c]
+    V4 c0 = {}, c1 = {};
+    for (int i = 0; i < kBlock; ++i) {
+      V4 p0, p1;
+      load4(p0, Pa + i * 8), load4(p1, Pa + i * 8 + 4);
+      const double v = bp[i][j / 4][j % 4];
+      c0 += v * p0;
+      c1 += v * p1;
+    }
+    add7(matrix + (ib + j) * n + ia, c0, c1);
+  }
+  if (!transpose) return;
+  for (int c = 0; c < kBlock; ++c) {  // column ia + c: rows ib + j, sum_i P_a[i][c] bp[i][j]
+    V4 r0 = {}, r1 = {};
+    for (int i = 0; i < kBlock; ++i) {
+      r0 += Pa[i * 8 + c] * bp[i][0];
+      r1 += Pa[i * 8 + c] * bp[i][1];
+    }
+    add7(matrix + (ia + c) * n + ib, r0, r1);
+  }
+}
+
 class CgSolver final : public LinearSolver {
  public:
   explicit CgSolver(const LinearSolverOptions& o) : options_(o) {}
@@ -89,36 +136,27 @@ class CgSolver final : public LinearSolver {
       }
       p8_.assign(a.blocks * kStored, 0.0f);
       pt8_.assign(a.blocks * kStored, 0.0f);
+      dense_p_.assign(a.blocks * kStored, 0.0);
       for (std::size_t b = 0; b < a.blocks; ++b)
         for (std::uint32_t e = prolongation_begin_[b]; e < prolongation_begin_[b + 1]; ++e) {
           const auto& p = prolongation_[e];
           p8_[b * kStored + p.row * kRow + p.col] = static_cast<float>(p.value);
           pt8_[b * kStored + p.col * kRow + p.row] = static_cast<float>(p.value);
+          dense_p_[b * kStored + p.row * kRow + p.col] = p.value;
         }
     }
     if (!fits) {
       coarse_matrix_.resize(0, 0);
       return;
     }
-    // P^T A P without the diagonal, block by block (over the non-zeros of P): the damping is
-    // added per solve.
+    // P^T A P without the diagonal, block by block: the damping is added per solve.
     coarse_matrix_.setZero(kBlock * c.count, kBlock * c.count);
+    const auto n = static_cast<std::size_t>(coarse_matrix_.rows());
     for (std::size_t k = 0; k < a.pairs.size(); ++k) {
       const auto [pa, pb] = a.pairs[k];
-      const double* B = &a.values[k * kStored];
-      M7 bp = M7::Zero();  // B P_b
-      for (std::uint32_t e = prolongation_begin_[pb]; e < prolongation_begin_[pb + 1]; ++e) {
-        const auto& p = prolongation_[e];
-        for (int i = 0; i < kBlock; ++i) bp(i, p.col) += B[i * kRow + p.row] * p.value;
-      }
-      M7 m = M7::Zero();  // P_a^T B P_b
-      for (std::uint32_t e = prolongation_begin_[pa]; e < prolongation_begin_[pa + 1]; ++e) {
-        const auto& p = prolongation_[e];
-        m.row(p.col) += p.value * bp.row(p.row);
-      }
-      const Eigen::Index ia = kBlock * c.aggregate[pa], ib = kBlock * c.aggregate[pb];
-      coarse_matrix_.block<kBlock, kBlock>(ia, ib) += m;
-      if (pa != pb) coarse_matrix_.block<kBlock, kBlock>(ib, ia) += m.transpose();
+      coarse_pair(&a.values[k * kStored], &dense_p_[pa * kStored], &dense_p_[pb * kStored],
+                  pa != pb, coarse_matrix_.data(), n, kBlock * std::size_t{c.aggregate[pa]},
+                  kBlock * std::size_t{c.aggregate[pb]});
     }
   }
 
@@ -142,6 +180,7 @@ class CgSolver final : public LinearSolver {
   std::vector<double> x_, r_, z_, t_, p_, d8_, inv_d8_, partial_;  // padded, 8 a block
   std::vector<double> block_inverse_;                              // kStored a block
   std::vector<float> p8_, pt8_;  // P_b and P_b^T, rows padded to 8 (the coarse products)
+  std::vector<double> dense_p_;  // P_b, rows padded to 8 (P^T A P)
   Eigen::MatrixXd coarse_damped_;
   std::vector<double> rc8_[2], solution8_[2];  // each half's P^T r, coarse solution: 8 a block
   Eigen::VectorXd rc_[2];                      // each half's copy of the coarse solve
@@ -333,21 +372,25 @@ bool CgSolver::solve(std::span<const double> d_in, std::span<const double> rhs_i
       solution8_[h].assign(coarse_count * 8, 0.0);
       rc_[h].resize(static_cast<Eigen::Index>(coarse_count * kBlock));
     }
-    // B^-1 per block, rows padded to 8 (Jacobi where a block does not factorise).
+    // B^-1 per block, rows padded to 8 (Jacobi where a block does not factorise); each half's
+    // on its thread.
     block_inverse_.assign(use_blocks ? blocks * kStored : 0, 0.0);
-    for (std::size_t b = 0; use_blocks && b < blocks; ++b) {
-      M7 m = M7::Zero();
-      if (a_.diagonal[b] >= 0)  // rows 8 apart (the values' padding)
-        m = Eigen::Map<const M7, 0, Eigen::OuterStride<8>>(
-            &a_.values[static_cast<std::size_t>(a_.diagonal[b]) * kStored]);
-      m.diagonal() += Eigen::Map<const Eigen::Matrix<double, kBlock, 1>>(&d_in[kBlock * b]);
-      Eigen::Map<M7, 0, Eigen::OuterStride<8>> inverse(&block_inverse_[b * kStored]);
-      Eigen::LLT<M7> llt(m);
-      if (llt.info() == Eigen::Success)
-        inverse = llt.solve(M7::Identity());
-      else
-        for (int i = 0; i < kBlock; ++i) inverse(i, i) = inv_d8_[b * 8 + i];
-    }
+    auto invert = [&](std::uint32_t h) {
+      for (std::size_t b = half[h]; use_blocks && b < half[h + 1]; ++b) {
+        M7 m = M7::Zero();
+        if (a_.diagonal[b] >= 0)  // rows 8 apart (the values' padding)
+          m = Eigen::Map<const M7, 0, Eigen::OuterStride<8>>(
+              &a_.values[static_cast<std::size_t>(a_.diagonal[b]) * kStored]);
+        m.diagonal() += Eigen::Map<const Eigen::Matrix<double, kBlock, 1>>(&d_in[kBlock * b]);
+        Eigen::Map<M7, 0, Eigen::OuterStride<8>> inverse(&block_inverse_[b * kStored]);
+        Eigen::LLT<M7> llt(m);
+        if (llt.info() == Eigen::Success)
+          inverse = llt.solve(M7::Identity());
+        else
+          for (int i = 0; i < kBlock; ++i) inverse(i, i) = inv_d8_[b * 8 + i];
+      }
+    };
+    helper.run(2, invert);
     const double* inverse = use_blocks ? block_inverse_.data() : nullptr;
     const std::uint32_t* aggregate = coarse_space.aggregate.data();
     // Each pass's two chunks leave their half's dot product in sums[h], added in order.
