@@ -28,10 +28,13 @@ using detail::load4;
 using detail::store4;
 using detail::V4;
 
-// AVX2 / FMA clones of the hot loops, chosen at load time (x86-64 GCC / Clang). Not under
-// ThreadSanitizer: it instruments the clones' resolver, which runs before it starts.
+// AVX-512 and AVX2 / FMA clones of the hot loops, chosen at load time (x86-64 GCC / Clang); the
+// AVX-512 one for its 32 vector registers (the CG product's accumulators spilled under AVX2's
+// 16), its vectors still four doubles. Not under ThreadSanitizer: it instruments the clones'
+// resolver, which runs before it starts.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_THREAD__)
-#define SEMSUPER_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#define SEMSUPER_VECTOR_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define SEMSUPER_VECTOR_CLONES
 #endif

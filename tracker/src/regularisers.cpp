@@ -131,7 +131,7 @@ double NormalEquations::add_regularisers(const EdGraph& graph, const Deformation
   double cost = 0;
   // ARAP by direction: its three residuals meet the same three blocks, and only q_j and the
   // translations, so their products are summed here, sparse, instead of as three dense rows
-  // (the rows were ~80 % of the regularisers' build). The cost is summed in residual order.
+  // (ARAP is ~90 % of the regularisers' residuals). The cost is summed in residual order.
   for_each_arap<true>(
       graph, params, std::sqrt(w.arap_weight),
       [&](std::uint32_t j, std::uint32_t k, double s, const dvec3& r, const dvec3* J) {
