@@ -191,13 +191,6 @@ class CgSolver final : public LinearSolver {
 // each does every vector pass of its half (a vector written by one core and read by the other
 // made the serial passes 3-7x slower than on one core); they meet between the passes.
 
-// Four floats as doubles (V4s by reference: by value they would change the ABI).
-using F4 = float __attribute__((vector_size(16)));
-inline void widen(V4& v, const float* p) {
-  F4 f;
-  std::memcpy(&f, p, sizeof f);
-  v = __builtin_convertvector(f, V4);
-}
 inline double sum4(const V4& s) {
   return (s[0] + s[1]) + (s[2] + s[3]);
 }
@@ -238,8 +231,35 @@ double update(double alpha, const double* p, const double* t, std::size_t b0, st
   }
   return sum4(s0 + s1);
 }
+// Four values of a row as doubles: block inverses (double), P and P^T (float).
+inline void load_row4(V4& v, const double* p) {
+  load4(v, p);
+}
+inline void load_row4(V4& v, const float* p) {
+  widen(v, p);
+}
+// sum_j v[j] * row j of m (7 rows padded to 8) as two vectors, in two chains (even and odd
+// rows: one chain of seven dependent multiply-adds would bound it). Inlined into the clones.
+template <class T>
+[[gnu::always_inline]] inline void combine_rows(const T* m, const double* v, V4& y0, V4& y1) {
+  V4 e0 = {}, e1 = {}, o0 = {}, o1 = {};
+#pragma GCC unroll 7
+  for (int j = 0; j < kBlock; ++j) {
+    V4 m0, m1;
+    load_row4(m0, m + j * 8), load_row4(m1, m + j * 8 + 4);
+    if (j % 2 == 0) {
+      e0 += v[j] * m0;
+      e1 += v[j] * m1;
+    } else {
+      o0 += v[j] * m0;
+      o1 += v[j] * m1;
+    }
+  }
+  y0 = e0 + o0;
+  y1 = e1 + o1;
+}
 // Blocks [b0, b1): z = M^-1 r by blocks, M_b^-1 symmetric, stored with rows padded to 8 (row j
-// = column j), in two chains; or z = inv_d r (no blocks).
+// = column j); or z = inv_d r (no blocks).
 SEMSUPER_VECTOR_CLONES
 void block_jacobi(const double* inverse, const double* inv_d, const double* r, std::size_t b0,
                   std::size_t b1, double* z) {
@@ -249,21 +269,9 @@ void block_jacobi(const double* inverse, const double* inv_d, const double* r, s
       for (int i = 0; i < 8; ++i) z[b * 8 + i] = inv_d[b * 8 + i] * rb[i];
       continue;
     }
-    const double* m = inverse + b * kStored;
-    V4 e0 = {}, e1 = {}, o0 = {}, o1 = {};
-#pragma GCC unroll 7
-    for (int j = 0; j < kBlock; ++j) {
-      V4 m0, m1;
-      load4(m0, m + j * 8), load4(m1, m + j * 8 + 4);
-      if (j % 2 == 0) {
-        e0 += rb[j] * m0;
-        e1 += rb[j] * m1;
-      } else {
-        o0 += rb[j] * m0;
-        o1 += rb[j] * m1;
-      }
-    }
-    store4(z + b * 8, e0 + o0), store4(z + b * 8 + 4, e1 + o1);
+    V4 z0, z1;
+    combine_rows(inverse + b * kStored, rb, z0, z1);
+    store4(z + b * 8, z0), store4(z + b * 8 + 4, z1);
   }
 }
 // Blocks [b0, b1): out_{o(b)} (8) += sum_j v_{w(b)}[j] * row j of M_b (7 rows of 8 floats),
@@ -273,25 +281,11 @@ SEMSUPER_VECTOR_CLONES
 void coarse_rows(const float* m, const double* v, const std::uint32_t* v_at,
                  const std::uint32_t* out_at, std::size_t b0, std::size_t b1, double* out) {
   for (std::size_t b = b0; b < b1; ++b) {
-    const float* mb = m + b * kStored;
-    const double* vb = v + 8 * (v_at ? v_at[b] : b);
     double* ob = out + 8 * (out_at ? out_at[b] : b);
-    V4 e0 = {}, e1 = {}, o0 = {}, o1 = {};
-#pragma GCC unroll 7
-    for (int j = 0; j < kBlock; ++j) {
-      V4 m0, m1;
-      widen(m0, mb + j * 8), widen(m1, mb + j * 8 + 4);
-      if (j % 2 == 0) {
-        e0 += vb[j] * m0;
-        e1 += vb[j] * m1;
-      } else {
-        o0 += vb[j] * m0;
-        o1 += vb[j] * m1;
-      }
-    }
-    V4 y0, y1;
+    V4 c0, c1, y0, y1;
+    combine_rows(m + b * kStored, v + 8 * (v_at ? v_at[b] : b), c0, c1);
     load4(y0, ob), load4(y1, ob + 4);
-    store4(ob, y0 + (e0 + o0)), store4(ob + 4, y1 + (e1 + o1));
+    store4(ob, y0 + c0), store4(ob + 4, y1 + c1);
   }
 }
 // Blocks [b0, b1): p = z + beta p.

@@ -330,15 +330,7 @@ struct GroupSums {
   V4 jtr[kMaxIds][2];
 };
 
-// Four floats of a row as doubles, in two vector instructions instead of four scalar
-// conversions and inserts; widen3 zeroes the fourth (a row's padding float, not always 0).
-using F4 = float __attribute__((vector_size(16)));
-// (V4s by reference: by value they would change the ABI.)
-inline void widen(V4& v, const float* p) {
-  F4 f;
-  std::memcpy(&f, p, sizeof f);
-  v = __builtin_convertvector(f, V4);
-}
+// widen (normal_equations_detail.h) with the fourth zeroed: a row's padding float, not always 0.
 inline void widen3(V4& v, const float* p) {
   widen(v, p);
   v[3] = 0.0;

@@ -23,10 +23,19 @@ inline void load4(V4& v, const double* p) {
 inline void store4(double* p, const V4& v) {
   std::memcpy(p, &v, sizeof v);
 }
+// Four floats as doubles, in two vector instructions instead of four scalar conversions and
+// inserts (the solver rows', the coarse prolongation's).
+using F4 = float __attribute__((vector_size(16)));
+inline void widen(V4& v, const float* p) {
+  F4 f;
+  std::memcpy(&f, p, sizeof f);
+  v = __builtin_convertvector(f, V4);
+}
 }  // namespace detail
 using detail::load4;
 using detail::store4;
 using detail::V4;
+using detail::widen;
 
 // AVX-512 and AVX2 / FMA clones of the hot loops, chosen at load time (x86-64 GCC / Clang); the
 // AVX-512 one for its 32 vector registers (the CG product's accumulators spilled under AVX2's
