@@ -322,12 +322,12 @@ void NormalEquations::add_rows_after(std::span<const Rows> terms,
 }
 
 namespace {
-// One group's sums: kMaxIds blocks (T_g and up to 4 nodes), their 7 x 7 products padded to 8
-// columns, as two V4s, so that the inner loop is whole vectors.
+// One group's sums: kMaxIds blocks (T_g and up to 4 nodes), their 7 x 7 products, each row
+// padded to 8 columns as one V8, so that the inner loop is whole vectors.
 constexpr int kMaxIds = 5;
 struct GroupSums {
-  V4 jtj[kMaxIds][kMaxIds][kBlock][2];
-  V4 jtr[kMaxIds][2];
+  V8 jtj[kMaxIds][kMaxIds][kBlock];
+  V8 jtr[kMaxIds];
 };
 
 // widen (normal_equations_detail.h) with the fourth zeroed: a row's padding float, not always 0.
@@ -337,68 +337,73 @@ inline void widen3(V4& v, const float* p) {
 }
 
 // The group's rows into `sums` for the block rows i with own[i] (and columns k >= i): each
-// row's segments (repeated nodes merged) s_i into `seg` (kMaxIds x 2 V4s a row), then per
-// block pair the sum over the rows of s_i s_k^T in 14 accumulators that stay in registers
-// (summed into memory row by row, the loads and stores were the bound), and of s_i r. Each
-// entry is summed over the rows in row order: the sums do not depend on the threads.
+// row's segments (repeated nodes merged) s_i into `seg` (kMaxIds x 8 doubles a row, 64-byte
+// aligned), then per block pair the sum over the rows of s_i s_k^T in seven accumulators that
+// stay in registers (summed into memory row by row, the loads and stores were the bound), and
+// of s_i r. Each entry is summed over the rows in row order: the sums do not depend on the
+// threads, nor on the clone (an AVX-512 one does a block row in one vector, AVX2 in two).
 constexpr std::uint32_t kAhead = 4;
 SEMSUPER_VECTOR_CLONES
 void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_t* ids, int n,
-               const bool* own, GroupSums& sums, V4* seg, double* res) {
-  constexpr V4 zero{0, 0, 0, 0};
+               const bool* own, GroupSums& sums, double* seg, double* res) {
+  constexpr std::size_t kRowDoubles = kMaxIds * 8;
   for (std::uint32_t q = 0; q < count; ++q) {
     const float* r = rows[q];
     // The rows are scattered (grouped by pointer): fetch a few ahead, their three lines each.
     if (q + kAhead < count)
       for (int line = 0; line < 3; ++line) __builtin_prefetch(rows[q + kAhead] + 16 * line);
-    V4* s = seg + std::size_t{q} * kMaxIds * 2;
-    for (int i = 0; i < n; ++i) s[2 * i] = s[2 * i + 1] = zero;
-    widen(s[0], r + 8);
-    widen3(s[1], r + 12);
-    for (int k = 0; k < 4; ++k) {
-      const std::uint32_t id = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
-      int m = 1;
-      while (ids[m] != id) ++m;
-      const float* j = r + 16 + 8 * k;
-      V4 j0, j1;
-      widen(j0, j);
-      widen3(j1, j + 4);
-      s[2 * m] += j0;
-      s[2 * m + 1] += j1;
+    double* s = seg + q * kRowDoubles;
+    V4 v0, v1;
+    widen(v0, r + 8);
+    widen3(v1, r + 12);
+    store4(s, v0), store4(s + 4, v1);
+    if (n == kMaxIds) {  // four distinct nodes (every row of the group): each its own segment
+      for (int k = 0; k < 4; ++k) {
+        const std::uint32_t id = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
+        const int m = 1 + (id > ids[1]) + (id > ids[2]) + (id > ids[3]);  // ids ascending
+        widen(v0, r + 16 + 8 * k);
+        widen3(v1, r + 20 + 8 * k);
+        store4(s + 8 * m, v0), store4(s + 8 * m + 4, v1);
+      }
+    } else {  // repeated nodes: their segments summed
+      std::fill(s + 8, s + 8 * n, 0.0);
+      for (int k = 0; k < 4; ++k) {
+        const std::uint32_t id = 1 + std::bit_cast<std::uint32_t>(r[4 + k]);
+        int m = 1;
+        while (ids[m] != id) ++m;
+        V4 y0, y1;
+        widen(v0, r + 16 + 8 * k);
+        widen3(v1, r + 20 + 8 * k);
+        load4(y0, s + 8 * m), load4(y1, s + 8 * m + 4);
+        store4(s + 8 * m, y0 + v0), store4(s + 8 * m + 4, y1 + v1);
+      }
     }
     res[q] = r[0];
   }
   for (int i = 0; i < n; ++i) {
     if (!own[i]) continue;
-    V4 g0 = zero, g1 = zero;
+    V8 g = {};
     for (std::uint32_t q = 0; q < count; ++q) {
-      const V4* s = seg + std::size_t{q} * kMaxIds * 2;
-      g0 += s[2 * i] * res[q];
-      g1 += s[2 * i + 1] * res[q];
+      V8 si;
+      load8(si, seg + q * kRowDoubles + 8 * i);
+      g += si * res[q];
     }
-    sums.jtr[i][0] = g0;
-    sums.jtr[i][1] = g1;
+    sums.jtr[i] = g;
     for (int k = i; k < n; ++k) {
-      V4 acc[kBlock][2];
+      V8 acc[kBlock];
 #pragma GCC unroll 7
-      for (int a = 0; a < kBlock; ++a) acc[a][0] = acc[a][1] = zero;
+      for (int a = 0; a < kBlock; ++a) acc[a] = V8{};
       for (std::uint32_t q = 0; q < count; ++q) {
-        const V4* s = seg + std::size_t{q} * kMaxIds * 2;
-        double si[kBlock];
-        std::memcpy(si, &s[2 * i], sizeof si);
-        const V4 k0 = s[2 * k], k1 = s[2 * k + 1];
+        const double* s = seg + q * kRowDoubles;
+        const double* si = s + 8 * i;  // broadcast from memory (a copy stalls on forwarding)
+        V8 sk;
+        load8(sk, s + 8 * k);
         // Unrolled, or the accumulators live in memory and each multiply-add waits on a store.
 #pragma GCC unroll 7
-        for (int a = 0; a < kBlock; ++a) {
-          acc[a][0] += si[a] * k0;
-          acc[a][1] += si[a] * k1;
-        }
+        for (int a = 0; a < kBlock; ++a) acc[a] += si[a] * sk;
       }
 #pragma GCC unroll 7
-      for (int a = 0; a < kBlock; ++a) {
-        sums.jtj[i][k][a][0] = acc[a][0];
-        sums.jtj[i][k][a][1] = acc[a][1];
-      }
+      for (int a = 0; a < kBlock; ++a) sums.jtj[i][k][a] = acc[a];
     }
   }
 }
@@ -406,10 +411,10 @@ void sum_group(const float* const* rows, std::uint32_t count, const std::uint32_
 
 void NormalEquations::add_row_part(int part) {
   GroupSums sums;
-  // The group's rows' segments, as V4s aligned to 32 bytes (a std::vector of V4 is not: the
-  // vector attribute does not reach its allocator), and residuals.
+  // The group's rows' segments, aligned to 64 bytes (a block segment to a cache line), and
+  // residuals.
   std::vector<double> seg_storage, res;
-  V4* seg = nullptr;
+  double* seg = nullptr;
   for (std::size_t g = 0; g + 1 < group_begin_.size(); ++g) {
     const float* const* rows = &row_order_[group_begin_[g]];
     const std::uint32_t count = group_begin_[g + 1] - group_begin_[g];
@@ -426,26 +431,25 @@ void NormalEquations::add_row_part(int part) {
     for (int i = 0; i < n; ++i) any |= own[i] = owner(ids[i]) == part;
     if (!any) continue;
     if (res.size() < count) {
-      seg_storage.assign(std::size_t{count} * kMaxIds * 8 + 4, 0.0);
+      seg_storage.assign(std::size_t{count} * kMaxIds * 8 + 8, 0.0);
       res.resize(count);
       const auto at = reinterpret_cast<std::uintptr_t>(seg_storage.data());
-      seg = reinterpret_cast<V4*>((at + 31) & ~std::uintptr_t{31});
+      seg = reinterpret_cast<double*>((at + 63) & ~std::uintptr_t{63});
     }
     sum_group(rows, count, ids, n, own, sums, seg, res.data());
     for (int i = 0; i < n; ++i) {
       if (!own[i]) continue;
-      for (int c = 0; c < kBlock; ++c) g_[ids[i] * kBlock + c] += sums.jtr[i][c / 4][c % 4];
+      for (int c = 0; c < kBlock; ++c) g_[ids[i] * kBlock + c] += sums.jtr[i][c];
       // The work of a block: its rows' products plus its scatter, weighted as 4 rows (not
       // tuned: with 0 to 24 the threads' times on lab rows stayed within 10-25 % of each other).
       work_[ids[i]] += (std::uint64_t{count} + 4) * static_cast<std::uint64_t>(n - i);
       for (int k = i; k < n; ++k) {
-        double* B = block(ids[i], ids[k]);  // rows padded to 8: two V4s a row
-        for (int a = 0; a < kBlock; ++a)
-          for (int h = 0; h < 2; ++h) {
-            V4 v;
-            load4(v, B + a * 8 + 4 * h);
-            store4(B + a * 8 + 4 * h, v + sums.jtj[i][k][a][h]);
-          }
+        double* B = block(ids[i], ids[k]);  // rows padded to 8: a V8 a row
+        for (int a = 0; a < kBlock; ++a) {
+          V8 v;
+          load8(v, B + a * 8);
+          store8(B + a * 8, v + sums.jtj[i][k][a]);
+        }
       }
     }
   }

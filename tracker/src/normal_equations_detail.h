@@ -23,6 +23,15 @@ inline void load4(V4& v, const double* p) {
 inline void store4(double* p, const V4& v) {
   std::memcpy(p, &v, sizeof v);
 }
+// Eight doubles: a padded block row, one AVX-512 register (two AVX ones elsewhere). Lane for
+// lane the arithmetic of two V4s, so the sums are the same bit for bit in either clone.
+using V8 = double __attribute__((vector_size(64)));
+inline void load8(V8& v, const double* p) {
+  std::memcpy(&v, p, sizeof v);
+}
+inline void store8(double* p, const V8& v) {
+  std::memcpy(p, &v, sizeof v);
+}
 // Four floats as doubles, in two vector instructions instead of four scalar conversions and
 // inserts (the solver rows', the coarse prolongation's).
 using F4 = float __attribute__((vector_size(16)));
@@ -33,8 +42,11 @@ inline void widen(V4& v, const float* p) {
 }
 }  // namespace detail
 using detail::load4;
+using detail::load8;
 using detail::store4;
+using detail::store8;
 using detail::V4;
+using detail::V8;
 using detail::widen;
 
 // AVX-512 and AVX2 / FMA clones of the hot loops, chosen at load time (x86-64 GCC / Clang); the
