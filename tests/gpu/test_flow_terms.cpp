@@ -294,8 +294,10 @@ TEST_CASE("tracker: a frame whose warm start loses every ICP pair solves again f
   REQUIRE_NO_VALIDATION_MESSAGES();
 }
 
-TEST_CASE("tracker: params() shows the DIS level the image width gave (flow.finest_scale -1)",
-          "[tracker][flow]") {
+TEST_CASE(
+    "tracker: params() shows the DIS level the image width gave (flow.finest_scale -1)"
+    " and the Gauss-Newton steps the terms gave",
+    "[tracker][flow]") {
   auto& ctx = test::gpu();
   for (auto [w, h, level] : {std::tuple{640u, 480u, 1}, std::tuple{1280u, 1024u, 2}}) {
     const CameraIntrinsics cam{500.0f, 500.0f, w / 2.0f - 0.5f, h / 2.0f - 0.5f, w, h};
@@ -304,5 +306,12 @@ TEST_CASE("tracker: params() shows the DIS level the image width gave (flow.fine
   auto params = method_preset("semantic-super");
   params.flow.finest_scale = 0;  // set: kept
   CHECK(Tracker(ctx, kCam, params).params().flow.finest_scale == 0);
+  // Likewise the Gauss-Newton steps (solver.gn_iterations 0): four with the flow term, five
+  // without, a number set kept.
+  CHECK(Tracker(ctx, kCam, params).params().solver.gn_iterations == 4);
+  params.flow.weight = 0;
+  CHECK(Tracker(ctx, kCam, params).params().solver.gn_iterations == 5);
+  params.solver.gn_iterations = 3;
+  CHECK(Tracker(ctx, kCam, params).params().solver.gn_iterations == 3);
   REQUIRE_NO_VALIDATION_MESSAGES();
 }

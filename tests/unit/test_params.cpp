@@ -128,3 +128,24 @@ TEST_CASE("params: every option alias sets its parameter; its help default is th
   CHECK(p.graph.target_edge_length_m == Approx(0.0075));
   CHECK_THROWS_WITH(tracker::set_alias(p, edge, "7mm"), Catch::Contains("--edge-mm: '7mm'"));
 }
+
+TEST_CASE("params: Gauss-Newton steps by the terms unless set", "[params]") {
+  // solver.gn_iterations 0 (the default) runs four steps with the flow term, which begins each
+  // frame from its warm start near the motion, and five without (the paper's rows, from
+  // identity); a number set is what runs, whatever the terms.
+  auto with_flow = tracker::method_preset("semantic-super");
+  REQUIRE(with_flow.flow.weight > 0);
+  CHECK(with_flow.solver.gn_iterations == 0);
+  CHECK(with_flow.validate().empty());
+  CHECK(tracker::gauss_newton_steps(with_flow) == 4);
+  auto paper = with_flow;
+  paper.flow.weight = 0;
+  CHECK(tracker::gauss_newton_steps(paper) == 5);
+  CHECK(tracker::gauss_newton_steps(tracker::method_preset("super")) == 5);
+  tracker::set_param(with_flow, "solver.gn_iterations", "7");
+  CHECK(tracker::gauss_newton_steps(with_flow) == 7);
+  tracker::set_param(paper, "solver.gn_iterations", "2");
+  CHECK(tracker::gauss_newton_steps(paper) == 2);
+  tracker::set_param(paper, "solver.gn_iterations", "1001");
+  CHECK_FALSE(paper.validate().empty());
+}

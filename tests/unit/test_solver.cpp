@@ -340,6 +340,13 @@ TEST_CASE("solver: the Gauss-Newton schedule takes its steps with one evaluation
     if (optimiser == tracker::SolverParams::Optimiser::gauss_newton) {
       CHECK(evaluations == 1 + sp.gn_iterations);
       CHECK(outcome.iterations == sp.gn_iterations);
+      // 0, by the terms: solve_deformation, which does not know them, takes the steps from
+      // identity (the tracker resolves it first: gauss_newton_steps).
+      sp.gn_iterations = 0;
+      evaluations = 0;
+      const auto by_terms = tracker::solve_deformation(g, sp, evaluate);
+      CHECK(by_terms.iterations == tracker::kGaussNewtonSteps);
+      CHECK(evaluations == 1 + tracker::kGaussNewtonSteps);
     }
   }
 }

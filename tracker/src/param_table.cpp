@@ -98,7 +98,8 @@ const std::vector<Entry>& table() {
              "the step's linear solve: CG with a Jacobi, 7x7 block-Jacobi or two-level "
              "preconditioner, or a sparse Cholesky factorisation"),
       number("solver.gn_iterations", &P::solver, &S::gn_iterations,
-             "gauss-newton: steps per frame, one evaluation each"),
+             "gauss-newton: steps per frame, one evaluation each (0: 4 with the flow term, "
+             "5 without)"),
       number("solver.large_motion_iterations", &P::solver, &S::large_motion_iterations,
              "Gauss-Newton steps (at most) on a frame whose flow escalated to a dominant shift "
              "(large motion)"),

@@ -23,8 +23,8 @@ std::string TrackerParams::validate() const {
     return "solver.coarse_cell_edges must be in 0..1000";
   if (!(solver.warm_start >= 0 && solver.warm_start <= 1))
     return "solver.warm_start must be in 0..1";
-  if (solver.gn_iterations < 1 || solver.gn_iterations > 1000)
-    return "solver.gn_iterations must be in 1..1000";
+  if (solver.gn_iterations > 1000)
+    return "solver.gn_iterations must be in 1..1000 (0: by the terms)";
   if (solver.large_motion_iterations < 1 || solver.large_motion_iterations > 1000)
     return "solver.large_motion_iterations must be in 1..1000";
   if (!(solver.gn_min_step_m >= 0 && std::isfinite(solver.gn_min_step_m)))
@@ -120,6 +120,11 @@ TrackerParams scaled_to_scene(const TrackerParams& params, float s) {
   // (measured on the room preset: docs/flow.md).
   p.flow.weight *= d;
   return p;
+}
+
+std::uint32_t gauss_newton_steps(const TrackerParams& p) {
+  if (p.solver.gn_iterations > 0) return p.solver.gn_iterations;
+  return p.flow.weight > 0 ? kGaussNewtonStepsWithFlow : kGaussNewtonSteps;
 }
 
 TrackerParams method_preset(std::string_view name) {

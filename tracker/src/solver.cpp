@@ -144,8 +144,9 @@ SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& sp,
   };
   std::vector<double> delta;
   Adam adam(x.x.size());
+  const std::uint32_t steps = sp.gn_iterations > 0 ? sp.gn_iterations : kGaussNewtonSteps;
   const std::uint32_t iterations =
-      sp.optimiser == SolverParams::Optimiser::gauss_newton ? sp.gn_iterations : sp.max_iterations;
+      sp.optimiser == SolverParams::Optimiser::gauss_newton ? steps : sp.max_iterations;
   bool moved = true;  // x changed since the normal equations were built
   for (std::uint32_t it = 0; it < iterations; ++it) {
     if (moved) {
@@ -172,7 +173,7 @@ SolveOutcome solve_deformation(const EdGraph& graph, const SolverParams& sp,
       continue;
     }
     if (sp.optimiser == SolverParams::Optimiser::gauss_newton) {
-      if (it >= sp.gn_iterations) break;
+      if (it >= steps) break;
       const auto t1 = Clock::now();
       const bool ok = ne.solve(mu, delta);
       out.solve_ms += ms_since(t1);

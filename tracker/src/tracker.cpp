@@ -412,9 +412,11 @@ Tracker::Tracker(engine::Context& context, const CameraIntrinsics& camera,
   if (const auto p = camera.validate(); !p.empty()) throw std::invalid_argument("camera: " + p);
   if (const auto p = params.validate(); !p.empty())
     throw std::invalid_argument("tracker parameters: " + p);
-  // flow.finest_scale auto: fixed by the image width, so that params() (config.json) shows it.
+  // flow.finest_scale and solver.gn_iterations auto: fixed by the image width and the terms,
+  // so that params() (config.json) shows them.
   TrackerParams p = params;
   p.flow.finest_scale = finest_scale_for(params.flow, camera.width);
+  p.solver.gn_iterations = gauss_newton_steps(params);
   const bool scaled = p.scene_scale > 0 && p.scene_scale != 1.0f;
   impl_ = std::make_unique<Impl>(context, camera, scaled ? scaled_to_scene(p, p.scene_scale) : p);
 }

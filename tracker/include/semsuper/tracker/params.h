@@ -49,7 +49,9 @@ struct SolverParams {
   /// over the residuals both evaluations have (same_pairs: pairs entering or leaving at the
   /// association thresholds do not decide).
   enum class Accept { all, same_pairs } accept = Accept::all;
-  std::uint32_t gn_iterations = 5;  ///< at most
+  /// Gauss-Newton steps a frame (at most); 0: by the terms (gauss_newton_steps): 4 with the
+  /// flow term, whose warm start begins each frame near its motion, 5 without (from identity).
+  std::uint32_t gn_iterations = 0;
   /// Gauss-Newton steps (at most) on a frame whose flow escalated to a dominant shift (large
   /// motion, docs/flow.md): the shift seeds the solve, the steps pull the non-rigid rest in.
   std::uint32_t large_motion_iterations = 10;
@@ -274,6 +276,13 @@ inline constexpr double kPresetJsdScale = 10.0;
 inline constexpr double kPresetRenderWeight = 0.3;
 /// Flow-term weight of semantic-super and `--flow on` (docs/results.md "Tuning values").
 inline constexpr double kPresetFlowWeight = 0.3;
+/// Gauss-Newton steps a frame where solver.gn_iterations is 0: from identity (and in
+/// solve_deformation, which does not know the terms), and from the flow term's warm start, which
+/// begins each frame near its motion (three draws of lab, large-deformation and room as good
+/// with four as with five: docs/findings.md 2026-12-24).
+inline constexpr std::uint32_t kGaussNewtonSteps = 5, kGaussNewtonStepsWithFlow = 4;
+/// solver.gn_iterations as the tracker runs it: the parameter, or at 0 by the terms.
+std::uint32_t gauss_newton_steps(const TrackerParams& params);
 
 }  // namespace semsuper::tracker
 
