@@ -24,7 +24,7 @@ std::string TrackerParams::validate() const {
   if (!(solver.warm_start >= 0 && solver.warm_start <= 1))
     return "solver.warm_start must be in 0..1";
   if (solver.gn_iterations > 1000)
-    return "solver.gn_iterations must be in 1..1000 (0: by the terms)";
+    return "solver.gn_iterations must be 0 (by the terms) or 1..1000";
   if (solver.large_motion_iterations < 1 || solver.large_motion_iterations > 1000)
     return "solver.large_motion_iterations must be in 1..1000";
   if (!(solver.gn_min_step_m >= 0 && std::isfinite(solver.gn_min_step_m)))

@@ -276,10 +276,10 @@ inline constexpr double kPresetJsdScale = 10.0;
 inline constexpr double kPresetRenderWeight = 0.3;
 /// Flow-term weight of semantic-super and `--flow on` (docs/results.md "Tuning values").
 inline constexpr double kPresetFlowWeight = 0.3;
-/// Gauss-Newton steps a frame where solver.gn_iterations is 0: from identity (and in
-/// solve_deformation, which does not know the terms), and from the flow term's warm start, which
-/// begins each frame near its motion (three draws of lab, large-deformation and room as good
-/// with four as with five: docs/findings.md 2026-12-24).
+/// Gauss-Newton steps a frame at solver.gn_iterations 0: kGaussNewtonSteps from identity (and
+/// in solve_deformation, which does not know the terms), kGaussNewtonStepsWithFlow from the
+/// flow term's warm start, which begins each frame near its motion (three draws of lab,
+/// large-deformation and room as good with four as with five: docs/findings.md, 2026-12-24).
 inline constexpr std::uint32_t kGaussNewtonSteps = 5, kGaussNewtonStepsWithFlow = 4;
 /// solver.gn_iterations as the tracker runs it: the parameter, or at 0 by the terms.
 std::uint32_t gauss_newton_steps(const TrackerParams& params);
