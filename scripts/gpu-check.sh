@@ -15,8 +15,10 @@ log() { echo "gpu-check: $*" | tee -a "$out/gpu-check.log"; }
 start=$(date +%s)
 : > "$out/gpu-check.log"
 
-# A Vulkan loader and a driver that is not the CPU's, else one line saying so.
-if ! ldconfig -p 2>/dev/null | grep -q 'libvulkan\.so\.1'; then
+# A Vulkan loader and a driver that is not the CPU's, else one line saying so. (grep reads all
+# of ldconfig's list: with -q it stops at the match, ldconfig dies of SIGPIPE, and under
+# pipefail the loader reads as missing.)
+if ! ldconfig -p 2>/dev/null | grep 'libvulkan\.so\.1' > /dev/null; then
   log "no Vulkan loader (libvulkan.so.1): install libvulkan1 and the GPU's Vulkan driver"
   exit 3
 fi
