@@ -19,6 +19,33 @@ namespace {
 constexpr std::size_t kRow = BlockMatrix::kRow, kStored = BlockMatrix::kBlockStride;
 using M7 = Eigen::Matrix<double, kBlock, kBlock, Eigen::RowMajor>;
 
+// Four values of a row as doubles: block inverses (double), P and P^T (float).
+inline void load_row4(V4& v, const double* p) {
+  load4(v, p);
+}
+inline void load_row4(V4& v, const float* p) {
+  widen(v, p);
+}
+// sum_j v[j] * row j of m (7 rows padded to 8) as two vectors, in two chains (even and odd
+// rows: one chain of seven dependent multiply-adds would bound it). Inlined into the clones.
+template <class T>
+[[gnu::always_inline]] inline void combine_rows(const T* m, const double* v, V4& y0, V4& y1) {
+  V4 e0 = {}, e1 = {}, o0 = {}, o1 = {};
+#pragma GCC unroll 7
+  for (int j = 0; j < kBlock; ++j) {
+    V4 m0, m1;
+    load_row4(m0, m + j * 8), load_row4(m1, m + j * 8 + 4);
+    if (j % 2 == 0) {
+      e0 += v[j] * m0;
+      e1 += v[j] * m1;
+    } else {
+      o0 += v[j] * m0;
+      o1 += v[j] * m1;
+    }
+  }
+  y0 = e0 + o0;
+  y1 = e1 + o1;
+}
 // y += A x over the stored pairs [begin, end) (sorted by a): y_a += B x_b and, off the
 // diagonal, y_b += B^T x_a. x, y and B's rows padded to 8, so that a row is two V4s; y_a's
 // rows are kept as vectors over a run of pairs with the same a and summed across at its end.
@@ -32,32 +59,24 @@ void block_product(const double* padded, const std::pair<std::uint32_t, std::uin
     for (; k < end && pairs[k].first == a; ++k) {
       const std::uint32_t b = pairs[k].second;
       const double* B = padded + k * kBlock * 8;
-      // B^T x_a in two chains (even and odd rows): one chain of seven dependent
-      // multiply-adds was the product's bound.
-      V4 xb0, xb1, ye0 = {}, ye1 = {}, yo0 = {}, yo1 = {};
+      V4 xb0, xb1;
       load4(xb0, x + std::size_t{b} * 8);
       load4(xb1, x + std::size_t{b} * 8 + 4);
 #pragma GCC unroll 7
-      for (int i = 0; i < kBlock; ++i) {  // unrolled: acc, ye and yo stay in registers
+      for (int i = 0; i < kBlock; ++i) {  // unrolled: acc stays in registers
         V4 r0, r1;
         load4(r0, B + i * 8);
         load4(r1, B + i * 8 + 4);
         acc[i] += r0 * xb0 + r1 * xb1;
-        if (i % 2 == 0) {
-          ye0 += xa[i] * r0;
-          ye1 += xa[i] * r1;
-        } else {
-          yo0 += xa[i] * r0;
-          yo1 += xa[i] * r1;
-        }
       }
-      if (a != b) {
+      if (a != b) {  // B^T x_a: the same rows, combined (in registers: no store between)
         double* yb = y + std::size_t{b} * 8;
-        V4 y0, y1;
+        V4 t0, t1, y0, y1;
+        combine_rows(B, xa, t0, t1);
         load4(y0, yb);
         load4(y1, yb + 4);
-        store4(yb, y0 + (ye0 + yo0));
-        store4(yb + 4, y1 + (ye1 + yo1));
+        store4(yb, y0 + t0);
+        store4(yb + 4, y1 + t1);
       }
     }
     for (int i = 0; i < kBlock; ++i)
@@ -230,33 +249,6 @@ double update(double alpha, const double* p, const double* t, std::size_t b0, st
     s1 += r1 * r1;
   }
   return sum4(s0 + s1);
-}
-// Four values of a row as doubles: block inverses (double), P and P^T (float).
-inline void load_row4(V4& v, const double* p) {
-  load4(v, p);
-}
-inline void load_row4(V4& v, const float* p) {
-  widen(v, p);
-}
-// sum_j v[j] * row j of m (7 rows padded to 8) as two vectors, in two chains (even and odd
-// rows: one chain of seven dependent multiply-adds would bound it). Inlined into the clones.
-template <class T>
-[[gnu::always_inline]] inline void combine_rows(const T* m, const double* v, V4& y0, V4& y1) {
-  V4 e0 = {}, e1 = {}, o0 = {}, o1 = {};
-#pragma GCC unroll 7
-  for (int j = 0; j < kBlock; ++j) {
-    V4 m0, m1;
-    load_row4(m0, m + j * 8), load_row4(m1, m + j * 8 + 4);
-    if (j % 2 == 0) {
-      e0 += v[j] * m0;
-      e1 += v[j] * m1;
-    } else {
-      o0 += v[j] * m0;
-      o1 += v[j] * m1;
-    }
-  }
-  y0 = e0 + o0;
-  y1 = e1 + o1;
 }
 // Blocks [b0, b1): z = M^-1 r by blocks, M_b^-1 symmetric, stored with rows padded to 8 (row j
 // = column j); or z = inv_d r (no blocks).
